@@ -1,0 +1,133 @@
+// Benchmarks of the diagonal stabilizer search (MATH.md §3). Every timed
+// iteration runs the search and the independent verification of its result;
+// the margin ρ = min Re λ / max |λ| of the last result is reported as the
+// counter "rho". A benchmark whose search fails, or whose result does not
+// verify as stable, is reported as an error rather than timed.
+#include <benchmark/benchmark.h>
+
+#include <cstdint>
+#include <exception>
+#include <random>
+#include <string>
+#include <variant>
+
+#include "formation/core/double_integrator.hpp"
+#include "formation/core/linalg.hpp"
+#include "formation/core/stabilizer.hpp"
+#include "formation/core/transform.hpp"
+#include "formation/core/verification.hpp"
+
+namespace {
+
+namespace fc = formation::core;
+
+// Φ with independent standard Gaussian entries, from a fixed seed.
+fc::transform random_gaussian_transform(int n, std::uint32_t seed) {
+  std::mt19937 engine(seed);
+  std::normal_distribution<double> gaussian(0.0, 1.0);
+  fc::cmatrix phi(n, n);
+  for (Eigen::Index i = 0; i < phi.rows(); ++i) {
+    for (Eigen::Index j = 0; j < phi.cols(); ++j) phi(i, j) = gaussian(engine);
+  }
+  return fc::transform::from_matrix(phi);
+}
+
+// Times stabilize_single + verify_single on a transform built outside the loop.
+void run_single(benchmark::State& state, const fc::transform& t) {
+  const fc::cmatrix& inverse = t.inverse();  // computed once, outside the timed loop
+  double rho = 0.0;
+  for (auto _ : state) {
+    const auto result = fc::stabilize_single(t);
+    const auto* found = std::get_if<fc::single_stabilizer>(&result);
+    if (found == nullptr) {
+      state.SkipWithError(("no stabilizer found: " +
+                           std::get<fc::no_stabilizer>(result).reason).c_str());
+      break;
+    }
+    const auto verified = fc::verify_single(inverse, found->d);
+    benchmark::DoNotOptimize(verified.min_real_part);
+    if (!verified.stable) {
+      state.SkipWithError("the stabilizer found does not verify as stable");
+      break;
+    }
+    rho = verified.margin;
+  }
+  state.counters["n"] = static_cast<double>(t.size());
+  state.counters["rho"] = rho;
+}
+
+// Runs `body` and turns an exception (a broken precondition) into an error.
+template <class Body>
+void guarded(benchmark::State& state, Body body) {
+  try {
+    body();
+  } catch (const std::exception& e) {
+    state.SkipWithError(e.what());
+  }
+}
+
+// (a) The paper's running example: the Jacobi transform of 6 unit masses.
+void BM_single_jacobi_6(benchmark::State& state) {
+  guarded(state, [&] { run_single(state, fc::transform::jacobi(6)); });
+}
+BENCHMARK(BM_single_jacobi_6)->Unit(benchmark::kMillisecond);
+
+// (b) A dense random real Φ, n = 40, fixed seed.
+void BM_single_random_gaussian_40(benchmark::State& state) {
+  guarded(state, [&] { run_single(state, random_gaussian_transform(40, 20240601U)); });
+}
+BENCHMARK(BM_single_random_gaussian_40)->Unit(benchmark::kMillisecond);
+
+// (c) A large Jacobi transform: the natural order fails here in floating
+// point, the greedy ordering does not.
+void BM_single_jacobi_100(benchmark::State& state) {
+  guarded(state, [&] { run_single(state, fc::transform::jacobi(100)); });
+}
+BENCHMARK(BM_single_jacobi_100)->Unit(benchmark::kMillisecond);
+
+// (d) Jacobi n = 10, 20, 40, 80: the growth of the cost with n.
+void BM_single_jacobi_family(benchmark::State& state) {
+  const auto n = static_cast<int>(state.range(0));
+  guarded(state, [&] { run_single(state, fc::transform::jacobi(n)); });
+  state.SetComplexityN(state.range(0));
+}
+BENCHMARK(BM_single_jacobi_family)
+    ->Arg(10)
+    ->Arg(20)
+    ->Arg(40)
+    ->Arg(80)
+    ->Unit(benchmark::kMillisecond)
+    ->Complexity(benchmark::oAuto);
+
+// (e) The paper's 6-agent transform, eq (phi): its Φ⁻¹ has vanishing leading
+// minors 2–4, so only a non-natural ordering works.
+void BM_single_paper_hexagon(benchmark::State& state) {
+  guarded(state, [&] { run_single(state, fc::transform::paper_hexagon()); });
+}
+BENCHMARK(BM_single_paper_hexagon)->Unit(benchmark::kMillisecond);
+
+// The double integrator on the Jacobi transform n = 6: D₁ search, γ, and the
+// verification of the 2n×2n closed loop.
+void BM_double_jacobi_6(benchmark::State& state) {
+  guarded(state, [&] {
+    const auto t = fc::transform::jacobi(6);
+    double decay = 0.0;
+    for (auto _ : state) {
+      const auto result = fc::stabilize_double(t);
+      const auto* found = std::get_if<fc::double_stabilizer>(&result);
+      if (found == nullptr || !found->verified.stable) {
+        state.SkipWithError("no verified double-integrator stabilizer found");
+        break;
+      }
+      // DoNotOptimize on a const value: 1.7.1's non-const overload can
+      // clobber a double held in a register with GCC.
+      const double rate = found->verified.decay_rate;
+      benchmark::DoNotOptimize(rate);
+      decay = rate;
+    }
+    state.counters["decay_rate"] = decay;
+  });
+}
+BENCHMARK(BM_double_jacobi_6)->Unit(benchmark::kMillisecond);
+
+}  // namespace

@@ -1,0 +1,56 @@
+# formation-cli: a command-line client of formation::core.
+find_package(CLI11 CONFIG REQUIRED)
+
+add_executable(formation-cli formation_cli.cpp)
+target_link_libraries(formation-cli
+  PRIVATE formation::core formation::project_options CLI11::CLI11)
+
+if(FORMATION_BUILD_TESTS)
+  # The top level calls enable_testing() only after this directory is added;
+  # without it here these tests would not be registered.
+  enable_testing()
+
+  # Every test runs formation-cli through check_cli.sh:
+  #   sh check_cli.sh EXPECTED_EXIT_CODE [REGEX...] -- formation-cli [ARGS...]
+  # which checks the exit code AND that the output matches every regex
+  # (PASS_REGULAR_EXPRESSION alone would ignore the exit code). add_test is
+  # called directly, not through a function, so that a quoted argument such as
+  # "0,1;1,0" reaches the program as one argument.
+  set(check sh ${CMAKE_CURRENT_SOURCE_DIR}/tests/check_cli.sh)
+  set(cli $<TARGET_FILE:formation-cli>)
+
+  add_test(NAME cli.default
+    COMMAND ${check} 0 "kind: jacobi" "leading principal minors" "stable: yes" -- ${cli})
+  add_test(NAME cli.paper
+    COMMAND ${check} 0 "kind: paper_hexagon" "leading minors vanish: yes" "stable: yes"
+            -- ${cli} --paper)
+  # Φ = [[0,1],[1,0]] is its own inverse: zero diagonal, so trace(DΦ⁻¹) = 0.
+  add_test(NAME cli.zero_diagonal_impossible
+    COMMAND ${check} 1 "proved_impossible" "trace" "stable: no" -- ${cli} --matrix "0,1;1,0")
+  add_test(NAME cli.jacobi_too_small
+    COMMAND ${check} 2 "invalid input" -- ${cli} --jacobi 1)
+  add_test(NAME cli.bad_matrix_entry
+    COMMAND ${check} 2 "field: matrix/0/1" -- ${cli} --matrix "1,x;0,1")
+  add_test(NAME cli.ragged_matrix
+    COMMAND ${check} 2 "field: matrix/1" -- ${cli} --matrix "1,2;3")
+  add_test(NAME cli.unknown_option
+    COMMAND ${check} 2 -- ${cli} --no-such-option)
+  add_test(NAME cli.double_integrator
+    COMMAND ${check} 0 "gamma_min: " "decay rate" "stable: yes" -- ${cli} --dynamics double)
+  add_test(NAME cli.gamma_too_small
+    COMMAND ${check} 1 "gamma_too_small" -- ${cli} --dynamics double --gamma 0.01)
+  add_test(NAME cli.masses
+    COMMAND ${check} 0 "n: 4" "masses 1 2 3 4" "stable: yes" -- ${cli} --masses 1,2,3,4)
+  add_test(NAME cli.rate
+    COMMAND ${check} 0 "min Re λ: 2$" "stable: yes" -- ${cli} --jacobi 5 --rate 2)
+  # The paper's printed D for its own 6-agent transform (eq (phi)) is unstable.
+  add_test(NAME cli.paper_printed_d_unstable
+    COMMAND ${check} 1 "verification of the given D" "stable: no"
+            -- ${cli} --paper
+               --verify=-1.4140-1.4140i,-2.4498+2.4498i,-4.6189-2.3095i,-3.7244+1.8622i,-1.6117i,0.0340)
+  add_test(NAME cli.verify_wrong_size
+    COMMAND ${check} 2 "field: verify" -- ${cli} --jacobi 3 --verify 1,2)
+
+  get_property(cli_tests DIRECTORY PROPERTY TESTS)
+  set_tests_properties(${cli_tests} PROPERTIES LABELS cli TIMEOUT 60)
+endif()

@@ -1,0 +1,18 @@
+# Warnings and sanitizers for every target of the project, through one interface
+# target, so that third-party code found by find_package is not affected.
+add_library(formation_project_options INTERFACE)
+add_library(formation::project_options ALIAS formation_project_options)
+
+target_compile_options(formation_project_options INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion
+  -Wnon-virtual-dtor -Wold-style-cast -Woverloaded-virtual
+  -Wdouble-promotion -Wimplicit-fallthrough)
+if(FORMATION_WARNINGS_AS_ERRORS)
+  target_compile_options(formation_project_options INTERFACE -Werror)
+endif()
+
+if(FORMATION_SANITIZE)
+  target_compile_options(formation_project_options INTERFACE
+    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_link_options(formation_project_options INTERFACE -fsanitize=address,undefined)
+endif()

@@ -1,0 +1,16 @@
+# formation::core — the pure mathematics: Eigen and the standard library, nothing else.
+add_library(formation_core
+  src/error.cpp
+  src/linalg.cpp
+  src/spectrum.cpp
+  src/transform.cpp
+  src/transform_analysis.cpp
+  src/verification.cpp
+  src/stabilizer.cpp
+  src/margin_polish.cpp
+  src/double_integrator.cpp)
+add_library(formation::core ALIAS formation_core)
+target_include_directories(formation_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(formation_core
+  PUBLIC Eigen3::Eigen
+  PRIVATE formation::project_options)

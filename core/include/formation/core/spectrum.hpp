@@ -1,0 +1,28 @@
+#pragma once
+// Eigenvalues and the scale-free stability margin (MATH.md §3).
+#include "formation/core/linalg.hpp"
+
+namespace formation::core {
+
+// Eigenvalues of a square matrix; uses the real Schur form when m is real.
+[[nodiscard]] cvector eigenvalues(const cmatrix& m);
+[[nodiscard]] cvector eigenvalues(const rmatrix& m);
+
+struct spectrum_summary {
+  cvector eigenvalues;
+  double min_real_part = 0.0;  // min Re λ: the convergence rate
+  double max_modulus = 0.0;    // max |λ|
+  double margin = 0.0;         // ρ = min Re λ / max |λ|, invariant under scaling
+};
+
+[[nodiscard]] spectrum_summary summarize(cvector eigenvalues);
+
+// ρ of a set of eigenvalues; -infinity for an empty or all-zero set.
+[[nodiscard]] double margin(const cvector& eigenvalues);
+
+// min Re λ must exceed this to count as positive: eigenvalues computed in
+// double precision carry an error of order n·ε·max|λ| (backward stability),
+// so anything smaller is indistinguishable from the imaginary axis.
+[[nodiscard]] double stability_threshold(const cvector& eigenvalues);
+
+}  // namespace formation::core

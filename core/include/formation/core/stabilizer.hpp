@@ -1,0 +1,58 @@
+#pragma once
+// Diagonal stabilizing matrices for single integrators (MATH.md §3).
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "formation/core/transform.hpp"
+#include "formation/core/verification.hpp"
+
+namespace formation::core {
+
+// Which field D lives in. `automatic`: real when Φ is real, complex otherwise.
+// (Enumerators are not named `real`/`complex` so as not to shadow core::complex.)
+enum class field { automatic, real_numbers, complex_numbers };
+
+struct stabilizer_options {
+  field requested_field = field::automatic;
+  // When set (> 0), D is scaled so that min Re λ(DΦ⁻¹) equals it.
+  std::optional<double> rate;
+  // How many candidate indices per step are searched with true eigenvalues
+  // after the first-order screen of all of them.
+  int screened_candidates = 3;
+  // Run the local polish of the d_i (magnitudes, and phases when complex).
+  bool polish = true;
+};
+
+struct single_stabilizer {
+  cvector d;                  // diagonal of D
+  std::vector<int> ordering;  // indices in the order they were added
+  bool real = true;           // every d_i is real
+  single_verification verified;  // recomputed from d alone, after construction
+};
+
+enum class failure_kind {
+  proved_impossible,  // no diagonal D can exist; `reason` says why
+  not_found,          // the search failed; a D may still exist
+  gamma_too_small,    // double integrator: the caller's γ is at or below γ_min
+};
+
+struct no_stabilizer {
+  failure_kind kind = failure_kind::not_found;
+  std::string reason;
+};
+
+template <class T>
+using stabilization = std::variant<T, no_stabilizer>;
+
+// `inverse` is A = Φ⁻¹ (square, finite; checked). A singular A or a zero
+// diagonal is a proved impossibility, not an exception.
+[[nodiscard]] stabilization<single_stabilizer> stabilize_single(
+    const cmatrix& inverse, const stabilizer_options& options = {});
+[[nodiscard]] stabilization<single_stabilizer> stabilize_single(
+    const transform& t, const stabilizer_options& options = {});
+
+[[nodiscard]] std::string_view to_string(failure_kind kind) noexcept;
+
+}  // namespace formation::core

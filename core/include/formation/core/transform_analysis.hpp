@@ -1,0 +1,34 @@
+#pragma once
+// What a user needs to know about A = Φ⁻¹ before stabilizing it (MATH.md §3).
+#include <optional>
+#include <vector>
+
+#include "formation/core/transform.hpp"
+
+namespace formation::core {
+
+struct transform_analysis {
+  cmatrix inverse;                            // A = Φ⁻¹
+  cvector leading_minors;                     // det A_k, k = 1..n
+  std::vector<std::optional<complex>> pivots; // s_k = det A_k / det A_{k-1}; empty where det A_{k-1} = 0
+  std::vector<bool> minor_vanishes;           // det A_k is zero to working precision
+  bool leading_minors_vanish = false;         // some leading minor vanishes
+  cvector inverse_eigenvalues;                // eig(Φ⁻¹)
+  double condition_number = 1.0;              // of Φ (equal to that of Φ⁻¹)
+  // An ordering π whose principal minors of P A Pᵀ are all nonzero (the
+  // identity when the natural order works); empty when the greedy search
+  // (symmetric pivoting on the largest Schur diagonal) finds none.
+  std::optional<std::vector<int>> nested_ordering;
+  cvector nested_pivots;                      // pivots along nested_ordering
+};
+
+[[nodiscard]] transform_analysis analyze(const transform& t);
+
+// The same analysis for any square matrix A (assumed to be Φ⁻¹).
+[[nodiscard]] transform_analysis analyze_inverse(const cmatrix& inverse);
+
+// |pivot| at or below this is treated as zero for a matrix with entries of
+// magnitude up to `scale`.
+[[nodiscard]] double zero_pivot_tolerance(double scale, int n);
+
+}  // namespace formation::core

@@ -1,0 +1,35 @@
+#pragma once
+// Independent checks of a diagonal stabilizer, from scratch (MATH.md §2–3).
+#include <optional>
+
+#include "formation/core/linalg.hpp"
+
+namespace formation::core {
+
+struct single_verification {
+  bool stable = false;              // every Re λ(DΦ⁻¹) > stability_threshold
+  cvector eigenvalues;              // eig(D Φ⁻¹) = eig(K_ξ)
+  double min_real_part = 0.0;       // min Re λ: the convergence rate
+  double margin = 0.0;              // ρ = min Re λ / max |λ|
+  cvector closed_loop_eigenvalues;  // eig(−Φ⁻¹ D) = eig(−K_z), computed separately
+};
+
+// Single integrator ż_e = −Φ⁻¹D z_e. `inverse` is Φ⁻¹, `d` the diagonal of D.
+[[nodiscard]] single_verification verify_single(const cmatrix& inverse, const cvector& d);
+
+struct double_verification {
+  bool stable = false;              // every closed-loop eigenvalue has Re < 0
+  cvector eigenvalues;              // σ = eig(D₁Φ⁻¹)
+  double min_real_part = 0.0;       // min Re σ
+  cvector closed_loop_eigenvalues;  // the 2n eigenvalues of [[0, I], [−Φ⁻¹D₁, −Φ⁻¹D₂]]
+  double decay_rate = 0.0;          // −max Re of the closed-loop eigenvalues
+  // When D₂ = γD₁ for a real γ: γ and γ_min (MATH.md §3).
+  std::optional<double> gamma;
+  std::optional<double> gamma_min;
+};
+
+// Double integrator z̈_e = −Φ⁻¹D₁ z_e − Φ⁻¹D₂ ż_e.
+[[nodiscard]] double_verification verify_double(const cmatrix& inverse, const cvector& d1,
+                                                const cvector& d2);
+
+}  // namespace formation::core

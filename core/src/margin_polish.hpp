@@ -1,0 +1,17 @@
+#pragma once
+// Internal: local ascent of the scale-free margin ρ over the d_i (MATH.md §3).
+#include "formation/core/linalg.hpp"
+
+namespace formation::core::detail {
+
+struct polish_options {
+  bool phases = false;      // also move arg d_i (complex D); magnitudes only otherwise
+  int max_iterations = 40;
+};
+
+// Returns d' with ρ(d') ≥ ρ(d); a step is kept only when the margin recomputed
+// from scratch improves, so the polish can never make D worse.
+[[nodiscard]] cvector polish_margin(const cmatrix& inverse, const cvector& d,
+                                    const polish_options& options);
+
+}  // namespace formation::core::detail

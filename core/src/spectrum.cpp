@@ -1,0 +1,45 @@
+#include "formation/core/spectrum.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+namespace formation::core {
+
+cvector eigenvalues(const rmatrix& m) {
+  const Eigen::EigenSolver<rmatrix> solver(m, /*computeEigenvectors=*/false);
+  return solver.eigenvalues();
+}
+
+cvector eigenvalues(const cmatrix& m) {
+  if (is_real(m)) return eigenvalues(rmatrix(m.real()));
+  const Eigen::ComplexEigenSolver<cmatrix> solver(m, /*computeEigenvectors=*/false);
+  return solver.eigenvalues();
+}
+
+double margin(const cvector& eigenvalues) {
+  if (eigenvalues.size() == 0) return -std::numeric_limits<double>::infinity();
+  const double largest = eigenvalues.cwiseAbs().maxCoeff();
+  if (largest == 0.0) return -std::numeric_limits<double>::infinity();
+  return eigenvalues.real().minCoeff() / largest;
+}
+
+spectrum_summary summarize(cvector eigenvalues) {
+  spectrum_summary s;
+  if (eigenvalues.size() > 0) {
+    s.min_real_part = eigenvalues.real().minCoeff();
+    s.max_modulus = eigenvalues.cwiseAbs().maxCoeff();
+  }
+  s.margin = margin(eigenvalues);
+  s.eigenvalues = std::move(eigenvalues);
+  return s;
+}
+
+double stability_threshold(const cvector& eigenvalues) {
+  if (eigenvalues.size() == 0) return 0.0;
+  const double n = static_cast<double>(eigenvalues.size());
+  return 4.0 * n * std::numeric_limits<double>::epsilon() * eigenvalues.cwiseAbs().maxCoeff();
+}
+
+}  // namespace formation::core

@@ -1,0 +1,177 @@
+#include "formation/core/transform.hpp"
+
+#include <Eigen/LU>
+#include <cmath>
+#include <sstream>
+#include <string>
+#include <utility>
+
+#include "formation/core/error.hpp"
+
+namespace formation::core {
+namespace {
+
+std::vector<double> checked_masses(int n, const std::vector<double>& masses) {
+  if (masses.empty()) return std::vector<double>(static_cast<std::size_t>(n), 1.0);
+  if (masses.size() != static_cast<std::size_t>(n)) {
+    throw precondition_error("masses", "masses must have one entry per agent: expected " +
+                                           std::to_string(n) + ", got " +
+                                           std::to_string(masses.size()));
+  }
+  for (std::size_t i = 0; i < masses.size(); ++i) {
+    if (!std::isfinite(masses[i]) || masses[i] <= 0.0) {
+      std::ostringstream msg;
+      msg << "masses must be finite and positive, masses[" << i << "] = " << masses[i];
+      throw precondition_error("masses/" + std::to_string(i), msg.str());
+    }
+  }
+  return masses;
+}
+
+// √μ_k for k = 0..n−2 (0-based): 1/μ_k = 1/M_k + 1/m_{k+1}, M_k = m_0 + … + m_k.
+std::vector<double> jacobi_scales(const std::vector<double>& m) {
+  std::vector<double> scales(m.size() - 1);
+  double prefix = 0.0;
+  for (std::size_t k = 0; k + 1 < m.size(); ++k) {
+    prefix += m[k];
+    scales[k] = std::sqrt(1.0 / (1.0 / prefix + 1.0 / m[k + 1]));
+  }
+  return scales;
+}
+
+cmatrix jacobi_matrix(const std::vector<double>& m) {
+  const auto n = static_cast<Eigen::Index>(m.size());
+  const std::vector<double> scales = jacobi_scales(m);
+  cmatrix phi = cmatrix::Zero(n, n);
+  double prefix = 0.0;
+  for (Eigen::Index k = 0; k + 1 < n; ++k) {
+    const auto ku = static_cast<std::size_t>(k);
+    prefix += m[ku];
+    for (Eigen::Index i = 0; i <= k; ++i) {
+      phi(k, i) = -scales[ku] * m[static_cast<std::size_t>(i)] / prefix;
+    }
+    phi(k, k + 1) = scales[ku];
+  }
+  prefix += m.back();
+  for (Eigen::Index i = 0; i < n; ++i) phi(n - 1, i) = m[static_cast<std::size_t>(i)] / prefix;
+  return phi;
+}
+
+}  // namespace
+
+transform::transform(transform_kind kind, cmatrix phi, std::vector<double> masses,
+                     std::optional<cvector> weights)
+    : kind_(kind), phi_(std::move(phi)), masses_(std::move(masses)), weights_(std::move(weights)) {
+  require_square(phi_, "matrix");
+  require_finite(phi_, "matrix");
+  condition_number_ = core::condition_number(phi_);
+  if (!std::isfinite(condition_number_)) {
+    throw precondition_error("matrix", "matrix is singular (condition number infinite)");
+  }
+  if (condition_number_ > max_condition_number) {
+    std::ostringstream msg;
+    msg << "matrix is numerically singular: condition number " << condition_number_
+        << " exceeds " << max_condition_number;
+    throw precondition_error("matrix", msg.str());
+  }
+  inverse_ = phi_.fullPivLu().inverse();
+  real_ = core::is_real(phi_);
+}
+
+transform transform::jacobi(int n, const std::vector<double>& masses) {
+  if (n < 2) {
+    throw precondition_error("n", "a Jacobi transform needs n >= 2 agents, got n = " +
+                                      std::to_string(n));
+  }
+  std::vector<double> m = checked_masses(n, masses);
+  cmatrix phi = jacobi_matrix(m);
+  return {transform_kind::jacobi, std::move(phi), std::move(m), std::nullopt};
+}
+
+transform transform::paper_hexagon() {
+  const double h = 1.0 / std::sqrt(2.0);
+  rmatrix phi(6, 6);
+  // The paper's eq (phi): three pairs, a pair of pairs, the rest, the mean.
+  phi << -h, h, 0, 0, 0, 0,
+         0, 0, h, -h, 0, 0,
+         0, 0, 0, 0, h, -h,
+         -0.5, -0.5, 0.5, 0.5, 0, 0,
+         0.25, 0.25, 0.25, 0.25, -0.5, -0.5,
+         1.0 / 6, 1.0 / 6, 1.0 / 6, 1.0 / 6, 1.0 / 6, 1.0 / 6;
+  return {transform_kind::paper_hexagon, phi.cast<complex>(), {}, std::nullopt};
+}
+
+transform transform::from_matrix(const cmatrix& phi) {
+  return {transform_kind::matrix, phi, {}, std::nullopt};
+}
+
+transform transform::with_weights(const cvector& weights) const {
+  if (weights.size() != phi_.rows()) {
+    throw precondition_error("weights", "weights must have one entry per agent: expected " +
+                                            std::to_string(phi_.rows()) + ", got " +
+                                            std::to_string(weights.size()));
+  }
+  require_finite(weights, "weights");
+  for (Eigen::Index i = 0; i < weights.size(); ++i) {
+    if (weights(i) == complex(0.0, 0.0)) {
+      throw precondition_error("weights/" + std::to_string(i),
+                               "weights must be nonzero, weights[" + std::to_string(i) + "] = 0");
+    }
+  }
+  cvector combined = weights_ ? cvector(weights_->cwiseProduct(weights)) : weights;
+  return {kind_, weights.asDiagonal() * phi_, masses_, std::move(combined)};
+}
+
+cvector transform::apply(const cvector& z) const {
+  if (z.size() != phi_.rows()) {
+    throw precondition_error("z", "vector has " + std::to_string(z.size()) +
+                                      " entries, the transform has n = " +
+                                      std::to_string(phi_.rows()));
+  }
+  if (kind_ != transform_kind::jacobi) return phi_ * z;
+  // Running weighted means: ξ_k = √μ_k (z_{k+1} − mean of z_0..z_k), O(n).
+  const std::vector<double> scales = jacobi_scales(masses_);
+  const Eigen::Index n = z.size();
+  cvector xi(n);
+  complex weighted_sum = 0.0;
+  double prefix = 0.0;
+  for (Eigen::Index k = 0; k + 1 < n; ++k) {
+    const auto ku = static_cast<std::size_t>(k);
+    weighted_sum += masses_[ku] * z(k);
+    prefix += masses_[ku];
+    xi(k) = scales[ku] * (z(k + 1) - weighted_sum / prefix);
+  }
+  weighted_sum += masses_.back() * z(n - 1);
+  prefix += masses_.back();
+  xi(n - 1) = weighted_sum / prefix;
+  if (weights_) xi = weights_->cwiseProduct(xi);
+  return xi;
+}
+
+cvector transform::apply_inverse(const cvector& xi_in) const {
+  if (xi_in.size() != phi_.rows()) {
+    throw precondition_error("xi", "vector has " + std::to_string(xi_in.size()) +
+                                       " entries, the transform has n = " +
+                                       std::to_string(phi_.rows()));
+  }
+  if (kind_ != transform_kind::jacobi) return inverse_ * xi_in;
+  const cvector xi = weights_ ? cvector(xi_in.cwiseQuotient(*weights_)) : xi_in;
+  // Walk back from the overall mean: mean(0..k) = mean(0..k+1) − m_{k+1}/M_{k+1}·q,
+  // with q = ξ_k/√μ_k = z_{k+1} − mean(0..k). O(n).
+  const std::vector<double> scales = jacobi_scales(masses_);
+  const Eigen::Index n = xi.size();
+  std::vector<double> prefix(masses_.size());
+  double running = 0.0;
+  for (std::size_t i = 0; i < masses_.size(); ++i) prefix[i] = (running += masses_[i]);
+  std::vector<complex> z(static_cast<std::size_t>(n));
+  complex mean = xi(n - 1);
+  for (std::size_t k = z.size() - 1; k-- > 0;) {
+    const complex q = xi(static_cast<Eigen::Index>(k)) / scales[k];
+    mean -= masses_[k + 1] / prefix[k + 1] * q;
+    z[k + 1] = mean + q;
+  }
+  z.front() = mean;
+  return Eigen::Map<const cvector>(z.data(), n);
+}
+
+}  // namespace formation::core

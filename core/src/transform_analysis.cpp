@@ -1,0 +1,127 @@
+#include "formation/core/transform_analysis.hpp"
+
+#include <Eigen/LU>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include "formation/core/spectrum.hpp"
+
+namespace formation::core {
+
+double zero_pivot_tolerance(double scale, int n) {
+  return 64.0 * n * std::numeric_limits<double>::epsilon() * scale;
+}
+
+namespace {
+
+// Leading minors det A_k from Gaussian elimination without pivoting, whose
+// k-th pivot is exactly det A_k / det A_{k−1}. Where a pivot vanishes the
+// elimination cannot go on; the remaining minors then come from an LU
+// factorisation of each leading block (O(n⁴), only on that rare path).
+void leading_minors(const cmatrix& a, transform_analysis& out) {
+  const Eigen::Index n = a.rows();
+  const double tol = zero_pivot_tolerance(a.cwiseAbs().maxCoeff(), static_cast<int>(n));
+  out.leading_minors = cvector::Zero(n);
+  out.pivots.assign(static_cast<std::size_t>(n), std::nullopt);
+  out.minor_vanishes.assign(static_cast<std::size_t>(n), false);
+
+  cmatrix work = a;
+  complex det = 1.0;
+  Eigen::Index k = 0;
+  for (; k < n; ++k) {
+    const complex pivot = work(k, k);
+    if (std::abs(pivot) <= tol) break;
+    det *= pivot;
+    out.leading_minors(k) = det;
+    out.pivots[static_cast<std::size_t>(k)] = pivot;
+    if (k + 1 < n) {
+      const Eigen::Index rest = n - k - 1;
+      work.bottomRightCorner(rest, rest).noalias() -=
+          work.col(k).tail(rest) * (work.row(k).tail(rest) / pivot);
+    }
+  }
+  for (; k < n; ++k) {
+    const Eigen::Index size = k + 1;
+    const complex minor = a.topLeftCorner(size, size).fullPivLu().determinant();
+    out.leading_minors(k) = minor;
+    // det A_k vanishes when its last pivot does: compare |det A_k / det A_{k−1}|
+    // (or |det A_k| when there is no previous nonzero minor) with the tolerance.
+    const bool previous_vanishes =
+        k > 0 && out.minor_vanishes[static_cast<std::size_t>(k - 1)];
+    const complex previous = k > 0 ? out.leading_minors(k - 1) : complex(1.0);
+    if (!previous_vanishes) {
+      const complex pivot = minor / previous;
+      out.pivots[static_cast<std::size_t>(k)] = pivot;
+      out.minor_vanishes[static_cast<std::size_t>(k)] = std::abs(pivot) <= tol;
+    } else {
+      const double scale = std::pow(a.cwiseAbs().maxCoeff(), static_cast<double>(size));
+      out.minor_vanishes[static_cast<std::size_t>(k)] = std::abs(minor) <= tol * scale;
+    }
+    if (out.minor_vanishes[static_cast<std::size_t>(k)]) out.leading_minors(k) = 0.0;
+  }
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (!out.minor_vanishes[static_cast<std::size_t>(i)]) continue;
+    out.leading_minors_vanish = true;
+    // pivots after a vanishing minor are undefined (division by zero)
+    if (i + 1 < n) out.pivots[static_cast<std::size_t>(i + 1)] = std::nullopt;
+  }
+  // A pivot of exactly the vanishing minor is zero, keep it so: s_k = 0.
+  for (std::size_t i = 0; i < out.minor_vanishes.size(); ++i) {
+    if (out.minor_vanishes[i] && out.pivots[i]) out.pivots[i] = complex(0.0);
+  }
+}
+
+// Symmetric diagonal pivoting: at every step take the remaining index whose
+// Schur-complement diagonal (the next pivot) is largest in modulus.
+void nested_ordering(const cmatrix& a, transform_analysis& out) {
+  const Eigen::Index n = a.rows();
+  const double tol = zero_pivot_tolerance(a.cwiseAbs().maxCoeff(), static_cast<int>(n));
+  std::vector<int> order(static_cast<std::size_t>(n));
+  std::iota(order.begin(), order.end(), 0);
+  cmatrix work = a;
+  out.nested_pivots = cvector::Zero(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Eigen::Index rest = n - k;
+    Eigen::Index best = 0;
+    const double largest = work.diagonal().tail(rest).cwiseAbs().maxCoeff(&best);
+    best += k;
+    if (largest <= tol) return;  // every candidate pivot vanishes
+    // prefer the natural order when it is as good as any (keeps identity when it works)
+    if (std::abs(work(k, k)) > tol) best = k;
+    if (best != k) {
+      work.row(k).swap(work.row(best));
+      work.col(k).swap(work.col(best));
+      std::swap(order[static_cast<std::size_t>(k)], order[static_cast<std::size_t>(best)]);
+    }
+    const complex pivot = work(k, k);
+    out.nested_pivots(k) = pivot;
+    if (rest > 1) {
+      work.bottomRightCorner(rest - 1, rest - 1).noalias() -=
+          work.col(k).tail(rest - 1) * (work.row(k).tail(rest - 1) / pivot);
+    }
+  }
+  out.nested_ordering = std::move(order);
+}
+
+}  // namespace
+
+transform_analysis analyze_inverse(const cmatrix& inverse) {
+  require_square(inverse, "inverse");
+  require_finite(inverse, "inverse");
+  transform_analysis out;
+  out.inverse = inverse;
+  leading_minors(inverse, out);
+  nested_ordering(inverse, out);
+  out.inverse_eigenvalues = eigenvalues(inverse);
+  out.condition_number = condition_number(inverse);
+  return out;
+}
+
+transform_analysis analyze(const transform& t) {
+  transform_analysis out = analyze_inverse(t.inverse());
+  out.condition_number = t.condition_number();
+  return out;
+}
+
+}  // namespace formation::core

@@ -1,0 +1,72 @@
+#include "formation/core/verification.hpp"
+
+#include <string>
+
+#include "formation/core/double_integrator.hpp"
+#include "formation/core/error.hpp"
+#include "formation/core/spectrum.hpp"
+
+namespace formation::core {
+namespace {
+
+void require_diagonal(const cmatrix& inverse, const cvector& d, const char* field) {
+  require_square(inverse, "inverse");
+  require_finite(inverse, "inverse");
+  if (d.size() != inverse.rows()) {
+    throw precondition_error(field, std::string(field) + " must have " +
+                                        std::to_string(inverse.rows()) + " entries, got " +
+                                        std::to_string(d.size()));
+  }
+  require_finite(d, field);
+}
+
+// γ with D₂ = γ D₁ when it exists and is real.
+std::optional<double> proportionality(const cvector& d1, const cvector& d2) {
+  std::optional<complex> ratio;
+  for (Eigen::Index i = 0; i < d1.size(); ++i) {
+    if (d1(i) == complex(0.0)) {
+      if (d2(i) != complex(0.0)) return std::nullopt;
+      continue;
+    }
+    const complex r = d2(i) / d1(i);
+    if (!ratio) ratio = r;
+    if (std::abs(r - *ratio) > 1e-12 * std::abs(*ratio)) return std::nullopt;
+  }
+  if (!ratio || std::abs(ratio->imag()) > 1e-12 * std::abs(*ratio)) return std::nullopt;
+  return ratio->real();
+}
+
+}  // namespace
+
+single_verification verify_single(const cmatrix& inverse, const cvector& d) {
+  require_diagonal(inverse, d, "d");
+  single_verification out;
+  spectrum_summary s = summarize(eigenvalues(cmatrix(d.asDiagonal() * inverse)));
+  out.eigenvalues = std::move(s.eigenvalues);
+  out.min_real_part = s.min_real_part;
+  out.margin = s.margin;
+  out.stable = out.min_real_part > stability_threshold(out.eigenvalues);
+  // −K_z = −Φ⁻¹D is similar to −DΦ⁻¹ but a different matrix: computing its
+  // spectrum separately cross-checks the one above.
+  out.closed_loop_eigenvalues = eigenvalues(cmatrix(-(inverse * d.asDiagonal())));
+  return out;
+}
+
+double_verification verify_double(const cmatrix& inverse, const cvector& d1, const cvector& d2) {
+  require_diagonal(inverse, d1, "d1");
+  require_diagonal(inverse, d2, "d2");
+  double_verification out;
+  out.eigenvalues = eigenvalues(cmatrix(d1.asDiagonal() * inverse));
+  out.min_real_part = out.eigenvalues.real().minCoeff();
+  out.closed_loop_eigenvalues = eigenvalues(double_integrator_closed_loop(inverse, d1, d2));
+  const double max_real = out.closed_loop_eigenvalues.real().maxCoeff();
+  out.decay_rate = -max_real;
+  out.stable = -max_real > stability_threshold(out.closed_loop_eigenvalues);
+  if (const auto gamma = proportionality(d1, d2)) {
+    out.gamma = *gamma;
+    out.gamma_min = gamma_min(out.eigenvalues);
+  }
+  return out;
+}
+
+}  // namespace formation::core

@@ -1,0 +1,16 @@
+# formation_core_tests: the GoogleTest suite of formation::core.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_executable(formation_core_tests
+  core/matrix_near_test.cpp
+  core/transform_test.cpp
+  core/transform_analysis_test.cpp
+  core/verification_test.cpp
+  core/double_integrator_test.cpp
+  core/stabilizer_test.cpp)
+target_include_directories(formation_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(formation_core_tests
+  PRIVATE formation::core formation::project_options GTest::gtest_main)
+
+gtest_discover_tests(formation_core_tests DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,303 @@
+// Acceptance and property tests of the single-integrator stabilizer
+// (MATH.md §3). Every verdict is re-derived here from the returned d with an
+// eigenvalue solver the code under test does not use for it (the complex
+// Schur form, see test_support.hpp), never taken from the result's own fields.
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <numeric>
+#include <random>
+#include <set>
+#include <vector>
+
+#include "formation/core/stabilizer.hpp"
+#include "support/matrix_near.hpp"
+#include "support/spectrum_match.hpp"
+#include "support/test_support.hpp"
+
+namespace {
+
+using namespace formation::core;
+using formation::test::reference_eigenvalues;
+
+struct independent_check {
+  bool stable = false;
+  double margin = 0.0;
+  double min_real_part = 0.0;
+};
+
+independent_check check(const cmatrix& inverse, const cvector& d) {
+  const cvector ev = reference_eigenvalues(d.asDiagonal() * inverse);
+  independent_check out;
+  out.min_real_part = ev.real().minCoeff();
+  out.margin = out.min_real_part / ev.cwiseAbs().maxCoeff();
+  out.stable = out.min_real_part > 0.0;
+  return out;
+}
+
+bool is_permutation_of_indices(const std::vector<int>& ordering, int n) {
+  std::vector<int> sorted = ordering;
+  std::sort(sorted.begin(), sorted.end());
+  std::vector<int> expected(static_cast<std::size_t>(n));
+  std::iota(expected.begin(), expected.end(), 0);
+  return sorted == expected;
+}
+
+// The stabilizer, or an empty one (d.size() == 0) after recording a failure.
+single_stabilizer expect_found(stabilization<single_stabilizer> result) {
+  if (const auto* failure = std::get_if<no_stabilizer>(&result)) {
+    ADD_FAILURE() << "no stabilizer (" << to_string(failure->kind) << "): " << failure->reason;
+    return {};
+  }
+  return std::get<single_stabilizer>(std::move(result));
+}
+
+cmatrix gaussian(std::mt19937_64& rng, int n, bool complex_entries) {
+  std::normal_distribution<double> normal;
+  cmatrix m(n, n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      m(i, j) = complex(normal(rng), complex_entries ? normal(rng) : 0.0);
+    }
+  }
+  return m;
+}
+
+TEST(StabilizeSingle, JacobiUnitMassesUpTo64AreRealVerifiedAndKeepMargin) {
+  for (int n = 2; n <= 64; ++n) {
+    SCOPED_TRACE("n = " + std::to_string(n));
+    const transform t = transform::jacobi(n);
+    const single_stabilizer s = expect_found(stabilize_single(t));
+    if (s.d.size() == 0) continue;
+    EXPECT_TRUE(s.real);
+    EXPECT_TRUE(is_real(s.d));
+    EXPECT_TRUE(is_permutation_of_indices(s.ordering, n));
+    const independent_check c = check(t.inverse(), s.d);
+    EXPECT_TRUE(c.stable);
+    EXPECT_TRUE(s.verified.stable);
+    EXPECT_GE(c.margin, 0.05);
+    // A margin-maximising D makes the active eigenvalues cluster (nearly
+    // defective), so two eigen-solvers agree on them to √ε-like accuracy only.
+    EXPECT_NEAR(s.verified.margin, c.margin, 1e-3 * c.margin);
+  }
+}
+
+TEST(StabilizeSingle, JacobiRandomMassesUpTo64AreRealAndVerified) {
+  std::mt19937_64 rng(2024);
+  std::uniform_real_distribution<double> mass(0.2, 5.0);
+  for (int n = 2; n <= 64; ++n) {
+    SCOPED_TRACE("n = " + std::to_string(n));
+    std::vector<double> masses(static_cast<std::size_t>(n));
+    for (double& m : masses) m = mass(rng);
+    const transform t = transform::jacobi(n, masses);
+    const single_stabilizer s = expect_found(stabilize_single(t));
+    if (s.d.size() == 0) continue;
+    EXPECT_TRUE(s.real);
+    EXPECT_TRUE(check(t.inverse(), s.d).stable);
+    EXPECT_TRUE(s.verified.stable);
+  }
+}
+
+TEST(StabilizeSingle, PaperHexagonGetsARealVerifiedStabilizerDespiteVanishingMinors) {
+  // Φ⁻¹ of eq (phi) has det A_2 = det A_3 = det A_4 = 0 (transform_analysis
+  // tests show it by hand), so the natural order of Algorithm 1 cannot work.
+  const transform t = transform::paper_hexagon();
+  const single_stabilizer s = expect_found(stabilize_single(t));
+  ASSERT_EQ(s.d.size(), 6);
+  EXPECT_TRUE(s.real);
+  EXPECT_TRUE(is_permutation_of_indices(s.ordering, 6));
+  EXPECT_TRUE(check(t.inverse(), s.d).stable);
+  EXPECT_TRUE(s.verified.stable);
+}
+
+TEST(StabilizeSingle, VerificationIsRecomputedFromTheFinalD) {
+  const transform t = transform::jacobi(9);
+  const single_stabilizer s = expect_found(stabilize_single(t));
+  ASSERT_EQ(s.d.size(), 9);
+  // clustered eigenvalues (see above): compare to a tolerance of 1e-6·max|λ|
+  const double tol = 1e-6 * s.verified.eigenvalues.cwiseAbs().maxCoeff();
+  EXPECT_SPECTRA_NEAR(s.verified.eigenvalues, reference_eigenvalues(s.d.asDiagonal() * t.inverse()),
+                      tol);
+  // closed loop of ż_e = −Φ⁻¹D z_e: the negated spectrum of DΦ⁻¹
+  EXPECT_SPECTRA_NEAR(s.verified.closed_loop_eigenvalues,
+                      reference_eigenvalues(-(t.inverse() * s.d.asDiagonal())), tol);
+  EXPECT_SPECTRA_NEAR(s.verified.closed_loop_eigenvalues, cvector(-s.verified.eigenvalues), tol);
+  EXPECT_NEAR(s.verified.min_real_part, s.verified.eigenvalues.real().minCoeff(), 0.0);
+}
+
+// 200 real and 200 complex Gaussian Φ, n = 2..40: every one found and
+// verified; the median margin for n = 31..40 is at least 1e-7.
+TEST(StabilizeSingle, RandomGaussianTransformsAreAllStabilized) {
+  std::mt19937_64 rng(7);
+  std::vector<double> margins_31_40;
+  std::vector<double> real_31_40;
+  std::vector<double> complex_31_40;
+  for (int trial = 0; trial < 400; ++trial) {
+    const bool complex_entries = trial % 2 == 1;
+    const int n = 2 + (trial / 2) % 39;  // each n = 2..40 about five times per field
+    SCOPED_TRACE("trial " + std::to_string(trial) + ", n = " + std::to_string(n) +
+                 (complex_entries ? ", complex" : ", real"));
+    const transform t = transform::from_matrix(gaussian(rng, n, complex_entries));
+    const single_stabilizer s = expect_found(stabilize_single(t));
+    if (s.d.size() == 0) continue;
+    const independent_check c = check(t.inverse(), s.d);
+    EXPECT_TRUE(c.stable) << "min Re = " << c.min_real_part;
+    EXPECT_TRUE(s.verified.stable);
+    EXPECT_EQ(s.real, !complex_entries);
+    if (n >= 31) {
+      margins_31_40.push_back(c.margin);
+      (complex_entries ? complex_31_40 : real_31_40).push_back(c.margin);
+    }
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[v.size() / 2];
+  };
+  ASSERT_FALSE(margins_31_40.empty());
+  RecordProperty("median_rho_n31_40", std::to_string(median(margins_31_40)));
+  RecordProperty("median_rho_n31_40_real", std::to_string(median(real_31_40)));
+  RecordProperty("median_rho_n31_40_complex", std::to_string(median(complex_31_40)));
+  EXPECT_GE(median(margins_31_40), 1e-7);
+}
+
+TEST(StabilizeSingle, SwapMatrixIsProvedImpossibleByTheTrace) {
+  cmatrix a(2, 2);
+  a << 0, 1, 1, 0;
+  const auto result = stabilize_single(a);
+  const auto* failure = std::get_if<no_stabilizer>(&result);
+  ASSERT_NE(failure, nullptr);
+  EXPECT_EQ(failure->kind, failure_kind::proved_impossible);
+  EXPECT_NE(failure->reason.find("trace"), std::string::npos) << failure->reason;
+}
+
+TEST(StabilizeSingle, EveryZeroDiagonalMatrixIsProvedImpossible) {
+  std::mt19937_64 rng(99);
+  for (int n = 2; n <= 30; ++n) {
+    for (const bool complex_entries : {false, true}) {
+      cmatrix a = gaussian(rng, n, complex_entries);
+      a.diagonal().setZero();
+      const auto result = stabilize_single(a);
+      const auto* failure = std::get_if<no_stabilizer>(&result);
+      ASSERT_NE(failure, nullptr) << "n = " << n;
+      EXPECT_EQ(failure->kind, failure_kind::proved_impossible);
+      EXPECT_NE(failure->reason.find("trace"), std::string::npos);
+    }
+  }
+}
+
+TEST(StabilizeSingle, SingularInverseIsProvedImpossible) {
+  cmatrix a(3, 3);
+  a << 1, 2, 3, 2, 4, 6, 1, 0, 1;  // row 2 = 2 × row 1
+  const auto result = stabilize_single(a);
+  const auto* failure = std::get_if<no_stabilizer>(&result);
+  ASSERT_NE(failure, nullptr);
+  EXPECT_EQ(failure->kind, failure_kind::proved_impossible);
+  EXPECT_NE(failure->reason.find("singular"), std::string::npos) << failure->reason;
+}
+
+TEST(StabilizeSingle, RequestedRateScalesDWithoutChangingTheMargin) {
+  const transform t = transform::jacobi(8);
+  const single_stabilizer plain = expect_found(stabilize_single(t));
+  stabilizer_options options;
+  options.rate = 2.5;
+  const single_stabilizer fast = expect_found(stabilize_single(t, options));
+  ASSERT_EQ(fast.d.size(), 8);
+  const independent_check c = check(t.inverse(), fast.d);
+  EXPECT_NEAR(c.min_real_part, 2.5, 1e-6);
+  EXPECT_NEAR(c.margin, check(t.inverse(), plain.d).margin, 1e-6);
+  // D = c·D_plain for one c > 0: the construction is deterministic
+  const double ratio = fast.d(0).real() / plain.d(0).real();
+  EXPECT_GT(ratio, 0.0);
+  EXPECT_MATRIX_NEAR(fast.d, cvector(ratio * plain.d), 1e-9 * plain.d.cwiseAbs().maxCoeff() * ratio);
+}
+
+TEST(StabilizeSingle, ComplexFieldOnRequestAndForComplexTransforms) {
+  const transform real_t = transform::jacobi(7);
+  stabilizer_options options;
+  options.requested_field = field::complex_numbers;
+  const single_stabilizer s = expect_found(stabilize_single(real_t, options));
+  ASSERT_EQ(s.d.size(), 7);
+  EXPECT_TRUE(check(real_t.inverse(), s.d).stable);
+
+  std::mt19937_64 rng(5);
+  const transform weighted = real_t.with_weights(formation::test::random_cvector(rng, 7));
+  const single_stabilizer w = expect_found(stabilize_single(weighted));
+  ASSERT_EQ(w.d.size(), 7);
+  EXPECT_FALSE(w.real);
+  EXPECT_TRUE(check(weighted.inverse(), w.d).stable);
+}
+
+TEST(StabilizeSingle, RealFieldIsRefusedForAComplexTransform) {
+  std::mt19937_64 rng(3);
+  const transform t = transform::from_matrix(gaussian(rng, 5, true));
+  stabilizer_options options;
+  options.requested_field = field::real_numbers;
+  const auto caught = formation::test::catch_precondition([&] {
+    (void)stabilize_single(t, options);
+  });
+  EXPECT_TRUE(caught.thrown);
+  EXPECT_EQ(caught.field, "field");
+}
+
+TEST(StabilizeSingle, BadOptionsAndShapesArePreconditionErrors) {
+  const transform t = transform::jacobi(4);
+  for (const double rate : {0.0, -1.0, std::numeric_limits<double>::infinity()}) {
+    stabilizer_options options;
+    options.rate = rate;
+    const auto caught = formation::test::catch_precondition([&] {
+      (void)stabilize_single(t, options);
+    });
+    EXPECT_TRUE(caught.thrown) << "rate " << rate;
+    EXPECT_EQ(caught.field, "rate");
+  }
+  const auto not_square = formation::test::catch_precondition([] {
+    (void)stabilize_single(cmatrix(cmatrix::Ones(2, 3)));
+  });
+  EXPECT_TRUE(not_square.thrown);
+  cmatrix with_nan = cmatrix::Identity(3, 3);
+  with_nan(1, 2) = std::numeric_limits<double>::quiet_NaN();
+  const auto non_finite = formation::test::catch_precondition([&] {
+    (void)stabilize_single(with_nan);
+  });
+  EXPECT_TRUE(non_finite.thrown);
+}
+
+// Weights re-parametrise D (MATH.md §1): DΦ_w⁻¹ = D T⁻¹ W⁻¹ is similar to
+// W⁻¹D T⁻¹, so D' = W D stabilizes Φ_w = W T exactly when D stabilizes T.
+TEST(StabilizeSingle, PropertyWeightsReparametriseD) {
+  std::mt19937_64 rng(11);
+  for (int n = 2; n <= 12; ++n) {
+    const transform t = transform::jacobi(n);
+    const single_stabilizer s = expect_found(stabilize_single(t));
+    if (s.d.size() == 0) continue;
+    const cvector w = formation::test::random_cvector(rng, n);
+    const transform weighted = t.with_weights(w);
+    const cvector dw = w.cwiseProduct(s.d);
+    const cvector expected = reference_eigenvalues(s.d.asDiagonal() * t.inverse());
+    EXPECT_SPECTRA_NEAR(reference_eigenvalues(dw.asDiagonal() * weighted.inverse()), expected,
+                        1e-6 * expected.cwiseAbs().maxCoeff());
+  }
+}
+
+// A symmetric permutation is a similarity (MATH.md §3): the stabilizer found
+// for P A Pᵀ, mapped back by Pᵀ D′ P, stabilizes A.
+TEST(StabilizeSingle, PropertySymmetricPermutationCarriesTheStabilizer) {
+  std::mt19937_64 rng(13);
+  for (int trial = 0; trial < 20; ++trial) {
+    const int n = 3 + trial % 10;
+    const cmatrix a = gaussian(rng, n, trial % 3 == 0).inverse();
+    std::vector<int> perm(static_cast<std::size_t>(n));
+    std::iota(perm.begin(), perm.end(), 0);
+    std::shuffle(perm.begin(), perm.end(), rng);
+    Eigen::PermutationMatrix<Eigen::Dynamic> p(n);
+    for (int i = 0; i < n; ++i) p.indices()(i) = perm[static_cast<std::size_t>(i)];
+    const cmatrix permuted = p * a * p.transpose();
+    const single_stabilizer s = expect_found(stabilize_single(permuted));
+    if (s.d.size() == 0) continue;
+    const cvector back = p.transpose() * s.d;
+    EXPECT_TRUE(check(a, back).stable) << "trial " << trial;
+  }
+}
+
+}  // namespace
