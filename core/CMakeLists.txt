@@ -6,6 +6,10 @@ add_library(formation_core
   src/transform.cpp
   src/transform_analysis.cpp
   src/verification.cpp
+  src/eigen_kernels_real.cpp
+  src/eigen_kernels_complex.cpp
+  src/greedy_builder_real.cpp
+  src/greedy_builder_complex.cpp
   src/stabilizer.cpp
   src/margin_polish.cpp
   src/double_integrator.cpp)

@@ -8,9 +8,13 @@ add_executable(formation_core_tests
   core/transform_analysis_test.cpp
   core/verification_test.cpp
   core/double_integrator_test.cpp
-  core/stabilizer_test.cpp)
+  core/stabilizer_test.cpp
+  support/test_support.cpp)
 target_include_directories(formation_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(formation_core_tests
   PRIVATE formation::core formation::project_options GTest::gtest_main)
+
+# Eigen and GoogleTest headers dominate the compile time of every test file.
+target_precompile_headers(formation_core_tests PRIVATE <gtest/gtest.h> <Eigen/Dense>)
 
 gtest_discover_tests(formation_core_tests DISCOVERY_TIMEOUT 60)

@@ -67,7 +67,7 @@ cvector polish(const cmatrix& inverse_in, const cvector& d_in, const polish_opti
   for (int it = 0; it < options.max_iterations && active > 1e-6; ++it) {
     const typename k::matrix m = k::from(d).asDiagonal() * a;
     k::eigen_decomposition(m, lambda, x);
-    const cmatrix y = Eigen::PartialPivLU<cmatrix>(x).inverse();
+    const cmatrix y = left_eigenvectors(x);
     // Maximising ρ drives the active eigenvalues together, towards a
     // defective (Jordan-like) cluster whose computed eigenvalues are no
     // longer accurate to the digits that make up the gain. Stop one step

@@ -1,21 +1,18 @@
 #include "formation/core/spectrum.hpp"
 
-#include <Eigen/Eigenvalues>
+#include "eigen_kernels.hpp"
+
 #include <cmath>
 #include <limits>
 #include <utility>
 
 namespace formation::core {
 
-cvector eigenvalues(const rmatrix& m) {
-  const Eigen::EigenSolver<rmatrix> solver(m, /*computeEigenvectors=*/false);
-  return solver.eigenvalues();
-}
+cvector eigenvalues(const rmatrix& m) { return detail::kernels<double>::eigenvalues(m); }
 
 cvector eigenvalues(const cmatrix& m) {
   if (is_real(m)) return eigenvalues(rmatrix(m.real()));
-  const Eigen::ComplexEigenSolver<cmatrix> solver(m, /*computeEigenvectors=*/false);
-  return solver.eigenvalues();
+  return detail::kernels<complex>::eigenvalues(m);
 }
 
 double margin(const cvector& eigenvalues) {

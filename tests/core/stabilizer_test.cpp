@@ -6,6 +6,8 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <iomanip>
+#include <sstream>
 #include <numeric>
 #include <random>
 #include <set>
@@ -155,9 +157,14 @@ TEST(StabilizeSingle, RandomGaussianTransformsAreAllStabilized) {
     return v.empty() ? 0.0 : v[v.size() / 2];
   };
   ASSERT_FALSE(margins_31_40.empty());
-  RecordProperty("median_rho_n31_40", std::to_string(median(margins_31_40)));
-  RecordProperty("median_rho_n31_40_real", std::to_string(median(real_31_40)));
-  RecordProperty("median_rho_n31_40_complex", std::to_string(median(complex_31_40)));
+  auto scientific = [](double v) {
+    std::ostringstream out;
+    out << std::scientific << std::setprecision(3) << v;
+    return out.str();
+  };
+  RecordProperty("median_rho_n31_40", scientific(median(margins_31_40)));
+  RecordProperty("median_rho_n31_40_real", scientific(median(real_31_40)));
+  RecordProperty("median_rho_n31_40_complex", scientific(median(complex_31_40)));
   EXPECT_GE(median(margins_31_40), 1e-7);
 }
 

@@ -3,7 +3,7 @@
 // eigenvalue computation and checks of precondition_error.
 #include <gtest/gtest.h>
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
 #include <algorithm>
 #include <cctype>
 #include <complex>
@@ -41,15 +41,11 @@ inline Eigen::VectorXcd random_cvector(std::mt19937_64& rng, Eigen::Index n) {
 
 // Eigenvalues by Eigen's complex Schur decomposition: independent of the code
 // under test.
-inline Eigen::VectorXcd reference_eigenvalues(const Eigen::MatrixXcd& m) {
-  Eigen::ComplexEigenSolver<Eigen::MatrixXcd> solver(m, /*computeEigenvectors=*/false);
-  return solver.eigenvalues();
-}
+// (Defined in test_support.cpp: instantiated once for the whole suite.)
+Eigen::VectorXcd reference_eigenvalues(const Eigen::MatrixXcd& m);
 
 // Determinant by full-pivoting LU: independent of the code under test.
-inline cplx reference_determinant(const Eigen::MatrixXcd& m) {
-  return Eigen::FullPivLU<Eigen::MatrixXcd>(m).determinant();
-}
+cplx reference_determinant(const Eigen::MatrixXcd& m);
 
 inline std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(),

@@ -1,0 +1,8 @@
+#include "greedy_builder.hpp"
+
+namespace formation::core::detail {
+
+template std::optional<std::pair<cvector, std::vector<int>>> build<complex>(const cmatrix&, int,
+                                                                         std::string&);
+
+}  // namespace formation::core::detail
