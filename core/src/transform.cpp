@@ -76,6 +76,12 @@ transform::transform(transform_kind kind, cmatrix phi, std::vector<double> masse
   }
   inverse_ = phi_.fullPivLu().inverse();
   real_ = core::is_real(phi_);
+  if (kind_ == transform_kind::jacobi) {
+    jacobi_scales_ = jacobi_scales(masses_);
+    prefix_masses_.resize(masses_.size());
+    double running = 0.0;
+    for (std::size_t i = 0; i < masses_.size(); ++i) prefix_masses_[i] = (running += masses_[i]);
+  }
 }
 
 transform transform::jacobi(int n, const std::vector<double>& masses) {
@@ -122,15 +128,19 @@ transform transform::with_weights(const cvector& weights) const {
   return {kind_, weights.asDiagonal() * phi_, masses_, std::move(combined)};
 }
 
-cvector transform::apply(const cvector& z) const {
-  if (z.size() != phi_.rows()) {
-    throw precondition_error("z", "vector has " + std::to_string(z.size()) +
-                                      " entries, the transform has n = " +
-                                      std::to_string(phi_.rows()));
+void transform::require_size(const cvector& v, const char* field) const {
+  if (v.size() != phi_.rows()) {
+    throw precondition_error(field, std::string(field) + " has " + std::to_string(v.size()) +
+                                        " entries, the transform has n = " +
+                                        std::to_string(phi_.rows()));
   }
+}
+
+cvector transform::apply(const cvector& z) const {
+  require_size(z, "z");
   if (kind_ != transform_kind::jacobi) return phi_ * z;
   // Running weighted means: ξ_k = √μ_k (z_{k+1} − mean of z_0..z_k), O(n).
-  const std::vector<double> scales = jacobi_scales(masses_);
+  const std::vector<double>& scales = jacobi_scales_;
   const Eigen::Index n = z.size();
   cvector xi(n);
   complex weighted_sum = 0.0;
@@ -149,20 +159,14 @@ cvector transform::apply(const cvector& z) const {
 }
 
 cvector transform::apply_inverse(const cvector& xi_in) const {
-  if (xi_in.size() != phi_.rows()) {
-    throw precondition_error("xi", "vector has " + std::to_string(xi_in.size()) +
-                                       " entries, the transform has n = " +
-                                       std::to_string(phi_.rows()));
-  }
+  require_size(xi_in, "xi");
   if (kind_ != transform_kind::jacobi) return inverse_ * xi_in;
   const cvector xi = weights_ ? cvector(xi_in.cwiseQuotient(*weights_)) : xi_in;
   // Walk back from the overall mean: mean(0..k) = mean(0..k+1) − m_{k+1}/M_{k+1}·q,
   // with q = ξ_k/√μ_k = z_{k+1} − mean(0..k). O(n).
-  const std::vector<double> scales = jacobi_scales(masses_);
+  const std::vector<double>& scales = jacobi_scales_;
+  const std::vector<double>& prefix = prefix_masses_;
   const Eigen::Index n = xi.size();
-  std::vector<double> prefix(masses_.size());
-  double running = 0.0;
-  for (std::size_t i = 0; i < masses_.size(); ++i) prefix[i] = (running += masses_[i]);
   std::vector<complex> z(static_cast<std::size_t>(n));
   complex mean = xi(n - 1);
   for (std::size_t k = z.size() - 1; k-- > 0;) {

@@ -46,11 +46,14 @@ public:
 private:
   transform(transform_kind kind, cmatrix phi, std::vector<double> masses,
             std::optional<cvector> weights);
+  void require_size(const cvector& v, const char* field) const;
 
   transform_kind kind_;
   cmatrix phi_;
   cmatrix inverse_;
   std::vector<double> masses_;
+  std::vector<double> jacobi_scales_;  // √μ_k, k = 0..n−2 (Jacobi only)
+  std::vector<double> prefix_masses_;  // m_0 + … + m_k (Jacobi only)
   std::optional<cvector> weights_;
   bool real_ = true;
   double condition_number_ = 1.0;

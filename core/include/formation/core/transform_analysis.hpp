@@ -15,9 +15,12 @@ struct transform_analysis {
   bool leading_minors_vanish = false;         // some leading minor vanishes
   cvector inverse_eigenvalues;                // eig(Φ⁻¹)
   double condition_number = 1.0;              // of Φ (equal to that of Φ⁻¹)
-  // An ordering π whose principal minors of P A Pᵀ are all nonzero (the
-  // identity when the natural order works); empty when the greedy search
-  // (symmetric pivoting on the largest Schur diagonal) finds none.
+  // An ordering π whose leading principal minors of P A Pᵀ are all nonzero,
+  // from symmetric pivoting: the natural next index is kept while its pivot
+  // is nonzero (so π is the identity when the natural order works), otherwise
+  // the remaining index with the largest Schur-complement diagonal is taken.
+  // Empty when every remaining pivot vanishes at some step (this greedy
+  // search is not exhaustive: another ordering may still exist).
   std::optional<std::vector<int>> nested_ordering;
   cvector nested_pivots;                      // pivots along nested_ordering
 };
