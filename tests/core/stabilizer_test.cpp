@@ -308,3 +308,31 @@ TEST(StabilizeSingle, PropertySymmetricPermutationCarriesTheStabilizer) {
 }
 
 }  // namespace
+
+namespace {
+
+// MATH.md §3 sign rule: for real A, sign(d_{π_k}) = sign(s_k), where s_k is
+// the k-th pivot of P A Pᵀ along the returned ordering π (computed here from
+// determinants of the permuted leading blocks, independently of the code).
+TEST(StabilizeSingle, PropertyRealDFollowsThePivotSigns) {
+  std::mt19937_64 rng(17);
+  for (int trial = 0; trial < 30; ++trial) {
+    const int n = 2 + trial % 12;
+    const cmatrix a = trial % 2 == 0 ? transform::jacobi(n).inverse()
+                                     : cmatrix(gaussian(rng, n, false).inverse());
+    const single_stabilizer s = expect_found(stabilize_single(a));
+    if (s.d.size() == 0) continue;
+    ASSERT_TRUE(s.real);
+    complex previous = 1.0;
+    for (int k = 1; k <= n; ++k) {
+      const std::vector<int> head(s.ordering.begin(), s.ordering.begin() + k);
+      const complex minor = formation::test::reference_determinant(a(head, head));
+      const double pivot = (minor / previous).real();
+      previous = minor;
+      const double d = s.d(s.ordering[static_cast<std::size_t>(k - 1)]).real();
+      EXPECT_GT(pivot * d, 0.0) << "trial " << trial << ", step " << k;
+    }
+  }
+}
+
+}  // namespace
