@@ -18,11 +18,13 @@ include(cmake/project_options.cmake)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 
-add_subdirectory(core)
-add_subdirectory(clients/cli)
-
 if(FORMATION_BUILD_TESTS)
   enable_testing()
+endif()
+
+add_subdirectory(core)
+add_subdirectory(clients/cli)
+if(FORMATION_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(FORMATION_BUILD_BENCHMARKS)

@@ -6,10 +6,6 @@ target_link_libraries(formation-cli
   PRIVATE formation::core formation::project_options CLI11::CLI11)
 
 if(FORMATION_BUILD_TESTS)
-  # The top level calls enable_testing() only after this directory is added;
-  # without it here these tests would not be registered.
-  enable_testing()
-
   # Every test runs formation-cli through check_cli.sh:
   #   sh check_cli.sh EXPECTED_EXIT_CODE [REGEX...] -- formation-cli [ARGS...]
   # which checks the exit code AND that the output matches every regex

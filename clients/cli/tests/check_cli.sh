@@ -26,6 +26,7 @@ if [ "$code" -ne "$expected" ]; then
   echo "check_cli: exit code $code, expected $expected" >&2
   status=1
 fi
+regex=""
 i=1
 while [ "$i" -le "$n" ]; do
   eval "regex=\$regex_$i"
