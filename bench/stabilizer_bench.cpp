@@ -21,13 +21,17 @@ namespace {
 
 namespace fc = formation::core;
 
-// Φ with independent standard Gaussian entries, from a fixed seed.
-fc::transform random_gaussian_transform(int n, std::uint32_t seed) {
+// Φ with independent standard Gaussian entries (real, or real and imaginary
+// parts), from a fixed seed.
+fc::transform random_gaussian_transform(int n, std::uint32_t seed, bool complex_entries = false) {
   std::mt19937 engine(seed);
   std::normal_distribution<double> gaussian(0.0, 1.0);
   fc::cmatrix phi(n, n);
   for (Eigen::Index i = 0; i < phi.rows(); ++i) {
-    for (Eigen::Index j = 0; j < phi.cols(); ++j) phi(i, j) = gaussian(engine);
+    for (Eigen::Index j = 0; j < phi.cols(); ++j) {
+      const double re = gaussian(engine);
+      phi(i, j) = fc::complex(re, complex_entries ? gaussian(engine) : 0.0);
+    }
   }
   return fc::transform::from_matrix(phi);
 }
@@ -77,6 +81,12 @@ void BM_single_random_gaussian_40(benchmark::State& state) {
   guarded(state, [&] { run_single(state, random_gaussian_transform(40, 20240601U)); });
 }
 BENCHMARK(BM_single_random_gaussian_40)->Unit(benchmark::kMillisecond);
+
+// (b') A dense random complex Φ, n = 40: complex D, complex eigen-solvers.
+void BM_single_random_complex_gaussian_40(benchmark::State& state) {
+  guarded(state, [&] { run_single(state, random_gaussian_transform(40, 20240601U, true)); });
+}
+BENCHMARK(BM_single_random_complex_gaussian_40)->Unit(benchmark::kMillisecond);
 
 // (c) A large Jacobi transform: the natural order fails here in floating
 // point, the greedy ordering does not.

@@ -5,6 +5,7 @@ add_library(formation_core
   src/spectrum.cpp
   src/transform.cpp
   src/transform_analysis.cpp
+  src/lyapunov.cpp
   src/verification.cpp
   src/eigen_kernels_real.cpp
   src/eigen_kernels_complex.cpp

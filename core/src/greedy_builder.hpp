@@ -19,7 +19,6 @@
 
 namespace formation::core::detail {
 
-
 // One candidate extension of the ordering: the remaining index at `position`
 // with d = t / s, where s is its Schur pivot; `margin` is ρ of the extended block.
 struct extension {
@@ -38,9 +37,10 @@ class greedy_builder {
   using matrix = typename k::matrix;
   using vector = typename k::vector;
 
-public:
+ public:
   greedy_builder(const cmatrix& inverse, int screened)
-      : a_(k::from(inverse)), screened_(std::max(1, screened)),
+      : a_(k::from(inverse)),
+        screened_(std::max(1, screened)),
         tol_(zero_pivot_tolerance(a_.cwiseAbs().maxCoeff(), static_cast<int>(a_.rows()))) {
     state_.remaining.resize(static_cast<std::size_t>(a_.rows()));
     std::iota(state_.remaining.begin(), state_.remaining.end(), 0);
@@ -89,8 +89,8 @@ public:
       }
       history.push_back(state_);
       if (history.size() > max_history) history.pop_front();
-      append(best.position,
-             Scalar(best.t) / state_.schur(best.position, best.position), best.margin);
+      append(best.position, Scalar(best.t) / state_.schur(best.position, best.position),
+             best.margin);
     }
     return true;
   }
@@ -104,7 +104,7 @@ public:
   }
   [[nodiscard]] const std::vector<int>& ordering() const { return state_.chosen; }
 
-private:
+ private:
   static constexpr double collapse_ratio = 0.2;
   static constexpr std::size_t max_history = 8;
 
@@ -204,7 +204,7 @@ private:
     const matrix a_sr = a_(state_.chosen, state_.remaining);
     const matrix a_rs = a_(state_.remaining, state_.chosen);
     const cmatrix yu = yh * (state_.d.asDiagonal() * a_sr).template cast<complex>();  // kk × r
-    const cmatrix vx = a_rs.template cast<complex>() * x;                        // r × kk
+    const cmatrix vx = a_rs.template cast<complex>() * x;                             // r × kk
 
     // Screen t = scale·10^(−10 … 1) in half decades. (Complex phases of d_j
     // are left to the polish: screening them here cost more than it gained.)
@@ -259,16 +259,15 @@ private:
 inline std::vector<int> first_indices(const cmatrix& a, std::size_t how_many) {
   std::vector<int> order(static_cast<std::size_t>(a.rows()));
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](int p, int q) {
-    return std::abs(a(p, p)) > std::abs(a(q, q));
-  });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int p, int q) { return std::abs(a(p, p)) > std::abs(a(q, q)); });
   order.resize(std::min(order.size(), how_many));
   return order;
 }
 
 template <class Scalar>
 std::optional<std::pair<cvector, std::vector<int>>> build(const cmatrix& a, int screened,
-                                                           std::string& reason) {
+                                                          std::string& reason) {
   // A different start is rarely needed; try a few before reporting failure.
   for (const int first : first_indices(a, 3)) {
     greedy_builder<Scalar> builder(a, screened);
@@ -276,7 +275,6 @@ std::optional<std::pair<cvector, std::vector<int>>> build(const cmatrix& a, int 
   }
   return std::nullopt;
 }
-
 
 extern template std::optional<std::pair<cvector, std::vector<int>>> build<double>(const cmatrix&,
                                                                                   int,

@@ -3,6 +3,6 @@
 namespace formation::core::detail {
 
 template std::optional<std::pair<cvector, std::vector<int>>> build<complex>(const cmatrix&, int,
-                                                                         std::string&);
+                                                                            std::string&);
 
 }  // namespace formation::core::detail

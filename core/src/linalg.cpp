@@ -19,8 +19,8 @@ void require_finite_impl(const M& m, std::string_view field) {
     for (Eigen::Index i = 0; i < m.rows(); ++i) {
       const complex v = m(i, j);
       if (!std::isfinite(v.real()) || !std::isfinite(v.imag())) {
-        const std::string where = m.cols() == 1 ? std::to_string(i)
-                                                : std::to_string(i) + "/" + std::to_string(j);
+        const std::string where =
+            m.cols() == 1 ? std::to_string(i) : std::to_string(i) + "/" + std::to_string(j);
         throw precondition_error(std::string(field) + "/" + where,
                                  std::string(field) + " has a non-finite entry at " +
                                      (m.cols() == 1 ? "index " : "row/column ") + where);
@@ -40,9 +40,9 @@ void require_square(const cmatrix& m, std::string_view field) {
                                                      std::to_string(m.cols()));
   }
   if (m.rows() < 2) {
-    throw precondition_error(std::string(field),
-                             std::string(field) + " must describe at least 2 agents, got n = " +
-                                 std::to_string(m.rows()));
+    throw precondition_error(std::string(field), std::string(field) +
+                                                     " must describe at least 2 agents, got n = " +
+                                                     std::to_string(m.rows()));
   }
 }
 

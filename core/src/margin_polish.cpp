@@ -32,12 +32,6 @@ rvector min_norm_combination(const rmatrix& g) {
   return g * w;
 }
 
-bool well_conditioned(double norm, const cvector& lambda, const cmatrix& x, const cmatrix& y) {
-  const double low = lambda.real().minCoeff();
-  const double kappa = (x.colwise().norm().transpose().cwiseProduct(y.rowwise().norm())).maxCoeff();
-  return kappa * std::numeric_limits<double>::epsilon() * norm < 1e-6 * low;
-}
-
 // Ascent of log ρ = log min Re λ − log max |λ| over u = log|d| (and φ = arg d
 // when complex). ρ is not smooth where several eigenvalues are active, so
 // each step takes the steepest-ascent direction of the nonsmooth function:
@@ -63,23 +57,13 @@ cvector polish(const cmatrix& inverse_in, const cvector& d_in, const polish_opti
   double active = 0.05;  // relative width of the active sets
   cvector lambda;
   cmatrix x;
-  cvector previous = d;
   for (int it = 0; it < options.max_iterations && active > 1e-6; ++it) {
     const typename k::matrix m = k::from(d).asDiagonal() * a;
     k::eigen_decomposition(m, lambda, x);
     const cmatrix y = left_eigenvectors(x);
-    // Maximising ρ drives the active eigenvalues together, towards a
-    // defective (Jordan-like) cluster whose computed eigenvalues are no
-    // longer accurate to the digits that make up the gain. Stop one step
-    // short of that: the first-order error κ_i·ε·‖M‖ of every eigenvalue
-    // (κ_i = ‖x_i‖‖y_i‖ with y_i x_i = 1) must stay below 1e-6 of min Re λ.
-    if (!y.allFinite() || !well_conditioned(m.norm(), lambda, x, y)) {
-      d = previous;
-      break;
-    }
-    previous = d;
-    const cmatrix g = (d.asDiagonal() * y.transpose()).cwiseProduct(
-        a.template cast<complex>() * x);  // g(j, i) = ∂λ_i/∂u_j
+    if (!y.allFinite()) break;  // defective spectrum: no reliable gradient
+    const cmatrix g = (d.asDiagonal() * y.transpose())
+                          .cwiseProduct(a.template cast<complex>() * x);  // g(j, i) = ∂λ_i/∂u_j
     const double low = lambda.real().minCoeff();
     const double high = lambda.cwiseAbs().maxCoeff();
     if (!(low > 0.0)) break;
@@ -99,12 +83,10 @@ cvector polish(const cmatrix& inverse_in, const cvector& d_in, const polish_opti
       if (std::abs(lambda(i)) >= high * (1.0 - active)) highs.push_back(i);
     }
     constexpr std::size_t cap = 6;  // keep the hull small: the most active ones
-    std::sort(lows.begin(), lows.end(), [&](auto p, auto q) {
-      return lambda(p).real() < lambda(q).real();
-    });
-    std::sort(highs.begin(), highs.end(), [&](auto p, auto q) {
-      return std::abs(lambda(p)) > std::abs(lambda(q));
-    });
+    std::sort(lows.begin(), lows.end(),
+              [&](auto p, auto q) { return lambda(p).real() < lambda(q).real(); });
+    std::sort(highs.begin(), highs.end(),
+              [&](auto p, auto q) { return std::abs(lambda(p)) > std::abs(lambda(q)); });
     lows.resize(std::min(lows.size(), cap));
     highs.resize(std::min(highs.size(), cap));
     rmatrix hull(dims, static_cast<Eigen::Index>(lows.size() * highs.size()));

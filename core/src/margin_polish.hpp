@@ -5,7 +5,7 @@
 namespace formation::core::detail {
 
 struct polish_options {
-  bool phases = false;      // also move arg d_i (complex D); magnitudes only otherwise
+  bool phases = false;  // also move arg d_i (complex D); magnitudes only otherwise
   int max_iterations = 40;
 };
 

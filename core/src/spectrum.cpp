@@ -1,10 +1,10 @@
 #include "formation/core/spectrum.hpp"
 
-#include "eigen_kernels.hpp"
-
 #include <cmath>
 #include <limits>
 #include <utility>
+
+#include "eigen_kernels.hpp"
 
 namespace formation::core {
 

@@ -35,9 +35,12 @@ std::optional<std::string> impossibility(const cmatrix& a) {
 
 std::string_view to_string(failure_kind kind) noexcept {
   switch (kind) {
-    case failure_kind::proved_impossible: return "proved_impossible";
-    case failure_kind::not_found: return "not_found";
-    case failure_kind::gamma_too_small: return "gamma_too_small";
+    case failure_kind::proved_impossible:
+      return "proved_impossible";
+    case failure_kind::not_found:
+      return "not_found";
+    case failure_kind::gamma_too_small:
+      return "gamma_too_small";
   }
   return "unknown";
 }
@@ -51,8 +54,9 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
   }
   const bool real_inverse = is_real(inverse);
   if (options.requested_field == field::real_numbers && !real_inverse) {
-    throw precondition_error("field", "a real D is only constructed for a real transform "
-                                      "(the sign rule of MATH.md §3 needs real pivots)");
+    throw precondition_error("field",
+                             "a real D is only constructed for a real transform "
+                             "(the sign rule of MATH.md §3 needs real pivots)");
   }
   if (auto reason = impossibility(inverse)) {
     return no_stabilizer{failure_kind::proved_impossible, *reason};
@@ -60,31 +64,42 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
   const bool complex_d = options.requested_field == field::complex_numbers || !real_inverse;
 
   std::string reason;
-  auto built = real_inverse
-                   ? detail::build<double>(inverse, options.screened_candidates, reason)
-                   : detail::build<complex>(inverse, options.screened_candidates, reason);
+  auto built = real_inverse ? detail::build<double>(inverse, options.screened_candidates, reason)
+                            : detail::build<complex>(inverse, options.screened_candidates, reason);
   if (!built) return no_stabilizer{failure_kind::not_found, reason};
 
-  cvector d = std::move(built->first);
+  // The verified result for a diagonal: scaled to the requested rate, then
+  // checked from scratch (eigenvalues and a Lyapunov certificate).
+  auto finish = [&](cvector d) {
+    if (options.rate)
+      d *= *options.rate / eigenvalues(cmatrix(d.asDiagonal() * inverse)).real().minCoeff();
+    single_stabilizer out;
+    out.verified = verify_single(inverse, d);
+    out.real = is_real(d);
+    out.d = std::move(d);
+    out.ordering = built->second;
+    return out;
+  };
+  single_stabilizer out = finish(built->first);
   if (options.polish) {
     // Each polish iteration costs an eigen-decomposition, O(n³): fewer of
     // them for large n keeps the polish a fraction of the construction.
     const double n = static_cast<double>(inverse.rows());
-    const int iterations = n <= 40 ? 40 : std::max(8, static_cast<int>(40.0 * 1600.0 / (n * n)));
-    d = detail::polish_margin(inverse, d, {complex_d, iterations});
+    const int iterations = n <= 40 ? 20 : std::max(8, static_cast<int>(20.0 * 1600.0 / (n * n)));
+    single_stabilizer polished =
+        finish(detail::polish_margin(inverse, built->first, {complex_d, iterations}));
+    // The polish drives eigenvalues together; keep its result unless that
+    // cost the Lyapunov certificate the unpolished D had.
+    if (polished.verified.stable &&
+        (polished.verified.certificate.certified || !out.verified.certificate.certified)) {
+      out = std::move(polished);
+    }
   }
-  if (options.rate) {
-    d *= *options.rate / verify_single(inverse, d).min_real_part;
-  }
-  single_stabilizer out;
-  out.verified = verify_single(inverse, d);
-  out.real = is_real(d);
-  out.d = std::move(d);
-  out.ordering = std::move(built->second);
   if (!out.verified.stable) {
     return no_stabilizer{failure_kind::not_found,
                          "the constructed D failed the independent eigenvalue check "
-                         "(min Re lambda = " + std::to_string(out.verified.min_real_part) + ")"};
+                         "(min Re lambda = " +
+                             std::to_string(out.verified.min_real_part) + ")"};
   }
   return out;
 }

@@ -70,8 +70,8 @@ transform::transform(transform_kind kind, cmatrix phi, std::vector<double> masse
   }
   if (condition_number_ > max_condition_number) {
     std::ostringstream msg;
-    msg << "matrix is numerically singular: condition number " << condition_number_
-        << " exceeds " << max_condition_number;
+    msg << "matrix is numerically singular: condition number " << condition_number_ << " exceeds "
+        << max_condition_number;
     throw precondition_error("matrix", msg.str());
   }
   inverse_ = phi_.fullPivLu().inverse();
@@ -86,8 +86,8 @@ transform::transform(transform_kind kind, cmatrix phi, std::vector<double> masse
 
 transform transform::jacobi(int n, const std::vector<double>& masses) {
   if (n < 2) {
-    throw precondition_error("n", "a Jacobi transform needs n >= 2 agents, got n = " +
-                                      std::to_string(n));
+    throw precondition_error(
+        "n", "a Jacobi transform needs n >= 2 agents, got n = " + std::to_string(n));
   }
   std::vector<double> m = checked_masses(n, masses);
   cmatrix phi = jacobi_matrix(m);
@@ -98,12 +98,14 @@ transform transform::paper_hexagon() {
   const double h = 1.0 / std::sqrt(2.0);
   rmatrix phi(6, 6);
   // The paper's eq (phi): three pairs, a pair of pairs, the rest, the mean.
-  phi << -h, h, 0, 0, 0, 0,
-         0, 0, h, -h, 0, 0,
-         0, 0, 0, 0, h, -h,
-         -0.5, -0.5, 0.5, 0.5, 0, 0,
-         0.25, 0.25, 0.25, 0.25, -0.5, -0.5,
-         1.0 / 6, 1.0 / 6, 1.0 / 6, 1.0 / 6, 1.0 / 6, 1.0 / 6;
+  // clang-format off
+  phi << -h,    h,    0,    0,    0,    0,
+          0,    0,    h,   -h,    0,    0,
+          0,    0,    0,    0,    h,   -h,
+       -0.5, -0.5,  0.5,  0.5,    0,    0,
+       0.25, 0.25, 0.25, 0.25, -0.5, -0.5,
+      1.0 / 6, 1.0 / 6, 1.0 / 6, 1.0 / 6, 1.0 / 6, 1.0 / 6;
+  // clang-format on
   return {transform_kind::paper_hexagon, phi.cast<complex>(), {}, std::nullopt};
 }
 
@@ -130,9 +132,9 @@ transform transform::with_weights(const cvector& weights) const {
 
 void transform::require_size(const cvector& v, const char* field) const {
   if (v.size() != phi_.rows()) {
-    throw precondition_error(field, std::string(field) + " has " + std::to_string(v.size()) +
-                                        " entries, the transform has n = " +
-                                        std::to_string(phi_.rows()));
+    throw precondition_error(field,
+                             std::string(field) + " has " + std::to_string(v.size()) +
+                                 " entries, the transform has n = " + std::to_string(phi_.rows()));
   }
 }
 

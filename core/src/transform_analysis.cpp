@@ -47,8 +47,7 @@ void leading_minors(const cmatrix& a, transform_analysis& out) {
     out.leading_minors(k) = minor;
     // det A_k vanishes when its last pivot does: compare |det A_k / det A_{k−1}|
     // (or |det A_k| when there is no previous nonzero minor) with the tolerance.
-    const bool previous_vanishes =
-        k > 0 && out.minor_vanishes[static_cast<std::size_t>(k - 1)];
+    const bool previous_vanishes = k > 0 && out.minor_vanishes[static_cast<std::size_t>(k - 1)];
     const complex previous = k > 0 ? out.leading_minors(k - 1) : complex(1.0);
     if (!previous_vanishes) {
       const complex pivot = minor / previous;

@@ -49,6 +49,7 @@ single_verification verify_single(const cmatrix& inverse, const cvector& d) {
   // −K_z = −Φ⁻¹D is similar to −DΦ⁻¹ but a different matrix: computing its
   // spectrum separately cross-checks the one above.
   out.closed_loop_eigenvalues = eigenvalues(cmatrix(-(inverse * d.asDiagonal())));
+  if (out.stable) out.certificate = certify_right_half_plane(d.asDiagonal() * inverse);
   return out;
 }
 
@@ -58,10 +59,12 @@ double_verification verify_double(const cmatrix& inverse, const cvector& d1, con
   double_verification out;
   out.eigenvalues = eigenvalues(cmatrix(d1.asDiagonal() * inverse));
   out.min_real_part = out.eigenvalues.real().minCoeff();
-  out.closed_loop_eigenvalues = eigenvalues(double_integrator_closed_loop(inverse, d1, d2));
+  const cmatrix closed_loop = double_integrator_closed_loop(inverse, d1, d2);
+  out.closed_loop_eigenvalues = eigenvalues(closed_loop);
   const double max_real = out.closed_loop_eigenvalues.real().maxCoeff();
   out.decay_rate = -max_real;
   out.stable = -max_real > stability_threshold(out.closed_loop_eigenvalues);
+  if (out.stable) out.certificate = certify_right_half_plane(-closed_loop);
   if (const auto gamma = proportionality(d1, d2)) {
     out.gamma = *gamma;
     out.gamma_min = gamma_min(out.eigenvalues);

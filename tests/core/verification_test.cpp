@@ -1,5 +1,7 @@
 // verify_single(): the eigenvalues of D Φ⁻¹ and of the closed loop −Φ⁻¹D,
 // checked against spectra known in closed form (MATH.md §2).
+#include "formation/core/verification.hpp"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -9,7 +11,6 @@
 #include <random>
 
 #include "formation/core/transform.hpp"
-#include "formation/core/verification.hpp"
 #include "support/matrix_near.hpp"
 #include "support/spectrum_match.hpp"
 #include "support/test_support.hpp"
@@ -58,7 +59,8 @@ TEST(VerifySingle, StableComplexTriangularCaseWithPrescribedEigenvalues) {
       for (Eigen::Index i = 0; i < n; ++i) {
         diagonal(i) = std::polar(uniform(rng, 0.5, 2.0), uniform(rng, -3.1, 3.1));
         // Distinct targets: real parts spaced apart, all positive.
-        target(i) = cplx(0.5 + static_cast<double>(i) + uniform(rng, 0.0, 0.4), uniform(rng, -2.0, 2.0));
+        target(i) =
+            cplx(0.5 + static_cast<double>(i) + uniform(rng, 0.0, 0.4), uniform(rng, -2.0, 2.0));
       }
       const Eigen::MatrixXcd a = upper_triangular(rng, diagonal);
       const Eigen::VectorXcd d = target.cwiseQuotient(diagonal);  // d_i a_ii = target_i
@@ -122,8 +124,8 @@ TEST(VerifySingle, ThePapersPrintedDDoesNotStabilizeItsHexagon) {
   // ComplexEigenSolver), two eigenvalues have negative real part,
   // ≈ −3.28217+1.77164i and ≈ −1.67934−1.13008i.
   Eigen::VectorXcd d(6);
-  d << cplx(-1.4140, -1.4140), cplx(-2.4498, 2.4498), cplx(-4.6189, -2.3095),
-      cplx(-3.7244, 1.8622), cplx(0.0, -1.6117), cplx(0.0340, 0.0);
+  d << cplx(-1.4140, -1.4140), cplx(-2.4498, 2.4498), cplx(-4.6189, -2.3095), cplx(-3.7244, 1.8622),
+      cplx(0.0, -1.6117), cplx(0.0340, 0.0);
   const transform t = transform::paper_hexagon();
   const single_verification v = verify_single(t.inverse(), d);
   EXPECT_FALSE(v.stable);
@@ -139,6 +141,53 @@ TEST(VerifySingle, ThePapersPrintedDDoesNotStabilizeItsHexagon) {
   EXPECT_SPECTRA_NEAR(found, expected_negative, 1e-4);
   const Eigen::MatrixXcd da = d.asDiagonal() * t.inverse();
   EXPECT_SPECTRA_NEAR(v.eigenvalues, reference_eigenvalues(da), 1e-10);
+}
+
+}  // namespace
+
+namespace {
+
+using formation::core::certify_right_half_plane;
+
+// For M = diag(λ) the Lyapunov equation MᴴP + PM = 2I has the solution
+// P = diag(1/Re λ_i), by hand: (conj λ_i + λ_i) P_ii = 2.
+TEST(LyapunovCertificate, DiagonalStableMatrixHasTheHandSolution) {
+  Eigen::VectorXcd lambda(4);
+  lambda << std::complex<double>(1.0, 2.0), std::complex<double>(0.5, -1.0), 3.0,
+      std::complex<double>(0.25, 0.0);
+  const auto c = certify_right_half_plane(lambda.asDiagonal());
+  EXPECT_TRUE(c.certified);
+  const double expected_norm = std::sqrt(1.0 + 4.0 + 1.0 / 9.0 + 16.0);
+  EXPECT_NEAR(c.p_norm, expected_norm, 1e-12);
+  EXPECT_LT(c.residual, 1e-12);
+}
+
+TEST(LyapunovCertificate, AnEigenvalueInTheLeftHalfPlaneIsNeverCertified) {
+  std::mt19937_64 rng(31);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Index n = 2 + trial % 8;
+    // upper-triangular: the eigenvalues are the diagonal, one of them with Re < 0
+    Eigen::MatrixXcd m = formation::test::random_cmatrix(rng, n, n).triangularView<Eigen::Upper>();
+    for (Eigen::Index i = 0; i < n; ++i) {
+      m(i, i) = std::complex<double>(0.1 + std::abs(m(i, i).real()), m(i, i).imag());
+    }
+    m(trial % n, trial % n) = std::complex<double>(-0.01, 0.3);
+    const Eigen::MatrixXcd q =
+        formation::test::random_cmatrix(rng, n, n).householderQr().householderQ();
+    EXPECT_FALSE(certify_right_half_plane(q * m * q.adjoint()).certified) << "trial " << trial;
+  }
+}
+
+TEST(LyapunovCertificate, CertifiesWhatTheSpectrumSaysForRandomStableMatrices) {
+  std::mt19937_64 rng(37);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Index n = 2 + trial % 10;
+    Eigen::MatrixXcd m = formation::test::random_cmatrix(rng, n, n);
+    // shift so that min Re λ = 0.5, by an independent eigenvalue computation
+    const double low = formation::test::reference_eigenvalues(m).real().minCoeff();
+    m += Eigen::MatrixXcd::Identity(n, n) * (0.5 - low);
+    EXPECT_TRUE(certify_right_half_plane(m).certified) << "trial " << trial;
+  }
 }
 
 }  // namespace

@@ -20,8 +20,8 @@ namespace formation::core {
                                                     const cvector& d2);
 
 struct double_options {
-  stabilizer_options single;   // how D₁ is found
-  std::optional<double> gamma; // refused (a value, not an exception) if ≤ γ_min
+  stabilizer_options single;    // how D₁ is found
+  std::optional<double> gamma;  // refused (a value, not an exception) if ≤ γ_min
 };
 
 struct double_stabilizer {
@@ -36,9 +36,9 @@ struct double_stabilizer {
 // least twice the bound and at least critically damped for the slowest mode.
 [[nodiscard]] double default_gamma(const cvector& sigma);
 
-[[nodiscard]] stabilization<double_stabilizer> stabilize_double(
-    const cmatrix& inverse, const double_options& options = {});
-[[nodiscard]] stabilization<double_stabilizer> stabilize_double(
-    const transform& t, const double_options& options = {});
+[[nodiscard]] stabilization<double_stabilizer> stabilize_double(const cmatrix& inverse,
+                                                                const double_options& options = {});
+[[nodiscard]] stabilization<double_stabilizer> stabilize_double(const transform& t,
+                                                                const double_options& options = {});
 
 }  // namespace formation::core

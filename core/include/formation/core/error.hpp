@@ -12,11 +12,11 @@ namespace formation::core {
 // richer input format (the API's JSON) can point at the culprit.
 // "No solution exists" is never reported this way: see stabilizer.hpp.
 class precondition_error : public std::invalid_argument {
-public:
+ public:
   precondition_error(std::string field, const std::string& message);
   [[nodiscard]] const std::string& field() const noexcept { return field_; }
 
-private:
+ private:
   std::string field_;
 };
 

@@ -26,9 +26,9 @@ struct stabilizer_options {
 };
 
 struct single_stabilizer {
-  cvector d;                  // diagonal of D
-  std::vector<int> ordering;  // indices in the order they were added
-  bool real = true;           // every d_i is real
+  cvector d;                     // diagonal of D
+  std::vector<int> ordering;     // indices in the order they were added
+  bool real = true;              // every d_i is real
   single_verification verified;  // recomputed from d alone, after construction
 };
 

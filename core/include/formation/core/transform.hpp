@@ -13,7 +13,7 @@ enum class transform_kind { jacobi, paper_hexagon, matrix };
 // keep their structure, so apply/apply_inverse cost O(n) for them; every
 // other transform uses the dense Φ and Φ⁻¹.
 class transform {
-public:
+ public:
   // Jacobi transform with masses m_i > 0 (unit masses when empty), n ≥ 2.
   static transform jacobi(int n, const std::vector<double>& masses = {});
   // The 6-agent transform of the paper's eq (phi): pairs, pairs of pairs, mean.
@@ -43,7 +43,7 @@ public:
   // numerically singular.
   static constexpr double max_condition_number = 1e12;
 
-private:
+ private:
   transform(transform_kind kind, cmatrix phi, std::vector<double> masses,
             std::optional<cvector> weights);
   void require_size(const cvector& v, const char* field) const;

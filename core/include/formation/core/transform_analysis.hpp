@@ -8,13 +8,14 @@
 namespace formation::core {
 
 struct transform_analysis {
-  cmatrix inverse;                            // A = Φ⁻¹
-  cvector leading_minors;                     // det A_k, k = 1..n
-  std::vector<std::optional<complex>> pivots; // s_k = det A_k / det A_{k-1}; empty where det A_{k-1} = 0
-  std::vector<bool> minor_vanishes;           // det A_k is zero to working precision
-  bool leading_minors_vanish = false;         // some leading minor vanishes
-  cvector inverse_eigenvalues;                // eig(Φ⁻¹)
-  double condition_number = 1.0;              // of Φ (equal to that of Φ⁻¹)
+  cmatrix inverse;         // A = Φ⁻¹
+  cvector leading_minors;  // det A_k, k = 1..n
+  std::vector<std::optional<complex>>
+      pivots;                          // s_k = det A_k / det A_{k-1}; empty where det A_{k-1} = 0
+  std::vector<bool> minor_vanishes;    // det A_k is zero to working precision
+  bool leading_minors_vanish = false;  // some leading minor vanishes
+  cvector inverse_eigenvalues;         // eig(Φ⁻¹)
+  double condition_number = 1.0;       // of Φ (equal to that of Φ⁻¹)
   // An ordering π whose leading principal minors of P A Pᵀ are all nonzero,
   // from symmetric pivoting: the natural next index is kept while its pivot
   // is nonzero (so π is the identity when the natural order works), otherwise
@@ -22,7 +23,7 @@ struct transform_analysis {
   // Empty when every remaining pivot vanishes at some step (this greedy
   // search is not exhaustive: another ordering may still exist).
   std::optional<std::vector<int>> nested_ordering;
-  cvector nested_pivots;                      // pivots along nested_ordering
+  cvector nested_pivots;  // pivots along nested_ordering
 };
 
 [[nodiscard]] transform_analysis analyze(const transform& t);

@@ -3,6 +3,7 @@
 #include <optional>
 
 #include "formation/core/linalg.hpp"
+#include "formation/core/lyapunov.hpp"
 
 namespace formation::core {
 
@@ -12,6 +13,8 @@ struct single_verification {
   double min_real_part = 0.0;       // min Re λ: the convergence rate
   double margin = 0.0;              // ρ = min Re λ / max |λ|
   cvector closed_loop_eigenvalues;  // eig(−Φ⁻¹ D) = eig(−K_z), computed separately
+  // Stability proved without eigenvalues: P ≻ 0 with (DΦ⁻¹)ᴴP + P DΦ⁻¹ ≈ 2I.
+  lyapunov_certificate certificate;
 };
 
 // Single integrator ż_e = −Φ⁻¹D z_e. `inverse` is Φ⁻¹, `d` the diagonal of D.
@@ -23,6 +26,7 @@ struct double_verification {
   double min_real_part = 0.0;       // min Re σ
   cvector closed_loop_eigenvalues;  // the 2n eigenvalues of [[0, I], [−Φ⁻¹D₁, −Φ⁻¹D₂]]
   double decay_rate = 0.0;          // −max Re of the closed-loop eigenvalues
+  lyapunov_certificate certificate;  // for −(closed-loop matrix), without eigenvalues
   // When D₂ = γD₁ for a real γ: γ and γ_min (MATH.md §3).
   std::optional<double> gamma;
   std::optional<double> gamma_min;

@@ -1,0 +1,42 @@
+#include "formation/core/lyapunov.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <limits>
+
+namespace formation::core {
+
+lyapunov_certificate certify_right_half_plane(const cmatrix& m) {
+  const Eigen::Index n = m.rows();
+  lyapunov_certificate out;
+  const Eigen::ComplexSchur<cmatrix> schur(m);
+  const cmatrix& t = schur.matrixT();  // M = U T Uᴴ, T upper triangular
+  const cmatrix& u = schur.matrixU();
+  // Tᴴ X + X T = Uᴴ (2I) U = 2I, entry by entry in row-major order:
+  // X_ij (conj(T_ii) + T_jj) = C_ij − Σ_{k<i} conj(T_ki) X_kj − Σ_{k<j} X_ik T_kj.
+  cmatrix x = cmatrix::Zero(n, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < n; ++j) {
+      complex rhs = i == j ? complex(2.0) : complex(0.0);
+      for (Eigen::Index k = 0; k < i; ++k) rhs -= std::conj(t(k, i)) * x(k, j);
+      for (Eigen::Index k = 0; k < j; ++k) rhs -= x(i, k) * t(k, j);
+      const complex denominator = std::conj(t(i, i)) + t(j, j);
+      if (denominator == complex(0.0)) return out;  // an eigenvalue on the imaginary axis
+      x(i, j) = rhs / denominator;
+    }
+  }
+  cmatrix p = u * x * u.adjoint();
+  p = (0.5 * (p + p.adjoint())).eval();
+  out.p_norm = p.norm();
+  if (!std::isfinite(out.p_norm)) return out;
+  const cmatrix residual = m.adjoint() * p + p * m - 2.0 * cmatrix::Identity(n, n);
+  out.residual = residual.norm();
+  out.rounding =
+      4.0 * static_cast<double>(n) * std::numeric_limits<double>::epsilon() * m.norm() * out.p_norm;
+  const Eigen::LLT<cmatrix> cholesky(p);
+  out.certified = cholesky.info() == Eigen::Success && out.residual + out.rounding < 1.0;
+  return out;
+}
+
+}  // namespace formation::core
