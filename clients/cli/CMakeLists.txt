@@ -16,7 +16,7 @@ if(FORMATION_BUILD_TESTS)
   set(cli $<TARGET_FILE:formation-cli>)
 
   add_test(NAME cli.default
-    COMMAND ${check} 0 "kind: jacobi" "leading principal minors" "stable: yes" -- ${cli})
+    COMMAND ${check} 0 "kind: jacobi" "leading principal minors" "Lyapunov certificate .*: yes" "stable: yes" -- ${cli})
   add_test(NAME cli.paper
     COMMAND ${check} 0 "kind: paper_hexagon" "leading minors vanish: yes" "stable: yes"
             -- ${cli} --paper)
@@ -32,7 +32,7 @@ if(FORMATION_BUILD_TESTS)
   add_test(NAME cli.unknown_option
     COMMAND ${check} 2 -- ${cli} --no-such-option)
   add_test(NAME cli.double_integrator
-    COMMAND ${check} 0 "gamma_min: " "decay rate" "stable: yes" -- ${cli} --dynamics double)
+    COMMAND ${check} 0 "gamma_min: " "decay rate" "Lyapunov certificate .*: yes" "stable: yes" -- ${cli} --dynamics double)
   add_test(NAME cli.gamma_too_small
     COMMAND ${check} 1 "gamma_too_small" -- ${cli} --dynamics double --gamma 0.01)
   add_test(NAME cli.masses

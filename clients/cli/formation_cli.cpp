@@ -431,10 +431,18 @@ void print_no_stabilizer(std::ostream& out, const fc::no_stabilizer& failure) {
   out << "stable: no\n";
 }
 
+void print_certificate(std::ostream& out, const fc::lyapunov_certificate& c) {
+  out << "  Lyapunov certificate (P ≻ 0, MᴴP + PM = 2I + E, ‖E‖ < 1): "
+      << (c.certified ? "yes" : "no") << " (‖E‖ = " << format_real(c.residual)
+      << ", rounding bound " << format_real(c.rounding) << ", ‖P‖ = " << format_real(c.p_norm)
+      << ")\n";
+}
+
 void print_single_verification(std::ostream& out, const fc::single_verification& v) {
   print_eigenvalues(out, "eigenvalues of DΦ⁻¹", v.eigenvalues);
   out << "  min Re λ: " << format_real(v.min_real_part) << '\n';
   out << "  margin ρ = min Re λ / max |λ|: " << format_real(v.margin) << '\n';
+  if (v.stable) print_certificate(out, v.certificate);
 }
 
 void print_single_stabilizer(std::ostream& out, const fc::single_stabilizer& s) {
@@ -451,6 +459,7 @@ void print_double_verification(std::ostream& out, const fc::double_verification&
   out << "  min Re σ: " << format_real(v.min_real_part) << '\n';
   print_eigenvalues(out, "closed-loop eigenvalues (2n)", v.closed_loop_eigenvalues);
   out << "  decay rate (−max Re of the closed loop): " << format_real(v.decay_rate) << '\n';
+  if (v.stable) print_certificate(out, v.certificate);
 }
 
 void print_double_stabilizer(std::ostream& out, const fc::double_stabilizer& s) {
