@@ -106,6 +106,28 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
 
 stabilization<single_stabilizer> stabilize_single(const transform& t,
                                                   const stabilizer_options& options) {
+  // Φ = W T with a real T: DΦ⁻¹ = D T⁻¹W⁻¹ is similar to (W⁻¹D) T⁻¹ (MATH.md §1),
+  // so D = W D_T, with D_T the real stabilizer of T, has exactly the spectrum
+  // of D_T T⁻¹ and is found on the (several times faster) real path.
+  if (t.weights() && options.requested_field == field::automatic) {
+    const cvector& w = *t.weights();
+    const cmatrix unweighted_inverse = t.inverse() * w.asDiagonal();  // T⁻¹
+    const double scale = unweighted_inverse.cwiseAbs().maxCoeff();
+    if (unweighted_inverse.imag().cwiseAbs().maxCoeff() <= 1e-12 * scale) {
+      auto real_result =
+          stabilize_single(cmatrix(unweighted_inverse.real().cast<complex>()), options);
+      if (auto* found = std::get_if<single_stabilizer>(&real_result)) {
+        found->d = w.cwiseProduct(found->d);
+        found->real = is_real(found->d);
+        found->verified = verify_single(t.inverse(), found->d);  // from scratch, on Φ itself
+        if (!found->verified.stable) {
+          return no_stabilizer{failure_kind::not_found,
+                               "the re-weighted D failed the independent eigenvalue check"};
+        }
+      }
+      return real_result;
+    }
+  }
   return stabilize_single(t.inverse(), options);
 }
 

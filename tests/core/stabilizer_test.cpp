@@ -340,3 +340,26 @@ TEST(StabilizeSingle, PropertyRealDFollowsThePivotSigns) {
 }
 
 }  // namespace
+
+namespace {
+
+// A weighted transform Φ = W·T with real T is stabilized through T on the
+// real path and re-weighted: D = W·D_T, complex, with D_T = W⁻¹D real.
+TEST(StabilizeSingle, WeightedTransformsReuseTheRealStabilizerOfTheirBase) {
+  std::mt19937_64 rng(23);
+  for (int n = 2; n <= 20; ++n) {
+    const transform base = transform::jacobi(n);
+    const cvector w = formation::test::random_cvector(rng, n);
+    const transform weighted = base.with_weights(w);
+    const single_stabilizer s = expect_found(stabilize_single(weighted));
+    if (s.d.size() == 0) continue;
+    EXPECT_FALSE(s.real);
+    const cvector d_base = s.d.cwiseQuotient(w);
+    EXPECT_LE(d_base.imag().cwiseAbs().maxCoeff(), 1e-12 * d_base.cwiseAbs().maxCoeff());
+    EXPECT_TRUE(check(base.inverse(), cvector(d_base.real().cast<complex>())).stable);
+    EXPECT_TRUE(check(weighted.inverse(), s.d).stable) << "n = " << n;
+    EXPECT_TRUE(s.verified.certificate.certified) << "n = " << n;
+  }
+}
+
+}  // namespace
