@@ -6,6 +6,8 @@ add_library(formation_core
   src/transform.cpp
   src/transform_analysis.cpp
   src/lyapunov.cpp
+  src/time_function.cpp
+  src/formation.cpp
   src/verification.cpp
   src/eigen_kernels_real.cpp
   src/eigen_kernels_complex.cpp
