@@ -8,6 +8,7 @@ add_library(formation_core
   src/lyapunov.cpp
   src/time_function.cpp
   src/formation.cpp
+  src/potential.cpp
   src/verification.cpp
   src/eigen_kernels_real.cpp
   src/eigen_kernels_complex.cpp
