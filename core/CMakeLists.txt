@@ -9,6 +9,7 @@ add_library(formation_core
   src/time_function.cpp
   src/formation.cpp
   src/potential.cpp
+  src/dynamics.cpp
   src/verification.cpp
   src/eigen_kernels_real.cpp
   src/eigen_kernels_complex.cpp

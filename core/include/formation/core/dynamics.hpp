@@ -1,0 +1,53 @@
+#pragma once
+// Closed-loop vector fields in the agent domain z and the transformed domain
+// ξ = Φz (MATH.md §2, §4, §6). Their exact identity Φ f_z(t, z) = f_ξ(t, Φz)
+// is what makes simulating in either domain equivalent.
+#include <optional>
+
+#include "formation/core/formation.hpp"
+#include "formation/core/potential.hpp"
+#include "formation/core/transform.hpp"
+
+namespace formation::core {
+
+class formation_dynamics {
+ public:
+  // Single integrator with gain K_z = Φ⁻¹D; double integrator when d2 is
+  // given (K_p = Φ⁻¹D₁, K_v = Φ⁻¹D₂). Avoidance when radii are given.
+  formation_dynamics(transform phi, cvector d, desired_formation desired,
+                     std::optional<avoidance_radii> radii = std::nullopt,
+                     std::optional<cvector> d2 = std::nullopt);
+
+  [[nodiscard]] int size() const noexcept { return phi_.size(); }
+  [[nodiscard]] bool is_double() const noexcept { return d2_.has_value(); }
+  [[nodiscard]] const transform& phi() const noexcept { return phi_; }
+  [[nodiscard]] const desired_formation& desired() const noexcept { return desired_; }
+
+  // K_z e = Φ⁻¹(D e) and K_ξ e = D(Φ⁻¹ e): O(n) for a Jacobi transform.
+  [[nodiscard]] cvector apply_gain_z(const cvector& e, bool velocity_gain = false) const;
+  [[nodiscard]] cvector apply_gain_xi(const cvector& e, bool velocity_gain = false) const;
+  // The dense gains, for inspection: K_z = Φ⁻¹D and K_ξ = DΦ⁻¹ (K_v's with D₂).
+  [[nodiscard]] cmatrix gain_z(bool velocity_gain = false) const;
+  [[nodiscard]] cmatrix gain_xi(bool velocity_gain = false) const;
+
+  // Single integrator: ż = −K_z(z − z_d) + ż_d + u_a(z);
+  // ξ̇ = −K_ξ(ξ − ξ_d) + ξ̇_d + Φ u_a(Φ⁻¹ξ).
+  // Double integrator, state [position; velocity] (2n entries):
+  // z̈ = −K_p(z − z_d) − K_v(ż − ż_d) + z̈_d + u_a(z), and the same through Φ.
+  // Avoidance enters the double integrator as an acceleration (a design
+  // choice: MATH.md §4 states it for single integrators).
+  [[nodiscard]] cvector field_z(double t, const cvector& state) const;
+  [[nodiscard]] cvector field_xi(double t, const cvector& state) const;
+
+ private:
+  [[nodiscard]] const cvector& gain_diagonal(bool velocity_gain) const;
+  [[nodiscard]] cvector avoidance(const cvector& z) const;
+
+  transform phi_;
+  cvector d_;
+  std::optional<cvector> d2_;
+  desired_formation desired_;
+  std::optional<avoidance_radii> radii_;
+};
+
+}  // namespace formation::core

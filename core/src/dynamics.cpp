@@ -1,0 +1,99 @@
+#include "formation/core/dynamics.hpp"
+
+#include <string>
+#include <utility>
+
+#include "formation/core/error.hpp"
+
+namespace formation::core {
+namespace {
+
+void require_entries(const cvector& v, int n, const char* field) {
+  if (v.size() != n) {
+    throw precondition_error(field, std::string(field) + " has " + std::to_string(v.size()) +
+                                        " entries, expected " + std::to_string(n));
+  }
+  require_finite(v, field);
+}
+
+}  // namespace
+
+formation_dynamics::formation_dynamics(transform phi, cvector d, desired_formation desired,
+                                       std::optional<avoidance_radii> radii,
+                                       std::optional<cvector> d2)
+    : phi_(std::move(phi)),
+      d_(std::move(d)),
+      d2_(std::move(d2)),
+      desired_(std::move(desired)),
+      radii_(std::move(radii)) {
+  require_entries(d_, phi_.size(), "d");
+  if (d2_) require_entries(*d2_, phi_.size(), "d2");
+  if (desired_.size() != phi_.size()) {
+    throw precondition_error("formation",
+                             "the formation has " + std::to_string(desired_.size()) +
+                                 " points, the transform n = " + std::to_string(phi_.size()));
+  }
+}
+
+const cvector& formation_dynamics::gain_diagonal(bool velocity_gain) const {
+  if (!velocity_gain) return d_;
+  if (!d2_) throw precondition_error("d2", "a velocity gain needs the double integrator's D2");
+  return *d2_;
+}
+
+cvector formation_dynamics::apply_gain_z(const cvector& e, bool velocity_gain) const {
+  return phi_.apply_inverse(gain_diagonal(velocity_gain).cwiseProduct(e));
+}
+
+cvector formation_dynamics::apply_gain_xi(const cvector& e, bool velocity_gain) const {
+  return gain_diagonal(velocity_gain).cwiseProduct(phi_.apply_inverse(e));
+}
+
+cmatrix formation_dynamics::gain_z(bool velocity_gain) const {
+  return phi_.inverse() * gain_diagonal(velocity_gain).asDiagonal();
+}
+
+cmatrix formation_dynamics::gain_xi(bool velocity_gain) const {
+  return gain_diagonal(velocity_gain).asDiagonal() * phi_.inverse();
+}
+
+cvector formation_dynamics::avoidance(const cvector& z) const {
+  if (!radii_) return cvector::Zero(z.size());
+  return avoidance_input(z, *radii_);
+}
+
+cvector formation_dynamics::field_z(double t, const cvector& state) const {
+  const Eigen::Index n = size();
+  require_entries(state, static_cast<int>(is_double() ? 2 * n : n), "state");
+  const formation_state want = desired_.desired(t);
+  if (!is_double()) {
+    return -apply_gain_z(state - want.position) + want.velocity + avoidance(state);
+  }
+  const cvector z = state.head(n);
+  const cvector v = state.tail(n);
+  cvector out(2 * n);
+  out.head(n) = v;
+  out.tail(n) = -apply_gain_z(z - want.position) - apply_gain_z(v - want.velocity, true) +
+                want.acceleration + avoidance(z);
+  return out;
+}
+
+cvector formation_dynamics::field_xi(double t, const cvector& state) const {
+  const Eigen::Index n = size();
+  require_entries(state, static_cast<int>(is_double() ? 2 * n : n), "state");
+  const formation_state want = desired_.desired(t);
+  const cvector xi = state.head(n);
+  const cvector avoid = radii_ ? phi_.apply(avoidance(phi_.apply_inverse(xi))) : cvector::Zero(n);
+  if (!is_double()) {
+    return -apply_gain_xi(xi - phi_.apply(want.position)) + phi_.apply(want.velocity) + avoid;
+  }
+  const cvector w = state.tail(n);
+  cvector out(2 * n);
+  out.head(n) = w;
+  out.tail(n) = -apply_gain_xi(xi - phi_.apply(want.position)) -
+                apply_gain_xi(w - phi_.apply(want.velocity), true) + phi_.apply(want.acceleration) +
+                avoid;
+  return out;
+}
+
+}  // namespace formation::core
