@@ -10,6 +10,7 @@ add_library(formation_core
   src/formation.cpp
   src/potential.cpp
   src/dynamics.cpp
+  src/simulation.cpp
   src/verification.cpp
   src/eigen_kernels_real.cpp
   src/eigen_kernels_complex.cpp

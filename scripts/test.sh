@@ -50,8 +50,12 @@ for b in "${benches[@]}"; do
 done
 
 current_step="sanitizer build"; step "$current_step"
+# Warnings stay on here but are not errors: with ASan instrumentation GCC 12
+# reports false -Wmaybe-uninitialized inside std::variant/std::vector (seen);
+# the release tree above keeps -Werror.
 ./scripts/build.sh build/sanitize \
   -DFORMATION_SANITIZE=ON \
+  -DFORMATION_WARNINGS_AS_ERRORS=OFF \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DFORMATION_BUILD_TESTS=ON \
   -DFORMATION_BUILD_BENCHMARKS=OFF

@@ -13,6 +13,7 @@ add_executable(formation_core_tests
   core/formation_test.cpp
   core/potential_test.cpp
   core/dynamics_test.cpp
+  core/simulation_test.cpp
   support/test_support.cpp)
 target_include_directories(formation_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(formation_core_tests

@@ -22,6 +22,10 @@ class formation_dynamics {
   [[nodiscard]] bool is_double() const noexcept { return d2_.has_value(); }
   [[nodiscard]] const transform& phi() const noexcept { return phi_; }
   [[nodiscard]] const desired_formation& desired() const noexcept { return desired_; }
+  // r when avoidance is on.
+  [[nodiscard]] std::optional<double> avoidance_radius() const {
+    return radii_ ? std::optional<double>(radii_->avoidance()) : std::nullopt;
+  }
 
   // K_z e = Φ⁻¹(D e) and K_ξ e = D(Φ⁻¹ e): O(n) for a Jacobi transform.
   [[nodiscard]] cvector apply_gain_z(const cvector& e, bool velocity_gain = false) const;

@@ -1,0 +1,71 @@
+#pragma once
+// Integration of the closed loop (MATH.md §2, §4, §6) with Boost.Odeint:
+// adaptive Dormand–Prince 5(4) or fixed-step RK4, in the z or the ξ domain,
+// never stepping silently across the avoidance radius.
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "formation/core/dynamics.hpp"
+
+namespace formation::core {
+
+enum class simulation_domain { z, xi };
+enum class integration_method { dormand_prince, rk4 };
+
+struct simulation_options {
+  simulation_domain domain = simulation_domain::z;
+  integration_method method = integration_method::dormand_prince;
+  double duration = 10.0;
+  double sample_interval = 0.1;
+  double absolute_tolerance = 1e-8;  // Dormand–Prince error control
+  double relative_tolerance = 1e-8;
+  double fixed_step = 1e-3;          // RK4 step
+  double settling_tolerance = 1e-3;  // ‖z − z_d‖ below which the formation counts as settled
+  long max_steps = 2'000'000;        // accepted + rejected steps, a bound on the work
+  long max_samples = 200'000;
+};
+
+struct initial_condition {
+  cvector positions;
+  std::optional<cvector> velocities;  // double integrator; zero when absent
+};
+
+struct simulation_sample {
+  double t = 0.0;
+  cvector z;
+  cvector xi;
+  cvector velocity;           // ż (double integrator only; empty otherwise)
+  double error = 0.0;         // ‖z − z_d(t)‖
+  double min_distance = 0.0;  // min over pairs |z_i − z_j|
+};
+
+struct simulation_summary {
+  double final_error = 0.0;
+  double tail_error = 0.0;  // max ‖z − z_d‖ over the last 10 % of the run
+  std::optional<double> settling_time;
+  double min_distance = 0.0;
+  double min_distance_time = 0.0;
+  long collisions = 0;  // samples and accepted steps ending with some pair at d ≤ r
+  long steps = 0;       // accepted
+  long rejected_steps = 0;
+  long barrier_rejections = 0;  // steps retried because they would have crossed r
+  bool stopped_early = false;   // the callback asked to stop
+  std::vector<std::string> warnings;
+};
+
+struct simulation_result {
+  std::vector<simulation_sample> samples;
+  simulation_summary summary;
+};
+
+// Called at every sample; return false to stop the run early.
+using sample_callback = std::function<bool(const simulation_sample&)>;
+
+[[nodiscard]] simulation_result simulate(const formation_dynamics& dynamics,
+                                         const initial_condition& initial,
+                                         const simulation_options& options,
+                                         const sample_callback& on_sample = {});
+
+}  // namespace formation::core

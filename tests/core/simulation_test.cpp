@@ -1,0 +1,162 @@
+// The integrator on the paper's scenario and on cases whose answer is known
+// without the code: exponential decay at the spectral rate, the two domains
+// agreeing (MATH.md §6), collisions reported when avoidance is off.
+#include "formation/core/simulation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "formation/core/stabilizer.hpp"
+#include "support/matrix_near.hpp"
+#include "support/test_support.hpp"
+
+namespace {
+
+using namespace formation::core;
+
+cvector stabilizer_with_rate(const transform& phi, double rate, bool polish = true) {
+  stabilizer_options options;
+  options.rate = rate;
+  options.polish = polish;
+  auto result = stabilize_single(phi, options);
+  return std::get<single_stabilizer>(result).d;
+}
+
+// Six agents on a line at x = 0, 1.5, …, 7.5 below the formation: pairwise
+// distances start above R = 1.
+cvector line_start() {
+  cvector z(6);
+  for (int i = 0; i < 6; ++i) z(i) = complex(1.5 * i - 3.0, -4.0);
+  return z;
+}
+
+TEST(Simulation, PaperScenarioTracksAndAgreesAcrossDomains) {
+  const transform phi = transform::paper_hexagon();
+  const desired_formation want = desired_formation::paper_hexagon(2.0);
+  // The unpolished D: the polish maximises ρ by clustering the slowest
+  // eigenvalues into a nearly defective block, whose t³e^{−t}-like transient
+  // leaves 4.6e-5 at t = 20 from this start (seen), against 8e-8 here.
+  const formation_dynamics dyn(phi, stabilizer_with_rate(phi, 1.0, false), want,
+                               avoidance_radii(1.0, 0.4));
+  simulation_options options;
+  options.duration = 20.0;
+  options.sample_interval = 0.5;
+  options.absolute_tolerance = options.relative_tolerance = 1e-10;
+  const simulation_result in_z = simulate(dyn, {line_start(), std::nullopt}, options);
+  options.domain = simulation_domain::xi;
+  const simulation_result in_xi = simulate(dyn, {line_start(), std::nullopt}, options);
+
+  ASSERT_EQ(in_z.samples.size(), in_xi.samples.size());
+  ASSERT_EQ(in_z.samples.size(), 41u);
+  for (std::size_t k = 0; k < in_z.samples.size(); ++k) {
+    const cvector& a = in_z.samples[k].z;
+    EXPECT_MATRIX_NEAR(in_xi.samples[k].z, a, 1e-6 * a.norm()) << "t = " << in_z.samples[k].t;
+  }
+  EXPECT_LT(in_z.summary.final_error, 1e-5);
+  EXPECT_GT(in_z.summary.min_distance, 0.4);
+  EXPECT_EQ(in_z.summary.collisions, 0);
+  EXPECT_GT(in_z.summary.steps, 0);
+  ASSERT_TRUE(in_z.summary.settling_time.has_value());
+  EXPECT_LT(*in_z.summary.settling_time, 20.0);
+}
+
+// Without avoidance ξ_e obeys ξ̇_e = −DΦ⁻¹ξ_e; for a D whose spectrum is
+// known (upper-triangular A in the ξ coordinates... here: the Jacobi
+// transform and a stabilizer scaled to min Re λ = 1), log‖ξ − ξ_d‖ falls at
+// about rate 1. Clustered eigenvalues add polynomial factors, hence 25 %.
+TEST(Simulation, ErrorDecaysAtTheSpectralRate) {
+  const transform phi = transform::jacobi(6);
+  const desired_formation want = desired_formation::paper_hexagon(2.0);
+  const formation_dynamics dyn(phi, stabilizer_with_rate(phi, 1.0), want);
+  simulation_options options;
+  options.duration = 20.0;
+  options.sample_interval = 1.0;
+  options.absolute_tolerance = options.relative_tolerance = 1e-12;
+  const simulation_result r = simulate(dyn, {line_start(), std::nullopt}, options);
+  const double e5 = r.samples[5].error;
+  const double e15 = r.samples[15].error;
+  const double slope = std::log(e15 / e5) / 10.0;
+  EXPECT_NEAR(slope, -1.0, 0.25) << "errors " << e5 << " -> " << e15;
+}
+
+TEST(Simulation, CollisionsAreReportedWithoutAvoidanceAndAvoidedWithIt) {
+  // Agents on the real axis sent to the mirrored order: a real Φ and a real
+  // D keep every position real, so without avoidance neighbours must pass
+  // through each other (z_j − z_i changes sign); with it they must not.
+  const int n = 6;
+  const transform phi = transform::jacobi(n);
+  cvector start(n);
+  cvector goal(n);
+  for (int i = 0; i < n; ++i) {
+    start(i) = complex(2.0 * i, 0.0);
+    goal(i) = complex(2.0 * (n - 1 - i), 0.0);
+  }
+  const desired_formation want(goal, time_function::constant(1.0), {}, {}, {});
+  const cvector d = stabilizer_with_rate(phi, 1.0);
+  simulation_options options;
+  options.duration = 15.0;
+  options.sample_interval = 0.01;
+  const formation_dynamics free_run(phi, d, want);
+  const simulation_result crossing = simulate(free_run, {start, std::nullopt}, options);
+  EXPECT_LT(crossing.summary.min_distance, 0.4);
+
+  const formation_dynamics avoiding(phi, d, want, avoidance_radii(1.0, 0.4));
+  const simulation_result safe = simulate(avoiding, {start, std::nullopt}, options);
+  EXPECT_GT(safe.summary.min_distance, 0.4);
+  EXPECT_EQ(safe.summary.collisions, 0);
+  EXPECT_GT(safe.summary.final_error, 1.0);  // in one dimension nobody can get past
+}
+
+TEST(Simulation, FixedStepRk4AgreesWithDormandPrince) {
+  const transform phi = transform::jacobi(6);
+  const formation_dynamics dyn(phi, stabilizer_with_rate(phi, 1.0),
+                               desired_formation::paper_hexagon(2.0), avoidance_radii(1.0, 0.4));
+  simulation_options options;
+  options.duration = 5.0;
+  options.sample_interval = 0.5;
+  const simulation_result adaptive = simulate(dyn, {line_start(), std::nullopt}, options);
+  options.method = integration_method::rk4;
+  options.fixed_step = 1e-3;
+  const simulation_result fixed = simulate(dyn, {line_start(), std::nullopt}, options);
+  EXPECT_MATRIX_NEAR(fixed.samples.back().z, adaptive.samples.back().z, 1e-6);
+  EXPECT_EQ(fixed.summary.steps, 5000);
+}
+
+TEST(Simulation, CallbackStopsTheRun) {
+  const transform phi = transform::jacobi(6);
+  const formation_dynamics dyn(phi, stabilizer_with_rate(phi, 1.0),
+                               desired_formation::paper_hexagon(2.0));
+  simulation_options options;
+  options.duration = 10.0;
+  options.sample_interval = 1.0;
+  const simulation_result r = simulate(dyn, {line_start(), std::nullopt}, options,
+                                       [](const simulation_sample& s) { return s.t < 3.0; });
+  EXPECT_TRUE(r.summary.stopped_early);
+  EXPECT_EQ(r.samples.back().t, 3.0);
+}
+
+TEST(Simulation, BadOptionsArePreconditionErrors) {
+  const transform phi = transform::jacobi(6);
+  const formation_dynamics dyn(phi, cvector::Ones(6), desired_formation::paper_hexagon(2.0));
+  simulation_options options;
+  options.absolute_tolerance = 0.0;
+  EXPECT_EQ(formation::test::catch_precondition([&] {
+              (void)simulate(dyn, {line_start(), std::nullopt}, options);
+            }).field,
+            "tolerance");
+  options = {};
+  options.sample_interval = 1e-9;
+  EXPECT_EQ(formation::test::catch_precondition([&] {
+              (void)simulate(dyn, {line_start(), std::nullopt}, options);
+            }).field,
+            "sample_interval");
+  options = {};
+  EXPECT_EQ(formation::test::catch_precondition([&] {
+              (void)simulate(dyn, {cvector::Ones(5), std::nullopt}, options);
+            }).field,
+            "initial/positions");
+}
+
+}  // namespace
