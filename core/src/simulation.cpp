@@ -4,6 +4,8 @@
 #include <boost/numeric/odeint.hpp>
 #include <cmath>
 #include <limits>
+#include <numbers>
+#include <random>
 #include <sstream>
 
 #include "formation/core/error.hpp"
@@ -52,7 +54,58 @@ void check_options(const simulation_options& o) {
   }
 }
 
+// MATH.md §5: a formation that shrinks below r (e.g. s = B sin ωt) makes
+// tracking and avoidance fight; it is a valid input, said in a warning.
+void warn_if_desired_distance_below(const formation_dynamics& dynamics,
+                                    const simulation_options& options, double r,
+                                    simulation_summary& summary) {
+  const double step = options.sample_interval / 4.0;
+  for (double t = 0.0; t <= options.duration; t += step) {
+    const double d = min_pair_distance(dynamics.desired().desired(t).position);
+    if (d < r) {
+      std::ostringstream msg;
+      msg << "the desired formation brings two agents to distance " << d << " < avoidance radius "
+          << r << " at t = " << t << ": tracking and collision avoidance conflict there";
+      summary.warnings.push_back(msg.str());
+      return;
+    }
+  }
+}
+
 }  // namespace
+
+cvector random_positions(int n, std::uint64_t seed, double radius, double min_separation,
+                         complex center) {
+  if (n < 1) throw precondition_error("n", "need at least one agent");
+  if (!(std::isfinite(radius) && radius > 0.0)) {
+    throw precondition_error("initial/random/radius", "radius must be a finite positive number");
+  }
+  if (!(std::isfinite(min_separation) && min_separation >= 0.0)) {
+    throw precondition_error("initial/random/min_separation", "min_separation must be >= 0");
+  }
+  std::mt19937_64 engine(seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  cvector z(n);
+  const long attempts_per_agent = 10000;
+  for (int i = 0; i < n; ++i) {
+    bool placed = false;
+    for (long attempt = 0; attempt < attempts_per_agent && !placed; ++attempt) {
+      // uniform in the disc: radius·√u, angle 2πv
+      const complex candidate = center + std::polar(radius * std::sqrt(unit(engine)),
+                                                    2.0 * std::numbers::pi * unit(engine));
+      placed = true;
+      for (int j = 0; j < i && placed; ++j) placed = std::abs(candidate - z(j)) > min_separation;
+      if (placed) z(i) = candidate;
+    }
+    if (!placed) {
+      std::ostringstream msg;
+      msg << "could not place " << n << " agents " << min_separation
+          << " apart in a disc of radius " << radius << " (agent " << i << " failed)";
+      throw precondition_error("initial/random/radius", msg.str());
+    }
+  }
+  return z;
+}
 
 simulation_result simulate(const formation_dynamics& dynamics, const initial_condition& initial,
                            const simulation_options& options, const sample_callback& on_sample) {
@@ -77,7 +130,11 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
     velocities = *initial.velocities;
   }
   const bool in_xi = options.domain == simulation_domain::xi;
+  simulation_result result;
   const std::optional<double> avoidance_radius = dynamics.avoidance_radius();
+
+  if (avoidance_radius)
+    warn_if_desired_distance_below(dynamics, options, *avoidance_radius, result.summary);
 
   // The integrated state: positions (and velocities) in the chosen domain.
   cvector start(second_order ? 2 * n : n);
@@ -96,9 +153,9 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
     return in_xi ? phi.apply_inverse(head) : head;
   };
 
-  simulation_result result;
   simulation_summary& summary = result.summary;
   summary.min_distance = std::numeric_limits<double>::infinity();
+  double initial_error = 0.0;
   auto record = [&](double t, const state_type& s) {
     simulation_sample sample;
     sample.t = t;
@@ -115,7 +172,15 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
       summary.min_distance_time = t;
     }
     if (avoidance_radius && sample.min_distance <= *avoidance_radius) ++summary.collisions;
-    const bool go_on = !on_sample || on_sample(sample);
+    if (result.samples.empty()) initial_error = sample.error;
+    if (!std::isfinite(sample.error) || sample.error > 1e8 * std::max(1.0, initial_error)) {
+      summary.diverged = true;
+      std::ostringstream msg;
+      msg << "diverged: the formation error grew from " << initial_error << " to " << sample.error
+          << " by t = " << t << "; the run was stopped";
+      summary.warnings.push_back(msg.str());
+    }
+    const bool go_on = (!on_sample || on_sample(sample)) && !summary.diverged;
     result.samples.push_back(std::move(sample));
     return go_on;
   };
@@ -174,7 +239,7 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
     }
     go_on = record(t, x);
   }
-  summary.stopped_early = !go_on;
+  summary.stopped_early = !go_on && !summary.diverged;
 
   const simulation_sample& last = result.samples.back();
   summary.final_error = last.error;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "formation/core/double_integrator.hpp"
 #include "formation/core/stabilizer.hpp"
 #include "support/matrix_near.hpp"
 #include "support/test_support.hpp"
@@ -157,6 +158,80 @@ TEST(Simulation, BadOptionsArePreconditionErrors) {
               (void)simulate(dyn, {cvector::Ones(5), std::nullopt}, options);
             }).field,
             "initial/positions");
+}
+
+}  // namespace
+
+namespace {
+
+// MATH.md §3: the double integrator converges for γ > γ_min and not below.
+TEST(Simulation, DoubleIntegratorConvergesAboveGammaMinAndDivergesBelow) {
+  const transform phi = transform::jacobi(6);
+  const auto result = stabilize_double(phi);
+  const auto& s = std::get<double_stabilizer>(result);
+  ASSERT_GT(s.gamma_min, 0.0);  // D₁Φ⁻¹ has complex eigenvalues here
+  const desired_formation want = desired_formation::paper_hexagon(2.0);
+  simulation_options options;
+  options.duration = 60.0;
+  options.sample_interval = 1.0;
+  for (const double factor : {2.0, 0.5}) {
+    const double gamma = factor * s.gamma_min;
+    const formation_dynamics dyn(phi, s.d1.d, want, std::nullopt, cvector(gamma * s.d1.d));
+    const simulation_result r = simulate(dyn, {line_start(), cvector::Zero(6)}, options);
+    if (factor > 1.0) {
+      EXPECT_FALSE(r.summary.diverged);
+      EXPECT_LT(r.summary.final_error, 1e-2 * r.samples.front().error);
+    } else {
+      // below γ_min a closed-loop eigenvalue has Re > 0: the error grows
+      EXPECT_GT(r.samples.back().error, r.samples.front().error);
+    }
+  }
+}
+
+TEST(Simulation, DivergenceIsDetectedAndStopsTheRun) {
+  // a destabilizing D (−D of a stabilizer): every error mode grows like e^{t}
+  const transform phi = transform::jacobi(6);
+  const formation_dynamics dyn(phi, cvector(-stabilizer_with_rate(phi, 1.0)),
+                               desired_formation::paper_hexagon(2.0));
+  simulation_options options;
+  options.duration = 100.0;
+  options.sample_interval = 1.0;
+  const simulation_result r = simulate(dyn, {line_start(), std::nullopt}, options);
+  EXPECT_TRUE(r.summary.diverged);
+  EXPECT_FALSE(r.summary.stopped_early);
+  EXPECT_LT(r.samples.back().t, 100.0);
+  ASSERT_FALSE(r.summary.warnings.empty());
+  EXPECT_NE(r.summary.warnings.back().find("diverged"), std::string::npos);
+}
+
+TEST(Simulation, ShrinkingFormationIsAcceptedWithAWarning) {
+  // s(t) = 2 sin(0.5 t) passes through 0: the desired distances fall below r
+  const desired_formation want(desired_formation::regular_polygon(6, 1.0).basis_points(),
+                               time_function::sine(0.0, 2.0, 0.5, 0.0), {},
+                               time_function::linear(0.0, 1.0), {});
+  const transform phi = transform::jacobi(6);
+  const formation_dynamics dyn(phi, stabilizer_with_rate(phi, 1.0), want,
+                               avoidance_radii(1.0, 0.4));
+  simulation_options options;
+  options.duration = 8.0;
+  options.sample_interval = 0.5;
+  const simulation_result r = simulate(dyn, {line_start(), std::nullopt}, options);
+  ASSERT_FALSE(r.summary.warnings.empty());
+  EXPECT_NE(r.summary.warnings.front().find("desired formation"), std::string::npos);
+}
+
+TEST(Simulation, RandomPositionsAreSeededSeparatedAndInTheDisc) {
+  const cvector a = random_positions(30, 7, 5.0, 0.5, complex(1.0, -1.0));
+  const cvector b = random_positions(30, 7, 5.0, 0.5, complex(1.0, -1.0));
+  EXPECT_MATRIX_NEAR(a, b, 0.0);
+  EXPECT_GT((a - random_positions(30, 8, 5.0, 0.5, complex(1.0, -1.0))).norm(), 0.0);
+  for (Eigen::Index i = 0; i < a.size(); ++i) {
+    EXPECT_LE(std::abs(a(i) - complex(1.0, -1.0)), 5.0);
+    for (Eigen::Index j = i + 1; j < a.size(); ++j) EXPECT_GT(std::abs(a(i) - a(j)), 0.5);
+  }
+  // 100 agents 1 apart cannot fit in a disc of radius 2
+  EXPECT_TRUE(
+      formation::test::catch_precondition([] { (void)random_positions(100, 1, 2.0, 1.0); }).thrown);
 }
 
 }  // namespace

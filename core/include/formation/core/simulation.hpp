@@ -2,6 +2,7 @@
 // Integration of the closed loop (MATH.md §2, §4, §6) with Boost.Odeint:
 // adaptive Dormand–Prince 5(4) or fixed-step RK4, in the z or the ξ domain,
 // never stepping silently across the avoidance radius.
+#include <cstdint>
 #include <functional>
 #include <optional>
 #include <string>
@@ -47,11 +48,12 @@ struct simulation_summary {
   std::optional<double> settling_time;
   double min_distance = 0.0;
   double min_distance_time = 0.0;
-  long collisions = 0;  // samples and accepted steps ending with some pair at d ≤ r
+  long collisions = 0;  // samples with some pair at d ≤ r (avoidance on)
   long steps = 0;       // accepted
   long rejected_steps = 0;
   long barrier_rejections = 0;  // steps retried because they would have crossed r
   bool stopped_early = false;   // the callback asked to stop
+  bool diverged = false;        // the error grew past 1e8 × its start (or overflowed): stopped
   std::vector<std::string> warnings;
 };
 
@@ -62,6 +64,12 @@ struct simulation_result {
 
 // Called at every sample; return false to stop the run early.
 using sample_callback = std::function<bool(const simulation_sample&)>;
+
+// n positions drawn uniformly in the disc |z − center| ≤ radius, every pair
+// farther apart than min_separation; deterministic for a seed. Throws
+// precondition_error when the disc is too crowded to place them.
+[[nodiscard]] cvector random_positions(int n, std::uint64_t seed, double radius,
+                                       double min_separation, complex center = 0.0);
 
 [[nodiscard]] simulation_result simulate(const formation_dynamics& dynamics,
                                          const initial_condition& initial,
