@@ -1,4 +1,5 @@
-# formation::core — the pure mathematics: Eigen and the standard library, nothing else.
+# formation::core — the pure mathematics: Eigen, header-only Boost.Odeint and the
+# standard library; no sockets, no JSON, no clocks.
 add_library(formation_core
   src/error.cpp
   src/linalg.cpp
@@ -21,6 +22,8 @@ add_library(formation_core
   src/double_integrator.cpp)
 add_library(formation::core ALIAS formation_core)
 target_include_directories(formation_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# Boost: only the header-only Odeint, inside simulation.cpp (nothing is linked).
+find_package(Boost 1.74 REQUIRED)
 target_link_libraries(formation_core
   PUBLIC Eigen3::Eigen
-  PRIVATE formation::project_options)
+  PRIVATE formation::project_options Boost::headers)
