@@ -68,21 +68,45 @@ void BM_jacobi_avoidance(benchmark::State& state) {
 // two minutes (to be investigated under issue #3).
 BENCHMARK(BM_jacobi_avoidance)->Arg(50)->Unit(benchmark::kMillisecond);
 
-// The avoidance term alone for 10,000 agents at about five neighbours within R.
-void BM_avoidance_10000(benchmark::State& state) {
-  const int n = 10000;
+// The avoidance term alone for 10,000 agents at about five neighbours within
+// R (uniform density 5/(πR²)), as the integrator evaluates it: grid buffers
+// and output reused from one evaluation to the next.
+fc::cvector swarm_at_five_neighbours(int n) {
   const double density = 5.0 / std::numbers::pi;  // agents per unit area, R = 1
   const double side = std::sqrt(n / density);
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(0.0, side);
   fc::cvector z(n);
   for (int i = 0; i < n; ++i) z(i) = fc::complex(u(rng), u(rng));
+  return z;
+}
+
+void BM_avoidance_10000(benchmark::State& state) {
+  const fc::cvector z = swarm_at_five_neighbours(10000);
+  const fc::avoidance_radii radii(1.0, 0.05);
+  fc::neighbour_grid grid;
+  long close_pairs = 0;
+  grid.build(z, radii.detection());
+  grid.for_each_close_pair([&](int, int, fc::complex, double) { ++close_pairs; });
+  state.counters["neighbours_within_R"] = 2.0 * static_cast<double>(close_pairs) / 10000.0;
+  fc::cvector input(z.size());
+  for (auto _ : state) {
+    input.setZero();
+    fc::add_avoidance_input(z, radii, grid, input);
+    benchmark::DoNotOptimize(input.data());
+  }
+}
+BENCHMARK(BM_avoidance_10000)->Unit(benchmark::kMillisecond);
+
+// The same through the one-shot call, which allocates its grid every time.
+void BM_avoidance_10000_cold(benchmark::State& state) {
+  const fc::cvector z = swarm_at_five_neighbours(10000);
   const fc::avoidance_radii radii(1.0, 0.05);
   for (auto _ : state) {
     const fc::cvector input = fc::avoidance_input(z, radii);
     benchmark::DoNotOptimize(input.data());
   }
 }
-BENCHMARK(BM_avoidance_10000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_avoidance_10000_cold)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -9,14 +9,17 @@ add_library(formation_core
   src/lyapunov.cpp
   src/time_function.cpp
   src/formation.cpp
+  src/neighbour_grid.cpp
   src/potential.cpp
   src/dynamics.cpp
   src/simulation.cpp
+  src/simulation_report.cpp
   src/verification.cpp
   src/eigen_kernels_real.cpp
   src/eigen_kernels_complex.cpp
   src/greedy_builder_real.cpp
   src/greedy_builder_complex.cpp
+  src/unit_step_candidate.cpp
   src/stabilizer.cpp
   src/margin_polish.cpp
   src/double_integrator.cpp)

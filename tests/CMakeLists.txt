@@ -11,9 +11,11 @@ add_executable(formation_core_tests
   core/stabilizer_test.cpp
   core/time_function_test.cpp
   core/formation_test.cpp
+  core/neighbour_grid_test.cpp
   core/potential_test.cpp
   core/dynamics_test.cpp
   core/simulation_test.cpp
+  core/swap_test.cpp
   support/test_support.cpp)
 target_include_directories(formation_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(formation_core_tests

@@ -57,33 +57,51 @@ cmatrix formation_dynamics::gain_xi(bool velocity_gain) const {
   return gain_diagonal(velocity_gain).asDiagonal() * phi_.inverse();
 }
 
-cvector formation_dynamics::avoidance(const cvector& z) const {
-  if (!radii_) return cvector::Zero(z.size());
-  return avoidance_input(z, *radii_);
+void formation_dynamics::add_avoidance(const cvector& z, neighbour_grid& grid,
+                                       Eigen::Ref<cvector> acc) const {
+  if (radii_) add_avoidance_input(z, *radii_, grid, acc);
 }
 
 cvector formation_dynamics::field_z(double t, const cvector& state) const {
+  neighbour_grid grid;
+  return field_z(t, state, grid);
+}
+
+cvector formation_dynamics::field_xi(double t, const cvector& state) const {
+  neighbour_grid grid;
+  return field_xi(t, state, grid);
+}
+
+cvector formation_dynamics::field_z(double t, const cvector& state, neighbour_grid& grid) const {
   const Eigen::Index n = size();
   require_entries(state, static_cast<int>(is_double() ? 2 * n : n), "state");
   const formation_state want = desired_.desired(t);
   if (!is_double()) {
-    return -apply_gain_z(state - want.position) + want.velocity + avoidance(state);
+    cvector out = -apply_gain_z(state - want.position) + want.velocity;
+    add_avoidance(state, grid, out);
+    return out;
   }
   const cvector z = state.head(n);
   const cvector v = state.tail(n);
   cvector out(2 * n);
   out.head(n) = v;
-  out.tail(n) = -apply_gain_z(z - want.position) - apply_gain_z(v - want.velocity, true) +
-                want.acceleration + avoidance(z);
+  out.tail(n) =
+      -apply_gain_z(z - want.position) - apply_gain_z(v - want.velocity, true) + want.acceleration;
+  add_avoidance(z, grid, out.tail(n));
   return out;
 }
 
-cvector formation_dynamics::field_xi(double t, const cvector& state) const {
+cvector formation_dynamics::field_xi(double t, const cvector& state, neighbour_grid& grid) const {
   const Eigen::Index n = size();
   require_entries(state, static_cast<int>(is_double() ? 2 * n : n), "state");
   const formation_state want = desired_.desired(t);
   const cvector xi = state.head(n);
-  const cvector avoid = radii_ ? phi_.apply(avoidance(phi_.apply_inverse(xi))) : cvector::Zero(n);
+  // Φ u_a(Φ⁻¹ξ): the avoidance input is computed where distances live, in z.
+  cvector avoid = cvector::Zero(n);
+  if (radii_) {
+    add_avoidance(phi_.apply_inverse(xi), grid, avoid);
+    avoid = phi_.apply(avoid);
+  }
   if (!is_double()) {
     return -apply_gain_xi(xi - phi_.apply(want.position)) + phi_.apply(want.velocity) + avoid;
   }

@@ -3,11 +3,19 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <unordered_map>
 
 #include "formation/core/error.hpp"
 
 namespace formation::core {
+namespace {
+
+// p_ij of MATH.md §4 for r² < d² < R².
+inline double ring_weight(double d2, double r2, double big_r2) {
+  const double gap = d2 - r2;
+  return 4.0 * (big_r2 - r2) * (d2 - big_r2) / (gap * gap * gap);
+}
+
+}  // namespace
 
 avoidance_radii::avoidance_radii(double detection, double avoidance)
     : detection_(detection), avoidance_(avoidance) {
@@ -36,8 +44,7 @@ double pair_weight(double distance_squared, const avoidance_radii& radii) {
   const double r2 = radii.avoidance() * radii.avoidance();
   const double big_r2 = radii.detection() * radii.detection();
   if (distance_squared <= r2 || distance_squared >= big_r2) return 0.0;
-  const double gap = distance_squared - r2;
-  return 4.0 * (big_r2 - r2) * (distance_squared - big_r2) / (gap * gap * gap);
+  return ring_weight(distance_squared, r2, big_r2);
 }
 
 potential_report potential_matrix(const cvector& z, const avoidance_radii& radii) {
@@ -64,48 +71,32 @@ potential_report potential_matrix(const cvector& z, const avoidance_radii& radii
   return out;
 }
 
+void add_avoidance_input(const cvector& z, const avoidance_radii& radii, neighbour_grid& grid,
+                         Eigen::Ref<cvector> u, std::vector<colliding_pair>* collisions) {
+  if (u.size() != z.size()) {
+    throw precondition_error("u", "the input vector must have one entry per agent");
+  }
+  const double r2 = radii.avoidance() * radii.avoidance();
+  const double big_r2 = radii.detection() * radii.detection();
+  // Cells of side R: every interacting pair (d < R) is visited exactly once.
+  grid.build(z, radii.detection());
+  grid.for_each_close_pair([&](int i, int j, complex diff, double d2) {
+    if (d2 <= r2) {
+      if (collisions != nullptr)
+        collisions->push_back({std::min(i, j), std::max(i, j), std::sqrt(d2)});
+      return;  // the paper's p = 0 inside r: counted, not integrated
+    }
+    const double p = ring_weight(d2, r2, big_r2);
+    u(i) -= p * diff;
+    u(j) += p * diff;
+  });
+}
+
 cvector avoidance_input(const cvector& z, const avoidance_radii& radii,
                         std::vector<colliding_pair>* collisions) {
-  require_finite(z, "z");
-  const Eigen::Index n = z.size();
-  const double cell = radii.detection();
-  const double r2 = radii.avoidance() * radii.avoidance();
-  // Bucket the agents by cell; a pair within R lies in the same or an
-  // adjacent cell, so each agent looks at 9 cells.
-  auto key = [](long long x, long long y) { return (x * 73856093LL) ^ (y * 19349663LL); };
-  std::unordered_map<long long, std::vector<Eigen::Index>> cells;
-  cells.reserve(static_cast<std::size_t>(n));
-  std::vector<std::pair<long long, long long>> where(static_cast<std::size_t>(n));
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const auto cx = static_cast<long long>(std::floor(z(i).real() / cell));
-    const auto cy = static_cast<long long>(std::floor(z(i).imag() / cell));
-    where[static_cast<std::size_t>(i)] = {cx, cy};
-    cells[key(cx, cy)].push_back(i);
-  }
-  cvector u = cvector::Zero(n);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const auto [cx, cy] = where[static_cast<std::size_t>(i)];
-    for (long long dx = -1; dx <= 1; ++dx) {
-      for (long long dy = -1; dy <= 1; ++dy) {
-        const auto found = cells.find(key(cx + dx, cy + dy));
-        if (found == cells.end()) continue;
-        for (const Eigen::Index j : found->second) {
-          if (j <= i) continue;  // each pair once
-          const auto [jx, jy] = where[static_cast<std::size_t>(j)];
-          if (jx != cx + dx || jy != cy + dy) continue;  // a hash collision, not a neighbour
-          const complex diff = z(i) - z(j);
-          const double d2 = std::norm(diff);
-          if (d2 <= r2 && collisions != nullptr) {
-            collisions->push_back({static_cast<int>(i), static_cast<int>(j), std::sqrt(d2)});
-          }
-          const double p = pair_weight(d2, radii);
-          if (p == 0.0) continue;
-          u(i) -= p * diff;
-          u(j) += p * diff;
-        }
-      }
-    }
-  }
+  neighbour_grid grid;
+  cvector u = cvector::Zero(z.size());
+  add_avoidance_input(z, radii, grid, u, collisions);
   return u;
 }
 

@@ -9,6 +9,9 @@
 #include <sstream>
 
 #include "formation/core/error.hpp"
+#include "formation/core/neighbour_grid.hpp"
+#include "pair_contacts.hpp"
+#include "simulation_report.hpp"
 
 namespace formation::core {
 namespace {
@@ -25,12 +28,13 @@ state_type as_state(const cvector& v) {
   return {begin, begin + 2 * v.size()};
 }
 
-double min_pair_distance(const cvector& z) {
-  double best = std::numeric_limits<double>::infinity();
-  for (Eigen::Index i = 0; i < z.size(); ++i) {
-    for (Eigen::Index j = i + 1; j < z.size(); ++j) best = std::min(best, std::abs(z(i) - z(j)));
-  }
-  return best;
+// A first cell for exact min-distance searches: about one agent per cell.
+double typical_spacing(const cvector& z) {
+  const Eigen::VectorXd x = z.real();
+  const Eigen::VectorXd y = z.imag();
+  const double extent = std::max(x.maxCoeff() - x.minCoeff(), y.maxCoeff() - y.minCoeff());
+  const double spacing = extent / std::sqrt(static_cast<double>(z.size()));
+  return spacing > 0.0 && std::isfinite(spacing) ? spacing : 1.0;
 }
 
 void check_options(const simulation_options& o) {
@@ -45,6 +49,8 @@ void check_options(const simulation_options& o) {
   positive(o.relative_tolerance, "tolerance");
   positive(o.fixed_step, "fixed_step");
   positive(o.settling_tolerance, "settling_tolerance");
+  if (o.collision_radius) positive(*o.collision_radius, "collision_radius");
+  if (o.max_steps < 1) throw precondition_error("max_steps", "max_steps must be at least 1");
   const double samples = std::ceil(o.duration / o.sample_interval) + 1.0;
   if (samples > static_cast<double>(o.max_samples)) {
     std::ostringstream msg;
@@ -60,8 +66,10 @@ void warn_if_desired_distance_below(const formation_dynamics& dynamics,
                                     const simulation_options& options, double r,
                                     simulation_summary& summary) {
   const double step = options.sample_interval / 4.0;
+  neighbour_grid grid;
   for (double t = 0.0; t <= options.duration; t += step) {
-    const double d = min_pair_distance(dynamics.desired().desired(t).position);
+    const cvector goal = dynamics.desired().desired(t).position;
+    const double d = min_pair_distance(goal, typical_spacing(goal), grid);
     if (d < r) {
       std::ostringstream msg;
       msg << "the desired formation brings two agents to distance " << d << " < avoidance radius "
@@ -108,7 +116,8 @@ cvector random_positions(int n, std::uint64_t seed, double radius, double min_se
 }
 
 simulation_result simulate(const formation_dynamics& dynamics, const initial_condition& initial,
-                           const simulation_options& options, const sample_callback& on_sample) {
+                           const simulation_options& options, const sample_callback& on_sample,
+                           const progress_callback& on_progress) {
   check_options(options);
   const Eigen::Index n = dynamics.size();
   const transform& phi = dynamics.phi();
@@ -131,10 +140,13 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
   }
   const bool in_xi = options.domain == simulation_domain::xi;
   simulation_result result;
-  const std::optional<double> avoidance_radius = dynamics.avoidance_radius();
-
-  if (avoidance_radius)
-    warn_if_desired_distance_below(dynamics, options, *avoidance_radius, result.summary);
+  simulation_summary& summary = result.summary;
+  const std::optional<avoidance_radii>& radii = dynamics.radii();
+  const std::optional<double> barrier =
+      radii ? std::optional<double>(radii->avoidance()) : std::nullopt;
+  const std::optional<double> collision_radius =
+      options.collision_radius ? options.collision_radius : barrier;
+  if (barrier) warn_if_desired_distance_below(dynamics, options, *barrier, summary);
 
   // The integrated state: positions (and velocities) in the chosen domain.
   cvector start(second_order ? 2 * n : n);
@@ -142,9 +154,11 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
   if (second_order) start.tail(n) = in_xi ? phi.apply(velocities) : velocities;
   state_type x = as_state(start);
 
+  neighbour_grid field_grid;  // the avoidance term's buffers, reused at every evaluation
   auto system = [&](const state_type& s, state_type& dsdt, double t) {
+    const cvector state = as_complex(s);
     const cvector f =
-        in_xi ? dynamics.field_xi(t, as_complex(s)) : dynamics.field_z(t, as_complex(s));
+        in_xi ? dynamics.field_xi(t, state, field_grid) : dynamics.field_z(t, state, field_grid);
     const auto* begin = reinterpret_cast<const double*>(f.data());
     std::copy(begin, begin + 2 * f.size(), dsdt.begin());
   };
@@ -153,7 +167,63 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
     return in_xi ? phi.apply_inverse(head) : head;
   };
 
-  simulation_summary& summary = result.summary;
+  // Per-step proximity scan, when there is a radius to watch. Positions are
+  // taken as moving in straight lines over a step, and every pair's closest
+  // approach on those segments is checked: a pair passing through each other
+  // between two states (tunnelling) is caught, not only the end states. The
+  // grid on the start positions has cells widened by twice the largest
+  // displacement, so it holds every pair that comes within reach.
+  const bool watch = collision_radius.has_value();
+  const double reach = std::max(radii ? radii->detection() : 0.0, collision_radius.value_or(0.0));
+  detail::contact_counter collisions(collision_radius.value_or(0.0), true);
+  detail::contact_counter detections(radii ? radii->detection() : 0.0, false);
+  neighbour_grid scan_grid;
+  struct closest_approach {
+    double distance = std::numeric_limits<double>::infinity();
+    double fraction = 0.0;  // where on the step, 0 (start) to 1 (end)
+    bool crossed = false;   // a pair outside r at the start came to d ≤ r
+  };
+  const double barrier2 = barrier ? *barrier * *barrier : -1.0;
+  auto scan = [&](const cvector& from, const cvector& to) {
+    closest_approach best;
+    collisions.begin();
+    detections.begin();
+    const double moved = (to - from).cwiseAbs().maxCoeff();
+    scan_grid.build(from, reach + 2.0 * moved);
+    double best2 = std::numeric_limits<double>::infinity();
+    scan_grid.for_each_close_pair([&](int i, int j, complex gap, double) {
+      const complex change = (to(i) - to(j)) - gap;
+      const double change2 = std::norm(change);
+      // min over s ∈ [0, 1] of |start + s·change|²
+      const double s =
+          change2 > 0.0
+              ? std::clamp(-(gap.real() * change.real() + gap.imag() * change.imag()) / change2,
+                           0.0, 1.0)
+              : 0.0;
+      const double d2 = std::norm(gap + s * change);
+      if (d2 < best2) {
+        best2 = d2;
+        best.fraction = s;
+      }
+      if (d2 <= barrier2 && std::norm(gap) > barrier2) best.crossed = true;
+      collisions.add(i, j, d2);
+      if (radii) detections.add(i, j, d2);
+    });
+    best.distance = std::sqrt(best2);
+    return best;
+  };
+  long late_events = 0;  // avoidance events in the last 10 % of the duration
+  auto commit_scan = [&](double t0, double t1, const closest_approach& nearest) {
+    summary.collisions += collisions.commit();
+    const long events = detections.commit();
+    summary.avoidance_events += events;
+    if (t1 >= 0.9 * options.duration) late_events += events;
+    if (nearest.distance < summary.min_distance) {
+      summary.min_distance = nearest.distance;
+      summary.min_distance_time = t0 + nearest.fraction * (t1 - t0);
+    }
+  };
+
   summary.min_distance = std::numeric_limits<double>::infinity();
   double initial_error = 0.0;
   auto record = [&](double t, const state_type& s) {
@@ -166,21 +236,22 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
       sample.velocity = in_xi ? phi.apply_inverse(tail) : tail;
     }
     sample.error = (sample.z - dynamics.desired().desired(t).position).norm();
-    sample.min_distance = min_pair_distance(sample.z);
+    sample.min_distance =
+        min_pair_distance(sample.z, watch ? reach : typical_spacing(sample.z), scan_grid);
     if (sample.min_distance < summary.min_distance) {
       summary.min_distance = sample.min_distance;
       summary.min_distance_time = t;
     }
-    if (avoidance_radius && sample.min_distance <= *avoidance_radius) ++summary.collisions;
     if (result.samples.empty()) initial_error = sample.error;
     if (!std::isfinite(sample.error) || sample.error > 1e8 * std::max(1.0, initial_error)) {
-      summary.diverged = true;
+      summary.stop = stop_reason::diverged;
       std::ostringstream msg;
       msg << "diverged: the formation error grew from " << initial_error << " to " << sample.error
           << " by t = " << t << "; the run was stopped";
       summary.warnings.push_back(msg.str());
     }
-    const bool go_on = (!on_sample || on_sample(sample)) && !summary.diverged;
+    const bool go_on = summary.stop == stop_reason::completed && (!on_sample || on_sample(sample));
+    if (!go_on && summary.stop == stop_reason::completed) summary.stop = stop_reason::callback;
     result.samples.push_back(std::move(sample));
     return go_on;
   };
@@ -189,6 +260,8 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
   const auto sample_count =
       static_cast<long>(std::ceil(options.duration / options.sample_interval - 1e-9));
   double t = 0.0;
+  cvector here = positions_of(x);
+  if (watch) commit_scan(t, t, scan(here, here));
   bool go_on = record(t, x);
   auto controlled = odeint::make_controlled(options.absolute_tolerance, options.relative_tolerance,
                                             odeint::runge_kutta_dopri5<state_type>());
@@ -199,15 +272,18 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
   // A step that would end with a pair at d ≤ r is undone and retried with
   // half the step; under this floor it is taken and counted as a collision.
   const double min_dt = 1e-12 * options.duration;
-  double current_min = min_pair_distance(positions_of(x));
   for (long k = 1; k <= sample_count && go_on; ++k) {
     const double target =
         std::min(options.duration, static_cast<double>(k) * options.sample_interval);
-    while (t < target) {
+    while (t < target && go_on) {
       if (summary.steps + summary.rejected_steps >= options.max_steps) {
+        summary.stop = stop_reason::step_limit;
         std::ostringstream msg;
-        msg << "step limit of " << options.max_steps << " reached at t = " << t;
-        throw precondition_error("max_steps", msg.str());
+        msg << "step limit of " << options.max_steps << " reached at t = " << t
+            << "; the run was stopped and its result is partial";
+        summary.warnings.push_back(msg.str());
+        go_on = false;
+        break;
       }
       // land exactly on the sample time (within rounding of the step)
       double step = dt;
@@ -223,38 +299,41 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
         dt = step;  // the controller's smaller proposal
         continue;
       }
-      if (avoidance_radius && current_min > *avoidance_radius && step > min_dt &&
-          min_pair_distance(positions_of(trial)) <= *avoidance_radius) {
-        ++summary.barrier_rejections;
-        ++summary.rejected_steps;
-        dt = 0.5 * std::min(dt, target - t);
-        continue;
+      closest_approach approach;
+      cvector there;
+      if (watch) {
+        there = positions_of(trial);
+        approach = scan(here, there);
+        // Only pairs outside r at the start of the step count: one already
+        // at or inside r (say, it started there) cannot be kept out by
+        // rejecting steps; it is counted as a collision instead.
+        if (approach.crossed && step > min_dt) {
+          ++summary.barrier_rejections;
+          ++summary.rejected_steps;
+          dt = 0.5 * std::min(dt, target - t);
+          continue;
+        }
       }
       x = std::move(trial);
       t = last_in_interval ? target : trial_t;  // land exactly on the sample time
       ++summary.steps;
-      if (avoidance_radius) current_min = min_pair_distance(positions_of(x));
+      if (watch) {
+        commit_scan(t - step, t, approach);
+        here = std::move(there);
+      }
       // Dormand–Prince: the controller's proposal; RK4: back to the fixed step
       dt = options.method == integration_method::dormand_prince ? step : options.fixed_step;
+      if (on_progress && summary.steps % progress_interval == 0 && !on_progress(t, summary.steps)) {
+        summary.stop = stop_reason::callback;
+        go_on = false;
+      }
     }
-    go_on = record(t, x);
+    // a sample at the reached time, also when the run stops between samples
+    if (go_on || (summary.stop != stop_reason::diverged && t > result.samples.back().t)) {
+      go_on = record(t, x) && go_on;
+    }
   }
-  summary.stopped_early = !go_on && !summary.diverged;
-
-  const simulation_sample& last = result.samples.back();
-  summary.final_error = last.error;
-  const double tail_start = 0.9 * last.t;
-  for (const auto& s : result.samples) {
-    if (s.t >= tail_start) summary.tail_error = std::max(summary.tail_error, s.error);
-  }
-  for (auto it = result.samples.rbegin(); it != result.samples.rend(); ++it) {
-    if (it->error > options.settling_tolerance) break;
-    summary.settling_time = it->t;
-  }
-  if (summary.collisions > 0) {
-    summary.warnings.push_back(std::to_string(summary.collisions) +
-                               " samples with a pair at or inside the avoidance radius");
-  }
+  detail::finish_summary(dynamics, options, late_events, result);
   return result;
 }
 

@@ -9,6 +9,7 @@
 #include "formation/core/transform_analysis.hpp"
 #include "greedy_builder.hpp"
 #include "margin_polish.hpp"
+#include "unit_step_candidate.hpp"
 
 namespace formation::core {
 namespace {
@@ -63,9 +64,24 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
   }
   const bool complex_d = options.requested_field == field::complex_numbers || !real_inverse;
 
+  // Past n = 64 the greedy search costs seconds and grows as n⁴; the
+  // unit-step D (unit_step_candidate.hpp) costs a few eigen-solves and is
+  // taken as it is, without the polish, when it works.
+  std::optional<std::pair<cvector, std::vector<int>>> built;
+  bool unit_step = false;
+  if (inverse.rows() > unit_step_first_above) {
+    if (auto d = detail::unit_step_candidate(inverse)) {
+      std::vector<int> natural(static_cast<std::size_t>(inverse.rows()));
+      for (std::size_t k = 0; k < natural.size(); ++k) natural[k] = static_cast<int>(k);
+      built.emplace(std::move(*d), std::move(natural));
+      unit_step = true;
+    }
+  }
   std::string reason;
-  auto built = real_inverse ? detail::build<double>(inverse, options.screened_candidates, reason)
-                            : detail::build<complex>(inverse, options.screened_candidates, reason);
+  if (!built) {
+    built = real_inverse ? detail::build<double>(inverse, options.screened_candidates, reason)
+                         : detail::build<complex>(inverse, options.screened_candidates, reason);
+  }
   if (!built) return no_stabilizer{failure_kind::not_found, reason};
 
   // The verified result for a diagonal: scaled to the requested rate, then
@@ -81,7 +97,7 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
     return out;
   };
   single_stabilizer out = finish(built->first);
-  if (options.polish) {
+  if (options.polish && !unit_step) {
     // Each polish iteration costs an eigen-decomposition, O(n³): fewer of
     // them for large n keeps the polish a fraction of the construction.
     const double n = static_cast<double>(inverse.rows());

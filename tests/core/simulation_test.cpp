@@ -33,6 +33,12 @@ cvector line_start() {
   return z;
 }
 
+// Jacobi n = 6 at rate 1 tracking the paper's hexagon, no avoidance.
+formation_dynamics jacobi_hexagon() {
+  const transform phi = transform::jacobi(6);
+  return {phi, stabilizer_with_rate(phi, 1.0), desired_formation::paper_hexagon(2.0)};
+}
+
 TEST(Simulation, PaperScenarioTracksAndAgreesAcrossDomains) {
   const transform phi = transform::paper_hexagon();
   const desired_formation want = desired_formation::paper_hexagon(2.0);
@@ -126,15 +132,13 @@ TEST(Simulation, FixedStepRk4AgreesWithDormandPrince) {
 }
 
 TEST(Simulation, CallbackStopsTheRun) {
-  const transform phi = transform::jacobi(6);
-  const formation_dynamics dyn(phi, stabilizer_with_rate(phi, 1.0),
-                               desired_formation::paper_hexagon(2.0));
+  const formation_dynamics dyn = jacobi_hexagon();
   simulation_options options;
   options.duration = 10.0;
   options.sample_interval = 1.0;
   const simulation_result r = simulate(dyn, {line_start(), std::nullopt}, options,
                                        [](const simulation_sample& s) { return s.t < 3.0; });
-  EXPECT_TRUE(r.summary.stopped_early);
+  EXPECT_EQ(r.summary.stop, stop_reason::callback);
   EXPECT_EQ(r.samples.back().t, 3.0);
 }
 
@@ -179,7 +183,7 @@ TEST(Simulation, DoubleIntegratorConvergesAboveGammaMinAndDivergesBelow) {
     const formation_dynamics dyn(phi, s.d1.d, want, std::nullopt, cvector(gamma * s.d1.d));
     const simulation_result r = simulate(dyn, {line_start(), cvector::Zero(6)}, options);
     if (factor > 1.0) {
-      EXPECT_FALSE(r.summary.diverged);
+      EXPECT_EQ(r.summary.stop, stop_reason::completed);
       EXPECT_LT(r.summary.final_error, 1e-2 * r.samples.front().error);
     } else {
       // below γ_min a closed-loop eigenvalue has Re > 0: the error grows
@@ -197,8 +201,7 @@ TEST(Simulation, DivergenceIsDetectedAndStopsTheRun) {
   options.duration = 100.0;
   options.sample_interval = 1.0;
   const simulation_result r = simulate(dyn, {line_start(), std::nullopt}, options);
-  EXPECT_TRUE(r.summary.diverged);
-  EXPECT_FALSE(r.summary.stopped_early);
+  EXPECT_EQ(r.summary.stop, stop_reason::diverged);
   EXPECT_LT(r.samples.back().t, 100.0);
   ASSERT_FALSE(r.summary.warnings.empty());
   EXPECT_NE(r.summary.warnings.back().find("diverged"), std::string::npos);
@@ -232,6 +235,84 @@ TEST(Simulation, RandomPositionsAreSeededSeparatedAndInTheDisc) {
   // 100 agents 1 apart cannot fit in a disc of radius 2
   EXPECT_TRUE(
       formation::test::catch_precondition([] { (void)random_positions(100, 1, 2.0, 1.0); }).thrown);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(Simulation, StepLimitEndsTheRunWithAPartialResultAndSaysSo) {
+  const formation_dynamics dyn = jacobi_hexagon();
+  simulation_options options;
+  options.duration = 10.0;
+  options.sample_interval = 1.0;
+  options.method = integration_method::rk4;
+  options.fixed_step = 0.01;  // 1000 steps would be needed
+  options.max_steps = 250;
+  const simulation_result r = simulate(dyn, {line_start(), std::nullopt}, options);
+  EXPECT_EQ(r.summary.stop, stop_reason::step_limit);
+  EXPECT_EQ(r.summary.steps, 250);
+  EXPECT_NEAR(r.samples.back().t, 2.5, 1e-9);  // the state reached, sampled
+  ASSERT_FALSE(r.summary.warnings.empty());
+  EXPECT_NE(r.summary.warnings.front().find("step limit of 250"), std::string::npos);
+  ASSERT_FALSE(r.summary.off_goal.empty());
+  EXPECT_NE(r.summary.off_goal.front().reason.find("step limit"), std::string::npos);
+}
+
+TEST(Simulation, ProgressIsReportedEveryThousandStepsAndCanCancel) {
+  const formation_dynamics dyn = jacobi_hexagon();
+  simulation_options options;
+  options.duration = 50.0;
+  options.sample_interval = 50.0;  // no sample between start and end
+  options.method = integration_method::rk4;
+  options.fixed_step = 0.01;
+  std::vector<std::pair<double, long>> calls;
+  const simulation_result full =
+      simulate(dyn, {line_start(), std::nullopt}, options, {}, [&](double t, long steps) {
+        calls.emplace_back(t, steps);
+        return true;
+      });
+  ASSERT_EQ(calls.size(), 5u);  // 5000 steps
+  for (std::size_t k = 0; k < calls.size(); ++k) {
+    EXPECT_EQ(calls[k].second, 1000 * static_cast<long>(k + 1));
+    EXPECT_NEAR(calls[k].first, 10.0 * static_cast<double>(k + 1), 1e-9);
+  }
+  EXPECT_EQ(full.summary.stop, stop_reason::completed);
+
+  const simulation_result cancelled = simulate(dyn, {line_start(), std::nullopt}, options, {},
+                                               [](double t, long) { return t < 25.0; });
+  EXPECT_EQ(cancelled.summary.stop, stop_reason::callback);
+  EXPECT_EQ(cancelled.summary.steps, 3000);
+  EXPECT_NEAR(cancelled.samples.back().t, 30.0, 1e-9);
+}
+
+// Two agents sent to goals 0.7 apart, inside R = 1 but outside r = 0.4:
+// the pair enters the detection radius once and stays (one avoidance event,
+// no collision); it settles where avoidance and tracking balance.
+TEST(Simulation, AvoidanceEventsCountPairsEnteringTheDetectionRadius) {
+  const transform phi = transform::jacobi(2);
+  cvector start(2);
+  start << complex(-3.0, 0.0), complex(3.0, 0.0);
+  cvector goal(2);
+  goal << complex(-0.35, 0.0), complex(0.35, 0.0);
+  const formation_dynamics dyn(phi, stabilizer_with_rate(phi, 1.0),
+                               desired_formation(goal, time_function::constant(1.0), {}, {}, {}),
+                               avoidance_radii(1.0, 0.4));
+  simulation_options options;
+  options.duration = 30.0;
+  options.sample_interval = 0.5;
+  const simulation_result r = simulate(dyn, {start, std::nullopt}, options);
+  EXPECT_EQ(r.summary.avoidance_events, 1);
+  EXPECT_EQ(r.summary.collisions, 0);
+  const double gap = std::abs(r.samples.back().z(0) - r.samples.back().z(1));
+  EXPECT_GT(gap, 0.7);  // pushed apart beyond the goal distance
+  EXPECT_LT(gap, 1.0);
+  // At rest K_z e = u_a, so e = D⁻¹Φ u_a; u_a = (−f, f) has mean 0 and Φ's
+  // last row is the mean: agent 1's error vanishes, agent 0 takes it all.
+  ASSERT_EQ(r.summary.off_goal.size(), 1u);
+  EXPECT_EQ(r.summary.off_goal.front().agent, 0);
+  EXPECT_NE(r.summary.off_goal.front().reason.find("held off by collision avoidance"),
+            std::string::npos);
 }
 
 }  // namespace

@@ -363,3 +363,42 @@ TEST(StabilizeSingle, WeightedTransformsReuseTheRealStabilizerOfTheirBase) {
 }
 
 }  // namespace
+
+namespace {
+
+// Above unit_step_first_above the unit-step D is tried first. For the
+// Jacobi chain started with the last agent it works (Φ⁻¹ is triangular but
+// for its last row, with positive diagonal, transform.hpp): D is 1 but for
+// its last entry, real, and its margin is checked independently here.
+TEST(StabilizeSingle, LastAgentFirstJacobiGetsTheUnitStepDUpTo200) {
+  for (const int n : {65, 100, 200}) {
+    SCOPED_TRACE("n = " + std::to_string(n));
+    const transform t = transform::jacobi(n, {}, transform::last_agent_first(n));
+    const single_stabilizer s = expect_found(stabilize_single(t));
+    if (s.d.size() == 0) continue;
+    EXPECT_TRUE(s.real);
+    for (Eigen::Index k = 0; k + 1 < n; ++k) EXPECT_NEAR(s.d(k).real(), s.d(0).real(), 1e-12);
+    EXPECT_GT(s.d(0).real(), 0.0);  // the pivots √μ_k are positive
+    EXPECT_LT(std::abs(s.d(n - 1)), 0.5 * std::abs(s.d(0)));
+    const independent_check c = check(t.inverse(), s.d);
+    EXPECT_TRUE(c.stable);
+    EXPECT_GT(c.margin, 0.1);  // seen: 0.141 (n = 65), 0.151 (100), 0.130 (200)
+    EXPECT_TRUE(s.verified.certificate.certified);
+  }
+}
+
+// The natural chain defeats the unit-step D (its Φ⁻¹ is Hessenberg with a
+// large subdiagonal); the greedy search takes over and still finds one.
+TEST(StabilizeSingle, NaturalJacobiAboveTheUnitStepThresholdFallsBackToTheSearch) {
+  const int n = unit_step_first_above + 4;
+  const transform t = transform::jacobi(n);
+  stabilizer_options options;
+  options.polish = false;
+  const single_stabilizer s = expect_found(stabilize_single(t, options));
+  if (s.d.size() == 0) return;
+  EXPECT_TRUE(check(t.inverse(), s.d).stable);
+  // not the unit-step shape: the magnitudes of the leading entries differ
+  EXPECT_GT(s.d.head(n - 1).cwiseAbs().maxCoeff() / s.d.head(n - 1).cwiseAbs().minCoeff(), 2.0);
+}
+
+}  // namespace

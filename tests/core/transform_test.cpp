@@ -1,8 +1,11 @@
 // Transforms ξ = Φ z (MATH.md §1): Jacobi, the paper's hexagon, dense
 // matrices, complex weights, and the preconditions a user is told about.
+#include "formation/core/transform.hpp"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <limits>
@@ -11,7 +14,6 @@
 #include <vector>
 
 #include "formation/core/error.hpp"
-#include "formation/core/transform.hpp"
 #include "support/matrix_near.hpp"
 #include "support/test_support.hpp"
 
@@ -26,7 +28,7 @@ using namespace formation::test;
 Eigen::MatrixXd jacobi_from_definition(const std::vector<double>& m) {
   const auto n = static_cast<Eigen::Index>(m.size());
   Eigen::MatrixXd phi = Eigen::MatrixXd::Zero(n, n);
-  double prefix = 0.0;  // M_k
+  double prefix = 0.0;                    // M_k
   for (Eigen::Index k = 1; k < n; ++k) {  // row k-1 is ξ_k
     prefix += m[static_cast<std::size_t>(k - 1)];
     const double next = m[static_cast<std::size_t>(k)];  // m_{k+1}
@@ -50,10 +52,10 @@ std::vector<double> random_masses(std::mt19937_64& rng, int n) {
 Eigen::MatrixXd paper_phi() {
   const double s = 1.0 / std::sqrt(2.0);
   Eigen::MatrixXd phi(6, 6);
-  phi << -s, s, 0, 0, 0, 0,  //
-      0, 0, s, -s, 0, 0,      //
-      0, 0, 0, 0, s, -s,      //
-      -0.5, -0.5, 0.5, 0.5, 0, 0,  //
+  phi << -s, s, 0, 0, 0, 0,                //
+      0, 0, s, -s, 0, 0,                   //
+      0, 0, 0, 0, s, -s,                   //
+      -0.5, -0.5, 0.5, 0.5, 0, 0,          //
       0.25, 0.25, 0.25, 0.25, -0.5, -0.5,  //
       1.0 / 6, 1.0 / 6, 1.0 / 6, 1.0 / 6, 1.0 / 6, 1.0 / 6;
   return phi;
@@ -144,12 +146,81 @@ TEST(JacobiTransform, LastComponentIsTheWeightedMean) {
 
 // ---------------------------------------------------------------- dense
 
+// Chain order (MATH.md §1 over the agents o(0), o(1), …): written out with
+// the chain's own indices, ξ_k = √μ_k (z_{o(k+1)} − Σ_{i≤k} m_{o(i)} z_{o(i)} / M_k).
+Eigen::MatrixXd jacobi_in_order_from_definition(const std::vector<double>& m,
+                                                const std::vector<int>& o) {
+  const auto n = static_cast<Eigen::Index>(m.size());
+  Eigen::MatrixXd phi = Eigen::MatrixXd::Zero(n, n);
+  auto mass = [&](Eigen::Index k) {
+    return m[static_cast<std::size_t>(o[static_cast<std::size_t>(k)])];
+  };
+  auto col = [&](Eigen::Index k) {
+    return static_cast<Eigen::Index>(o[static_cast<std::size_t>(k)]);
+  };
+  double prefix = 0.0;
+  for (Eigen::Index k = 1; k < n; ++k) {
+    prefix += mass(k - 1);
+    const double sqrt_mu = std::sqrt(1.0 / (1.0 / prefix + 1.0 / mass(k)));
+    for (Eigen::Index i = 0; i < k; ++i) phi(k - 1, col(i)) = -sqrt_mu * mass(i) / prefix;
+    phi(k - 1, col(k)) = sqrt_mu;
+  }
+  const double total = prefix + mass(n - 1);
+  for (Eigen::Index i = 0; i < n; ++i) phi(n - 1, col(i)) = mass(i) / total;
+  return phi;
+}
+
+TEST(JacobiTransform, PropertyChainOrderMatchesTheDefinitionAndTheStructuredApply) {
+  std::mt19937_64 rng(41);
+  for (int trial = 0; trial < 40; ++trial) {
+    const int n = 2 + trial % 12;
+    const std::vector<double> m = random_masses(rng, n);
+    std::vector<int> order(static_cast<std::size_t>(n));
+    for (int k = 0; k < n; ++k) order[static_cast<std::size_t>(k)] = k;
+    std::shuffle(order.begin(), order.end(), rng);
+    const transform t = transform::jacobi(n, m, order);
+    EXPECT_MATRIX_NEAR(t.matrix(), jacobi_in_order_from_definition(m, order).cast<complex>(),
+                       1e-12);
+    EXPECT_EQ(t.order(), order);
+    const cvector z = random_cvector(rng, n);
+    EXPECT_MATRIX_NEAR(t.apply(z), cvector(t.matrix() * z), 1e-12);
+    EXPECT_MATRIX_NEAR(t.apply_inverse(z), cvector(t.inverse() * z), 1e-9);
+  }
+}
+
+// Starting the chain with the last agent pairs ξ_k with the agent it
+// introduces: every row of Φ⁻¹ but the last is upper triangular.
+TEST(JacobiTransform, LastAgentFirstMakesTheInverseTriangularButItsLastRow) {
+  for (const int n : {2, 3, 6, 20, 50}) {
+    const transform t = transform::jacobi(n, {}, transform::last_agent_first(n));
+    const Eigen::MatrixXd a = t.inverse().real();
+    for (Eigen::Index i = 1; i + 1 < n; ++i) {
+      EXPECT_LT(a.row(i).head(i).cwiseAbs().maxCoeff(), 1e-12) << "n = " << n << ", row " << i;
+    }
+    // diagonal √μ_k = √(k/(k+1)) > 0 along the chain (unit masses)
+    for (Eigen::Index k = 0; k + 1 < n; ++k) {
+      EXPECT_NEAR(a(k, k), std::sqrt(static_cast<double>(k + 1) / static_cast<double>(k + 2)),
+                  1e-12)
+          << "n = " << n;
+    }
+  }
+}
+
+TEST(TransformPreconditions, BadChainOrdersAreRefused) {
+  EXPECT_EQ(catch_precondition([] { (void)transform::jacobi(3, {}, {0, 1}); }).field, "order");
+  EXPECT_EQ(catch_precondition([] { (void)transform::jacobi(3, {}, {0, 1, 1}); }).field, "order/2");
+  EXPECT_EQ(catch_precondition([] { (void)transform::jacobi(3, {}, {0, 3, 1}); }).field, "order/1");
+  EXPECT_EQ(catch_precondition([] {
+              (void)transform::jacobi(3, {}, {-1, 0, 1});
+            }).field,
+            "order/0");
+}
+
 TEST(DenseTransform, ApplyAgreesWithTheMatricesForRandomComplexMatrices) {
   std::mt19937_64 rng(99);
   for (int n : {2, 4, 9}) {
     // A random complex matrix plus a multiple of the identity: well conditioned.
-    const Eigen::MatrixXcd phi =
-        random_cmatrix(rng, n, n) + 3.0 * Eigen::MatrixXcd::Identity(n, n);
+    const Eigen::MatrixXcd phi = random_cmatrix(rng, n, n) + 3.0 * Eigen::MatrixXcd::Identity(n, n);
     const transform t = transform::from_matrix(phi);
     EXPECT_EQ(t.kind(), transform_kind::matrix);
     EXPECT_FALSE(t.is_real());
@@ -175,7 +246,8 @@ TEST(WeightedTransform, MatrixIsDiagonalWeightsTimesPhi) {
   for (int n : {2, 6, 11}) {
     const transform base = transform::jacobi(n, random_masses(rng, n));
     Eigen::VectorXcd w(n);
-    for (Eigen::Index i = 0; i < n; ++i) w(i) = std::polar(uniform(rng, 0.5, 2.0), uniform(rng, -3.0, 3.0));
+    for (Eigen::Index i = 0; i < n; ++i)
+      w(i) = std::polar(uniform(rng, 0.5, 2.0), uniform(rng, -3.0, 3.0));
     const transform t = base.with_weights(w);
     const Eigen::MatrixXcd expected = w.asDiagonal() * base.matrix();
     EXPECT_MATRIX_NEAR(t.matrix(), expected, 1e-14);
@@ -270,15 +342,15 @@ void expect_precondition(const std::function<void()>& f, const std::string& fiel
 }
 
 TEST(TransformPreconditions, NonSquareMatrixIsRefused) {
-  expect_precondition([] { (void)transform::from_matrix(Eigen::MatrixXcd::Ones(2, 3)); },
-                      "matrix", {"square"});
-  expect_precondition([] { (void)transform::from_matrix(Eigen::MatrixXcd::Ones(4, 1)); },
-                      "matrix", {"square"});
+  expect_precondition([] { (void)transform::from_matrix(Eigen::MatrixXcd::Ones(2, 3)); }, "matrix",
+                      {"square"});
+  expect_precondition([] { (void)transform::from_matrix(Eigen::MatrixXcd::Ones(4, 1)); }, "matrix",
+                      {"square"});
 }
 
 TEST(TransformPreconditions, FewerThanTwoAgentsIsRefused) {
-  expect_precondition([] { (void)transform::from_matrix(Eigen::MatrixXcd::Ones(1, 1)); },
-                      "matrix", {"2"});
+  expect_precondition([] { (void)transform::from_matrix(Eigen::MatrixXcd::Ones(1, 1)); }, "matrix",
+                      {"2"});
   expect_precondition([] { (void)transform::from_matrix(Eigen::MatrixXcd(0, 0)); }, "matrix",
                       {"2", "square", "empty"});
   for (int n : {1, 0, -3}) {
@@ -290,9 +362,9 @@ TEST(TransformPreconditions, FewerThanTwoAgentsIsRefused) {
 }
 
 TEST(TransformPreconditions, NonFiniteEntriesAreRefused) {
-  for (double bad : {std::numeric_limits<double>::quiet_NaN(),
-                     std::numeric_limits<double>::infinity(),
-                     -std::numeric_limits<double>::infinity()}) {
+  for (double bad :
+       {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity(),
+        -std::numeric_limits<double>::infinity()}) {
     Eigen::MatrixXcd m = Eigen::MatrixXcd::Identity(3, 3);
     m(1, 2) = bad;
     expect_precondition([&m] { (void)transform::from_matrix(m); }, "matrix", {"finite"},
@@ -322,8 +394,7 @@ TEST(TransformPreconditions, NumericallySingularMatrixIsRefusedWithItsConditionN
   ASSERT_TRUE(c.thrown);
   EXPECT_EQ(c.field, "matrix");
   EXPECT_TRUE(contains_any(c.message, {"condition"})) << c.message;
-  EXPECT_TRUE(contains_any(c.message, {"singular", "ill-conditioned", "invertible"}))
-      << c.message;
+  EXPECT_TRUE(contains_any(c.message, {"singular", "ill-conditioned", "invertible"})) << c.message;
   // …whereas a merely ill-conditioned one (cond ≈ 4e8) is accepted.
   Eigen::MatrixXcd ok(2, 2);
   ok << 1.0, 1.0, 1.0, 1.0 + 1e-8;
@@ -337,7 +408,8 @@ TEST(TransformPreconditions, BadWeightsAreRefused) {
   const transform t = transform::jacobi(4);
   Eigen::VectorXcd w = Eigen::VectorXcd::Ones(4);
   w(2) = 0.0;
-  expect_precondition([&] { (void)t.with_weights(w); }, "weights/2", {"zero", "nonzero", "non-zero"});
+  expect_precondition([&] { (void)t.with_weights(w); }, "weights/2",
+                      {"zero", "nonzero", "non-zero"});
   w(2) = std::numeric_limits<double>::quiet_NaN();
   expect_precondition([&] { (void)t.with_weights(w); }, "weights/2", {"finite"});
   const Eigen::VectorXcd short_w = Eigen::VectorXcd::Ones(3);
@@ -347,17 +419,27 @@ TEST(TransformPreconditions, BadWeightsAreRefused) {
 }
 
 TEST(TransformPreconditions, BadMassesAreRefused) {
-  expect_precondition([] { (void)transform::jacobi(4, {1.0, 1.0, 0.0, 1.0}); }, "masses/2",
-                      {"positive", "> 0", ">0"});
-  expect_precondition([] { (void)transform::jacobi(4, {-1.0, 1.0, 1.0, 1.0}); }, "masses/0",
-                      {"positive", "> 0", ">0"});
+  expect_precondition(
+      [] {
+        (void)transform::jacobi(4, {1.0, 1.0, 0.0, 1.0});
+      },
+      "masses/2", {"positive", "> 0", ">0"});
+  expect_precondition(
+      [] {
+        (void)transform::jacobi(4, {-1.0, 1.0, 1.0, 1.0});
+      },
+      "masses/0", {"positive", "> 0", ">0"});
   expect_precondition([] { (void)transform::jacobi(3, {1.0, 1.0}); }, "masses", {"3"});
   expect_precondition([] { (void)transform::jacobi(3, {1.0, 1.0, 1.0, 1.0}); }, "masses", {"3"});
   expect_precondition(
-      [] { (void)transform::jacobi(3, {1.0, std::numeric_limits<double>::quiet_NaN(), 1.0}); },
+      [] {
+        (void)transform::jacobi(3, {1.0, std::numeric_limits<double>::quiet_NaN(), 1.0});
+      },
       "masses/1", {"finite"});
   expect_precondition(
-      [] { (void)transform::jacobi(3, {1.0, 1.0, std::numeric_limits<double>::infinity()}); },
+      [] {
+        (void)transform::jacobi(3, {1.0, 1.0, std::numeric_limits<double>::infinity()});
+      },
       "masses/2", {"finite"});
 }
 

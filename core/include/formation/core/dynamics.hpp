@@ -22,10 +22,8 @@ class formation_dynamics {
   [[nodiscard]] bool is_double() const noexcept { return d2_.has_value(); }
   [[nodiscard]] const transform& phi() const noexcept { return phi_; }
   [[nodiscard]] const desired_formation& desired() const noexcept { return desired_; }
-  // r when avoidance is on.
-  [[nodiscard]] std::optional<double> avoidance_radius() const {
-    return radii_ ? std::optional<double>(radii_->avoidance()) : std::nullopt;
-  }
+  // R and r when avoidance is on.
+  [[nodiscard]] const std::optional<avoidance_radii>& radii() const noexcept { return radii_; }
 
   // K_z e = Φ⁻¹(D e) and K_ξ e = D(Φ⁻¹ e): O(n) for a Jacobi transform.
   [[nodiscard]] cvector apply_gain_z(const cvector& e, bool velocity_gain = false) const;
@@ -42,10 +40,15 @@ class formation_dynamics {
   // choice: MATH.md §4 states it for single integrators).
   [[nodiscard]] cvector field_z(double t, const cvector& state) const;
   [[nodiscard]] cvector field_xi(double t, const cvector& state) const;
+  // The same, reusing the caller's grid buffers for the avoidance term (the
+  // integrator's hot path; one grid per thread).
+  [[nodiscard]] cvector field_z(double t, const cvector& state, neighbour_grid& grid) const;
+  [[nodiscard]] cvector field_xi(double t, const cvector& state, neighbour_grid& grid) const;
 
  private:
   [[nodiscard]] const cvector& gain_diagonal(bool velocity_gain) const;
-  [[nodiscard]] cvector avoidance(const cvector& z) const;
+  // acc += u_a(z) when avoidance is on.
+  void add_avoidance(const cvector& z, neighbour_grid& grid, Eigen::Ref<cvector> acc) const;
 
   transform phi_;
   cvector d_;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "formation/core/linalg.hpp"
+#include "formation/core/neighbour_grid.hpp"
 #include "formation/core/transform.hpp"
 
 namespace formation::core {
@@ -52,6 +53,9 @@ struct potential_report {
 // Collisions (d ≤ r) are appended to `collisions` when it is not null.
 [[nodiscard]] cvector avoidance_input(const cvector& z, const avoidance_radii& radii,
                                       std::vector<colliding_pair>* collisions = nullptr);
+// u += u_a(z), reusing the grid's buffers: the simulation's hot path.
+void add_avoidance_input(const cvector& z, const avoidance_radii& radii, neighbour_grid& grid,
+                         Eigen::Ref<cvector> u, std::vector<colliding_pair>* collisions = nullptr);
 
 // The transformed domain (MATH.md §4): P_ξ = Φ P_z Φ⁻¹ and
 // u_ξa = −Φ P_z(Φ⁻¹ξ) Φ⁻¹ ξ = Φ u_a(z).

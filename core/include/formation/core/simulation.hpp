@@ -26,6 +26,10 @@ struct simulation_options {
   double settling_tolerance = 1e-3;  // ‖z − z_d‖ below which the formation counts as settled
   long max_steps = 2'000'000;        // accepted + rejected steps, a bound on the work
   long max_samples = 200'000;
+  // Pairs at or inside this distance are collisions. Defaults to the
+  // avoidance radius r when avoidance is on; give it to count the
+  // collisions of a run without avoidance.
+  std::optional<double> collision_radius;
 };
 
 struct initial_condition {
@@ -42,18 +46,35 @@ struct simulation_sample {
   double min_distance = 0.0;  // min over pairs |z_i − z_j|
 };
 
+enum class stop_reason {
+  completed,   // reached the duration
+  callback,    // a callback asked to stop (streaming, cancellation)
+  diverged,    // the error grew past 1e8 × max(1, its start) or overflowed
+  step_limit,  // max_steps reached before the duration: the result is partial
+};
+
+// An agent that ended farther than settling_tolerance from its goal, and why.
+struct agent_shortfall {
+  int agent = 0;
+  double distance = 0.0;  // |z_i − z_d,i| at the end
+  std::string reason;
+};
+
 struct simulation_summary {
   double final_error = 0.0;
   double tail_error = 0.0;  // max ‖z − z_d‖ over the last 10 % of the run
   std::optional<double> settling_time;
   double min_distance = 0.0;
   double min_distance_time = 0.0;
-  long collisions = 0;  // samples with some pair at d ≤ r (avoidance on)
-  long steps = 0;       // accepted
+  // Contacts, checked at every accepted step: a pair coming to d ≤ the
+  // collision radius counts once until it separates again.
+  long collisions = 0;
+  long avoidance_events = 0;  // a pair entering the detection radius R (avoidance on)
+  long steps = 0;             // accepted
   long rejected_steps = 0;
   long barrier_rejections = 0;  // steps retried because they would have crossed r
-  bool stopped_early = false;   // the callback asked to stop
-  bool diverged = false;        // the error grew past 1e8 × its start (or overflowed): stopped
+  stop_reason stop = stop_reason::completed;
+  std::vector<agent_shortfall> off_goal;  // agents not within settling_tolerance at the end
   std::vector<std::string> warnings;
 };
 
@@ -64,6 +85,10 @@ struct simulation_result {
 
 // Called at every sample; return false to stop the run early.
 using sample_callback = std::function<bool(const simulation_sample&)>;
+// Called every progress_interval accepted steps with the simulated time
+// reached (progress = t / duration); return false to stop the run early.
+using progress_callback = std::function<bool(double t, long steps)>;
+inline constexpr long progress_interval = 1000;
 
 // n positions drawn uniformly in the disc |z − center| ≤ radius, every pair
 // farther apart than min_separation; deterministic for a seed. Throws
@@ -74,6 +99,7 @@ using sample_callback = std::function<bool(const simulation_sample&)>;
 [[nodiscard]] simulation_result simulate(const formation_dynamics& dynamics,
                                          const initial_condition& initial,
                                          const simulation_options& options,
-                                         const sample_callback& on_sample = {});
+                                         const sample_callback& on_sample = {},
+                                         const progress_callback& on_progress = {});
 
 }  // namespace formation::core

@@ -46,6 +46,11 @@ struct no_stabilizer {
 template <class T>
 using stabilization = std::variant<T, no_stabilizer>;
 
+// Above this n, the unit-step D (MATH.md §3 with every step but the last of
+// size 1: D = diag(s̄_k/|s_k|, …, c·s̄_n/|s_n|²)) is tried first, in O(n³);
+// the greedy search, O(n⁴), runs only when it fails.
+inline constexpr int unit_step_first_above = 64;
+
 // `inverse` is A = Φ⁻¹ (square, finite; checked). A singular A or a zero
 // diagonal is a proved impossibility, not an exception.
 [[nodiscard]] stabilization<single_stabilizer> stabilize_single(

@@ -1,0 +1,62 @@
+#include "unit_step_candidate.hpp"
+
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include "formation/core/spectrum.hpp"
+#include "formation/core/transform_analysis.hpp"
+
+namespace formation::core::detail {
+namespace {
+
+// Pivots s_k = det A_k / det A_{k−1} by elimination without row exchanges;
+// nullopt when one is (numerically) zero.
+std::optional<cvector> natural_pivots(cmatrix m) {
+  const Eigen::Index n = m.rows();
+  const double tol = zero_pivot_tolerance(m.cwiseAbs().maxCoeff(), static_cast<int>(n));
+  cvector pivots(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    pivots(k) = m(k, k);
+    if (!(std::abs(pivots(k)) > tol)) return std::nullopt;
+    const Eigen::Index rest = n - k - 1;
+    if (rest == 0) break;
+    m.block(k + 1, k + 1, rest, rest).noalias() -=
+        (m.col(k).tail(rest) / pivots(k)) * m.row(k).tail(rest);
+  }
+  return pivots;
+}
+
+}  // namespace
+
+std::optional<cvector> unit_step_candidate(const cmatrix& a) {
+  const std::optional<cvector> pivots = natural_pivots(a);
+  if (!pivots) return std::nullopt;
+  const Eigen::Index n = a.rows();
+  cvector d(n);
+  double smallest = std::numeric_limits<double>::infinity();
+  for (Eigen::Index k = 0; k < n; ++k) {
+    d(k) = std::conj((*pivots)(k)) / std::abs((*pivots)(k));
+    if (k + 1 < n) smallest = std::min(smallest, std::abs((*pivots)(k)));
+  }
+  if (n == 1) return d;
+  const complex last_direction = std::conj((*pivots)(n - 1)) / std::norm((*pivots)(n - 1));
+  std::optional<cvector> best;
+  double best_margin = 0.0;
+  // The new eigenvalue sits near c: a tenth of the others' scale is where
+  // the Jacobi case peaks (seen: ρ = 0.11 at n = 200, 0.076 at n = 1000).
+  for (const double c : std::array{0.3, 0.1, 0.03, 0.01}) {
+    d(n - 1) = c * smallest * last_direction;
+    const cvector lambda = eigenvalues(cmatrix(d.asDiagonal() * a));
+    const double rho = margin(lambda);
+    if (lambda.real().minCoeff() > stability_threshold(lambda) && rho > best_margin) {
+      best_margin = rho;
+      best = d;
+    } else if (best) {
+      break;  // past the peak
+    }
+  }
+  return best;
+}
+
+}  // namespace formation::core::detail
