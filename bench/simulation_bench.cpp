@@ -4,8 +4,11 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <map>
+#include <memory>
 #include <numbers>
 #include <random>
+#include <utility>
 #include <variant>
 
 #include "formation/core/simulation.hpp"
@@ -43,30 +46,73 @@ void BM_paper_scenario_20s(benchmark::State& state) {
 }
 BENCHMARK(BM_paper_scenario_20s)->Unit(benchmark::kMillisecond);
 
-// n agents, Jacobi transform, avoidance on, single integrator: agents placed
-// at random (separation > r) in a disc, sent to a regular polygon.
-void BM_jacobi_avoidance(benchmark::State& state) {
+// n agents, Jacobi transform, avoidance on (R = 1, r = 0.4), single
+// integrator: agents at random in a disc (separation 0.6), each sent to a
+// random point of the same disc, so avoidance stays busy all the way.
+// Measured: agents × accepted steps per wall second; the stabilizer is
+// computed once per n, outside the timing (stabilizer_bench times it).
+struct swarm_case {
+  fc::formation_dynamics dynamics;
+  fc::cvector start;
+};
+
+const swarm_case& jacobi_swarm(int n, bool natural_chain) {
+  static std::map<std::pair<int, bool>, std::unique_ptr<swarm_case>> cache;
+  auto& slot = cache[{n, natural_chain}];
+  if (!slot) {
+    const fc::transform phi =
+        natural_chain ? fc::transform::jacobi(n)
+                      : fc::transform::jacobi(n, {}, fc::transform::last_agent_first(n));
+    const double radius = 0.8 * std::sqrt(static_cast<double>(n));
+    const fc::cvector goal = fc::random_positions(n, 12, radius, 0.6);
+    slot = std::make_unique<swarm_case>(
+        swarm_case{fc::formation_dynamics(
+                       phi, stabilizer(phi),
+                       fc::desired_formation(goal, fc::time_function::constant(1.0), {}, {}, {}),
+                       fc::avoidance_radii(1.0, 0.4)),
+                   fc::random_positions(n, 11, radius, 0.6)});
+  }
+  return *slot;
+}
+
+void run_swarm(benchmark::State& state, bool natural_chain) {
   const auto n = static_cast<int>(state.range(0));
-  const fc::transform phi = fc::transform::jacobi(n);
-  const fc::formation_dynamics dyn(phi, stabilizer(phi),
-                                   fc::desired_formation::regular_polygon(n, 1.2),
-                                   fc::avoidance_radii(1.0, 0.4));
-  const fc::cvector start = fc::random_positions(n, 11, std::sqrt(static_cast<double>(n)), 0.6);
+  const swarm_case& swarm = jacobi_swarm(n, natural_chain);
   fc::simulation_options options;
-  options.duration = 2.0;
-  options.sample_interval = 0.5;
+  options.duration = 1.0;
+  options.sample_interval = 0.25;
   options.absolute_tolerance = options.relative_tolerance = 1e-6;
   long agent_steps = 0;
+  long steps = 0;
+  long events = 0;
   for (auto _ : state) {
-    const fc::simulation_result r = fc::simulate(dyn, {start, std::nullopt}, options);
+    const fc::simulation_result r =
+        fc::simulate(swarm.dynamics, {swarm.start, std::nullopt}, options);
     agent_steps += static_cast<long>(n) * r.summary.steps;
+    steps = r.summary.steps;
+    events = r.summary.avoidance_events;
   }
   state.counters["agent_steps_per_s"] =
       benchmark::Counter(static_cast<double>(agent_steps), benchmark::Counter::kIsRate);
+  state.counters["steps"] = static_cast<double>(steps);
+  state.counters["avoidance_events"] = static_cast<double>(events);
 }
-// n = 200 and 1,000 are left out for now: one n = 200 run did not finish in
-// two minutes (to be investigated under issue #3).
-BENCHMARK(BM_jacobi_avoidance)->Arg(50)->Unit(benchmark::kMillisecond);
+
+// The chain started with the last agent: its stabilizer is the O(n³)
+// unit-step D, so n = 1,000 is within reach.
+void BM_jacobi_avoidance(benchmark::State& state) { run_swarm(state, false); }
+BENCHMARK(BM_jacobi_avoidance)
+    ->Arg(50)
+    ->Arg(100)
+    ->Arg(200)
+    ->Arg(400)
+    ->Arg(1000)
+    ->Unit(benchmark::kMillisecond);
+
+// The paper's chain order: the greedy search's D, O(n⁴) to compute (n = 200
+// takes minutes), and a stiffer closed loop; n = 50 only.
+void BM_jacobi_natural_chain_avoidance(benchmark::State& state) { run_swarm(state, true); }
+BENCHMARK(BM_jacobi_natural_chain_avoidance)->Arg(50)->Unit(benchmark::kMillisecond);
 
 // The avoidance term alone for 10,000 agents at about five neighbours within
 // R (uniform density 5/(πR²)), as the integrator evaluates it: grid buffers

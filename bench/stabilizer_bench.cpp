@@ -109,6 +109,23 @@ BENCHMARK(BM_single_jacobi_family)
     ->Unit(benchmark::kMillisecond)
     ->Complexity(benchmark::oAuto);
 
+// (d') The Jacobi chain started with the last agent, n = 100 … 1,000: the
+// unit-step D (O(n³): a few eigen-solves and the verification). The D of
+// the simulation benchmark's swarms.
+void BM_single_jacobi_last_agent_first(benchmark::State& state) {
+  const auto n = static_cast<int>(state.range(0));
+  const fc::transform t = fc::transform::jacobi(n, {}, fc::transform::last_agent_first(n));
+  guarded(state, [&] { run_single(state, t); });
+  state.SetComplexityN(state.range(0));
+}
+BENCHMARK(BM_single_jacobi_last_agent_first)
+    ->Arg(100)
+    ->Arg(200)
+    ->Arg(400)
+    ->Arg(1000)
+    ->Unit(benchmark::kMillisecond)
+    ->Complexity(benchmark::oAuto);
+
 // (e) The paper's 6-agent transform, eq (phi): its Φ⁻¹ has vanishing leading
 // minors 2–4, so only a non-natural ordering works.
 void BM_single_paper_hexagon(benchmark::State& state) {

@@ -1,7 +1,7 @@
 # formation-cli: a command-line client of formation::core.
 find_package(CLI11 CONFIG REQUIRED)
 
-add_executable(formation-cli formation_cli.cpp)
+add_executable(formation-cli formation_cli.cpp simulate_command.cpp)
 target_link_libraries(formation-cli
   PRIVATE formation::core formation::project_options CLI11::CLI11)
 
@@ -46,6 +46,32 @@ if(FORMATION_BUILD_TESTS)
                --verify=-1.4140-1.4140i,-2.4498+2.4498i,-4.6189-2.3095i,-3.7244+1.8622i,-1.6117i,0.0340)
   add_test(NAME cli.verify_wrong_size
     COMMAND ${check} 2 "field: verify" -- ${cli} --jacobi 3 --verify 1,2)
+
+  # --simulate: the paper's scenario (eq (phi), hexagon of side 2, c(t) = t + i sin t,
+  # R = 1, r = 0.4, min Re λ = 1, 20 s) with the unpolished D tracks to < 1e-5.
+  add_test(NAME cli.simulate_paper_scenario
+    COMMAND ${check} 0 "final error ‖z − z_d‖: [0-9.]+e-0[6-9]" "collisions: 0" "stopped: completed"
+            "agents off their goal: 0" "wall time: [0-9.]+ ms"
+            -- ${cli} --paper --rate 1 --no-polish --simulate 20 --formation paper --avoidance 1,0.4
+               --start line)
+  add_test(NAME cli.simulate_in_xi
+    COMMAND ${check} 0 "domain xi" "final error ‖z − z_d‖: [0-9.]+e-0[6-9]" "collisions: 0"
+            -- ${cli} --paper --rate 1 --no-polish --simulate 20 --formation paper --avoidance 1,0.4
+               --start line --domain xi)
+  # The swap through the centre on the last-agent-first chain: everybody arrives.
+  add_test(NAME cli.simulate_swap_last_agent_first
+    COMMAND ${check} 0 "agents off their goal: 0" "collisions: 0" "avoidance events: [1-9]"
+            -- ${cli} --jacobi 16 --last-agent-first --rate 1 --simulate 60 --side 2
+               --avoidance 1,0.4 --start antipodes --tolerance 1e-7)
+  add_test(NAME cli.simulate_double_integrator
+    COMMAND ${check} 0 "double integrator" "stopped: completed"
+            -- ${cli} --dynamics double --simulate 60 --start line)
+  add_test(NAME cli.simulate_bad_radii
+    COMMAND ${check} 2 "field: avoidance/detection_radius" -- ${cli} --simulate 5 --avoidance 0.4,1)
+  add_test(NAME cli.simulate_bad_duration
+    COMMAND ${check} 2 "field: simulate" -- ${cli} --simulate -1)
+  add_test(NAME cli.simulate_paper_formation_needs_six
+    COMMAND ${check} 2 "field: formation" -- ${cli} --jacobi 5 --simulate 5 --formation paper)
 
   get_property(cli_tests DIRECTORY PROPERTY TESTS)
   set_tests_properties(${cli_tests} PROPERTIES LABELS cli TIMEOUT 60)

@@ -8,7 +8,6 @@
 //             2 bad input (the message and the offending field go to stderr),
 //             3 internal error.
 #include <CLI/CLI.hpp>
-
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -26,11 +25,13 @@
 #include "formation/core/double_integrator.hpp"
 #include "formation/core/error.hpp"
 #include "formation/core/linalg.hpp"
+#include "formation/core/potential.hpp"
 #include "formation/core/spectrum.hpp"
 #include "formation/core/stabilizer.hpp"
 #include "formation/core/transform.hpp"
 #include "formation/core/transform_analysis.hpp"
 #include "formation/core/verification.hpp"
+#include "simulate_command.hpp"
 
 namespace {
 
@@ -54,6 +55,10 @@ struct cli_options {
   double rate = 0.0;
   double gamma = 0.0;
   std::string verify;
+  bool last_agent_first = false;
+  bool no_polish = false;
+  formation::cli::simulate_request simulation;
+  std::string avoidance;
 
   // Which options were given on the command line.
   bool has_jacobi = false;
@@ -62,6 +67,8 @@ struct cli_options {
   bool has_rate = false;
   bool has_gamma = false;
   bool has_verify = false;
+  bool has_simulate = false;
+  bool has_avoidance = false;
 };
 
 struct cli_definition {
@@ -71,18 +78,52 @@ struct cli_definition {
   CLI::Option* rate = nullptr;
   CLI::Option* gamma = nullptr;
   CLI::Option* verify = nullptr;
+  CLI::Option* simulate = nullptr;
+  CLI::Option* avoidance = nullptr;
 };
+
+void define_simulation_options(CLI::App& app, cli_options& o, cli_definition& def) {
+  auto& r = o.simulation;
+  def.simulate = app.add_option("--simulate", r.duration,
+                                "simulate the closed loop with the D found (or given) for T "
+                                "seconds and print the summary")
+                     ->type_name("T")
+                     ->group("Simulation");
+  app.add_option("--sample-interval", r.sample_interval, "sample interval (default 0.1 s)")
+      ->group("Simulation");
+  app.add_option("--formation", r.formation,
+                 "desired formation: polygon (regular, side --side; default) or paper "
+                 "(the paper's hexagon, c(t) = t + i sin t)")
+      ->check(CLI::IsMember({"polygon", "paper"}))
+      ->group("Simulation");
+  app.add_option("--side", r.side, "side of the formation (default 2)")->group("Simulation");
+  def.avoidance = app.add_option("--avoidance", o.avoidance,
+                                 "collision avoidance with detection radius R and avoidance "
+                                 "radius r < R")
+                      ->type_name("R,r")
+                      ->group("Simulation");
+  app.add_option("--domain", r.domain, "integrate in z (default) or xi")
+      ->check(CLI::IsMember({"z", "xi"}))
+      ->group("Simulation");
+  app.add_option("--tolerance", r.tolerance, "Dormand–Prince tolerance (default 1e-8)")
+      ->group("Simulation");
+  app.add_option("--start", r.start,
+                 "initial positions: random (seeded, default), line, or antipodes (each "
+                 "agent opposite its goal)")
+      ->check(CLI::IsMember({"random", "line", "antipodes"}))
+      ->group("Simulation");
+  app.add_option("--seed", r.seed, "seed of the random start (default 1)")->group("Simulation");
+}
 
 cli_definition define_options(CLI::App& app, cli_options& o) {
   cli_definition def;
-  def.jacobi = app.add_option("--jacobi", o.jacobi,
-                              "Jacobi transform with N agents (the default, N = 6)")
-                   ->type_name("N");
-  def.masses = app.add_option("--masses", o.masses,
-                              "Jacobi masses (> 0; N defaults to their count)")
-                   ->type_name("M1,M2,...");
-  auto* paper = app.add_flag("--paper", o.paper,
-                             "the 6-agent transform of the paper's eq (phi)");
+  def.jacobi =
+      app.add_option("--jacobi", o.jacobi, "Jacobi transform with N agents (the default, N = 6)")
+          ->type_name("N");
+  def.masses =
+      app.add_option("--masses", o.masses, "Jacobi masses (> 0; N defaults to their count)")
+          ->type_name("M1,M2,...");
+  auto* paper = app.add_flag("--paper", o.paper, "the 6-agent transform of the paper's eq (phi)");
   def.matrix = app.add_option("--matrix", o.matrix,
                               "any transform Φ, rows separated by ';', entries by ',' "
                               "(e.g. \"2,1;1,3\"; complex entries as a+bi)")
@@ -102,6 +143,15 @@ cli_definition define_options(CLI::App& app, cli_options& o) {
                               "one (entries real, or complex as a+bi)")
                    ->type_name("D1,D2,...");
 
+  app.add_flag("--no-polish", o.no_polish,
+               "skip the margin polish (it maximises ρ by clustering eigenvalues, which "
+               "slows the transient; see README)");
+  auto* chain = app.add_flag("--last-agent-first", o.last_agent_first,
+                             "Jacobi chain order n−1, 0, 1, …, n−2 (each Jacobi coordinate "
+                             "driven by the agent it introduces; see README)");
+  define_simulation_options(app, o, def);
+
+  chain->excludes(paper)->excludes(def.matrix);
   def.jacobi->excludes(paper)->excludes(def.matrix);
   def.masses->excludes(paper)->excludes(def.matrix);
   paper->excludes(def.matrix);
@@ -113,7 +163,11 @@ cli_definition define_options(CLI::App& app, cli_options& o) {
       "  formation-cli --paper --dynamics double --gamma 3\n"
       "  formation-cli --matrix \"2,1;1,3\" --rate 1\n"
       "  formation-cli --jacobi 3 --verify=-1,2,1\n"
-      "Exit codes: 0 stable, 1 no stabilizer / unstable, 2 bad input.");
+      "  formation-cli --paper --rate 1 --simulate 20 --formation paper --avoidance 1,0.4 "
+      "--start line\n"
+      "Exit codes: 0 stable (and with --simulate: the run completed without a collision),\n"
+      "1 no stabilizer / unstable / the run diverged, hit the step limit or collided,\n"
+      "2 bad input.");
   return def;
 }
 
@@ -124,6 +178,8 @@ void record_presence(const cli_definition& def, cli_options& o) {
   o.has_rate = def.rate->count() > 0;
   o.has_gamma = def.gamma->count() > 0;
   o.has_verify = def.verify->count() > 0;
+  o.has_simulate = def.simulate->count() > 0;
+  o.has_avoidance = def.avoidance->count() > 0;
 }
 
 // ---------------------------------------------------------------------------
@@ -200,8 +256,8 @@ std::string path(std::string_view field, std::size_t index) {
 fc::complex parse_entry(std::string_view text, const std::string& field) {
   const auto value = parse_complex(text);
   if (!value) {
-    throw fc::precondition_error(field, "'" + std::string(trim(text)) +
-                                            "' is not a number (expected a, bi or a+bi)");
+    throw fc::precondition_error(
+        field, "'" + std::string(trim(text)) + "' is not a number (expected a, bi or a+bi)");
   }
   if (!std::isfinite(value->real()) || !std::isfinite(value->imag())) {
     throw fc::precondition_error(field, "'" + std::string(trim(text)) + "' is not finite");
@@ -240,10 +296,10 @@ fc::cmatrix parse_matrix(std::string_view text) {
   for (std::size_t r = 0; r < rows.size(); ++r) {
     parsed.push_back(parse_complex_list(rows[r], path("matrix", r)));
     if (parsed.back().size() != parsed.front().size()) {
-      throw fc::precondition_error(path("matrix", r),
-                                   "row has " + std::to_string(parsed.back().size()) +
-                                       " entries, the first row has " +
-                                       std::to_string(parsed.front().size()));
+      throw fc::precondition_error(path("matrix", r), "row has " +
+                                                          std::to_string(parsed.back().size()) +
+                                                          " entries, the first row has " +
+                                                          std::to_string(parsed.front().size()));
     }
   }
   fc::cmatrix m(static_cast<Eigen::Index>(parsed.size()), parsed.front().size());
@@ -267,7 +323,9 @@ fc::transform make_transform(const cli_options& o) {
     throw fc::precondition_error("masses", "expected " + std::to_string(n) + " masses, got " +
                                                std::to_string(masses.size()));
   }
-  return fc::transform::jacobi(n, masses);
+  if (n < 2) return fc::transform::jacobi(n, masses);  // the precondition error for n
+  return fc::transform::jacobi(
+      n, masses, o.last_agent_first ? fc::transform::last_agent_first(n) : std::vector<int>{});
 }
 
 fc::field parse_field(const std::string& name) {
@@ -286,6 +344,7 @@ fc::stabilizer_options make_single_options(const cli_options& o) {
   fc::stabilizer_options options;
   options.requested_field = parse_field(o.field);
   if (o.has_rate) options.rate = o.rate;
+  options.polish = !o.no_polish;
   return options;
 }
 
@@ -293,6 +352,11 @@ bool is_double(const cli_options& o) { return o.dynamics == "double"; }
 
 void check_combinations(const cli_options& o) {
   if (o.has_rate) check_positive(o.rate, "rate");
+  if (o.has_simulate) {
+    check_positive(o.simulation.duration, "simulate");
+    check_positive(o.simulation.sample_interval, "sample_interval");
+    check_positive(o.simulation.tolerance, "tolerance");
+  }
   if (o.has_gamma && !is_double(o)) {
     throw fc::precondition_error("gamma", "only meaningful with --dynamics double");
   }
@@ -323,9 +387,12 @@ const char* yes_no(bool b) { return b ? "yes" : "no"; }
 
 std::string_view kind_name(fc::transform_kind kind) {
   switch (kind) {
-    case fc::transform_kind::jacobi: return "jacobi";
-    case fc::transform_kind::paper_hexagon: return "paper_hexagon";
-    case fc::transform_kind::matrix: return "matrix";
+    case fc::transform_kind::jacobi:
+      return "jacobi";
+    case fc::transform_kind::paper_hexagon:
+      return "paper_hexagon";
+    case fc::transform_kind::matrix:
+      return "matrix";
   }
   return "unknown";
 }
@@ -478,7 +545,14 @@ void print_double_stabilizer(std::ostream& out, const fc::double_stabilizer& s) 
 // ---------------------------------------------------------------------------
 // Actions
 
-int stabilize(std::ostream& out, const fc::transform& t, const cli_options& o) {
+// The gains a stable result leaves for --simulate.
+struct found_gains {
+  fc::cvector d;
+  std::optional<fc::cvector> d2;
+};
+
+int stabilize(std::ostream& out, const fc::transform& t, const cli_options& o,
+              std::optional<found_gains>& found) {
   const auto single_options = make_single_options(o);
   if (!is_double(o)) {
     const auto result = fc::stabilize_single(t, single_options);
@@ -488,6 +562,7 @@ int stabilize(std::ostream& out, const fc::transform& t, const cli_options& o) {
     }
     const auto& s = std::get<fc::single_stabilizer>(result);
     print_single_stabilizer(out, s);
+    if (s.verified.stable) found = found_gains{s.d, std::nullopt};
     return s.verified.stable ? exit_stable : exit_unstable;
   }
   fc::double_options options;
@@ -500,6 +575,7 @@ int stabilize(std::ostream& out, const fc::transform& t, const cli_options& o) {
   }
   const auto& s = std::get<fc::double_stabilizer>(result);
   print_double_stabilizer(out, s);
+  if (s.verified.stable) found = found_gains{s.d1.d, s.d2};
   return s.verified.stable ? exit_stable : exit_unstable;
 }
 
@@ -514,8 +590,8 @@ fc::cvector parse_verify(const cli_options& o, const fc::transform& t) {
   return d;
 }
 
-int verify(std::ostream& out, const fc::transform& t, const fc::cvector& d,
-           const cli_options& o) {
+int verify(std::ostream& out, const fc::transform& t, const fc::cvector& d, const cli_options& o,
+           std::optional<found_gains>& found) {
   const fc::cmatrix& inverse = t.inverse();
   if (!is_double(o)) {
     out << "\nverification of the given D (single integrator)\n";
@@ -523,6 +599,7 @@ int verify(std::ostream& out, const fc::transform& t, const fc::cvector& d,
     const auto v = fc::verify_single(inverse, d);
     print_single_verification(out, v);
     out << "stable: " << yes_no(v.stable) << '\n';
+    if (v.stable) found = found_gains{d, std::nullopt};
     return v.stable ? exit_stable : exit_unstable;
   }
   out << "\nverification of the given D₁ (double integrator, D₂ = γD₁)\n";
@@ -544,6 +621,7 @@ int verify(std::ostream& out, const fc::transform& t, const fc::cvector& d,
   print_diagonal(out, "D₂ = γD₁", d2);
   print_double_verification(out, v);
   out << "stable: " << yes_no(v.stable) << '\n';
+  if (v.stable) found = found_gains{d, d2};
   return v.stable ? exit_stable : exit_unstable;
 }
 
@@ -553,10 +631,22 @@ int run(const cli_options& o) {
   const fc::transform t = make_transform(o);
   const std::optional<fc::cvector> d =
       o.has_verify ? std::optional<fc::cvector>(parse_verify(o, t)) : std::nullopt;
+  formation::cli::simulate_request simulation = o.simulation;
+  if (o.has_avoidance) {
+    const std::vector<double> radii = parse_real_list(o.avoidance, "avoidance");
+    if (radii.size() != 2) {
+      throw fc::precondition_error("avoidance", "expected R,r (two numbers)");
+    }
+    (void)fc::avoidance_radii(radii[0], radii[1]);  // checked before anything is printed
+    simulation.avoidance.emplace(radii[0], radii[1]);
+  }
   std::ostream& out = std::cout;
   print_transform(out, t);
   print_analysis(out, fc::analyze(t));
-  return d ? verify(out, t, *d, o) : stabilize(out, t, o);
+  std::optional<found_gains> found;
+  const int code = d ? verify(out, t, *d, o, found) : stabilize(out, t, o, found);
+  if (!o.has_simulate || !found) return code;
+  return formation::cli::run_simulation(out, t, found->d, found->d2, simulation);
 }
 
 }  // namespace
@@ -580,8 +670,7 @@ int main(int argc, char** argv) {
     return run(options);
   } catch (const fc::precondition_error& e) {
     std::cout.flush();
-    std::cerr << "formation-cli: invalid input: " << e.what() << " (field: " << e.field()
-              << ")\n";
+    std::cerr << "formation-cli: invalid input: " << e.what() << " (field: " << e.field() << ")\n";
     return exit_bad_input;
   } catch (const std::exception& e) {
     std::cout.flush();

@@ -44,6 +44,11 @@ void check_options(const simulation_options& o) {
     }
   };
   positive(o.duration, "duration");
+  if (o.duration > o.max_duration) {
+    std::ostringstream msg;
+    msg << "duration " << o.duration << " exceeds the limit of " << o.max_duration << " s";
+    throw precondition_error("duration", msg.str());
+  }
   positive(o.sample_interval, "sample_interval");
   positive(o.absolute_tolerance, "tolerance");
   positive(o.relative_tolerance, "tolerance");

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "formation/core/double_integrator.hpp"
@@ -162,6 +163,30 @@ TEST(Simulation, BadOptionsArePreconditionErrors) {
               (void)simulate(dyn, {cvector::Ones(5), std::nullopt}, options);
             }).field,
             "initial/positions");
+  cvector not_finite = line_start();
+  not_finite(2) = complex(std::numeric_limits<double>::quiet_NaN(), 0.0);
+  EXPECT_EQ(formation::test::catch_precondition([&] {
+              (void)simulate(dyn, {not_finite, std::nullopt}, options);
+            }).field,
+            "initial/positions/2");
+  options.duration = 2e6;
+  options.sample_interval = 100.0;
+  EXPECT_EQ(formation::test::catch_precondition([&] {
+              (void)simulate(dyn, {line_start(), std::nullopt}, options);
+            }).field,
+            "duration");
+  options = {};
+  options.collision_radius = -1.0;
+  EXPECT_EQ(formation::test::catch_precondition([&] {
+              (void)simulate(dyn, {line_start(), std::nullopt}, options);
+            }).field,
+            "collision_radius");
+  options = {};
+  options.max_steps = 0;
+  EXPECT_EQ(formation::test::catch_precondition([&] {
+              (void)simulate(dyn, {line_start(), std::nullopt}, options);
+            }).field,
+            "max_steps");
 }
 
 }  // namespace

@@ -26,6 +26,7 @@ struct simulation_options {
   double settling_tolerance = 1e-3;  // ‖z − z_d‖ below which the formation counts as settled
   long max_steps = 2'000'000;        // accepted + rejected steps, a bound on the work
   long max_samples = 200'000;
+  double max_duration = 1e6;  // simulated seconds
   // Pairs at or inside this distance are collisions. Defaults to the
   // avoidance radius r when avoidance is on; give it to count the
   // collisions of a run without avoidance.
