@@ -18,17 +18,22 @@ namespace {
 
 namespace fc = formation::core;
 
-fc::cvector stabilizer(const fc::transform& phi) {
+fc::cvector stabilizer(const fc::transform& phi, bool polish = true) {
   fc::stabilizer_options options;
   options.rate = 1.0;
+  options.polish = polish;
   return std::get<fc::single_stabilizer>(fc::stabilize_single(phi, options)).d;
 }
 
 // The paper's scenario: eq (phi), hexagon of side 2, c(t) = t + i sin t,
-// R = 1, r = 0.4, min Re λ = 1, 20 s, adaptive, tolerance 1e-8.
+// R = 1, r = 0.4, min Re λ = 1, 20 s, adaptive, tolerance 1e-8; with the
+// default (polished) D, and with the unpolished one the acceptance test
+// uses (its error at t = 20 is below 1e-5, the polished one's is not).
 void BM_paper_scenario_20s(benchmark::State& state) {
+  const bool polish = state.range(0) != 0;
   const fc::transform phi = fc::transform::paper_hexagon();
-  const fc::formation_dynamics dyn(phi, stabilizer(phi), fc::desired_formation::paper_hexagon(2.0),
+  const fc::formation_dynamics dyn(phi, stabilizer(phi, polish),
+                                   fc::desired_formation::paper_hexagon(2.0),
                                    fc::avoidance_radii(1.0, 0.4));
   fc::cvector start(6);
   for (int i = 0; i < 6; ++i) start(i) = fc::complex(1.5 * i - 3.0, -4.0);
@@ -37,14 +42,17 @@ void BM_paper_scenario_20s(benchmark::State& state) {
   options.sample_interval = 0.1;
   options.absolute_tolerance = options.relative_tolerance = 1e-8;
   long steps = 0;
+  double final_error = 0.0;
   for (auto _ : state) {
     const fc::simulation_result r = fc::simulate(dyn, {start, std::nullopt}, options);
     steps = r.summary.steps;
+    final_error = r.summary.final_error;
     benchmark::DoNotOptimize(r.summary.final_error);
   }
   state.counters["steps"] = static_cast<double>(steps);
+  state.counters["final_error"] = final_error;
 }
-BENCHMARK(BM_paper_scenario_20s)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_paper_scenario_20s)->ArgName("polish")->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond);
 
 // n agents, Jacobi transform, avoidance on (R = 1, r = 0.4), single
 // integrator: agents at random in a disc (separation 0.6), each sent to a

@@ -160,7 +160,14 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
   state_type x = as_state(start);
 
   neighbour_grid field_grid;  // the avoidance term's buffers, reused at every evaluation
+  auto finite = [](const state_type& s) {
+    return std::all_of(s.begin(), s.end(), [](double v) { return std::isfinite(v); });
+  };
   auto system = [&](const state_type& s, state_type& dsdt, double t) {
+    if (!finite(s)) {  // an overflowing trial state: let it through, caught after the step
+      std::fill(dsdt.begin(), dsdt.end(), std::numeric_limits<double>::quiet_NaN());
+      return;
+    }
     const cvector state = as_complex(s);
     const cvector f =
         in_xi ? dynamics.field_xi(t, state, field_grid) : dynamics.field_z(t, state, field_grid);
@@ -248,7 +255,8 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
       summary.min_distance_time = t;
     }
     if (result.samples.empty()) initial_error = sample.error;
-    if (!std::isfinite(sample.error) || sample.error > 1e8 * std::max(1.0, initial_error)) {
+    if (summary.stop == stop_reason::completed &&
+        (!std::isfinite(sample.error) || sample.error > 1e8 * std::max(1.0, initial_error))) {
       summary.stop = stop_reason::diverged;
       std::ostringstream msg;
       msg << "diverged: the formation error grew from " << initial_error << " to " << sample.error
@@ -304,6 +312,17 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
         dt = step;  // the controller's smaller proposal
         continue;
       }
+      if (!finite(trial)) {
+        // The state overflowed between two samples: a divergence the
+        // sample check did not see yet. The last finite state is kept.
+        summary.stop = stop_reason::diverged;
+        std::ostringstream msg;
+        msg << "diverged: the state overflowed in the step from t = " << t
+            << "; the run was stopped";
+        summary.warnings.push_back(msg.str());
+        go_on = false;
+        break;
+      }
       closest_approach approach;
       cvector there;
       if (watch) {
@@ -334,7 +353,7 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
       }
     }
     // a sample at the reached time, also when the run stops between samples
-    if (go_on || (summary.stop != stop_reason::diverged && t > result.samples.back().t)) {
+    if (go_on || t > result.samples.back().t) {
       go_on = record(t, x) && go_on;
     }
   }

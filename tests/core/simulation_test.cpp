@@ -341,3 +341,28 @@ TEST(Simulation, AvoidanceEventsCountPairsEnteringTheDetectionRadius) {
 }
 
 }  // namespace
+
+namespace {
+
+// A destabilizing D and one sample at the very end: the state overflows
+// long before the sample check could see it (e^{t} passes 1e308 near
+// t = 710); the run stops as diverged instead of failing inside the
+// avoidance grid or returning infinities.
+TEST(Simulation, OverflowBetweenSamplesIsADivergence) {
+  const transform phi = transform::jacobi(6);
+  const formation_dynamics dyn(phi, cvector(-stabilizer_with_rate(phi, 1.0)),
+                               desired_formation::paper_hexagon(2.0), avoidance_radii(1.0, 0.4));
+  simulation_options options;
+  options.duration = 5000.0;
+  options.sample_interval = 5000.0;
+  options.method = integration_method::rk4;
+  options.fixed_step = 0.5;
+  const simulation_result r = simulate(dyn, {line_start(), std::nullopt}, options);
+  EXPECT_EQ(r.summary.stop, stop_reason::diverged);
+  EXPECT_LT(r.samples.back().t, 1000.0);
+  EXPECT_TRUE(r.samples.back().z.allFinite());
+  ASSERT_FALSE(r.summary.warnings.empty());
+  EXPECT_NE(r.summary.warnings.front().find("overflowed"), std::string::npos);
+}
+
+}  // namespace
