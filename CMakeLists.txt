@@ -23,6 +23,7 @@ if(FORMATION_BUILD_TESTS)
 endif()
 
 add_subdirectory(core)
+add_subdirectory(api)
 add_subdirectory(clients/cli)
 if(FORMATION_BUILD_TESTS)
   add_subdirectory(tests)

@@ -25,3 +25,18 @@ target_link_libraries(formation_core_tests
 target_precompile_headers(formation_core_tests PRIVATE <gtest/gtest.h> <Eigen/Dense>)
 
 gtest_discover_tests(formation_core_tests DISCOVERY_TIMEOUT 60)
+
+# formation_api_tests: the HTTP API without sockets (router, JSON, store).
+add_executable(formation_api_tests
+  api/json_codec_test.cpp
+  api/router_test.cpp
+  api/store_test.cpp
+  api/transforms_api_test.cpp
+  api/stabilizers_api_test.cpp
+  support/test_support.cpp)
+target_include_directories(formation_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(formation_api_tests
+  PRIVATE formation::api formation::project_options GTest::gtest_main)
+target_precompile_headers(formation_api_tests PRIVATE <gtest/gtest.h> <nlohmann/json.hpp>
+                          <Eigen/Dense>)
+gtest_discover_tests(formation_api_tests DISCOVERY_TIMEOUT 60)

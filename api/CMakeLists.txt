@@ -1,0 +1,23 @@
+# formation::api — the HTTP API as a plain function from request to response:
+# JSON mapping of the core's types, routing, RFC 9457 problems, SQLite store.
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(SQLite3 REQUIRED)
+
+add_library(formation_api
+  src/http_types.cpp
+  src/problem.cpp
+  src/json_codec.cpp
+  src/router.cpp
+  src/store.cpp
+  src/transform_json.cpp
+  src/responses.cpp
+  src/transform_routes.cpp
+  src/stabilizer_routes.cpp
+  src/service.cpp)
+add_library(formation::api ALIAS formation_api)
+target_include_directories(formation_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(formation_api
+  PUBLIC formation::core nlohmann_json::nlohmann_json
+  PRIVATE formation::project_options SQLite::SQLite3)
+# nlohmann/json.hpp is in every file of this library.
+target_precompile_headers(formation_api PRIVATE <nlohmann/json.hpp>)

@@ -1,0 +1,37 @@
+#pragma once
+// The API's own request and response: what the router needs of HTTP and no
+// more, so that it is a plain function testable without sockets. The Beast
+// transport (server/) converts to and from these.
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace formation::api {
+
+struct request {
+  std::string method;  // "GET", "POST", …
+  std::string target;  // path and query, e.g. "/api/v1/transforms?limit=10"
+  std::string content_type;
+  std::string body;
+};
+
+struct response {
+  int status = 200;
+  std::string content_type = "application/json";
+  std::string body;
+  std::vector<std::pair<std::string, std::string>> headers;  // e.g. Location, Allow
+};
+
+// "/a/b?x=1&y=2" → path "/a/b" and the raw query "x=1&y=2".
+struct split_target {
+  std::string path;
+  std::string query;
+};
+[[nodiscard]] split_target split(const std::string& target);
+
+// The value of key in a query string ("a=1&b=2"), percent-decoded.
+[[nodiscard]] std::optional<std::string> query_parameter(const std::string& query,
+                                                         const std::string& key);
+
+}  // namespace formation::api

@@ -1,0 +1,17 @@
+#pragma once
+// Limits on what one request may ask for; the server's flags set them.
+#include <cstddef>
+
+namespace formation::api {
+
+struct limits {
+  int max_agents = 1000;                 // n of a transform
+  std::size_t max_body_bytes = 8 << 20;  // enforced by the transport
+  long max_steps = 2'000'000;            // per simulation
+  long max_samples = 200'000;            // per simulation
+  int max_concurrent_simulations = 4;
+  int page_size = 50;  // default and maximum list page
+  static constexpr int max_page_size = 500;
+};
+
+}  // namespace formation::api

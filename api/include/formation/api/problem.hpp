@@ -1,0 +1,48 @@
+#pragma once
+// RFC 9457 problem details: every error the API answers is one of these, made
+// in one place (router.cpp) from the exception that carried it.
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "formation/api/http_types.hpp"
+
+namespace formation::api {
+
+struct field_problem {
+  std::string pointer;  // JSON Pointer into the request body, e.g. "/masses/2"
+  std::string detail;
+};
+
+// Thrown by handlers; turned into application/problem+json by the router.
+class api_error : public std::runtime_error {
+ public:
+  api_error(int status, std::string slug, std::string title, std::string detail,
+            std::vector<field_problem> fields = {});
+  [[nodiscard]] int status() const noexcept { return status_; }
+  [[nodiscard]] const std::string& slug() const noexcept { return slug_; }
+  [[nodiscard]] const std::string& title() const noexcept { return title_; }
+  [[nodiscard]] const std::vector<field_problem>& fields() const noexcept { return fields_; }
+  // Extra response headers (Allow for 405).
+  std::vector<std::pair<std::string, std::string>> headers;
+
+ private:
+  int status_;
+  std::string slug_;
+  std::string title_;
+  std::vector<field_problem> fields_;
+};
+
+// Shorthands for the common classes.
+[[nodiscard]] api_error not_found(const std::string& detail);
+[[nodiscard]] api_error bad_request(const std::string& detail);
+[[nodiscard]] api_error invalid_field(const std::string& pointer, const std::string& detail);
+
+// `type` is "urn:formation:problem:<slug>"; the catalogue of slugs is in the
+// OpenAPI document.
+[[nodiscard]] response problem_response(const api_error& error);
+
+// "masses/2" (a core precondition_error's field) → "/masses/2".
+[[nodiscard]] std::string json_pointer(const std::string& field_path);
+
+}  // namespace formation::api

@@ -1,0 +1,48 @@
+#pragma once
+// Request routing: a table of (method, path pattern) → handler, and the one
+// place where every failure becomes an RFC 9457 problem response.
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "formation/api/http_types.hpp"
+
+namespace formation::api {
+
+using path_params = std::map<std::string, std::string>;
+using handler = std::function<response(const request&, const path_params&)>;
+
+struct route {
+  std::string method;
+  std::string pattern;  // "/api/v1/transforms/{id}": a {name} segment matches one path segment
+};
+
+class router {
+ public:
+  void add(std::string method, std::string pattern, handler h);
+
+  // Never throws: 404 for an unknown path, 405 with Allow for a known path
+  // and another method, 415 for a body that is not JSON, 400/422 from the
+  // handlers' errors, 500 (without internals) for anything unexpected.
+  [[nodiscard]] response handle(const request& r) const;
+
+  // The pattern that handles r ("" when none): a bounded label for metrics.
+  [[nodiscard]] std::string pattern_of(const request& r) const;
+
+  [[nodiscard]] std::vector<route> routes() const;
+
+  // Called with the message of an unexpected exception (the 500's cause),
+  // e.g. to log it; the client sees none of it.
+  std::function<void(const std::string&)> on_internal_error;
+
+ private:
+  struct entry {
+    route where;
+    std::vector<std::string> segments;
+    handler run;
+  };
+  std::vector<entry> entries_;
+};
+
+}  // namespace formation::api

@@ -1,0 +1,27 @@
+#pragma once
+// The formation server's HTTP API as a function from request to response:
+// every route of the OpenAPI document, over a store. The transport (server/)
+// only moves bytes; tests call handle() directly.
+#include "formation/api/limits.hpp"
+#include "formation/api/router.hpp"
+#include "formation/api/store.hpp"
+
+namespace formation::api {
+
+class service {
+ public:
+  explicit service(store& db, limits bounds = {});
+  service(const service&) = delete;
+  service& operator=(const service&) = delete;
+
+  [[nodiscard]] response handle(const request& r) const { return router_.handle(r); }
+  [[nodiscard]] const router& routes() const noexcept { return router_; }
+  router& routes() noexcept { return router_; }
+
+ private:
+  store& db_;
+  limits bounds_;
+  router router_;
+};
+
+}  // namespace formation::api

@@ -1,0 +1,60 @@
+#include "formation/api/problem.hpp"
+
+#include <nlohmann/json.hpp>
+#include <utility>
+
+namespace formation::api {
+
+api_error::api_error(int status, std::string slug, std::string title, std::string detail,
+                     std::vector<field_problem> fields)
+    : std::runtime_error(std::move(detail)),
+      status_(status),
+      slug_(std::move(slug)),
+      title_(std::move(title)),
+      fields_(std::move(fields)) {}
+
+api_error not_found(const std::string& detail) { return {404, "not-found", "Not Found", detail}; }
+
+api_error bad_request(const std::string& detail) {
+  return {400, "malformed-request", "Bad Request", detail};
+}
+
+api_error invalid_field(const std::string& pointer, const std::string& detail) {
+  return {422, "invalid-field", "Invalid field", detail, {{pointer, detail}}};
+}
+
+std::string json_pointer(const std::string& field_path) {
+  if (field_path.empty()) return "";
+  std::string out = "/";
+  for (const char c : field_path) {
+    // RFC 6901 escapes; '/' separates the core's path segments already
+    if (c == '~') {
+      out += "~0";
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+response problem_response(const api_error& error) {
+  nlohmann::json body = {{"type", "urn:formation:problem:" + error.slug()},
+                         {"title", error.title()},
+                         {"status", error.status()},
+                         {"detail", error.what()}};
+  if (!error.fields().empty()) {
+    nlohmann::json fields = nlohmann::json::array();
+    for (const field_problem& f : error.fields()) {
+      fields.push_back({{"pointer", f.pointer}, {"detail", f.detail}});
+    }
+    body["errors"] = std::move(fields);
+  }
+  response out;
+  out.status = error.status();
+  out.content_type = "application/problem+json";
+  out.body = body.dump();
+  out.headers = error.headers;
+  return out;
+}
+
+}  // namespace formation::api

@@ -1,0 +1,45 @@
+#include "responses.hpp"
+
+#include "formation/api/transform_json.hpp"
+
+namespace formation::api::detail {
+
+response json_response(int status, const json& body) {
+  response out;
+  out.status = status;
+  out.body = body.dump();
+  return out;
+}
+
+response created(const std::string& prefix, const std::string& id, json body) {
+  body["id"] = id;
+  response out = json_response(201, body);
+  out.headers.emplace_back("Location", prefix + "/" + id);
+  return out;
+}
+
+json load(store& db, const std::string& kind, const std::string& id) {
+  std::optional<json> doc = db.get(kind, id);
+  if (!doc) throw not_found("no " + kind.substr(0, kind.size() - 1) + " with id \"" + id + "\"");
+  (*doc)["id"] = id;
+  return *doc;
+}
+
+resolved_transform resolve_transform(const json& body, store& db, const limits& bounds) {
+  const auto id = field<std::optional<std::string>>(body, "transform_id");
+  const bool inline_given = body.contains("transform") && !body["transform"].is_null();
+  if (id && inline_given) {
+    throw invalid_field("/transform", "give either \"transform_id\" or \"transform\", not both");
+  }
+  if (id) {
+    const std::optional<json> doc = db.get("transforms", *id);
+    if (!doc) throw invalid_field("/transform_id", "no transform with id \"" + *id + "\"");
+    return {transform_from_spec(doc->at("spec"), bounds, "/transform"), doc->at("spec"), *id};
+  }
+  if (!inline_given) {
+    throw invalid_field("/transform", "\"transform_id\" or \"transform\" is required");
+  }
+  return {transform_from_spec(body["transform"], bounds, "/transform"), body["transform"], ""};
+}
+
+}  // namespace formation::api::detail

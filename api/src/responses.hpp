@@ -1,0 +1,29 @@
+#pragma once
+// Internal helpers shared by the route files.
+#include <string>
+
+#include "formation/api/http_types.hpp"
+#include "formation/api/json_codec.hpp"
+#include "formation/api/limits.hpp"
+#include "formation/api/store.hpp"
+#include "formation/core/transform.hpp"
+
+namespace formation::api::detail {
+
+[[nodiscard]] response json_response(int status, const json& body);
+// 201 with Location: prefix + "/" + id, and the body with its "id".
+[[nodiscard]] response created(const std::string& prefix, const std::string& id, json body);
+
+// A stored document with its id, or a 404 naming the kind.
+[[nodiscard]] json load(store& db, const std::string& kind, const std::string& id);
+
+struct resolved_transform {
+  core::transform transform;
+  json spec;
+  std::string id;  // empty when inline
+};
+// body["transform_id"] (a stored transform) or body["transform"] (inline).
+[[nodiscard]] resolved_transform resolve_transform(const json& body, store& db,
+                                                   const limits& bounds);
+
+}  // namespace formation::api::detail

@@ -1,0 +1,113 @@
+#include "formation/api/router.hpp"
+
+#include <algorithm>
+#include <exception>
+#include <utility>
+
+#include "formation/api/problem.hpp"
+#include "formation/core/error.hpp"
+
+namespace formation::api {
+namespace {
+
+std::vector<std::string> segments_of(const std::string& path) {
+  std::vector<std::string> out;
+  std::size_t start = 1;  // paths begin with '/'
+  while (start <= path.size()) {
+    const std::size_t slash = path.find('/', start);
+    const std::size_t end = slash == std::string::npos ? path.size() : slash;
+    out.push_back(path.substr(start, end - start));
+    if (slash == std::string::npos) break;
+    start = slash + 1;
+  }
+  return out;
+}
+
+bool matches(const std::vector<std::string>& pattern, const std::vector<std::string>& path,
+             path_params& params) {
+  if (pattern.size() != path.size()) return false;
+  path_params found;
+  for (std::size_t i = 0; i < pattern.size(); ++i) {
+    const std::string& p = pattern[i];
+    if (p.size() > 2 && p.front() == '{' && p.back() == '}') {
+      if (path[i].empty()) return false;
+      found[p.substr(1, p.size() - 2)] = path[i];
+    } else if (p != path[i]) {
+      return false;
+    }
+  }
+  params = std::move(found);
+  return true;
+}
+
+bool carries_body(const std::string& method) { return method == "POST" || method == "PUT"; }
+
+bool is_json(const std::string& content_type) {
+  const std::string media = content_type.substr(0, content_type.find(';'));
+  return media == "application/json";
+}
+
+}  // namespace
+
+void router::add(std::string method, std::string pattern, handler h) {
+  std::vector<std::string> segments = segments_of(pattern);
+  entries_.push_back({{std::move(method), std::move(pattern)}, std::move(segments), std::move(h)});
+}
+
+std::vector<route> router::routes() const {
+  std::vector<route> out;
+  for (const entry& e : entries_) out.push_back(e.where);
+  return out;
+}
+
+std::string router::pattern_of(const request& r) const {
+  const std::vector<std::string> path = segments_of(split(r.target).path);
+  path_params ignored;
+  for (const entry& e : entries_) {
+    if (e.where.method == r.method && matches(e.segments, path, ignored)) return e.where.pattern;
+  }
+  return "";
+}
+
+response router::handle(const request& r) const {
+  try {
+    const std::vector<std::string> path = segments_of(split(r.target).path);
+    std::vector<std::string> allowed;
+    for (const entry& e : entries_) {
+      path_params params;
+      if (!matches(e.segments, path, params)) continue;
+      if (e.where.method != r.method) {
+        allowed.push_back(e.where.method);
+        continue;
+      }
+      if (carries_body(r.method) && !is_json(r.content_type)) {
+        throw api_error(
+            415, "unsupported-media-type", "Unsupported Media Type",
+            "the request body must be application/json, got \"" + r.content_type + "\"");
+      }
+      return e.run(r, params);
+    }
+    if (allowed.empty()) {
+      throw not_found("no route for " + r.method + " " + split(r.target).path);
+    }
+    std::sort(allowed.begin(), allowed.end());
+    allowed.erase(std::unique(allowed.begin(), allowed.end()), allowed.end());
+    std::string allow;
+    for (const std::string& m : allowed) allow += (allow.empty() ? "" : ", ") + m;
+    api_error error(405, "method-not-allowed", "Method Not Allowed",
+                    r.method + " is not allowed here; allowed: " + allow);
+    error.headers.emplace_back("Allow", allow);
+    throw error;
+  } catch (const api_error& e) {
+    return problem_response(e);
+  } catch (const core::precondition_error& e) {
+    // The core names the culprit with a path that mirrors the request body.
+    return problem_response(invalid_field(json_pointer(e.field()), e.what()));
+  } catch (const std::exception& e) {
+    if (on_internal_error) on_internal_error(e.what());
+    return problem_response(api_error(500, "internal", "Internal Server Error",
+                                      "the server failed to answer this request"));
+  }
+}
+
+}  // namespace formation::api

@@ -1,0 +1,12 @@
+#pragma once
+// Internal: each resource file registers its routes.
+#include "formation/api/limits.hpp"
+#include "formation/api/router.hpp"
+#include "formation/api/store.hpp"
+
+namespace formation::api::detail {
+
+void add_transform_routes(router& r, store& db, const limits& bounds);
+void add_stabilizer_routes(router& r, store& db, const limits& bounds);
+
+}  // namespace formation::api::detail

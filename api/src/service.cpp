@@ -1,0 +1,16 @@
+#include "formation/api/service.hpp"
+
+#include "responses.hpp"
+#include "routes.hpp"
+
+namespace formation::api {
+
+service::service(store& db, limits bounds) : db_(db), bounds_(bounds) {
+  router_.add("GET", "/healthz", [](const request&, const path_params&) {
+    return detail::json_response(200, {{"status", "ok"}});
+  });
+  detail::add_transform_routes(router_, db_, bounds_);
+  detail::add_stabilizer_routes(router_, db_, bounds_);
+}
+
+}  // namespace formation::api

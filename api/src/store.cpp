@@ -1,0 +1,191 @@
+#include "formation/api/store.hpp"
+
+#include <sqlite3.h>
+
+#include <random>
+#include <stdexcept>
+
+namespace formation::api {
+namespace {
+
+// A prepared statement that finalizes itself.
+class statement {
+ public:
+  statement(sqlite3* db, const char* sql) : db_(db) {
+    if (sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr) != SQLITE_OK) {
+      throw std::runtime_error(std::string("sqlite prepare: ") + sqlite3_errmsg(db));
+    }
+  }
+  ~statement() { sqlite3_finalize(stmt_); }
+  statement(const statement&) = delete;
+  statement& operator=(const statement&) = delete;
+
+  statement& bind(int index, const std::string& text) {
+    check(sqlite3_bind_text(stmt_, index, text.data(), static_cast<int>(text.size()),
+                            SQLITE_TRANSIENT));
+    return *this;
+  }
+  statement& bind(int index, std::int64_t value) {
+    check(sqlite3_bind_int64(stmt_, index, value));
+    return *this;
+  }
+  // true while there is a row
+  bool step() {
+    const int rc = sqlite3_step(stmt_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    throw std::runtime_error(std::string("sqlite step: ") + sqlite3_errmsg(db_));
+  }
+  std::string text(int column) {
+    const auto* p = reinterpret_cast<const char*>(sqlite3_column_text(stmt_, column));
+    return p ? std::string(p, static_cast<std::size_t>(sqlite3_column_bytes(stmt_, column))) : "";
+  }
+  std::int64_t integer(int column) { return sqlite3_column_int64(stmt_, column); }
+
+ private:
+  void check(int rc) {
+    if (rc != SQLITE_OK)
+      throw std::runtime_error(std::string("sqlite bind: ") + sqlite3_errmsg(db_));
+  }
+  sqlite3* db_;
+  sqlite3_stmt* stmt_ = nullptr;
+};
+
+std::string prefix_of(const std::string& kind) {
+  // "transforms" → "tr", "stabilizers" → "st", …: ids say what they name
+  return kind.substr(0, 2);
+}
+
+}  // namespace
+
+store::store(const std::string& path) : id_state_(std::random_device{}()) {
+  id_state_ = (id_state_ << 32) ^ std::random_device{}();
+  if (sqlite3_open_v2(path.c_str(), &db_,
+                      SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
+                      nullptr) != SQLITE_OK) {
+    const std::string message = db_ ? sqlite3_errmsg(db_) : "out of memory";
+    sqlite3_close(db_);
+    throw std::runtime_error("cannot open the database " + path + ": " + message);
+  }
+  sqlite3_busy_timeout(db_, 5000);
+  execute("PRAGMA journal_mode=WAL");
+  execute("PRAGMA synchronous=FULL");
+  statement version(db_, "PRAGMA user_version");
+  version.step();
+  const std::int64_t found = version.integer(0);
+  if (found > schema_version) {
+    throw std::runtime_error("the database has schema version " + std::to_string(found) +
+                             ", newer than this server's " + std::to_string(schema_version));
+  }
+  if (found < 1) {
+    execute(
+        "BEGIN;"
+        "CREATE TABLE IF NOT EXISTS resources ("
+        "  seq INTEGER PRIMARY KEY AUTOINCREMENT,"
+        "  kind TEXT NOT NULL, id TEXT NOT NULL UNIQUE, body TEXT NOT NULL);"
+        "CREATE INDEX IF NOT EXISTS resources_by_kind ON resources(kind, seq);"
+        "CREATE TABLE IF NOT EXISTS blobs (id TEXT PRIMARY KEY, data BLOB NOT NULL);"
+        "PRAGMA user_version = 1;"
+        "COMMIT;");
+  }
+}
+
+store::~store() { sqlite3_close(db_); }
+
+void store::execute(const char* sql) {
+  char* error = nullptr;
+  if (sqlite3_exec(db_, sql, nullptr, nullptr, &error) != SQLITE_OK) {
+    const std::string message = error ? error : "unknown error";
+    sqlite3_free(error);
+    throw std::runtime_error("sqlite: " + message);
+  }
+}
+
+std::string store::new_id(const std::string& kind) {
+  // splitmix64 over a random seed: unguessable enough for a local service,
+  // unique in practice, and the UNIQUE constraint catches the rest.
+  std::uint64_t z = (id_state_ += 0x9e3779b97f4a7c15ULL);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  z ^= z >> 31;
+  static constexpr char digits[] = "0123456789abcdef";
+  std::string id = prefix_of(kind) + "_";
+  for (int shift = 60; shift >= 0; shift -= 4) id += digits[(z >> shift) & 0xF];
+  return id;
+}
+
+std::string store::create(const std::string& kind, const nlohmann::json& body) {
+  const std::lock_guard lock(mutex_);
+  const std::string id = new_id(kind);
+  statement insert(db_, "INSERT INTO resources(kind, id, body) VALUES(?, ?, ?)");
+  insert.bind(1, kind).bind(2, id).bind(3, body.dump());
+  insert.step();
+  return id;
+}
+
+void store::replace(const std::string& kind, const std::string& id, const nlohmann::json& body) {
+  const std::lock_guard lock(mutex_);
+  statement update(db_, "UPDATE resources SET body = ? WHERE kind = ? AND id = ?");
+  update.bind(1, body.dump()).bind(2, kind).bind(3, id);
+  update.step();
+}
+
+std::optional<nlohmann::json> store::get(const std::string& kind, const std::string& id) {
+  const std::lock_guard lock(mutex_);
+  statement select(db_, "SELECT body FROM resources WHERE kind = ? AND id = ?");
+  select.bind(1, kind).bind(2, id);
+  if (!select.step()) return std::nullopt;
+  return nlohmann::json::parse(select.text(0));
+}
+
+bool store::remove(const std::string& kind, const std::string& id) {
+  const std::lock_guard lock(mutex_);
+  statement erase(db_, "DELETE FROM resources WHERE kind = ? AND id = ?");
+  erase.bind(1, kind).bind(2, id);
+  erase.step();
+  const bool removed = sqlite3_changes(db_) > 0;
+  statement blob(db_, "DELETE FROM blobs WHERE id = ?");
+  blob.bind(1, id);
+  blob.step();
+  return removed;
+}
+
+store::page store::list(const std::string& kind, int limit, const std::string& after) {
+  const std::lock_guard lock(mutex_);
+  std::int64_t from = 0;
+  if (!after.empty()) {
+    statement cursor(db_, "SELECT seq FROM resources WHERE kind = ? AND id = ?");
+    cursor.bind(1, kind).bind(2, after);
+    if (cursor.step()) from = cursor.integer(0);
+  }
+  statement select(db_,
+                   "SELECT id, body FROM resources WHERE kind = ? AND seq > ? ORDER BY seq "
+                   "LIMIT ?");
+  select.bind(1, kind).bind(2, from).bind(3, static_cast<std::int64_t>(limit) + 1);
+  page out;
+  while (select.step()) {
+    if (static_cast<int>(out.items.size()) == limit) {
+      out.next = out.items.back().first;
+      break;
+    }
+    out.items.emplace_back(select.text(0), nlohmann::json::parse(select.text(1)));
+  }
+  return out;
+}
+
+void store::put_blob(const std::string& id, const std::string& data) {
+  const std::lock_guard lock(mutex_);
+  statement insert(db_, "INSERT OR REPLACE INTO blobs(id, data) VALUES(?, ?)");
+  insert.bind(1, id).bind(2, data);
+  insert.step();
+}
+
+std::optional<std::string> store::get_blob(const std::string& id) {
+  const std::lock_guard lock(mutex_);
+  statement select(db_, "SELECT data FROM blobs WHERE id = ?");
+  select.bind(1, id);
+  if (!select.step()) return std::nullopt;
+  return select.text(0);
+}
+
+}  // namespace formation::api

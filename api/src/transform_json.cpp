@@ -1,0 +1,87 @@
+#include "formation/api/transform_json.hpp"
+
+#include "formation/core/error.hpp"
+#include "formation/core/transform_analysis.hpp"
+
+namespace formation::api {
+namespace {
+
+std::string kind_name(core::transform_kind kind) {
+  switch (kind) {
+    case core::transform_kind::jacobi:
+      return "jacobi";
+    case core::transform_kind::paper_hexagon:
+      return "paper_hexagon";
+    case core::transform_kind::matrix:
+      return "matrix";
+  }
+  return "matrix";
+}
+
+void check_agents(int n, const limits& bounds, const std::string& pointer) {
+  if (n > bounds.max_agents) {
+    throw invalid_field(pointer, "n = " + std::to_string(n) + " exceeds the limit of " +
+                                     std::to_string(bounds.max_agents) + " agents");
+  }
+}
+
+}  // namespace
+
+core::transform transform_from_spec(const json& spec, const limits& bounds,
+                                    const std::string& base) {
+  if (!spec.is_object()) throw invalid_field(base, "a transform is a JSON object");
+  const auto kind = field<std::string>(spec, "kind", base);
+  auto with_weights = [&](core::transform t) {
+    if (const auto weights = field<std::optional<core::cvector>>(spec, "weights", base)) {
+      try {
+        return t.with_weights(*weights);
+      } catch (const core::precondition_error& e) {
+        throw invalid_field(base + json_pointer(e.field()), e.what());
+      }
+    }
+    return t;
+  };
+  try {
+    if (kind == "jacobi") {
+      const int n = field<int>(spec, "n", base);
+      check_agents(n, bounds, base + "/n");
+      const auto masses = field<std::optional<std::vector<double>>>(spec, "masses", base);
+      const auto order = field<std::optional<std::vector<int>>>(spec, "order", base);
+      return with_weights(core::transform::jacobi(n, masses.value_or(std::vector<double>{}),
+                                                  order.value_or(std::vector<int>{})));
+    }
+    if (kind == "paper_hexagon") return with_weights(core::transform::paper_hexagon());
+    if (kind == "matrix") {
+      const auto m = field<core::cmatrix>(spec, "matrix", base);
+      check_agents(static_cast<int>(m.rows()), bounds, base + "/matrix");
+      return with_weights(core::transform::from_matrix(m));
+    }
+  } catch (const core::precondition_error& e) {
+    throw invalid_field(base + json_pointer(e.field()), e.what());
+  }
+  throw invalid_field(
+      base + "/kind",
+      "kind must be \"jacobi\", \"matrix\" or \"paper_hexagon\", got \"" + kind + "\"");
+}
+
+json transform_document(const json& spec, const core::transform& t) {
+  const core::transform_analysis a = core::analyze(t);
+  json doc = {{"spec", spec},
+              {"kind", kind_name(t.kind())},
+              {"n", t.size()},
+              {"matrix", t.matrix()},
+              {"inverse", t.inverse()},
+              {"leading_minors", a.leading_minors},
+              {"leading_minors_vanish", a.leading_minors_vanish},
+              {"eigenvalues", a.inverse_eigenvalues},
+              {"condition_number", a.condition_number}};
+  if (spec.contains("name")) doc["name"] = spec["name"];
+  if (t.kind() == core::transform_kind::jacobi) {
+    doc["masses"] = t.masses();
+    doc["order"] = t.order();
+  }
+  if (a.nested_ordering) doc["nested_ordering"] = *a.nested_ordering;
+  return doc;
+}
+
+}  // namespace formation::api

@@ -1,0 +1,62 @@
+// POST/GET/DELETE /api/v1/transforms and the paginated list.
+#include "formation/api/transform_json.hpp"
+#include "responses.hpp"
+#include "routes.hpp"
+
+namespace formation::api::detail {
+
+void add_transform_routes(router& r, store& db, const limits& bounds) {
+  const std::string prefix = "/api/v1/transforms";
+  r.add("POST", prefix, [&db, &bounds, prefix](const request& req, const path_params&) {
+    const json spec = parse_object(req.body);
+    (void)field<std::optional<std::string>>(spec, "name");  // a string when given
+    const core::transform t = transform_from_spec(spec, bounds);
+    const json doc = transform_document(spec, t);
+    return created(prefix, db.create("transforms", doc), doc);
+  });
+  r.add("GET", prefix + "/{id}", [&db](const request&, const path_params& p) {
+    return json_response(200, load(db, "transforms", p.at("id")));
+  });
+  r.add("DELETE", prefix + "/{id}", [&db](const request&, const path_params& p) {
+    if (!db.remove("transforms", p.at("id"))) {
+      throw not_found("no transform with id \"" + p.at("id") + "\"");
+    }
+    response out;
+    out.status = 204;
+    out.content_type.clear();
+    return out;
+  });
+  r.add("GET", prefix, [&db, &bounds](const request& req, const path_params&) {
+    const std::string query = split(req.target).query;
+    int limit = bounds.page_size;
+    if (const auto text = query_parameter(query, "limit")) {
+      try {
+        std::size_t used = 0;
+        limit = std::stoi(*text, &used);
+        if (used != text->size()) throw std::invalid_argument("trailing characters");
+      } catch (const std::exception&) {
+        throw api_error(400, "malformed-request", "Bad Request",
+                        "limit must be an integer, got \"" + *text + "\"");
+      }
+      if (limit < 1 || limit > limits::max_page_size) {
+        throw api_error(400, "malformed-request", "Bad Request",
+                        "limit must be between 1 and " + std::to_string(limits::max_page_size));
+      }
+    }
+    const store::page page =
+        db.list("transforms", limit, query_parameter(query, "after").value_or(""));
+    json items = json::array();
+    for (const auto& [id, doc] : page.items) {
+      // the list is a summary; GET /transforms/{id} has the matrices
+      json item = {{"id", id}, {"kind", doc.at("kind")}, {"n", doc.at("n")}};
+      if (doc.contains("name")) item["name"] = doc["name"];
+      items.push_back(std::move(item));
+    }
+    json body = {{"items", std::move(items)}};
+    if (page.next)
+      body["next"] = "/api/v1/transforms?limit=" + std::to_string(limit) + "&after=" + *page.next;
+    return json_response(200, body);
+  });
+}
+
+}  // namespace formation::api::detail

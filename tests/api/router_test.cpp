@@ -1,0 +1,88 @@
+// The router's error classes, all as RFC 9457 problem details made in one place.
+#include "formation/api/router.hpp"
+
+#include <gtest/gtest.h>
+
+#include <stdexcept>
+
+#include "api/api_test_support.hpp"
+#include "formation/api/problem.hpp"
+#include "formation/core/error.hpp"
+
+namespace {
+
+using namespace formation;
+using formation::test::body_of;
+using formation::test::header;
+
+api::router sample_router() {
+  api::router r;
+  r.add("GET", "/things/{id}", [](const api::request&, const api::path_params& p) {
+    api::response out;
+    out.body = nlohmann::json{{"id", p.at("id")}}.dump();
+    return out;
+  });
+  r.add("DELETE", "/things/{id}",
+        [](const api::request&, const api::path_params&) { return api::response{}; });
+  r.add("POST", "/things", [](const api::request&, const api::path_params&) -> api::response {
+    throw core::precondition_error("masses/2", "masses must be positive");
+  });
+  r.add("GET", "/boom", [](const api::request&, const api::path_params&) -> api::response {
+    throw std::runtime_error("secret internal detail");
+  });
+  return r;
+}
+
+void expect_problem(const api::response& r, int status) {
+  EXPECT_EQ(r.status, status);
+  EXPECT_EQ(r.content_type, "application/problem+json");
+  const nlohmann::json body = body_of(r);
+  EXPECT_EQ(body.at("status"), status);
+  EXPECT_TRUE(body.at("type").get<std::string>().starts_with("urn:formation:problem:"));
+  EXPECT_FALSE(body.at("title").get<std::string>().empty());
+  EXPECT_FALSE(body.at("detail").get<std::string>().empty());
+}
+
+TEST(Router, MatchesPathParameters) {
+  const api::response r = sample_router().handle({"GET", "/things/abc?x=1", "", ""});
+  EXPECT_EQ(r.status, 200);
+  EXPECT_EQ(body_of(r).at("id"), "abc");
+}
+
+TEST(Router, UnknownPathIs404AndWrongMethodIs405WithAllow) {
+  const api::router r = sample_router();
+  expect_problem(r.handle({"GET", "/nothing", "", ""}), 404);
+  expect_problem(r.handle({"GET", "/things/", "", ""}), 404);  // an empty id is no id
+  const api::response wrong = r.handle({"PUT", "/things/abc", "application/json", "{}"});
+  expect_problem(wrong, 405);
+  EXPECT_EQ(header(wrong, "Allow"), "DELETE, GET");
+}
+
+TEST(Router, BodyMustBeJson) {
+  expect_problem(sample_router().handle({"POST", "/things", "text/plain", "{}"}), 415);
+}
+
+TEST(Router, PreconditionErrorsBecome422WithAJsonPointer) {
+  const api::response r =
+      sample_router().handle({"POST", "/things", "application/json; charset=utf-8", "{}"});
+  expect_problem(r, 422);
+  EXPECT_EQ(body_of(r).at("errors").at(0).at("pointer"), "/masses/2");
+}
+
+TEST(Router, InternalErrorsAre500WithoutInternals) {
+  api::router r = sample_router();
+  std::string logged;
+  r.on_internal_error = [&](const std::string& what) { logged = what; };
+  const api::response out = r.handle({"GET", "/boom", "", ""});
+  expect_problem(out, 500);
+  EXPECT_EQ(out.body.find("secret"), std::string::npos);
+  EXPECT_EQ(logged, "secret internal detail");
+}
+
+TEST(Router, QueryParametersArePercentDecoded) {
+  EXPECT_EQ(api::query_parameter("a=1&name=x%20y+z&b", "name"), "x y z");
+  EXPECT_EQ(api::query_parameter("a=1&b", "b"), "");
+  EXPECT_FALSE(api::query_parameter("a=1", "c").has_value());
+}
+
+}  // namespace

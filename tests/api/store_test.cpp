@@ -1,0 +1,65 @@
+// The SQLite store: documents survive reopening the file, ids are distinct,
+// lists are ordered and paginated.
+#include "formation/api/store.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <set>
+
+namespace {
+
+using formation::api::store;
+using nlohmann::json;
+
+std::filesystem::path temp_database() {
+  const auto dir =
+      std::filesystem::temp_directory_path() /
+      ("formation-store-" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+       "-" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir / "formation.sqlite";
+}
+
+TEST(Store, DocumentsSurviveReopening) {
+  const auto path = temp_database();
+  std::string id;
+  {
+    store db(path.string());
+    id = db.create("transforms", {{"n", 6}});
+    db.put_blob(id, "trajectory bytes");
+  }
+  store reopened(path.string());
+  EXPECT_EQ(reopened.get("transforms", id), json({{"n", 6}}));
+  EXPECT_EQ(reopened.get_blob(id), "trajectory bytes");
+  EXPECT_FALSE(reopened.get("stabilizers", id).has_value());  // kinds are separate
+  EXPECT_TRUE(reopened.remove("transforms", id));
+  EXPECT_FALSE(reopened.get_blob(id).has_value());
+  std::filesystem::remove_all(path.parent_path());
+}
+
+TEST(Store, IdsAreDistinctAndSayTheirKind) {
+  store db(":memory:");
+  std::set<std::string> ids;
+  for (int i = 0; i < 500; ++i) ids.insert(db.create("transforms", {{"i", i}}));
+  EXPECT_EQ(ids.size(), 500u);
+  EXPECT_TRUE(ids.begin()->starts_with("tr_"));
+}
+
+TEST(Store, ListPagesInCreationOrder) {
+  store db(":memory:");
+  std::vector<std::string> ids;
+  for (int i = 0; i < 5; ++i) ids.push_back(db.create("formations", {{"i", i}}));
+  (void)db.create("transforms", {{"other", true}});
+  const store::page a = db.list("formations", 3);
+  ASSERT_EQ(a.items.size(), 3u);
+  EXPECT_EQ(a.items[2].first, ids[2]);
+  ASSERT_TRUE(a.next.has_value());
+  const store::page b = db.list("formations", 3, *a.next);
+  ASSERT_EQ(b.items.size(), 2u);
+  EXPECT_EQ(b.items[1].second, json({{"i", 4}}));
+  EXPECT_FALSE(b.next.has_value());
+}
+
+}  // namespace
