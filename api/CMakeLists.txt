@@ -15,6 +15,9 @@ add_library(formation_api
   src/stabilizer_routes.cpp
   src/formation_json.cpp
   src/formation_routes.cpp
+  src/simulation_json.cpp
+  src/simulation_routes.cpp
+  src/potential_routes.cpp
   src/service.cpp)
 add_library(formation::api ALIAS formation_api)
 target_include_directories(formation_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

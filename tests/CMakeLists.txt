@@ -34,6 +34,7 @@ add_executable(formation_api_tests
   api/transforms_api_test.cpp
   api/stabilizers_api_test.cpp
   api/formations_api_test.cpp
+  api/simulations_api_test.cpp
   support/test_support.cpp)
 target_include_directories(formation_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(formation_api_tests

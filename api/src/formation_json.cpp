@@ -26,8 +26,9 @@ core::time_function time_function_from_json(const json& j, const std::string& po
       return core::time_function::linear(number(j, "offset", pointer), number(j, "rate", pointer));
     }
     if (kind == "sine") {
-      return core::time_function::sine(number(j, "offset", pointer), number(j, "amplitude", pointer),
-                                       number(j, "omega", pointer), number(j, "phase", pointer));
+      return core::time_function::sine(number(j, "offset", pointer),
+                                       number(j, "amplitude", pointer), number(j, "omega", pointer),
+                                       number(j, "phase", pointer));
     }
     if (kind == "sum") {
       const auto found = j.find("terms");
@@ -36,7 +37,8 @@ core::time_function time_function_from_json(const json& j, const std::string& po
       }
       std::vector<core::time_function> terms;
       for (std::size_t i = 0; i < found->size(); ++i) {
-        terms.push_back(time_function_from_json((*found)[i], pointer + "/terms/" + std::to_string(i)));
+        terms.push_back(
+            time_function_from_json((*found)[i], pointer + "/terms/" + std::to_string(i)));
       }
       return core::time_function::sum(std::move(terms));
     }
@@ -76,8 +78,8 @@ core::desired_formation formation_from_spec(const json& spec, const limits& boun
       if (kind == "regular_polygon") {
         const int n = field<int>(shape, "n", shape_base);
         if (n > bounds.max_agents) {
-          throw invalid_field(shape_base + "/n", "n exceeds the limit of " +
-                                                     std::to_string(bounds.max_agents));
+          throw invalid_field(shape_base + "/n",
+                              "n exceeds the limit of " + std::to_string(bounds.max_agents));
         }
         try {
           basis = core::desired_formation::regular_polygon(n, side).basis_points();
@@ -104,7 +106,8 @@ core::desired_formation formation_from_spec(const json& spec, const limits& boun
                                                 std::to_string(bounds.max_agents) + " agents");
     }
     json centroid = spec.value("centroid", json::object());
-    if (!centroid.is_object()) throw invalid_field(base + "/centroid", "centroid is {\"x\":…, \"y\":…}");
+    if (!centroid.is_object())
+      throw invalid_field(base + "/centroid", "centroid is {\"x\":…, \"y\":…}");
     if (centroid.contains("x")) cx = time_function_from_json(centroid["x"], base + "/centroid/x");
     if (centroid.contains("y")) cy = time_function_from_json(centroid["y"], base + "/centroid/y");
     return {basis, function_or("scale", scale), function_or("rotation", {}), cx, cy};

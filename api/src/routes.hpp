@@ -9,5 +9,7 @@ namespace formation::api::detail {
 void add_transform_routes(router& r, store& db, const limits& bounds);
 void add_stabilizer_routes(router& r, store& db, const limits& bounds);
 void add_formation_routes(router& r, store& db, const limits& bounds);
+void add_simulation_routes(router& r, store& db, const limits& bounds);
+void add_potential_routes(router& r, store& db, const limits& bounds);
 
 }  // namespace formation::api::detail

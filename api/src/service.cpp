@@ -12,6 +12,8 @@ service::service(store& db, limits bounds) : db_(db), bounds_(bounds) {
   detail::add_transform_routes(router_, db_, bounds_);
   detail::add_stabilizer_routes(router_, db_, bounds_);
   detail::add_formation_routes(router_, db_, bounds_);
+  detail::add_simulation_routes(router_, db_, bounds_);
+  detail::add_potential_routes(router_, db_, bounds_);
 }
 
 }  // namespace formation::api

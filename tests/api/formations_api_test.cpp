@@ -39,7 +39,8 @@ TEST(FormationsApi, RegularPolygonWithTimeFunctions) {
 
 TEST(FormationsApi, TimeFunctionsEvaluateAsWritten) {
   const core::time_function f = api::time_function_from_json(
-      json::parse(R"({"kind":"sum","terms":[2,{"kind":"sine","offset":1,"amplitude":3,"omega":2,"phase":0.5},{"kind":"linear","offset":0,"rate":-1}]})"),
+      json::parse(
+          R"({"kind":"sum","terms":[2,{"kind":"sine","offset":1,"amplitude":3,"omega":2,"phase":0.5},{"kind":"linear","offset":0,"rate":-1}]})"),
       "/scale");
   const double t = 0.7;
   const core::time_jet jet = f.evaluate(t);
@@ -50,7 +51,8 @@ TEST(FormationsApi, TimeFunctionsEvaluateAsWritten) {
 
 TEST(FormationsApi, PointsAndThePapersHexagon) {
   api_client c;
-  const api::response p = c.post("/api/v1/formations", json::parse(R"({"points":[[0,0],[1,0],[0,1]]})"));
+  const api::response p =
+      c.post("/api/v1/formations", json::parse(R"({"points":[[0,0],[1,0],[0,1]]})"));
   ASSERT_EQ(p.status, 201) << p.body;
   EXPECT_EQ(body_of(p).at("n"), 3);
   const api::response h =
@@ -78,8 +80,9 @@ TEST(FormationsApi, BadSpecsNameTheField) {
   EXPECT_EQ(pointer_of(R"({"points":[[0,0],[1,1]],"scale":{"kind":"cubic"}})"), "/scale/kind");
   EXPECT_EQ(pointer_of(R"({"points":[[0,0],[1,1]],"scale":{"kind":"sum","terms":[1,"x"]}})"),
             "/scale/terms/1");
-  EXPECT_EQ(pointer_of(R"({"points":[[0,0],[1,1]],"centroid":{"x":{"kind":"linear","rate":"fast"}}})"),
-            "/centroid/x/rate");
+  EXPECT_EQ(
+      pointer_of(R"({"points":[[0,0],[1,1]],"centroid":{"x":{"kind":"linear","rate":"fast"}}})"),
+      "/centroid/x/rate");
 }
 
 }  // namespace

@@ -1,0 +1,34 @@
+#pragma once
+// Simulations in JSON: the request of POST /api/v1/simulations mapped to the
+// core's dynamics, initial condition and options, and the result mapped to
+// the stored summary and trajectory.
+#include <string>
+
+#include "formation/api/json_codec.hpp"
+#include "formation/api/limits.hpp"
+#include "formation/api/store.hpp"
+#include "formation/core/simulation.hpp"
+
+namespace formation::api {
+
+// Everything simulate() needs, resolved from a request body (transform and
+// formation by id or inline, the stabilizer by id or computed).
+struct simulation_setup {
+  core::formation_dynamics dynamics;
+  core::initial_condition initial;
+  core::simulation_options options;
+  json description;  // what was run: the resolved specs, d (and d2), options
+};
+
+[[nodiscard]] simulation_setup simulation_from_request(const json& body, store& db,
+                                                       const limits& bounds);
+
+[[nodiscard]] json summary_json(const core::simulation_summary& s);
+[[nodiscard]] std::string stop_name(core::stop_reason s);
+
+// {"t":[…],"z":[[…]],"xi":[[…]]} (and "velocity" for double integrators).
+[[nodiscard]] json trajectory_json(const core::simulation_result& r);
+// One line per sample and agent: t,agent,x,y,xi_re,xi_im[,vx,vy].
+[[nodiscard]] std::string trajectory_csv(const json& trajectory);
+
+}  // namespace formation::api

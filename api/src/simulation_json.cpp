@@ -1,0 +1,237 @@
+#include "formation/api/simulation_json.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "formation/api/formation_json.hpp"
+#include "formation/core/double_integrator.hpp"
+#include "formation/core/error.hpp"
+#include "formation/core/spectrum.hpp"
+#include "formation/core/stabilizer.hpp"
+#include "responses.hpp"
+
+namespace formation::api {
+namespace {
+
+struct gains {
+  core::cvector d;
+  std::optional<core::cvector> d2;
+};
+
+std::string one_of(const json& body, const char* key, std::initializer_list<const char*> allowed) {
+  const auto value = field<std::optional<std::string>>(body, key);
+  if (!value) return *allowed.begin();
+  for (const char* a : allowed) {
+    if (*value == a) return *value;
+  }
+  std::string list;
+  for (const char* a : allowed) list += (list.empty() ? "\"" : ", \"") + std::string(a) + "\"";
+  throw invalid_field(std::string("/") + key, std::string(key) + " must be one of " + list);
+}
+
+// A stored stabilizer, or one computed for this run. Simulations compute
+// theirs unpolished by default (README: the polish clusters eigenvalues and
+// slows the transient) at rate 1.
+gains gains_for(const json& body, const core::transform& t, bool second_order,
+                const std::optional<json>& stored, json& description) {
+  if (stored) {
+    if ((stored->at("dynamics") == "double") != second_order) {
+      throw invalid_field("/stabilizer_id", "the stabilizer is for the other dynamics");
+    }
+    description["stabilizer_id"] = stored->at("id");
+    gains g{stored->at("d").get<core::cvector>(), std::nullopt};
+    if (second_order) g.d2 = stored->at("d2").get<core::cvector>();
+    return g;
+  }
+  core::stabilizer_options options;
+  options.rate = field<std::optional<double>>(body, "rate").value_or(1.0);
+  options.polish = field<std::optional<bool>>(body, "polish").value_or(false);
+  auto refuse = [](const core::no_stabilizer& failure) {
+    std::string slug(core::to_string(failure.kind));
+    for (char& c : slug) c = c == '_' ? '-' : c;
+    return api_error(422, slug, "No stabilizer", failure.reason);
+  };
+  if (!second_order) {
+    const auto result = core::stabilize_single(t, options);
+    if (const auto* failure = std::get_if<core::no_stabilizer>(&result)) throw refuse(*failure);
+    return {std::get<core::single_stabilizer>(result).d, std::nullopt};
+  }
+  core::double_options d_options;
+  d_options.single = options;
+  d_options.gamma = field<std::optional<double>>(body, "gamma");
+  const auto result = core::stabilize_double(t, d_options);
+  if (const auto* failure = std::get_if<core::no_stabilizer>(&result)) throw refuse(*failure);
+  const auto& s = std::get<core::double_stabilizer>(result);
+  return {s.d1.d, s.d2};
+}
+
+core::initial_condition initial_of(const json& body, int n, double min_separation) {
+  const json initial = body.value("initial", json::object());
+  if (!initial.is_object()) throw invalid_field("/initial", "initial is a JSON object");
+  if (initial.contains("positions")) {
+    return {field<core::cvector>(initial, "positions", "/initial"),
+            field<std::optional<core::cvector>>(initial, "velocities", "/initial")};
+  }
+  const json random = initial.value("random", json::object());
+  const auto seed = field<std::optional<std::uint64_t>>(random, "seed", "/initial/random");
+  const double radius = field<std::optional<double>>(random, "radius", "/initial/random")
+                            .value_or(std::max(3.0, std::sqrt(static_cast<double>(n))));
+  return {core::random_positions(n, seed.value_or(1), radius, min_separation), std::nullopt};
+}
+
+}  // namespace
+
+simulation_setup simulation_from_request(const json& body, store& db, const limits& bounds) {
+  json description;
+  // The stabilizer's own transform when only stabilizer_id is given.
+  std::optional<json> stored_stabilizer;
+  if (const auto id = field<std::optional<std::string>>(body, "stabilizer_id")) {
+    stored_stabilizer = db.get("stabilizers", *id);
+    if (!stored_stabilizer)
+      throw invalid_field("/stabilizer_id", "no stabilizer with id \"" + *id + "\"");
+    (*stored_stabilizer)["id"] = *id;
+  }
+  json transform_source = body;
+  if (stored_stabilizer && !body.contains("transform") && !body.contains("transform_id")) {
+    transform_source = {{"transform", stored_stabilizer->at("transform")}};
+  }
+  const detail::resolved_transform t = detail::resolve_transform(transform_source, db, bounds);
+  if (stored_stabilizer && stored_stabilizer->at("transform") != t.spec) {
+    throw invalid_field("/stabilizer_id", "the stabilizer was computed for another transform");
+  }
+  description["transform"] = t.spec;
+  if (!t.id.empty()) description["transform_id"] = t.id;
+
+  json formation_spec;
+  if (const auto id = field<std::optional<std::string>>(body, "formation_id")) {
+    const std::optional<json> doc = db.get("formations", *id);
+    if (!doc) throw invalid_field("/formation_id", "no formation with id \"" + *id + "\"");
+    formation_spec = doc->at("spec");
+    description["formation_id"] = *id;
+  } else if (body.contains("formation")) {
+    formation_spec = body["formation"];
+  } else {
+    throw invalid_field("/formation", "\"formation_id\" or \"formation\" is required");
+  }
+  description["formation"] = formation_spec;
+  core::desired_formation desired = formation_from_spec(formation_spec, bounds, "/formation");
+
+  const std::string dynamics = one_of(body, "dynamics", {"single", "double"});
+  const bool second_order = dynamics == "double";
+  std::optional<core::avoidance_radii> radii;
+  if (body.contains("avoidance") && !body["avoidance"].is_null()) {
+    const json& a = body["avoidance"];
+    radii.emplace(field<double>(a, "detection_radius", "/avoidance"),
+                  field<double>(a, "avoidance_radius", "/avoidance"));
+    description["avoidance"] = a;
+  }
+  const gains g = gains_for(body, t.transform, second_order, stored_stabilizer, description);
+  description["d"] = g.d;
+  if (g.d2) description["d2"] = *g.d2;
+  description["min_real_part"] =
+      core::eigenvalues(core::cmatrix(g.d.asDiagonal() * t.transform.inverse())).real().minCoeff();
+  description["dynamics"] = dynamics;
+
+  core::simulation_options options;
+  options.domain = one_of(body, "domain", {"z", "xi"}) == "xi" ? core::simulation_domain::xi
+                                                               : core::simulation_domain::z;
+  options.method = one_of(body, "method", {"dormand_prince", "rk4"}) == "rk4"
+                       ? core::integration_method::rk4
+                       : core::integration_method::dormand_prince;
+  options.duration = field<std::optional<double>>(body, "duration").value_or(10.0);
+  options.sample_interval = field<std::optional<double>>(body, "sample_interval").value_or(0.1);
+  const double tolerance = field<std::optional<double>>(body, "tolerance").value_or(1e-8);
+  options.absolute_tolerance = options.relative_tolerance = tolerance;
+  options.fixed_step = field<std::optional<double>>(body, "fixed_step").value_or(1e-3);
+  options.collision_radius = field<std::optional<double>>(body, "collision_radius");
+  options.max_steps = bounds.max_steps;
+  options.max_samples = bounds.max_samples;
+  for (const char* key : {"domain", "method", "duration", "sample_interval", "tolerance"}) {
+    if (body.contains(key)) description[key] = body[key];
+  }
+  const double separation = radii ? 1.5 * radii->avoidance() : 0.1;
+  core::initial_condition initial = initial_of(body, t.transform.size(), separation);
+  try {
+    return {core::formation_dynamics(t.transform, g.d, std::move(desired), radii, g.d2),
+            std::move(initial), options, std::move(description)};
+  } catch (const core::precondition_error& e) {
+    throw invalid_field(json_pointer(e.field()), e.what());
+  }
+}
+
+std::string stop_name(core::stop_reason s) {
+  switch (s) {
+    case core::stop_reason::completed:
+      return "completed";
+    case core::stop_reason::callback:
+      return "cancelled";
+    case core::stop_reason::diverged:
+      return "diverged";
+    case core::stop_reason::step_limit:
+      return "step_limit";
+  }
+  return "completed";
+}
+
+json summary_json(const core::simulation_summary& s) {
+  json off = json::array();
+  for (const core::agent_shortfall& a : s.off_goal) {
+    off.push_back({{"agent", a.agent}, {"distance", a.distance}, {"reason", a.reason}});
+  }
+  json out = {
+      {"final_error", s.final_error},
+      {"tail_error", s.tail_error},
+      {"settling_time", s.settling_time ? json(*s.settling_time) : json(nullptr)},
+      {"min_distance", std::isfinite(s.min_distance) ? json(s.min_distance) : json(nullptr)},
+      {"min_distance_time", s.min_distance_time},
+      {"collisions", s.collisions},
+      {"avoidance_events", s.avoidance_events},
+      {"steps", s.steps},
+      {"rejected_steps", s.rejected_steps},
+      {"barrier_rejections", s.barrier_rejections},
+      {"stop", stop_name(s.stop)},
+      {"off_goal", std::move(off)},
+      {"warnings", s.warnings}};
+  return out;
+}
+
+json trajectory_json(const core::simulation_result& r) {
+  json t = json::array();
+  json z = json::array();
+  json xi = json::array();
+  json v = json::array();
+  for (const core::simulation_sample& s : r.samples) {
+    t.push_back(s.t);
+    z.push_back(s.z);
+    xi.push_back(s.xi);
+    if (s.velocity.size() > 0) v.push_back(s.velocity);
+  }
+  json out = {{"t", std::move(t)}, {"z", std::move(z)}, {"xi", std::move(xi)}};
+  if (!v.empty()) out["velocity"] = std::move(v);
+  return out;
+}
+
+std::string trajectory_csv(const json& trajectory) {
+  std::ostringstream out;
+  out.precision(17);
+  const bool velocities = trajectory.contains("velocity");
+  out << "t,agent,x,y,xi_re,xi_im" << (velocities ? ",vx,vy" : "") << "\n";
+  const json& t = trajectory.at("t");
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    const json& z = trajectory.at("z").at(k);
+    const json& xi = trajectory.at("xi").at(k);
+    for (std::size_t i = 0; i < z.size(); ++i) {
+      out << t[k].get<double>() << ',' << i << ',' << z[i][0].get<double>() << ','
+          << z[i][1].get<double>() << ',' << xi[i][0].get<double>() << ','
+          << xi[i][1].get<double>();
+      if (velocities) {
+        const json& vel = trajectory.at("velocity").at(k).at(i);
+        out << ',' << vel[0].get<double>() << ',' << vel[1].get<double>();
+      }
+      out << '\n';
+    }
+  }
+  return out.str();
+}
+
+}  // namespace formation::api

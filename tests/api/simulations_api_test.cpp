@@ -1,0 +1,168 @@
+// POST /api/v1/simulations (the paper's scenario end to end), the stored
+// run, its trajectory as JSON and CSV, and POST /api/v1/potential.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <sstream>
+
+#include "api/api_test_support.hpp"
+#include "support/matrix_near.hpp"
+
+namespace {
+
+using namespace formation;
+using formation::test::api_client;
+using formation::test::body_of;
+using formation::test::header;
+using nlohmann::json;
+
+// Six agents on a line below the formation (the core tests' start).
+json line_start() {
+  json z = json::array();
+  for (int i = 0; i < 6; ++i) z.push_back({1.5 * i - 3.0, -4.0});
+  return z;
+}
+
+json paper_scenario(const std::string& domain) {
+  return {{"transform", {{"kind", "paper_hexagon"}}},
+          {"formation", {{"shape", {{"kind", "paper_hexagon"}, {"side", 2}}}}},
+          {"avoidance", {{"detection_radius", 1}, {"avoidance_radius", 0.4}}},
+          {"initial", {{"positions", line_start()}}},
+          {"domain", domain},
+          {"duration", 20},
+          {"sample_interval", 0.5},
+          {"tolerance", 1e-10}};
+}
+
+TEST(SimulationsApi, PaperScenarioRunsStoresAndAgreesAcrossDomains) {
+  api_client c;
+  const api::response r = c.post("/api/v1/simulations", paper_scenario("z"));
+  ASSERT_EQ(r.status, 201) << r.body;
+  const json run = body_of(r);
+  EXPECT_EQ(run.at("status"), "completed");
+  const json& s = run.at("summary");
+  EXPECT_LT(s.at("final_error").get<double>(), 1e-5);  // unpolished D at rate 1 (the default)
+  EXPECT_GT(s.at("min_distance").get<double>(), 0.4);
+  EXPECT_EQ(s.at("collisions"), 0);
+  EXPECT_GT(s.at("steps").get<long>(), 0);
+  EXPECT_GE(s.at("wall_time_ms").get<double>(), 0.0);
+  EXPECT_EQ(run.at("samples"), 41);
+  EXPECT_NEAR(run.at("request").at("min_real_part").get<double>(), 1.0, 1e-8);
+  const std::string id = run.at("id");
+  EXPECT_EQ(header(r, "Location"), "/api/v1/simulations/" + id);
+  EXPECT_EQ(body_of(c.get("/api/v1/simulations/" + id)), run);
+
+  const json z_run = body_of(c.get("/api/v1/simulations/" + id + "/trajectory"));
+  ASSERT_EQ(z_run.at("t").size(), 41u);
+  const json xi_sim = body_of(c.post("/api/v1/simulations", paper_scenario("xi")));
+  const json xi_run =
+      body_of(c.get("/api/v1/simulations/" + xi_sim.at("id").get<std::string>() + "/trajectory"));
+  for (std::size_t k = 0; k < 41; ++k) {
+    const core::cvector a = z_run.at("z").at(k).get<core::cvector>();
+    const core::cvector b = xi_run.at("z").at(k).get<core::cvector>();
+    EXPECT_MATRIX_NEAR(b, a, 1e-6 * a.norm()) << "sample " << k;
+  }
+}
+
+TEST(SimulationsApi, TrajectoryAsCsv) {
+  api_client c;
+  json body = paper_scenario("z");
+  body["duration"] = 1;
+  const json run = body_of(c.post("/api/v1/simulations", body));
+  const api::response csv =
+      c.get("/api/v1/simulations/" + run.at("id").get<std::string>() + "/trajectory?format=csv");
+  ASSERT_EQ(csv.status, 200);
+  EXPECT_EQ(csv.content_type, "text/csv");
+  std::istringstream lines(csv.body);
+  std::string line;
+  std::getline(lines, line);
+  EXPECT_EQ(line, "t,agent,x,y,xi_re,xi_im");
+  int count = 0;
+  while (std::getline(lines, line)) ++count;
+  EXPECT_EQ(count, 3 * 6);  // samples at 0, 0.5, 1
+  EXPECT_EQ(c.get("/api/v1/simulations/si_none/trajectory").status, 404);
+}
+
+TEST(SimulationsApi, ByIdsWithStoredStabilizerAndDoubleIntegrator) {
+  api_client c;
+  const json t = body_of(c.post("/api/v1/transforms", {{"kind", "jacobi"}, {"n", 6}}));
+  const json f = body_of(c.post("/api/v1/formations",
+                                {{"shape", {{"kind", "regular_polygon"}, {"n", 6}, {"side", 2}}}}));
+  const json s = body_of(c.post(
+      "/api/v1/stabilizers", {{"transform_id", t.at("id")}, {"dynamics", "double"}, {"rate", 1}}));
+  const api::response r =
+      c.post("/api/v1/simulations", {{"stabilizer_id", s.at("id")},
+                                     {"formation_id", f.at("id")},
+                                     {"dynamics", "double"},
+                                     {"initial", {{"random", {{"seed", 3}, {"radius", 5}}}}},
+                                     {"duration", 60},
+                                     {"sample_interval", 1}});
+  ASSERT_EQ(r.status, 201) << r.body;
+  const json run = body_of(r);
+  EXPECT_EQ(run.at("status"), "completed");
+  EXPECT_LT(run.at("summary").at("final_error").get<double>(), 1e-3);
+  EXPECT_EQ(run.at("request").at("stabilizer_id"), s.at("id"));
+  const json traj =
+      body_of(c.get("/api/v1/simulations/" + run.at("id").get<std::string>() + "/trajectory"));
+  EXPECT_TRUE(traj.contains("velocity"));
+}
+
+TEST(SimulationsApi, BadRequestsNameTheField) {
+  api_client c;
+  auto pointer_of = [&](json body) {
+    const api::response r = c.post("/api/v1/simulations", body);
+    EXPECT_EQ(r.status, 422) << r.body;
+    return body_of(r).at("errors").at(0).at("pointer").get<std::string>();
+  };
+  json ok = paper_scenario("z");
+  json b = ok;
+  b["avoidance"]["avoidance_radius"] = 2;
+  EXPECT_EQ(pointer_of(b), "/avoidance/detection_radius");
+  b = ok;
+  b["tolerance"] = 0;
+  EXPECT_EQ(pointer_of(b), "/tolerance");
+  b = ok;
+  b["initial"]["positions"].erase(0);
+  EXPECT_EQ(pointer_of(b), "/initial/positions");
+  b = ok;
+  b["formation"] = {{"shape", {{"kind", "regular_polygon"}, {"n", 5}}}};
+  EXPECT_EQ(pointer_of(b), "/formation");
+  b = ok;
+  b["domain"] = "w";
+  EXPECT_EQ(pointer_of(b), "/domain");
+  b = ok;
+  b["sample_interval"] = 1e-9;
+  EXPECT_EQ(pointer_of(b), "/sample_interval");
+  b = ok;
+  b.erase("formation");
+  EXPECT_EQ(pointer_of(b), "/formation");
+}
+
+TEST(PotentialApi, MatrixOfPotentialInBothDomains) {
+  api_client c;
+  // two agents 0.7 apart inside R = 1: p = 4(R²−r²)(d²−R²)/(d²−r²)³ (MATH.md §4)
+  const double d2 = 0.49;
+  const double p = 4 * (1 - 0.16) * (d2 - 1) / std::pow(d2 - 0.16, 3);
+  const api::response r = c.post(
+      "/api/v1/potential", {{"transform", {{"kind", "jacobi"}, {"n", 3}}},
+                            {"positions", {{0, 0}, {0.7, 0}, {5, 5}}},
+                            {"avoidance", {{"detection_radius", 1}, {"avoidance_radius", 0.4}}}});
+  ASSERT_EQ(r.status, 200) << r.body;
+  const json body = body_of(r);
+  const core::cmatrix pz = body.at("p_z").get<core::cmatrix>();
+  EXPECT_NEAR(pz(0, 1).real(), -p, 1e-12);
+  EXPECT_NEAR(pz(0, 0).real(), p, 1e-12);
+  EXPECT_NEAR(std::abs(pz(2, 2)), 0.0, 1e-15);
+  // u_a = −P_z z: agent 0 is pushed away from agent 1 (to −x)
+  EXPECT_LT(body.at("input_z").at(0).at(0).get<double>(), 0.0);
+  EXPECT_EQ(body.at("p_xi").size(), 3u);
+  EXPECT_NEAR(body.at("min_distance").get<double>(), 0.7, 1e-12);
+  const api::response bad = c.post(
+      "/api/v1/potential", {{"transform", {{"kind", "jacobi"}, {"n", 3}}},
+                            {"positions", {{0, 0}, {0.7, 0}}},
+                            {"avoidance", {{"detection_radius", 1}, {"avoidance_radius", 0.4}}}});
+  EXPECT_EQ(bad.status, 422);
+  EXPECT_EQ(body_of(bad).at("errors").at(0).at("pointer"), "/positions");
+}
+
+}  // namespace
