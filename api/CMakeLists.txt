@@ -18,6 +18,7 @@ add_library(formation_api
   src/simulation_json.cpp
   src/simulation_routes.cpp
   src/potential_routes.cpp
+  src/metrics.cpp
   src/service.cpp)
 add_library(formation::api ALIAS formation_api)
 target_include_directories(formation_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -35,6 +35,7 @@ add_executable(formation_api_tests
   api/stabilizers_api_test.cpp
   api/formations_api_test.cpp
   api/simulations_api_test.cpp
+  api/metrics_test.cpp
   support/test_support.cpp)
 target_include_directories(formation_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(formation_api_tests

@@ -8,9 +8,10 @@
 namespace formation::api::detail {
 namespace {
 
-response run_simulation(store& db, const limits& bounds, const request& req) {
+response run_simulation(store& db, const limits& bounds, metrics& stats, const request& req) {
   const json body = parse_object(req.body);
   simulation_setup setup = simulation_from_request(body, db, bounds);
+  const simulation_slot slot(stats, bounds.max_concurrent_simulations);
   const auto begin = std::chrono::steady_clock::now();
   const core::simulation_result result =
       core::simulate(setup.dynamics, setup.initial, setup.options);
@@ -30,10 +31,11 @@ response run_simulation(store& db, const limits& bounds, const request& req) {
 
 }  // namespace
 
-void add_simulation_routes(router& r, store& db, const limits& bounds) {
-  r.add("POST", "/api/v1/simulations", [&db, &bounds](const request& req, const path_params&) {
-    return run_simulation(db, bounds, req);
-  });
+void add_simulation_routes(router& r, store& db, const limits& bounds, metrics& stats) {
+  r.add("POST", "/api/v1/simulations",
+        [&db, &bounds, &stats](const request& req, const path_params&) {
+          return run_simulation(db, bounds, stats, req);
+        });
   r.add("GET", "/api/v1/simulations/{id}", [&db](const request&, const path_params& p) {
     return json_response(200, load(db, "simulations", p.at("id")));
   });

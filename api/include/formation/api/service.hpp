@@ -3,6 +3,7 @@
 // every route of the OpenAPI document, over a store. The transport (server/)
 // only moves bytes; tests call handle() directly.
 #include "formation/api/limits.hpp"
+#include "formation/api/metrics.hpp"
 #include "formation/api/router.hpp"
 #include "formation/api/store.hpp"
 
@@ -17,10 +18,13 @@ class service {
   [[nodiscard]] response handle(const request& r) const { return router_.handle(r); }
   [[nodiscard]] const router& routes() const noexcept { return router_; }
   router& routes() noexcept { return router_; }
+  [[nodiscard]] api::metrics& metrics() noexcept { return metrics_; }
+  [[nodiscard]] const limits& bounds() const noexcept { return bounds_; }
 
  private:
   store& db_;
   limits bounds_;
+  api::metrics metrics_;
   router router_;
 };
 

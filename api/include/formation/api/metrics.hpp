@@ -1,0 +1,57 @@
+#pragma once
+// Counters for GET /metrics in the Prometheus text format: requests by route
+// and status, a latency histogram by route, simulations and streams running.
+// The transport observes each request; thread-safe.
+#include <array>
+#include <atomic>
+#include <map>
+#include <mutex>
+#include <string>
+#include <utility>
+
+namespace formation::api {
+
+class metrics {
+ public:
+  // route: the router's pattern ("" for none: reported as "unmatched").
+  void observe(const std::string& route, int status, double seconds);
+
+  // A slot for a simulation, or false when max are already running.
+  bool try_start_simulation(int max);
+  void finish_simulation();
+  [[nodiscard]] int simulations_running() const noexcept { return simulations_.load(); }
+
+  void stream_opened() { ++streams_; }
+  void stream_closed() { --streams_; }
+
+  [[nodiscard]] std::string prometheus_text() const;
+
+  static constexpr std::array<double, 14> bucket_bounds = {
+      0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0};
+
+ private:
+  struct histogram {
+    std::array<long, bucket_bounds.size()> counts{};  // per bucket, not cumulative
+    double sum = 0.0;
+    long count = 0;
+  };
+  mutable std::mutex mutex_;
+  std::map<std::pair<std::string, int>, long> requests_;
+  std::map<std::string, histogram> latency_;
+  std::atomic<int> simulations_{0};
+  std::atomic<int> streams_{0};
+};
+
+// Holds a simulation slot for its lifetime.
+class simulation_slot {
+ public:
+  simulation_slot(metrics& m, int max);
+  ~simulation_slot();
+  simulation_slot(const simulation_slot&) = delete;
+  simulation_slot& operator=(const simulation_slot&) = delete;
+
+ private:
+  metrics& metrics_;
+};
+
+}  // namespace formation::api

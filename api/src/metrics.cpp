@@ -1,0 +1,84 @@
+#include "formation/api/metrics.hpp"
+
+#include <sstream>
+
+#include "formation/api/problem.hpp"
+
+namespace formation::api {
+namespace {
+
+std::string label(const std::string& route) { return route.empty() ? "unmatched" : route; }
+
+}  // namespace
+
+void metrics::observe(const std::string& route, int status, double seconds) {
+  const std::lock_guard lock(mutex_);
+  ++requests_[{label(route), status}];
+  histogram& h = latency_[label(route)];
+  std::size_t bucket = 0;
+  while (bucket < bucket_bounds.size() && seconds > bucket_bounds[bucket]) ++bucket;
+  if (bucket < bucket_bounds.size()) ++h.counts[bucket];
+  h.sum += seconds;
+  ++h.count;
+}
+
+bool metrics::try_start_simulation(int max) {
+  int running = simulations_.load();
+  while (running < max) {
+    if (simulations_.compare_exchange_weak(running, running + 1)) return true;
+  }
+  return false;
+}
+
+void metrics::finish_simulation() { --simulations_; }
+
+std::string metrics::prometheus_text() const {
+  std::ostringstream out;
+  const std::lock_guard lock(mutex_);
+  out << "# HELP formation_http_requests_total HTTP requests answered, by route and status.\n"
+         "# TYPE formation_http_requests_total counter\n";
+  for (const auto& [key, count] : requests_) {
+    out << "formation_http_requests_total{route=\"" << key.first << "\",status=\"" << key.second
+        << "\"} " << count << '\n';
+  }
+  out << "# HELP formation_http_request_duration_seconds Time from a request read to its "
+         "response ready.\n"
+         "# TYPE formation_http_request_duration_seconds histogram\n";
+  for (const auto& [route, h] : latency_) {
+    long cumulative = 0;
+    for (std::size_t b = 0; b < bucket_bounds.size(); ++b) {
+      cumulative += h.counts[b];
+      out << "formation_http_request_duration_seconds_bucket{route=\"" << route << "\",le=\""
+          << bucket_bounds[b] << "\"} " << cumulative << '\n';
+    }
+    out << "formation_http_request_duration_seconds_bucket{route=\"" << route << "\",le=\"+Inf\"} "
+        << h.count << '\n';
+    out << "formation_http_request_duration_seconds_sum{route=\"" << route << "\"} " << h.sum
+        << '\n';
+    out << "formation_http_request_duration_seconds_count{route=\"" << route << "\"} " << h.count
+        << '\n';
+  }
+  out << "# HELP formation_simulations_running Simulations being computed now.\n"
+         "# TYPE formation_simulations_running gauge\n"
+         "formation_simulations_running "
+      << simulations_.load() << '\n';
+  out << "# HELP formation_websocket_streams_open WebSocket streams open now.\n"
+         "# TYPE formation_websocket_streams_open gauge\n"
+         "formation_websocket_streams_open "
+      << streams_.load() << '\n';
+  return out.str();
+}
+
+simulation_slot::simulation_slot(metrics& m, int max) : metrics_(m) {
+  if (!m.try_start_simulation(max)) {
+    api_error busy(503, "busy", "Service Unavailable",
+                   "the server is running its limit of " + std::to_string(max) +
+                       " simulations at once; retry shortly");
+    busy.headers.emplace_back("Retry-After", "1");
+    throw busy;
+  }
+}
+
+simulation_slot::~simulation_slot() { metrics_.finish_simulation(); }
+
+}  // namespace formation::api
