@@ -24,6 +24,7 @@ endif()
 
 add_subdirectory(core)
 add_subdirectory(api)
+add_subdirectory(server)
 add_subdirectory(clients/cli)
 if(FORMATION_BUILD_TESTS)
   add_subdirectory(tests)

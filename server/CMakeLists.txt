@@ -1,0 +1,17 @@
+# formation-server: the Boost.Beast transport in front of formation::api.
+find_package(Boost 1.74 REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(Threads REQUIRED)
+
+# The session and the listener are separate translation units: Beast's
+# headers dominate the build, and two files compile in parallel.
+add_executable(formation-server
+  src/main.cpp
+  src/http_server.cpp
+  src/http_session.cpp)
+target_link_libraries(formation-server
+  PRIVATE formation::api formation::project_options Boost::headers CLI11::CLI11 spdlog::spdlog
+          Threads::Threads)
+target_precompile_headers(formation-server PRIVATE <boost/beast/core.hpp> <boost/beast/http.hpp>
+                          <nlohmann/json.hpp>)

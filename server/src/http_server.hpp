@@ -1,0 +1,43 @@
+#pragma once
+// The Boost.Beast HTTP transport: accepts connections, reads requests with
+// size limits and timeouts, hands each to the API on a worker pool (never on
+// the socket threads), writes the answer back on the connection's strand.
+// stop() is graceful: no new connections, in-flight requests are answered,
+// idle keep-alive connections are closed.
+#include <functional>
+#include <memory>
+
+#include "formation/api/service.hpp"
+#include "server_config.hpp"
+
+namespace formation::server {
+
+// One line per request, for the access log.
+struct request_record {
+  std::string method;
+  std::string target;
+  int status = 0;
+  double seconds = 0.0;
+};
+
+class http_server {
+ public:
+  http_server(api::service& service, server_config config,
+              std::function<void(const request_record&)> access_log = {});
+  ~http_server();
+  http_server(const http_server&) = delete;
+  http_server& operator=(const http_server&) = delete;
+
+  // Binds and listens; returns the bound port (the chosen one for port 0).
+  unsigned short start();
+  // Runs the socket threads until stop() has drained every connection.
+  void run();
+  // Thread-safe; also what SIGTERM/SIGINT call.
+  void stop();
+
+ private:
+  struct impl;
+  std::unique_ptr<impl> impl_;
+};
+
+}  // namespace formation::server

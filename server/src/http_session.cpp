@@ -1,0 +1,182 @@
+#include "http_session.hpp"
+
+#include <boost/asio/dispatch.hpp>
+#include <boost/asio/executor_work_guard.hpp>
+#include <boost/asio/post.hpp>
+
+#include "formation/api/problem.hpp"
+
+namespace formation::server {
+namespace {
+
+using clock = std::chrono::steady_clock;
+
+http::response<http::string_body> to_beast(const api::response& r, unsigned version,
+                                           bool keep_alive) {
+  http::response<http::string_body> out{static_cast<http::status>(r.status), version};
+  out.set(http::field::server, "formation-server");
+  if (!r.content_type.empty()) out.set(http::field::content_type, r.content_type);
+  for (const auto& [name, value] : r.headers) out.set(name, value);
+  out.body() = r.body;
+  out.keep_alive(keep_alive);
+  out.prepare_payload();
+  return out;
+}
+
+bool carries_body(http::verb method) { return method == http::verb::post || method == http::verb::put; }
+
+}  // namespace
+
+http_session::http_session(tcp::socket&& socket, server_state& state)
+    : stream_(std::move(socket)), state_(state) {}
+
+void http_session::start() {
+  boost::asio::dispatch(stream_.get_executor(),
+                        beast::bind_front_handler(&http_session::read_header, shared_from_this()));
+}
+
+void http_session::stop() {
+  boost::asio::post(stream_.get_executor(), [self = shared_from_this()] {
+    if (self->busy_) {
+      self->closing_ = true;
+    } else {
+      self->close();
+    }
+  });
+}
+
+void http_session::read_header() {
+  if (state_.stopping || closing_) return close();
+  busy_ = false;
+  method_.clear();
+  target_.clear();
+  parser_.emplace();
+  parser_->body_limit(state_.config.max_body_bytes);
+  parser_->header_limit(static_cast<std::uint32_t>(state_.config.max_header_bytes));
+  // Waiting for the next request (or the first one) is the idle time.
+  stream_.expires_after(state_.config.idle_timeout);
+  http::async_read_header(stream_, buffer_, *parser_,
+                          [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                            self->on_header(ec);
+                          });
+}
+
+void http_session::on_header(beast::error_code ec) {
+  busy_ = true;
+  if (ec == http::error::end_of_stream || ec == beast::error::timeout ||
+      ec == boost::asio::error::operation_aborted || ec == boost::asio::error::connection_reset) {
+    return close();
+  }
+  if (ec == http::error::header_limit) {
+    return reject(431, "header-too-large", "Request Header Fields Too Large",
+                  "the request header exceeds " + std::to_string(state_.config.max_header_bytes) +
+                      " bytes");
+  }
+  if (ec) return reject(400, "malformed-request", "Bad Request", "malformed HTTP request: " + ec.message());
+  const auto& header = parser_->get();
+  method_ = std::string(header.method_string());
+  target_ = std::string(header.target());
+  started_ = clock::now();
+  if (carries_body(header.method()) && !header.has_content_length() && !header.chunked()) {
+    return reject(411, "length-required", "Length Required",
+                  "a " + method_ + " request needs a Content-Length (or chunked) body");
+  }
+  if (header.has_content_length() && parser_->content_length() &&
+      *parser_->content_length() > state_.config.max_body_bytes) {
+    return reject(413, "body-too-large", "Content Too Large",
+                  "the request body exceeds " + std::to_string(state_.config.max_body_bytes) +
+                      " bytes");
+  }
+  if (beast::iequals(header[http::field::expect], "100-continue")) {
+    continue_ = std::make_shared<http::response<http::empty_body>>(http::status::continue_,
+                                                                   header.version());
+    stream_.expires_after(state_.config.read_timeout);
+    return http::async_write(stream_, *continue_,
+                             [self = shared_from_this()](beast::error_code e, std::size_t) {
+                               if (e) return self->close();
+                               self->read_body();
+                             });
+  }
+  read_body();
+}
+
+void http_session::read_body() {
+  stream_.expires_after(state_.config.read_timeout);
+  http::async_read(stream_, buffer_, *parser_,
+                   [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                     self->on_body(ec);
+                   });
+}
+
+void http_session::on_body(beast::error_code ec) {
+  if (ec == http::error::body_limit) {
+    return reject(413, "body-too-large", "Content Too Large",
+                  "the request body exceeds " + std::to_string(state_.config.max_body_bytes) +
+                      " bytes");
+  }
+  if (ec == beast::error::timeout || ec == boost::asio::error::operation_aborted ||
+      ec == http::error::end_of_stream || ec == boost::asio::error::connection_reset) {
+    return close();
+  }
+  if (ec) return reject(400, "malformed-request", "Bad Request", "malformed HTTP request: " + ec.message());
+  answer();
+}
+
+void http_session::answer() {
+  http::request<http::string_body> request = parser_->release();
+  api::request call{method_, target_, std::string(request[http::field::content_type]),
+                    std::move(request.body())};
+  const unsigned version = request.version();
+  const bool keep_alive = request.keep_alive();
+  // The handler may compute for seconds (a simulation): off the socket
+  // threads. The guard keeps the socket threads running meanwhile.
+  auto guard = boost::asio::make_work_guard(stream_.get_executor());
+  boost::asio::post(state_.workers, [self = shared_from_this(), call = std::move(call), version,
+                                     keep_alive, guard = std::move(guard)]() mutable {
+    const std::string route = self->state_.service.routes().pattern_of(call);
+    api::response result = self->state_.service.handle(call);
+    boost::asio::post(self->stream_.get_executor(),
+                      [self, result = std::move(result), route, version, keep_alive]() {
+                        const bool keep = keep_alive && !self->closing_ && !self->state_.stopping;
+                        self->send(to_beast(result, version, keep), route);
+                      });
+    guard.reset();
+  });
+}
+
+void http_session::reject(int status, const std::string& slug, const std::string& title,
+                          const std::string& detail) {
+  if (started_ == clock::time_point{}) started_ = clock::now();
+  const api::response problem = api::problem_response(api::api_error(status, slug, title, detail));
+  send(to_beast(problem, 11, false), "");  // the connection is not reusable after this
+}
+
+void http_session::send(http::response<http::string_body> response, const std::string& route) {
+  const double seconds = std::chrono::duration<double>(clock::now() - started_).count();
+  const int status = static_cast<int>(response.result_int());
+  state_.service.metrics().observe(route, status, seconds);
+  if (state_.access_log) state_.access_log({method_, target_, status, seconds});
+  response_ = std::make_shared<http::response<http::string_body>>(std::move(response));
+  const bool close_after = response_->need_eof();
+  stream_.expires_after(state_.config.read_timeout);
+  http::async_write(stream_, *response_,
+                    [self = shared_from_this(), close_after](beast::error_code ec, std::size_t) {
+                      self->on_write(close_after, ec);
+                    });
+}
+
+void http_session::on_write(bool close_after, beast::error_code ec) {
+  response_.reset();
+  started_ = {};
+  if (ec || close_after || closing_ || state_.stopping) return close();
+  read_header();
+}
+
+void http_session::close() {
+  busy_ = false;
+  beast::error_code ignored;
+  stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+  stream_.socket().close(ignored);
+}
+
+}  // namespace formation::server

@@ -1,0 +1,51 @@
+#pragma once
+// Internal: one HTTP connection. Every handler runs on the connection's
+// strand; at most one request is in flight (no pipelining), so the write
+// queue is bounded by one response.
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <chrono>
+#include <memory>
+#include <optional>
+
+#include "server_state.hpp"
+
+namespace formation::server {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+using tcp = boost::asio::ip::tcp;
+
+class http_session : public std::enable_shared_from_this<http_session> {
+ public:
+  http_session(tcp::socket&& socket, server_state& state);
+  void start();
+  // From any thread: close now if idle, after the current response if busy.
+  void stop();
+
+ private:
+  void read_header();
+  void on_header(beast::error_code ec);
+  void read_body();
+  void on_body(beast::error_code ec);
+  void answer();
+  void reject(int status, const std::string& slug, const std::string& title,
+              const std::string& detail);
+  void send(http::response<http::string_body> response, const std::string& route);
+  void on_write(bool close, beast::error_code ec);
+  void close();
+
+  beast::tcp_stream stream_;
+  beast::flat_buffer buffer_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+  server_state& state_;
+  bool busy_ = false;     // a request is being read, answered or written
+  bool closing_ = false;  // close once the current response is written
+  std::shared_ptr<http::response<http::string_body>> response_;
+  std::shared_ptr<http::response<http::empty_body>> continue_;
+  std::chrono::steady_clock::time_point started_;
+  std::string method_;
+  std::string target_;
+};
+
+}  // namespace formation::server

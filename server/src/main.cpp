@@ -1,0 +1,110 @@
+// formation-server: the formation control API over HTTP on 127.0.0.1.
+// Prints "listening on http://HOST:PORT" once ready; SIGTERM/SIGINT stop it
+// gracefully (exit 0).
+#include <CLI/CLI.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/signal_set.hpp>
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+#include <thread>
+
+#include "formation/api/service.hpp"
+#include "formation/api/store.hpp"
+#include "http_server.hpp"
+
+namespace {
+
+namespace fs = formation::server;
+namespace fa = formation::api;
+
+struct options {
+  fs::server_config server;
+  fa::limits limits;
+  std::string data_dir = "./data";
+  long read_timeout = 30;
+  long idle_timeout = 60;
+};
+
+void define(CLI::App& app, options& o) {
+  app.add_option("--host", o.server.host, "address to listen on")->capture_default_str();
+  app.add_option("--port", o.server.port, "port (0: any free port)")->capture_default_str();
+  app.add_option("--data-dir", o.data_dir, "directory of the SQLite database")->capture_default_str();
+  app.add_option("--threads", o.server.worker_threads,
+                 "threads computing requests (simulations, stabilizers)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  app.add_option("--io-threads", o.server.io_threads, "threads running the sockets")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+  app.add_option("--max-body", o.server.max_body_bytes, "largest request body, bytes")
+      ->capture_default_str();
+  app.add_option("--max-header", o.server.max_header_bytes, "largest request header, bytes")
+      ->capture_default_str();
+  app.add_option("--read-timeout", o.read_timeout, "seconds to receive a body or send a response")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--idle-timeout", o.idle_timeout, "seconds a kept-alive connection may idle")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-agents", o.limits.max_agents, "largest n of a transform")
+      ->check(CLI::Range(2, 100000))
+      ->capture_default_str();
+  app.add_option("--max-steps", o.limits.max_steps, "integrator steps per simulation")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-samples", o.limits.max_samples, "samples per simulation")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-simulations", o.limits.max_concurrent_simulations,
+                 "simulations computed at once (more: 503)")
+      ->check(CLI::Range(1, 1024))
+      ->capture_default_str();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"formation-server: multi-agent formation control over HTTP", "formation-server"};
+  options o;
+  define(app, o);
+  CLI11_PARSE(app, argc, argv);
+  o.server.read_timeout = std::chrono::seconds(o.read_timeout);
+  o.server.idle_timeout = std::chrono::seconds(o.idle_timeout);
+  o.limits.max_body_bytes = o.server.max_body_bytes;
+
+  auto log = spdlog::stderr_logger_mt("formation");
+  log->set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %v");
+  try {
+    std::filesystem::create_directories(o.data_dir);
+    fa::store db((std::filesystem::path(o.data_dir) / "formation.sqlite").string());
+    fa::service service(db, o.limits);
+    service.routes().on_internal_error = [log](const std::string& what) {
+      log->error("internal error: {}", what);
+    };
+    fs::http_server server(service, o.server, [log](const fs::request_record& r) {
+      log->info("{} {} {} {:.3f} ms", r.method, r.target, r.status, r.seconds * 1e3);
+    });
+    const unsigned short port = server.start();
+    // The signals are watched on their own small io_context and thread.
+    boost::asio::io_context signal_context;
+    boost::asio::signal_set signals(signal_context, SIGINT, SIGTERM);
+    signals.async_wait([&](const boost::system::error_code& ec, int signal) {
+      if (ec) return;
+      log->info("signal {}: stopping", signal);
+      server.stop();
+    });
+    std::thread signal_thread([&] { signal_context.run(); });
+    std::cout << "listening on http://" << o.server.host << ":" << port << std::endl;
+    server.run();
+    signals.cancel();
+    signal_thread.join();
+    log->info("stopped");
+    return 0;
+  } catch (const std::exception& e) {
+    log->critical("{}", e.what());
+    return 1;
+  }
+}
