@@ -3,6 +3,11 @@
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(SQLite3 REQUIRED)
 
+# The OpenAPI document is a file of its own, compiled in as a string.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json OPENAPI_JSON)
+configure_file(src/openapi_document.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cpp @ONLY)
+
 add_library(formation_api
   src/http_types.cpp
   src/problem.cpp
@@ -19,9 +24,11 @@ add_library(formation_api
   src/simulation_routes.cpp
   src/potential_routes.cpp
   src/metrics.cpp
-  src/service.cpp)
+  src/service.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cpp)
 add_library(formation::api ALIAS formation_api)
-target_include_directories(formation_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(formation_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(formation_api
   PUBLIC formation::core nlohmann_json::nlohmann_json
   PRIVATE formation::project_options SQLite::SQLite3)

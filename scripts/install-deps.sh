@@ -10,8 +10,10 @@ packages=(
   libgtest-dev libgmock-dev googletest
   libbenchmark-dev
   libcli11-dev
-  # The server's stack (next issue): Boost.Beast, JSON, logging, storage.
+  # The server's stack: Boost.Beast, JSON, logging, storage.
   libboost-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev
+  # Integration tests (Python's standard library) and the README's session.
+  python3 curl
 )
 
 missing=()

@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
-# Install what is missing, build build/release, run the main program with its
-# embedded defaults. Arguments are passed through to the program.
-# Until the server exists the main program is the command-line client
-# formation-cli (no arguments: stabilize the Jacobi transform for n = 6).
+# Install what is missing, build build/release, run formation-server with its
+# embedded defaults: 127.0.0.1:8080, the SQLite database under ./data.
+# Arguments are passed through (formation-server --help lists them).
 set -euo pipefail
 
 repo_root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -10,4 +9,4 @@ cd "$repo_root"
 
 ./scripts/install-deps.sh
 ./scripts/build.sh build/release
-exec ./build/release/clients/cli/formation-cli "$@"
+exec ./build/release/server/formation-server "$@"

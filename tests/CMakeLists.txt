@@ -36,6 +36,7 @@ add_executable(formation_api_tests
   api/formations_api_test.cpp
   api/simulations_api_test.cpp
   api/metrics_test.cpp
+  api/openapi_test.cpp
   support/test_support.cpp)
 target_include_directories(formation_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(formation_api_tests
@@ -43,3 +44,10 @@ target_link_libraries(formation_api_tests
 target_precompile_headers(formation_api_tests PRIVATE <gtest/gtest.h> <nlohmann/json.hpp>
                           <Eigen/Dense>)
 gtest_discover_tests(formation_api_tests DISCOVERY_TIMEOUT 60)
+
+# The real formation-server on port 0, over real HTTP (Python's standard library).
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME integration.server
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_server.py
+          $<TARGET_FILE:formation-server>)
+set_tests_properties(integration.server PROPERTIES LABELS integration TIMEOUT 300)

@@ -4,6 +4,18 @@
 
 namespace formation::api::detail {
 
+api_error no_stabilizer_error(const core::no_stabilizer& failure) {
+  switch (failure.kind) {
+    case core::failure_kind::proved_impossible:
+      return {422, "proved-impossible", "No stabilizer exists", failure.reason};
+    case core::failure_kind::gamma_too_small:
+      return {422, "gamma-too-small", "Gamma too small", failure.reason};
+    case core::failure_kind::not_found:
+      break;
+  }
+  return {422, "stabilizer-not-found", "No stabilizer found", failure.reason};
+}
+
 response json_response(int status, const json& body) {
   response out;
   out.status = status;

@@ -5,7 +5,9 @@
 #include "formation/api/http_types.hpp"
 #include "formation/api/json_codec.hpp"
 #include "formation/api/limits.hpp"
+#include "formation/api/problem.hpp"
 #include "formation/api/store.hpp"
+#include "formation/core/stabilizer.hpp"
 #include "formation/core/transform.hpp"
 
 namespace formation::api::detail {
@@ -16,6 +18,9 @@ namespace formation::api::detail {
 
 // A stored document with its id, or a 404 naming the kind.
 [[nodiscard]] json load(store& db, const std::string& kind, const std::string& id);
+
+// 422 with the reason: type proved-impossible, stabilizer-not-found or gamma-too-small.
+[[nodiscard]] api_error no_stabilizer_error(const core::no_stabilizer& failure);
 
 struct resolved_transform {
   core::transform transform;

@@ -1,5 +1,6 @@
 #include "formation/api/service.hpp"
 
+#include "openapi_document.hpp"
 #include "responses.hpp"
 #include "routes.hpp"
 
@@ -8,6 +9,11 @@ namespace formation::api {
 service::service(store& db, limits bounds) : db_(db), bounds_(bounds) {
   router_.add("GET", "/healthz", [](const request&, const path_params&) {
     return detail::json_response(200, {{"status", "ok"}});
+  });
+  router_.add("GET", "/api/v1/openapi.json", [](const request&, const path_params&) {
+    response out;
+    out.body = detail::openapi_document();
+    return out;
   });
   router_.add("GET", "/metrics", [this](const request&, const path_params&) {
     response out;

@@ -47,9 +47,7 @@ gains gains_for(const json& body, const core::transform& t, bool second_order,
   options.rate = field<std::optional<double>>(body, "rate").value_or(1.0);
   options.polish = field<std::optional<bool>>(body, "polish").value_or(false);
   auto refuse = [](const core::no_stabilizer& failure) {
-    std::string slug(core::to_string(failure.kind));
-    for (char& c : slug) c = c == '_' ? '-' : c;
-    return api_error(422, slug, "No stabilizer", failure.reason);
+    return detail::no_stabilizer_error(failure);
   };
   if (!second_order) {
     const auto result = core::stabilize_single(t, options);

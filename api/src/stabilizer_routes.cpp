@@ -64,10 +64,7 @@ core::stabilizer_options stabilizer_options_of(const json& body) {
 }
 
 [[noreturn]] void throw_no_stabilizer(const core::no_stabilizer& failure) {
-  const std::string kind(core::to_string(failure.kind));
-  std::string slug = kind;
-  for (char& c : slug) c = c == '_' ? '-' : c;
-  throw api_error(422, slug, "No stabilizer", failure.reason);
+  throw no_stabilizer_error(failure);
 }
 
 response create_stabilizer(store& db, const limits& bounds, const request& req) {

@@ -27,10 +27,8 @@ std::vector<std::shared_ptr<http_session>> server_state::live_sessions() {
 }
 
 struct http_server::impl {
-  impl(api::service& service, server_config config,
-       std::function<void(const request_record&)> log)
-      : state(service, config, std::move(log)),
-        acceptor(boost::asio::make_strand(context)) {}
+  impl(api::service& service, server_config config, std::function<void(const request_record&)> log)
+      : state(service, config, std::move(log)), acceptor(boost::asio::make_strand(context)) {}
 
   void accept() {
     acceptor.async_accept(boost::asio::make_strand(context),
@@ -52,9 +50,7 @@ http_server::http_server(api::service& service, server_config config,
                          std::function<void(const request_record&)> access_log)
     : impl_(std::make_unique<impl>(service, config, std::move(access_log))) {}
 
-http_server::~http_server() {
-  impl_->state.workers.join();
-}
+http_server::~http_server() { impl_->state.workers.join(); }
 
 unsigned short http_server::start() {
   const server_config& c = impl_->state.config;

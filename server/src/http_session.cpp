@@ -23,7 +23,9 @@ http::response<http::string_body> to_beast(const api::response& r, unsigned vers
   return out;
 }
 
-bool carries_body(http::verb method) { return method == http::verb::post || method == http::verb::put; }
+bool carries_body(http::verb method) {
+  return method == http::verb::post || method == http::verb::put;
+}
 
 }  // namespace
 
@@ -55,10 +57,9 @@ void http_session::read_header() {
   parser_->header_limit(static_cast<std::uint32_t>(state_.config.max_header_bytes));
   // Waiting for the next request (or the first one) is the idle time.
   stream_.expires_after(state_.config.idle_timeout);
-  http::async_read_header(stream_, buffer_, *parser_,
-                          [self = shared_from_this()](beast::error_code ec, std::size_t) {
-                            self->on_header(ec);
-                          });
+  http::async_read_header(
+      stream_, buffer_, *parser_,
+      [self = shared_from_this()](beast::error_code ec, std::size_t) { self->on_header(ec); });
 }
 
 void http_session::on_header(beast::error_code ec) {
@@ -67,12 +68,19 @@ void http_session::on_header(beast::error_code ec) {
       ec == boost::asio::error::operation_aborted || ec == boost::asio::error::connection_reset) {
     return close();
   }
-  if (ec == http::error::header_limit) {
-    return reject(431, "header-too-large", "Request Header Fields Too Large",
-                  "the request header exceeds " + std::to_string(state_.config.max_header_bytes) +
-                      " bytes");
+  if (ec == http::error::body_limit) {  // a Content-Length over the limit, seen in the header
+    return reject(
+        413, "body-too-large", "Content Too Large",
+        "the request body exceeds " + std::to_string(state_.config.max_body_bytes) + " bytes");
   }
-  if (ec) return reject(400, "malformed-request", "Bad Request", "malformed HTTP request: " + ec.message());
+  if (ec == http::error::header_limit) {
+    return reject(
+        431, "header-too-large", "Request Header Fields Too Large",
+        "the request header exceeds " + std::to_string(state_.config.max_header_bytes) + " bytes");
+  }
+  if (ec)
+    return reject(400, "malformed-request", "Bad Request",
+                  "malformed HTTP request: " + ec.message());
   const auto& header = parser_->get();
   method_ = std::string(header.method_string());
   target_ = std::string(header.target());
@@ -83,9 +91,9 @@ void http_session::on_header(beast::error_code ec) {
   }
   if (header.has_content_length() && parser_->content_length() &&
       *parser_->content_length() > state_.config.max_body_bytes) {
-    return reject(413, "body-too-large", "Content Too Large",
-                  "the request body exceeds " + std::to_string(state_.config.max_body_bytes) +
-                      " bytes");
+    return reject(
+        413, "body-too-large", "Content Too Large",
+        "the request body exceeds " + std::to_string(state_.config.max_body_bytes) + " bytes");
   }
   if (beast::iequals(header[http::field::expect], "100-continue")) {
     continue_ = std::make_shared<http::response<http::empty_body>>(http::status::continue_,
@@ -102,23 +110,24 @@ void http_session::on_header(beast::error_code ec) {
 
 void http_session::read_body() {
   stream_.expires_after(state_.config.read_timeout);
-  http::async_read(stream_, buffer_, *parser_,
-                   [self = shared_from_this()](beast::error_code ec, std::size_t) {
-                     self->on_body(ec);
-                   });
+  http::async_read(
+      stream_, buffer_, *parser_,
+      [self = shared_from_this()](beast::error_code ec, std::size_t) { self->on_body(ec); });
 }
 
 void http_session::on_body(beast::error_code ec) {
   if (ec == http::error::body_limit) {
-    return reject(413, "body-too-large", "Content Too Large",
-                  "the request body exceeds " + std::to_string(state_.config.max_body_bytes) +
-                      " bytes");
+    return reject(
+        413, "body-too-large", "Content Too Large",
+        "the request body exceeds " + std::to_string(state_.config.max_body_bytes) + " bytes");
   }
   if (ec == beast::error::timeout || ec == boost::asio::error::operation_aborted ||
       ec == http::error::end_of_stream || ec == boost::asio::error::connection_reset) {
     return close();
   }
-  if (ec) return reject(400, "malformed-request", "Bad Request", "malformed HTTP request: " + ec.message());
+  if (ec)
+    return reject(400, "malformed-request", "Bad Request",
+                  "malformed HTTP request: " + ec.message());
   answer();
 }
 

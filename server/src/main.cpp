@@ -1,14 +1,15 @@
 // formation-server: the formation control API over HTTP on 127.0.0.1.
 // Prints "listening on http://HOST:PORT" once ready; SIGTERM/SIGINT stop it
 // gracefully (exit 0).
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+
 #include <CLI/CLI.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/signal_set.hpp>
 #include <csignal>
 #include <filesystem>
 #include <iostream>
-#include <spdlog/sinks/stdout_sinks.h>
-#include <spdlog/spdlog.h>
 #include <thread>
 
 #include "formation/api/service.hpp"
@@ -31,7 +32,8 @@ struct options {
 void define(CLI::App& app, options& o) {
   app.add_option("--host", o.server.host, "address to listen on")->capture_default_str();
   app.add_option("--port", o.server.port, "port (0: any free port)")->capture_default_str();
-  app.add_option("--data-dir", o.data_dir, "directory of the SQLite database")->capture_default_str();
+  app.add_option("--data-dir", o.data_dir, "directory of the SQLite database")
+      ->capture_default_str();
   app.add_option("--threads", o.server.worker_threads,
                  "threads computing requests (simulations, stabilizers)")
       ->check(CLI::Range(1, 256))

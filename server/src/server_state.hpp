@@ -16,7 +16,9 @@ class http_session;
 
 struct server_state {
   server_state(api::service& s, server_config c, std::function<void(const request_record&)> log)
-      : service(s), config(c), access_log(std::move(log)),
+      : service(s),
+        config(c),
+        access_log(std::move(log)),
         workers(static_cast<std::size_t>(c.worker_threads)) {}
 
   api::service& service;

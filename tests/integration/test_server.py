@@ -1,0 +1,263 @@
+#!/usr/bin/env python3
+"""Integration tests of formation-server: the real binary on port 0 in a
+temporary data directory, spoken to over real HTTP (Python's standard
+library only). Run: test_server.py PATH/TO/formation-server"""
+import http.client
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import unittest
+import urllib.error
+import urllib.request
+
+SERVER = None  # path to the binary, from argv
+
+
+class Server:
+    """formation-server as a child process; its port read from stdout."""
+
+    def __init__(self, data_dir, *flags):
+        self.proc = subprocess.Popen(
+            [SERVER, "--port", "0", "--data-dir", data_dir, *flags],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        line = self.proc.stdout.readline().strip()
+        if not line.startswith("listening on http://127.0.0.1:"):
+            self.proc.kill()
+            raise RuntimeError("unexpected first line: %r, stderr: %s" % (line, self.proc.stderr.read()))
+        self.port = int(line.rsplit(":", 1)[1])
+        self.base = "http://127.0.0.1:%d" % self.port
+
+    def stop(self):
+        """SIGTERM; returns the exit code and the log."""
+        self.proc.send_signal(signal.SIGTERM)
+        return self.stop_waited()
+
+    def stop_waited(self):
+        try:
+            code = self.proc.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            raise
+        log = self.proc.stderr.read()
+        self.proc.stdout.close()
+        self.proc.stderr.close()
+        return code, log
+
+
+def call(base, method, path, body=None, content_type="application/json", raw=None):
+    """(status, headers, parsed body or text)"""
+    data = raw if raw is not None else (json.dumps(body).encode() if body is not None else None)
+    req = urllib.request.Request(base + path, data=data, method=method)
+    if data is not None:
+        req.add_header("Content-Type", content_type)
+    try:
+        with urllib.request.urlopen(req, timeout=60) as r:
+            status, headers, text = r.status, r.headers, r.read().decode()
+    except urllib.error.HTTPError as e:
+        status, headers, text = e.code, e.headers, e.read().decode()
+    kind = headers.get("Content-Type", "")
+    parsed = json.loads(text) if "json" in kind and text else text
+    return status, headers, parsed
+
+
+def raw_exchange(port, request_bytes):
+    """Send bytes as they are; return the status line and the rest."""
+    with socket.create_connection(("127.0.0.1", port), timeout=10) as s:
+        s.sendall(request_bytes)
+        chunks = []
+        while True:
+            try:
+                chunk = s.recv(65536)
+            except socket.timeout:
+                break
+            if not chunk:
+                break
+            chunks.append(chunk)
+            if b"\r\n\r\n" in b"".join(chunks) and b"}" in chunk:
+                break
+    text = b"".join(chunks).decode(errors="replace")
+    return text.split("\r\n", 1)[0], text
+
+
+class ServerTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.data = tempfile.mkdtemp(prefix="formation-it-")
+        cls.server = Server(cls.data, "--max-body", "65536", "--max-header", "4096")
+        cls.base = cls.server.base
+
+    @classmethod
+    def tearDownClass(cls):
+        if cls.server.proc.poll() is None:
+            cls.server.stop()
+        shutil.rmtree(cls.data, ignore_errors=True)
+
+    def assertProblem(self, status, headers, body, expected):
+        self.assertEqual(status, expected, body)
+        self.assertEqual(headers["Content-Type"], "application/problem+json")
+        for key in ("type", "title", "status", "detail"):
+            self.assertIn(key, body)
+        self.assertEqual(body["status"], expected)
+
+    def test_healthz(self):
+        status, headers, body = call(self.base, "GET", "/healthz")
+        self.assertEqual((status, body), (200, {"status": "ok"}))
+
+    def test_transforms_lifecycle(self):
+        status, headers, t = call(self.base, "POST", "/api/v1/transforms",
+                                  {"kind": "jacobi", "n": 6, "masses": [1, 2, 3, 4, 5, 6]})
+        self.assertEqual(status, 201, t)
+        self.assertEqual(headers["Location"], "/api/v1/transforms/" + t["id"])
+        self.assertEqual(t["n"], 6)
+        self.assertEqual(len(t["matrix"]), 6)
+        status, _, again = call(self.base, "GET", headers["Location"])
+        self.assertEqual((status, again), (200, t))
+        status, _, page = call(self.base, "GET", "/api/v1/transforms?limit=500")
+        self.assertIn(t["id"], [item["id"] for item in page["items"]])
+        self.assertEqual(call(self.base, "DELETE", headers["Location"])[0], 204)
+        self.assertProblem(*call(self.base, "GET", headers["Location"]), 404)
+
+    def test_stabilizer_verify_formation_simulation_potential(self):
+        _, _, t = call(self.base, "POST", "/api/v1/transforms", {"kind": "paper_hexagon"})
+        status, _, s = call(self.base, "POST", "/api/v1/stabilizers",
+                            {"transform_id": t["id"], "rate": 1})
+        self.assertEqual(status, 201, s)
+        self.assertTrue(s["stable"])
+        self.assertAlmostEqual(s["min_real_part"], 1.0, places=6)
+        self.assertEqual(call(self.base, "GET", "/api/v1/stabilizers/" + s["id"])[2], s)
+        status, _, v = call(self.base, "POST", "/api/v1/stabilizers/verify",
+                            {"transform_id": t["id"], "d": s["d"]})
+        self.assertEqual(status, 200, v)
+        self.assertTrue(v["stable"])
+        status, _, f = call(self.base, "POST", "/api/v1/formations",
+                            {"shape": {"kind": "paper_hexagon", "side": 2}})
+        self.assertEqual(status, 201, f)
+        self.assertEqual(call(self.base, "GET", "/api/v1/formations/" + f["id"])[2], f)
+        start = [[1.5 * i - 3.0, -4.0] for i in range(6)]
+        status, headers, run = call(self.base, "POST", "/api/v1/simulations", {
+            "transform_id": t["id"], "formation_id": f["id"],
+            "avoidance": {"detection_radius": 1, "avoidance_radius": 0.4},
+            "initial": {"positions": start}, "duration": 20, "sample_interval": 0.5})
+        self.assertEqual(status, 201, run)
+        self.assertEqual(run["status"], "completed")
+        self.assertLess(run["summary"]["final_error"], 1e-5)
+        self.assertGreater(run["summary"]["min_distance"], 0.4)
+        status, _, traj = call(self.base, "GET", headers["Location"] + "/trajectory")
+        self.assertEqual(len(traj["t"]), 41)
+        self.assertEqual(len(traj["z"][0]), 6)
+        status, headers, csv = call(self.base, "GET", headers["Location"] + "/trajectory?format=csv")
+        self.assertEqual(headers["Content-Type"], "text/csv")
+        self.assertEqual(len(csv.strip().split("\n")), 1 + 41 * 6)
+        status, _, p = call(self.base, "POST", "/api/v1/potential", {
+            "transform_id": t["id"], "positions": start,
+            "avoidance": {"detection_radius": 2, "avoidance_radius": 0.4}})
+        self.assertEqual(status, 200, p)
+        self.assertEqual(len(p["p_z"]), 6)
+
+    def test_error_classes(self):
+        self.assertProblem(*call(self.base, "POST", "/api/v1/transforms", raw=b'{"kind":'), 400)
+        self.assertProblem(*call(self.base, "GET", "/api/v1/nothing"), 404)
+        status, headers, body = call(self.base, "PATCH", "/api/v1/transforms", raw=b"{}")
+        self.assertProblem(status, headers, body, 405)
+        self.assertEqual(headers["Allow"], "GET, POST")
+        self.assertProblem(*call(self.base, "POST", "/api/v1/transforms", raw=b"{}",
+                                 content_type="text/plain"), 415)
+        status, headers, body = call(self.base, "POST", "/api/v1/transforms",
+                                     {"kind": "jacobi", "n": 3, "masses": [1, -1, 1]})
+        self.assertProblem(status, headers, body, 422)
+        self.assertEqual(body["errors"][0]["pointer"], "/masses/1")
+        status, headers, body = call(self.base, "POST", "/api/v1/stabilizers",
+                                     {"transform": {"kind": "matrix", "matrix": [[0, 1], [1, 0]]}})
+        self.assertProblem(status, headers, body, 422)
+        self.assertIn("trace", body["detail"])
+        # too large a body (the server runs with --max-body 65536)
+        big = json.dumps({"kind": "matrix", "matrix": [[1] * 100] * 100, "pad": "x" * 70000}).encode()
+        self.assertProblem(*call(self.base, "POST", "/api/v1/transforms", raw=big), 413)
+        # no Content-Length on a POST
+        line, text = raw_exchange(self.server.port,
+                                  b"POST /api/v1/transforms HTTP/1.1\r\nHost: x\r\n"
+                                  b"Content-Type: application/json\r\n\r\n")
+        self.assertIn(" 411 ", line, text)
+        # too large a header (--max-header 4096)
+        line, text = raw_exchange(self.server.port,
+                                  b"GET /healthz HTTP/1.1\r\nHost: x\r\nX-Pad: " + b"y" * 8000 + b"\r\n\r\n")
+        self.assertIn(" 431 ", line, text)
+        line, text = raw_exchange(self.server.port, b"NOT HTTP AT ALL\r\n\r\n")
+        self.assertIn(" 400 ", line, text)
+
+    def test_keep_alive_serves_many_requests_on_one_connection(self):
+        conn = http.client.HTTPConnection("127.0.0.1", self.server.port, timeout=10)
+        for _ in range(20):
+            conn.request("GET", "/healthz")
+            r = conn.getresponse()
+            self.assertEqual(r.status, 200)
+            r.read()
+        conn.close()
+
+    def test_metrics(self):
+        call(self.base, "GET", "/healthz")
+        status, headers, text = call(self.base, "GET", "/metrics")
+        self.assertEqual(status, 200)
+        self.assertTrue(headers["Content-Type"].startswith("text/plain"))
+        self.assertIn('formation_http_requests_total{route="/healthz",status="200"}', text)
+        self.assertIn("formation_http_request_duration_seconds_bucket", text)
+        self.assertIn("formation_simulations_running 0", text)
+
+
+class RestartTest(unittest.TestCase):
+    def test_restart_keeps_the_data_and_sigterm_exits_0(self):
+        data = tempfile.mkdtemp(prefix="formation-restart-")
+        try:
+            first = Server(data)
+            _, _, t = call(first.base, "POST", "/api/v1/transforms", {"kind": "jacobi", "n": 5})
+            _, _, s = call(first.base, "POST", "/api/v1/stabilizers", {"transform_id": t["id"]})
+            code, log = first.stop()
+            self.assertEqual(code, 0, log)
+            self.assertIn("POST /api/v1/transforms 201", log)  # the access log
+            self.assertTrue(os.path.exists(os.path.join(data, "formation.sqlite")))
+            second = Server(data)
+            self.assertEqual(call(second.base, "GET", "/api/v1/transforms/" + t["id"])[2], t)
+            self.assertEqual(call(second.base, "GET", "/api/v1/stabilizers/" + s["id"])[2], s)
+            self.assertEqual(second.stop()[0], 0)
+        finally:
+            shutil.rmtree(data, ignore_errors=True)
+
+    def test_sigterm_lets_an_in_flight_request_finish(self):
+        data = tempfile.mkdtemp(prefix="formation-drain-")
+        try:
+            server = Server(data)
+            conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=60)
+            # a request that takes a while: n = 300 (the stabilizer alone takes
+            # about a second in Release), then a short simulation with avoidance
+            n = 300
+            body = json.dumps({
+                "transform": {"kind": "jacobi", "n": n, "order": [n - 1] + list(range(n - 1))},
+                "formation": {"shape": {"kind": "regular_polygon", "n": n, "side": 1.5}},
+                "avoidance": {"detection_radius": 1, "avoidance_radius": 0.4},
+                "initial": {"random": {"seed": 2, "radius": 20}},
+                "duration": 0.5, "sample_interval": 0.25, "tolerance": 1e-6})
+            conn.request("POST", "/api/v1/simulations", body, {"Content-Type": "application/json"})
+            time.sleep(0.3)
+            server.proc.send_signal(signal.SIGTERM)
+            r = conn.getresponse()
+            self.assertEqual(r.status, 201)
+            self.assertEqual(json.loads(r.read())["status"], "completed")
+            conn.close()
+            code, log = server.stop_waited()
+            self.assertEqual(code, 0, log)
+            # the signal came while the request was being computed
+            self.assertLess(log.index("signal 15: stopping"),
+                            log.index("POST /api/v1/simulations 201"), log)
+        finally:
+            shutil.rmtree(data, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    SERVER = sys.argv.pop(1)
+    unittest.main(verbosity=2)
