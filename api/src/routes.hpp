@@ -2,6 +2,7 @@
 // Internal: each resource file registers its routes.
 #include "formation/api/limits.hpp"
 #include "formation/api/metrics.hpp"
+#include "formation/api/simulation_jobs.hpp"
 #include "formation/api/router.hpp"
 #include "formation/api/store.hpp"
 
@@ -10,7 +11,8 @@ namespace formation::api::detail {
 void add_transform_routes(router& r, store& db, const limits& bounds);
 void add_stabilizer_routes(router& r, store& db, const limits& bounds);
 void add_formation_routes(router& r, store& db, const limits& bounds);
-void add_simulation_routes(router& r, store& db, const limits& bounds, metrics& stats);
+void add_simulation_routes(router& r, store& db, const limits& bounds, metrics& stats,
+                           simulation_jobs& jobs);
 void add_potential_routes(router& r, store& db, const limits& bounds);
 
 }  // namespace formation::api::detail

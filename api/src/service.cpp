@@ -7,6 +7,7 @@
 namespace formation::api {
 
 service::service(store& db, limits bounds) : db_(db), bounds_(bounds) {
+  mark_interrupted_runs();
   router_.add("GET", "/healthz", [](const request&, const path_params&) {
     return detail::json_response(200, {{"status", "ok"}});
   });
@@ -24,8 +25,26 @@ service::service(store& db, limits bounds) : db_(db), bounds_(bounds) {
   detail::add_transform_routes(router_, db_, bounds_);
   detail::add_stabilizer_routes(router_, db_, bounds_);
   detail::add_formation_routes(router_, db_, bounds_);
-  detail::add_simulation_routes(router_, db_, bounds_, metrics_);
+  detail::add_simulation_routes(router_, db_, bounds_, metrics_, jobs_);
   detail::add_potential_routes(router_, db_, bounds_);
+}
+
+// A run that was computing when the server last stopped cannot finish: say so.
+void service::mark_interrupted_runs() {
+  std::string after;
+  for (;;) {
+    const store::page page = db_.list("simulations", limits::max_page_size, after);
+    for (const auto& [id, doc] : page.items) {
+      if (doc.value("status", "") == "running") {
+        nlohmann::json updated = doc;
+        updated["status"] = "interrupted";
+        updated["detail"] = "the server stopped while this simulation was running";
+        db_.replace("simulations", id, updated);
+      }
+    }
+    if (!page.next) break;
+    after = *page.next;
+  }
 }
 
 }  // namespace formation::api

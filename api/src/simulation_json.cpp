@@ -150,8 +150,11 @@ simulation_setup simulation_from_request(const json& body, store& db, const limi
   const double separation = radii ? 1.5 * radii->avoidance() : 0.1;
   core::initial_condition initial = initial_of(body, t.transform.size(), separation);
   try {
-    return {core::formation_dynamics(t.transform, g.d, std::move(desired), radii, g.d2),
-            std::move(initial), options, std::move(description)};
+    simulation_setup setup{
+        core::formation_dynamics(t.transform, g.d, std::move(desired), radii, g.d2),
+        std::move(initial), options, std::move(description)};
+    core::validate_simulation(setup.dynamics, setup.initial, setup.options);
+    return setup;
   } catch (const core::precondition_error& e) {
     throw invalid_field(json_pointer(e.field()), e.what());
   }

@@ -120,20 +120,16 @@ cvector random_positions(int n, std::uint64_t seed, double radius, double min_se
   return z;
 }
 
-simulation_result simulate(const formation_dynamics& dynamics, const initial_condition& initial,
-                           const simulation_options& options, const sample_callback& on_sample,
-                           const progress_callback& on_progress) {
+void validate_simulation(const formation_dynamics& dynamics, const initial_condition& initial,
+                         const simulation_options& options) {
   check_options(options);
   const Eigen::Index n = dynamics.size();
-  const transform& phi = dynamics.phi();
   if (initial.positions.size() != n) {
     throw precondition_error("initial/positions", "expected " + std::to_string(n) + " positions");
   }
   require_finite(initial.positions, "initial/positions");
-  const bool second_order = dynamics.is_double();
-  cvector velocities = cvector::Zero(n);
   if (initial.velocities) {
-    if (!second_order) {
+    if (!dynamics.is_double()) {
       throw precondition_error("initial/velocities", "velocities need double-integrator dynamics");
     }
     if (initial.velocities->size() != n) {
@@ -141,8 +137,17 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
                                "expected " + std::to_string(n) + " velocities");
     }
     require_finite(*initial.velocities, "initial/velocities");
-    velocities = *initial.velocities;
   }
+}
+
+simulation_result simulate(const formation_dynamics& dynamics, const initial_condition& initial,
+                           const simulation_options& options, const sample_callback& on_sample,
+                           const progress_callback& on_progress) {
+  validate_simulation(dynamics, initial, options);
+  const Eigen::Index n = dynamics.size();
+  const transform& phi = dynamics.phi();
+  const bool second_order = dynamics.is_double();
+  const cvector velocities = initial.velocities ? *initial.velocities : cvector::Zero(n);
   const bool in_xi = options.domain == simulation_domain::xi;
   simulation_result result;
   simulation_summary& summary = result.summary;

@@ -60,6 +60,10 @@ void define(CLI::App& app, options& o) {
   app.add_option("--max-samples", o.limits.max_samples, "samples per simulation")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_option("--sync-budget-ms", o.limits.sync_budget_ms,
+                 "a simulation still running after this answers 202 and goes on")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--max-simulations", o.limits.max_concurrent_simulations,
                  "simulations computed at once (more: 503)")
       ->check(CLI::Range(1, 1024))

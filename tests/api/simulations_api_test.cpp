@@ -2,8 +2,10 @@
 // run, its trajectory as JSON and CSV, and POST /api/v1/potential.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <sstream>
+#include <thread>
 
 #include "api/api_test_support.hpp"
 #include "support/matrix_near.hpp"
@@ -163,6 +165,95 @@ TEST(PotentialApi, MatrixOfPotentialInBothDomains) {
                             {"avoidance", {{"detection_radius", 1}, {"avoidance_radius", 0.4}}}});
   EXPECT_EQ(bad.status, 422);
   EXPECT_EQ(body_of(bad).at("errors").at(0).at("pointer"), "/positions");
+}
+
+}  // namespace
+
+namespace {
+
+// A service whose budget is 0 ms: every run answers 202 and goes on.
+struct background_client {
+  api::store db{":memory:"};
+  api::service service{db, [] {
+                         api::limits l;
+                         l.sync_budget_ms = 0;
+                         return l;
+                       }()};
+  api::response call(const std::string& method, const std::string& target, const json& body = {}) {
+    return service.handle({method, target, "application/json", body.is_null() ? "" : body.dump()});
+  }
+};
+
+json long_run() {
+  json body = paper_scenario("z");
+  body["duration"] = 2000;  // long enough to be caught running
+  body["sample_interval"] = 1;
+  return body;
+}
+
+TEST(SimulationsApi, LongRunsAnswer202AndShowProgressUntilDone) {
+  background_client c;
+  json body = paper_scenario("z");
+  body["duration"] = 400;  // about 0.1 s of work: still running when the budget (0) is up
+  body["sample_interval"] = 1;
+  const api::response r = c.call("POST", "/api/v1/simulations", body);
+  ASSERT_EQ(r.status, 202) << r.body;
+  const std::string location = header(r, "Location");
+  EXPECT_EQ(body_of(r).at("status"), "running");
+  json doc;
+  bool saw_progress = false;
+  for (int i = 0; i < 6000; ++i) {
+    doc = body_of(c.call("GET", location));
+    if (doc.at("status") != "running") break;
+    const double p = doc.at("progress").get<double>();
+    saw_progress |= p > 0.0 && p < 1.0;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  EXPECT_TRUE(saw_progress);
+  EXPECT_EQ(doc.at("status"), "completed");
+  EXPECT_DOUBLE_EQ(doc.at("progress").get<double>(), 1.0);
+  EXPECT_LT(doc.at("summary").at("final_error").get<double>(), 1e-5);
+  EXPECT_EQ(c.call("GET", location + "/trajectory").status, 200);
+}
+
+TEST(SimulationsApi, DeleteCancelsARunningSimulation) {
+  background_client c;
+  const api::response r = c.call("POST", "/api/v1/simulations", long_run());
+  ASSERT_EQ(r.status, 202) << r.body;
+  const std::string location = header(r, "Location");
+  const api::response cancelled = c.call("DELETE", location);
+  ASSERT_EQ(cancelled.status, 200) << cancelled.body;
+  const json doc = body_of(cancelled);
+  EXPECT_EQ(doc.at("status"), "cancelled");
+  EXPECT_LT(doc.at("progress").get<double>(), 1.0);
+  EXPECT_EQ(c.call("GET", location + "/trajectory").status, 200);  // what was computed is kept
+  EXPECT_EQ(c.call("DELETE", location).status, 204);               // a finished run is deleted
+  EXPECT_EQ(c.call("GET", location).status, 404);
+}
+
+TEST(SimulationsApi, ConcurrentRunsAreLimited) {
+  api::store db(":memory:");
+  api::limits l;
+  l.sync_budget_ms = 0;
+  l.max_concurrent_simulations = 1;
+  api::service service(db, l);
+  auto post = [&] {
+    return service.handle({"POST", "/api/v1/simulations", "application/json", long_run().dump()});
+  };
+  const api::response first = post();
+  ASSERT_EQ(first.status, 202) << first.body;
+  const api::response second = post();
+  EXPECT_EQ(second.status, 503) << second.body;
+  EXPECT_EQ(header(second, "Retry-After"), "1");
+  // the service's destructor cancels and joins the first run
+}
+
+TEST(SimulationsApi, RunsLeftRunningByAnEarlierServerAreMarkedInterrupted) {
+  api::store db(":memory:");
+  const std::string id = db.create("simulations", {{"status", "running"}, {"progress", 0.3}});
+  const api::service service(db);
+  const json doc = body_of(service.handle({"GET", "/api/v1/simulations/" + id, "", ""}));
+  EXPECT_EQ(doc.at("status"), "interrupted");
 }
 
 }  // namespace

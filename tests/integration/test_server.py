@@ -210,6 +210,53 @@ class ServerTest(unittest.TestCase):
         self.assertIn("formation_simulations_running 0", text)
 
 
+class BackgroundSimulationTest(unittest.TestCase):
+    """--sync-budget-ms 0: runs answer 202; progress, completion, cancel."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.data = tempfile.mkdtemp(prefix="formation-bg-")
+        cls.server = Server(cls.data, "--sync-budget-ms", "0")
+        cls.base = cls.server.base
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.stop()
+        shutil.rmtree(cls.data, ignore_errors=True)
+
+    def run_body(self, duration):
+        return {"transform": {"kind": "paper_hexagon"},
+                "formation": {"shape": {"kind": "paper_hexagon", "side": 2}},
+                "avoidance": {"detection_radius": 1, "avoidance_radius": 0.4},
+                "initial": {"positions": [[1.5 * i - 3.0, -4.0] for i in range(6)]},
+                "duration": duration, "sample_interval": 1}
+
+    def test_progress_then_completed(self):
+        status, headers, body = call(self.base, "POST", "/api/v1/simulations", self.run_body(400))
+        self.assertEqual(status, 202, body)
+        location = headers["Location"]
+        seen = []
+        for _ in range(3000):
+            _, _, doc = call(self.base, "GET", location)
+            if doc["status"] != "running":
+                break
+            seen.append(doc["progress"])
+            time.sleep(0.005)
+        self.assertEqual(doc["status"], "completed", doc)
+        self.assertEqual(seen, sorted(seen))  # progress only grows
+        _, _, metrics = call(self.base, "GET", "/metrics")
+        self.assertIn("formation_simulations_running 0", metrics)
+
+    def test_cancel(self):
+        status, headers, body = call(self.base, "POST", "/api/v1/simulations", self.run_body(100000))
+        self.assertEqual(status, 202, body)
+        _, _, metrics = call(self.base, "GET", "/metrics")
+        self.assertIn("formation_simulations_running 1", metrics)
+        status, _, doc = call(self.base, "DELETE", headers["Location"])
+        self.assertEqual((status, doc["status"]), (200, "cancelled"))
+        self.assertLess(doc["progress"], 1.0)
+
+
 class RestartTest(unittest.TestCase):
     def test_restart_keeps_the_data_and_sigterm_exits_0(self):
         data = tempfile.mkdtemp(prefix="formation-restart-")

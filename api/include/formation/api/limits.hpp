@@ -10,6 +10,9 @@ struct limits {
   long max_steps = 2'000'000;            // per simulation
   long max_samples = 200'000;            // per simulation
   int max_concurrent_simulations = 4;
+  // A simulation still running after this answers 202 and goes on in the
+  // background (GET shows its progress, DELETE cancels it).
+  long sync_budget_ms = 2000;
   int page_size = 50;  // default and maximum list page
   static constexpr int max_page_size = 500;
 };

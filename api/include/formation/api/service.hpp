@@ -5,12 +5,14 @@
 #include "formation/api/limits.hpp"
 #include "formation/api/metrics.hpp"
 #include "formation/api/router.hpp"
+#include "formation/api/simulation_jobs.hpp"
 #include "formation/api/store.hpp"
 
 namespace formation::api {
 
 class service {
  public:
+  // Simulations left "running" by an earlier process become "interrupted".
   explicit service(store& db, limits bounds = {});
   service(const service&) = delete;
   service& operator=(const service&) = delete;
@@ -22,10 +24,13 @@ class service {
   [[nodiscard]] const limits& bounds() const noexcept { return bounds_; }
 
  private:
+  void mark_interrupted_runs();
+
   store& db_;
   limits bounds_;
   api::metrics metrics_;
   router router_;
+  simulation_jobs jobs_;  // last: destroyed (cancelled and joined) first
 };
 
 }  // namespace formation::api

@@ -97,6 +97,11 @@ inline constexpr long progress_interval = 1000;
 [[nodiscard]] cvector random_positions(int n, std::uint64_t seed, double radius,
                                        double min_separation, complex center = 0.0);
 
+// The preconditions simulate() checks, for callers that want them checked
+// before they start a run elsewhere (the API's background runs).
+void validate_simulation(const formation_dynamics& dynamics, const initial_condition& initial,
+                         const simulation_options& options);
+
 [[nodiscard]] simulation_result simulate(const formation_dynamics& dynamics,
                                          const initial_condition& initial,
                                          const simulation_options& options,

@@ -1,0 +1,40 @@
+#pragma once
+// Simulations run on threads of their own, so that a long run can answer
+// 202 and be watched (progress) or cancelled while it computes. The service
+// owns one registry; its destructor cancels and joins every job.
+#include <atomic>
+#include <functional>
+#include <future>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+namespace formation::api {
+
+class simulation_jobs {
+ public:
+  struct job {
+    std::atomic<double> progress{0.0};  // simulated time / duration
+    std::atomic<bool> cancel{false};
+    std::shared_future<void> finished;
+  };
+
+  simulation_jobs() = default;
+  ~simulation_jobs();
+  simulation_jobs(const simulation_jobs&) = delete;
+  simulation_jobs& operator=(const simulation_jobs&) = delete;
+
+  // Runs work(job) on a new thread; the job is findable until it finishes.
+  std::shared_ptr<job> start(const std::string& id, std::function<void(job&)> work);
+  [[nodiscard]] std::shared_ptr<job> find(const std::string& id);
+  void cancel_all_and_join();
+
+ private:
+  std::mutex mutex_;
+  std::map<std::string, std::shared_ptr<job>> running_;
+  std::map<std::string, std::thread> threads_;
+};
+
+}  // namespace formation::api

@@ -1,0 +1,52 @@
+#include "formation/api/simulation_jobs.hpp"
+
+#include <vector>
+
+namespace formation::api {
+
+simulation_jobs::~simulation_jobs() { cancel_all_and_join(); }
+
+std::shared_ptr<simulation_jobs::job> simulation_jobs::start(const std::string& id,
+                                                             std::function<void(job&)> work) {
+  auto j = std::make_shared<job>();
+  auto promise = std::make_shared<std::promise<void>>();
+  j->finished = promise->get_future().share();
+  const std::lock_guard lock(mutex_);
+  // Threads of finished jobs are joined here, as new ones start.
+  for (auto it = threads_.begin(); it != threads_.end();) {
+    if (!running_.contains(it->first)) {
+      it->second.join();
+      it = threads_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  running_[id] = j;
+  threads_[id] = std::thread([this, id, j, promise, work = std::move(work)] {
+    work(*j);  // work catches its own failures
+    {
+      const std::lock_guard inner(mutex_);
+      running_.erase(id);
+    }
+    promise->set_value();
+  });
+  return j;
+}
+
+std::shared_ptr<simulation_jobs::job> simulation_jobs::find(const std::string& id) {
+  const std::lock_guard lock(mutex_);
+  const auto found = running_.find(id);
+  return found == running_.end() ? nullptr : found->second;
+}
+
+void simulation_jobs::cancel_all_and_join() {
+  std::map<std::string, std::thread> threads;
+  {
+    const std::lock_guard lock(mutex_);
+    for (auto& [id, j] : running_) j->cancel = true;
+    threads.swap(threads_);
+  }
+  for (auto& [id, t] : threads) t.join();
+}
+
+}  // namespace formation::api
