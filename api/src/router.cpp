@@ -49,9 +49,10 @@ bool is_json(const std::string& content_type) {
 
 }  // namespace
 
-void router::add(std::string method, std::string pattern, handler h) {
+void router::add(std::string method, std::string pattern, handler h, route_cost cost) {
   std::vector<std::string> segments = segments_of(pattern);
-  entries_.push_back({{std::move(method), std::move(pattern)}, std::move(segments), std::move(h)});
+  entries_.push_back(
+      {{std::move(method), std::move(pattern), cost}, std::move(segments), std::move(h)});
 }
 
 std::vector<route> router::routes() const {
@@ -60,13 +61,13 @@ std::vector<route> router::routes() const {
   return out;
 }
 
-std::string router::pattern_of(const request& r) const {
+route router::route_of(const request& r) const {
   const std::vector<std::string> path = segments_of(split(r.target).path);
   path_params ignored;
   for (const entry& e : entries_) {
-    if (e.where.method == r.method && matches(e.segments, path, ignored)) return e.where.pattern;
+    if (e.where.method == r.method && matches(e.segments, path, ignored)) return e.where;
   }
-  return "";
+  return {r.method, "", route_cost::instant};
 }
 
 response router::handle(const request& r) const {

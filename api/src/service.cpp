@@ -8,20 +8,29 @@ namespace formation::api {
 
 service::service(store& db, limits bounds) : db_(db), bounds_(bounds) {
   mark_interrupted_runs();
-  router_.add("GET", "/healthz", [](const request&, const path_params&) {
-    return detail::json_response(200, {{"status", "ok"}});
-  });
-  router_.add("GET", "/api/v1/openapi.json", [](const request&, const path_params&) {
-    response out;
-    out.body = detail::openapi_document();
-    return out;
-  });
-  router_.add("GET", "/metrics", [this](const request&, const path_params&) {
-    response out;
-    out.content_type = "text/plain; version=0.0.4";
-    out.body = metrics_.prometheus_text();
-    return out;
-  });
+  router_.add(
+      "GET", "/healthz",
+      [](const request&, const path_params&) {
+        return detail::json_response(200, {{"status", "ok"}});
+      },
+      route_cost::instant);
+  router_.add(
+      "GET", "/api/v1/openapi.json",
+      [](const request&, const path_params&) {
+        response out;
+        out.body = detail::openapi_document();
+        return out;
+      },
+      route_cost::instant);
+  router_.add(
+      "GET", "/metrics",
+      [this](const request&, const path_params&) {
+        response out;
+        out.content_type = "text/plain; version=0.0.4";
+        out.body = metrics_.prometheus_text();
+        return out;
+      },
+      route_cost::instant);
   detail::add_transform_routes(router_, db_, bounds_);
   detail::add_stabilizer_routes(router_, db_, bounds_);
   detail::add_formation_routes(router_, db_, bounds_);

@@ -137,17 +137,23 @@ void http_session::answer() {
                     std::move(request.body())};
   const unsigned version = request.version();
   const bool keep_alive = request.keep_alive();
+  const api::route route = state_.service.routes().route_of(call);
+  if (route.cost == api::route_cost::instant) {  // health, metrics: answered right here
+    const api::response result = state_.service.handle(call);
+    return send(to_beast(result, version, keep_alive && !closing_ && !state_.stopping),
+                route.pattern);
+  }
   // The handler may compute for seconds (a simulation): off the socket
   // threads. The guard keeps the socket threads running meanwhile.
   auto guard = boost::asio::make_work_guard(stream_.get_executor());
   boost::asio::post(state_.workers, [self = shared_from_this(), call = std::move(call), version,
-                                     keep_alive, guard = std::move(guard)]() mutable {
-    const std::string route = self->state_.service.routes().pattern_of(call);
+                                     keep_alive, pattern = route.pattern,
+                                     guard = std::move(guard)]() mutable {
     api::response result = self->state_.service.handle(call);
     boost::asio::post(self->stream_.get_executor(),
-                      [self, result = std::move(result), route, version, keep_alive]() {
+                      [self, result = std::move(result), pattern, version, keep_alive]() {
                         const bool keep = keep_alive && !self->closing_ && !self->state_.stopping;
-                        self->send(to_beast(result, version, keep), route);
+                        self->send(to_beast(result, version, keep), pattern);
                       });
     guard.reset();
   });

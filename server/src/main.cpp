@@ -1,6 +1,7 @@
 // formation-server: the formation control API over HTTP on 127.0.0.1.
 // Prints "listening on http://HOST:PORT" once ready; SIGTERM/SIGINT stop it
 // gracefully (exit 0).
+#include <spdlog/async.h>
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
@@ -81,7 +82,10 @@ int main(int argc, char** argv) {
   o.server.idle_timeout = std::chrono::seconds(o.idle_timeout);
   o.limits.max_body_bytes = o.server.max_body_bytes;
 
-  auto log = spdlog::stderr_logger_mt("formation");
+  // The access log is written by a thread of its own (queue of 8192 lines;
+  // a full queue blocks rather than drops), off the socket threads.
+  spdlog::init_thread_pool(8192, 1);
+  auto log = spdlog::create_async<spdlog::sinks::stderr_sink_mt>("formation");
   log->set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %v");
   try {
     std::filesystem::create_directories(o.data_dir);
@@ -108,9 +112,11 @@ int main(int argc, char** argv) {
     signals.cancel();
     signal_thread.join();
     log->info("stopped");
+    spdlog::shutdown();  // flushes the queue
     return 0;
   } catch (const std::exception& e) {
     log->critical("{}", e.what());
+    spdlog::shutdown();
     return 1;
   }
 }

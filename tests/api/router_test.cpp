@@ -79,6 +79,18 @@ TEST(Router, InternalErrorsAre500WithoutInternals) {
   EXPECT_EQ(logged, "secret internal detail");
 }
 
+TEST(Router, RouteOfNamesThePatternAndItsCost) {
+  api::router r = sample_router();
+  r.add(
+      "GET", "/fast", [](const api::request&, const api::path_params&) { return api::response{}; },
+      api::route_cost::instant);
+  EXPECT_EQ(r.route_of({"GET", "/things/7", "", ""}).pattern, "/things/{id}");
+  EXPECT_EQ(r.route_of({"GET", "/things/7", "", ""}).cost, api::route_cost::compute);
+  EXPECT_EQ(r.route_of({"GET", "/fast?x", "", ""}).cost, api::route_cost::instant);
+  EXPECT_EQ(r.route_of({"GET", "/nothing", "", ""}).pattern, "");  // answered at once: a 404
+  EXPECT_EQ(r.route_of({"PUT", "/things/7", "", ""}).cost, api::route_cost::instant);
+}
+
 TEST(Router, QueryParametersArePercentDecoded) {
   EXPECT_EQ(api::query_parameter("a=1&name=x%20y+z&b", "name"), "x y z");
   EXPECT_EQ(api::query_parameter("a=1&b", "b"), "");

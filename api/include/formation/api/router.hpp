@@ -13,22 +13,30 @@ namespace formation::api {
 using path_params = std::map<std::string, std::string>;
 using handler = std::function<response(const request&, const path_params&)>;
 
+// How a transport may run a handler: `instant` ones answer from memory in
+// microseconds (health, metrics, the OpenAPI document) and may run on a
+// socket thread; `compute` ones (everything else) belong on a worker pool.
+enum class route_cost { compute, instant };
+
 struct route {
   std::string method;
   std::string pattern;  // "/api/v1/transforms/{id}": a {name} segment matches one path segment
+  route_cost cost = route_cost::compute;
 };
 
 class router {
  public:
-  void add(std::string method, std::string pattern, handler h);
+  void add(std::string method, std::string pattern, handler h,
+           route_cost cost = route_cost::compute);
 
   // Never throws: 404 for an unknown path, 405 with Allow for a known path
   // and another method, 415 for a body that is not JSON, 400/422 from the
   // handlers' errors, 500 (without internals) for anything unexpected.
   [[nodiscard]] response handle(const request& r) const;
 
-  // The pattern that handles r ("" when none): a bounded label for metrics.
-  [[nodiscard]] std::string pattern_of(const request& r) const;
+  // The route that handles r; pattern "" when none (a bounded label for
+  // metrics) and then cost instant (the error answer is immediate).
+  [[nodiscard]] route route_of(const request& r) const;
 
   [[nodiscard]] std::vector<route> routes() const;
 
