@@ -191,6 +191,19 @@ class ServerTest(unittest.TestCase):
         line, text = raw_exchange(self.server.port, b"NOT HTTP AT ALL\r\n\r\n")
         self.assertIn(" 400 ", line, text)
 
+    def test_concurrent_writes_are_all_stored(self):
+        import concurrent.futures
+        def create(k):
+            return call(self.base, "POST", "/api/v1/transforms",
+                        {"kind": "jacobi", "n": 2 + k % 10, "name": "parallel-%d" % k})
+        with concurrent.futures.ThreadPoolExecutor(max_workers=16) as pool:
+            results = list(pool.map(create, range(64)))
+        self.assertTrue(all(status == 201 for status, _, _ in results))
+        ids = {body["id"] for _, _, body in results}
+        self.assertEqual(len(ids), 64)
+        for _, _, body in results[::8]:
+            self.assertEqual(call(self.base, "GET", "/api/v1/transforms/" + body["id"])[2], body)
+
     def test_keep_alive_serves_many_requests_on_one_connection(self):
         conn = http.client.HTTPConnection("127.0.0.1", self.server.port, timeout=10)
         for _ in range(20):
@@ -246,6 +259,18 @@ class BackgroundSimulationTest(unittest.TestCase):
         self.assertEqual(seen, sorted(seen))  # progress only grows
         _, _, metrics = call(self.base, "GET", "/metrics")
         self.assertIn("formation_simulations_running 0", metrics)
+
+    def test_concurrent_limit_is_503_with_retry_after(self):
+        locations = []
+        for _ in range(4):  # the default --max-simulations
+            status, headers, body = call(self.base, "POST", "/api/v1/simulations", self.run_body(100000))
+            self.assertEqual(status, 202, body)
+            locations.append(headers["Location"])
+        status, headers, body = call(self.base, "POST", "/api/v1/simulations", self.run_body(10))
+        self.assertEqual(status, 503, body)
+        self.assertEqual(headers["Retry-After"], "1")
+        for location in locations:
+            self.assertEqual(call(self.base, "DELETE", location)[2]["status"], "cancelled")
 
     def test_cancel(self):
         status, headers, body = call(self.base, "POST", "/api/v1/simulations", self.run_body(100000))
