@@ -34,8 +34,9 @@ trap cleanup EXIT
 
 free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
 
-# formation-server: 2 socket threads, 2 workers (the machine has 2 cores)
-"$server" --port 0 --data-dir "$work/data" --io-threads 2 --threads 2 \
+# formation-server: its defaults, 1 socket thread and 2 workers (IO_THREADS=2 to
+# compare: on this 2-core machine, with wrk on the same cores, 1 is faster)
+"$server" --port 0 --data-dir "$work/data" --io-threads "${IO_THREADS:-1}" --threads 2 \
   >"$work/server.out" 2>"$work/server.log" &
 pids+=($!)
 for _ in $(seq 100); do grep -q listening "$work/server.out" 2>/dev/null && break; sleep 0.05; done

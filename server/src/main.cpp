@@ -9,10 +9,12 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/signal_set.hpp>
 #include <csignal>
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <thread>
 
+#include "access_log_sink.hpp"
 #include "formation/api/service.hpp"
 #include "formation/api/store.hpp"
 #include "http_server.hpp"
@@ -82,10 +84,16 @@ int main(int argc, char** argv) {
   o.server.idle_timeout = std::chrono::seconds(o.idle_timeout);
   o.limits.max_body_bytes = o.server.max_body_bytes;
 
+  // stderr is unbuffered by default: a write(2) per access-log line. It is
+  // given a buffer, flushed every second, at warnings and at exit.
+  static char stderr_buffer[1 << 16];
+  std::setvbuf(stderr, stderr_buffer, _IOFBF, sizeof stderr_buffer);
   // The access log is written by a thread of its own (queue of 8192 lines;
   // a full queue blocks rather than drops), off the socket threads.
   spdlog::init_thread_pool(8192, 1);
-  auto log = spdlog::create_async<spdlog::sinks::stderr_sink_mt>("formation");
+  auto log = spdlog::create_async<fs::buffered_stderr_sink>("formation");
+  log->flush_on(spdlog::level::warn);
+  spdlog::flush_every(std::chrono::seconds(1));
   log->set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %v");
   try {
     std::filesystem::create_directories(o.data_dir);
