@@ -282,6 +282,43 @@ class BackgroundSimulationTest(unittest.TestCase):
         self.assertLess(doc["progress"], 1.0)
 
 
+class TimeoutTest(unittest.TestCase):
+    """--idle-timeout and --read-timeout close connections that stall."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.data = tempfile.mkdtemp(prefix="formation-timeout-")
+        cls.server = Server(cls.data, "--idle-timeout", "1", "--read-timeout", "1")
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.stop()
+        shutil.rmtree(cls.data, ignore_errors=True)
+
+    def closed_after(self, sock):
+        """Seconds until the server closes the connection (recv returns b'')."""
+        start = time.monotonic()
+        sock.settimeout(10)
+        while sock.recv(4096):
+            pass
+        return time.monotonic() - start
+
+    def test_idle_connection_is_closed(self):
+        with socket.create_connection(("127.0.0.1", self.server.port)) as s:
+            elapsed = self.closed_after(s)
+        self.assertGreater(elapsed, 0.5)
+        self.assertLess(elapsed, 5.0)
+
+    def test_stalled_body_is_closed(self):
+        with socket.create_connection(("127.0.0.1", self.server.port)) as s:
+            s.sendall(b"POST /api/v1/transforms HTTP/1.1\r\nHost: x\r\n"
+                      b"Content-Type: application/json\r\nContent-Length: 40\r\n\r\n{\"ki")
+            elapsed = self.closed_after(s)
+        self.assertLess(elapsed, 5.0)
+        # the server is still well
+        self.assertEqual(call(self.server.base, "GET", "/healthz")[0], 200)
+
+
 class RestartTest(unittest.TestCase):
     def test_restart_keeps_the_data_and_sigterm_exits_0(self):
         data = tempfile.mkdtemp(prefix="formation-restart-")
