@@ -160,20 +160,6 @@ simulation_setup simulation_from_request(const json& body, store& db, const limi
   }
 }
 
-std::string stop_name(core::stop_reason s) {
-  switch (s) {
-    case core::stop_reason::completed:
-      return "completed";
-    case core::stop_reason::callback:
-      return "cancelled";
-    case core::stop_reason::diverged:
-      return "diverged";
-    case core::stop_reason::step_limit:
-      return "step_limit";
-  }
-  return "completed";
-}
-
 json summary_json(const core::simulation_summary& s) {
   json off = json::array();
   for (const core::agent_shortfall& a : s.off_goal) {
@@ -190,7 +176,7 @@ json summary_json(const core::simulation_summary& s) {
       {"steps", s.steps},
       {"rejected_steps", s.rejected_steps},
       {"barrier_rejections", s.barrier_rejections},
-      {"stop", stop_name(s.stop)},
+      {"stop", std::string(core::to_string(s.stop))},
       {"off_goal", std::move(off)},
       {"warnings", s.warnings}};
   return out;

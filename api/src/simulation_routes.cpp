@@ -37,7 +37,7 @@ void compute(store& db, const std::string& id, simulation_setup& setup, json req
     slot.reset();
     db.put_blob(id, trajectory_json(result).dump());
     db.replace("simulations", id,
-               {{"status", stop_name(result.summary.stop)},
+               {{"status", std::string(core::to_string(result.summary.stop))},
                 {"progress", result.samples.back().t / duration},
                 {"summary", std::move(summary)},
                 {"samples", result.samples.size()},

@@ -40,20 +40,6 @@ fc::cvector make_start(const simulate_request& r, const fc::desired_formation& g
   return fc::random_positions(n, r.seed, radius, separation, target.mean());
 }
 
-const char* stop_name(fc::stop_reason s) {
-  switch (s) {
-    case fc::stop_reason::completed:
-      return "completed";
-    case fc::stop_reason::callback:
-      return "stopped by a callback";
-    case fc::stop_reason::diverged:
-      return "diverged";
-    case fc::stop_reason::step_limit:
-      return "step limit";
-  }
-  return "unknown";
-}
-
 void print_summary(std::ostream& out, const fc::simulation_summary& s, std::size_t samples,
                    double settling_tolerance) {
   out << "  samples: " << samples << '\n';
@@ -70,7 +56,7 @@ void print_summary(std::ostream& out, const fc::simulation_summary& s, std::size
   out << "  min distance: " << s.min_distance << " at t = " << s.min_distance_time << '\n';
   out << "  collisions: " << s.collisions << '\n';
   out << "  avoidance events: " << s.avoidance_events << '\n';
-  out << "  stopped: " << stop_name(s.stop) << '\n';
+  out << "  stopped: " << fc::to_string(s.stop) << '\n';
   out << "  agents off their goal: " << s.off_goal.size() << '\n';
   for (const fc::agent_shortfall& a : s.off_goal) {
     out << "    agent " << a.agent << " (" << a.distance << " away): " << a.reason << '\n';

@@ -98,3 +98,21 @@ void finish_summary(const formation_dynamics& dynamics, const simulation_options
 }
 
 }  // namespace formation::core::detail
+
+namespace formation::core {
+
+std::string_view to_string(stop_reason reason) noexcept {
+  switch (reason) {
+    case stop_reason::completed:
+      return "completed";
+    case stop_reason::callback:
+      return "cancelled";
+    case stop_reason::diverged:
+      return "diverged";
+    case stop_reason::step_limit:
+      return "step_limit";
+  }
+  return "completed";
+}
+
+}  // namespace formation::core

@@ -24,7 +24,6 @@ struct simulation_setup {
                                                        const limits& bounds);
 
 [[nodiscard]] json summary_json(const core::simulation_summary& s);
-[[nodiscard]] std::string stop_name(core::stop_reason s);
 
 // {"t":[…],"z":[[…]],"xi":[[…]]} (and "velocity" for double integrators).
 [[nodiscard]] json trajectory_json(const core::simulation_result& r);

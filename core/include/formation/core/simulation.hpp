@@ -6,6 +6,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "formation/core/dynamics.hpp"
@@ -53,6 +54,9 @@ enum class stop_reason {
   diverged,    // the error grew past 1e8 × max(1, its start) or overflowed
   step_limit,  // max_steps reached before the duration: the result is partial
 };
+
+// "completed", "cancelled" (callback), "diverged", "step_limit".
+[[nodiscard]] std::string_view to_string(stop_reason reason) noexcept;
 
 // An agent that ended farther than settling_tolerance from its goal, and why.
 struct agent_shortfall {
