@@ -40,20 +40,8 @@ service::service(store& db, limits bounds) : db_(db), bounds_(bounds) {
 
 // A run that was computing when the server last stopped cannot finish: say so.
 void service::mark_interrupted_runs() {
-  std::string after;
-  for (;;) {
-    const store::page page = db_.list("simulations", limits::max_page_size, after);
-    for (const auto& [id, doc] : page.items) {
-      if (doc.value("status", "") == "running") {
-        nlohmann::json updated = doc;
-        updated["status"] = "interrupted";
-        updated["detail"] = "the server stopped while this simulation was running";
-        db_.replace("simulations", id, updated);
-      }
-    }
-    if (!page.next) break;
-    after = *page.next;
-  }
+  (void)db_.set_status_where("simulations", "running", "interrupted",
+                             "the server stopped while this simulation was running");
 }
 
 }  // namespace formation::api

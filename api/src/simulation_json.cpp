@@ -6,7 +6,6 @@
 #include "formation/api/formation_json.hpp"
 #include "formation/core/double_integrator.hpp"
 #include "formation/core/error.hpp"
-#include "formation/core/spectrum.hpp"
 #include "formation/core/stabilizer.hpp"
 #include "responses.hpp"
 
@@ -16,6 +15,7 @@ namespace {
 struct gains {
   core::cvector d;
   std::optional<core::cvector> d2;
+  double min_real_part = 0.0;  // of eig(DΦ⁻¹), as the stabilizer verified it
 };
 
 std::string one_of(const json& body, const char* key, std::initializer_list<const char*> allowed) {
@@ -39,28 +39,31 @@ gains gains_for(const json& body, const core::transform& t, bool second_order,
       throw invalid_field("/stabilizer_id", "the stabilizer is for the other dynamics");
     }
     description["stabilizer_id"] = stored->at("id");
-    gains g{stored->at("d").get<core::cvector>(), std::nullopt};
+    gains g{stored->at("d").get<core::cvector>(), std::nullopt,
+            stored->at("min_real_part").get<double>()};
     if (second_order) g.d2 = stored->at("d2").get<core::cvector>();
     return g;
   }
   core::stabilizer_options options;
   options.rate = field<std::optional<double>>(body, "rate").value_or(1.0);
   options.polish = field<std::optional<bool>>(body, "polish").value_or(false);
-  auto refuse = [](const core::no_stabilizer& failure) {
-    return detail::no_stabilizer_error(failure);
-  };
   if (!second_order) {
     const auto result = core::stabilize_single(t, options);
-    if (const auto* failure = std::get_if<core::no_stabilizer>(&result)) throw refuse(*failure);
-    return {std::get<core::single_stabilizer>(result).d, std::nullopt};
+    if (const auto* failure = std::get_if<core::no_stabilizer>(&result)) {
+      throw detail::no_stabilizer_error(*failure);
+    }
+    const auto& s = std::get<core::single_stabilizer>(result);
+    return {s.d, std::nullopt, s.verified.min_real_part};
   }
   core::double_options d_options;
   d_options.single = options;
   d_options.gamma = field<std::optional<double>>(body, "gamma");
   const auto result = core::stabilize_double(t, d_options);
-  if (const auto* failure = std::get_if<core::no_stabilizer>(&result)) throw refuse(*failure);
+  if (const auto* failure = std::get_if<core::no_stabilizer>(&result)) {
+    throw detail::no_stabilizer_error(*failure);
+  }
   const auto& s = std::get<core::double_stabilizer>(result);
-  return {s.d1.d, s.d2};
+  return {s.d1.d, s.d2, s.verified.min_real_part};
 }
 
 core::initial_condition initial_of(const json& body, int n, double min_separation) {
@@ -126,8 +129,7 @@ simulation_setup simulation_from_request(const json& body, store& db, const limi
   const gains g = gains_for(body, t.transform, second_order, stored_stabilizer, description);
   description["d"] = g.d;
   if (g.d2) description["d2"] = *g.d2;
-  description["min_real_part"] =
-      core::eigenvalues(core::cmatrix(g.d.asDiagonal() * t.transform.inverse())).real().minCoeff();
+  description["min_real_part"] = g.min_real_part;
   description["dynamics"] = dynamics;
 
   core::simulation_options options;

@@ -63,10 +63,6 @@ core::stabilizer_options stabilizer_options_of(const json& body) {
   return options;
 }
 
-[[noreturn]] void throw_no_stabilizer(const core::no_stabilizer& failure) {
-  throw no_stabilizer_error(failure);
-}
-
 response create_stabilizer(store& db, const limits& bounds, const request& req) {
   const json body = parse_object(req.body);
   const resolved_transform t = resolve_transform(body, db, bounds);
@@ -78,7 +74,7 @@ response create_stabilizer(store& db, const limits& bounds, const request& req) 
       throw invalid_field("/gamma", "gamma needs \"dynamics\": \"double\"");
     const auto result = core::stabilize_single(t.transform, options);
     if (const auto* failure = std::get_if<core::no_stabilizer>(&result))
-      throw_no_stabilizer(*failure);
+      throw no_stabilizer_error(*failure);
     const auto& s = std::get<core::single_stabilizer>(result);
     doc.update(single_json(s.verified));
     doc["dynamics"] = "single";
@@ -91,7 +87,7 @@ response create_stabilizer(store& db, const limits& bounds, const request& req) 
     options2.gamma = field<std::optional<double>>(body, "gamma");
     const auto result = core::stabilize_double(t.transform, options2);
     if (const auto* failure = std::get_if<core::no_stabilizer>(&result))
-      throw_no_stabilizer(*failure);
+      throw no_stabilizer_error(*failure);
     const auto& s = std::get<core::double_stabilizer>(result);
     doc.update(double_json(s.verified));
     doc["dynamics"] = "double";

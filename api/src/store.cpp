@@ -150,6 +150,17 @@ bool store::remove(const std::string& kind, const std::string& id) {
   return removed;
 }
 
+int store::set_status_where(const std::string& kind, const std::string& from, const std::string& to,
+                            const std::string& detail) {
+  const std::lock_guard lock(mutex_);
+  statement update(db_,
+                   "UPDATE resources SET body = json_set(body, '$.status', ?, '$.detail', ?) "
+                   "WHERE kind = ? AND json_extract(body, '$.status') = ?");
+  update.bind(1, to).bind(2, detail).bind(3, kind).bind(4, from);
+  update.step();
+  return sqlite3_changes(db_);
+}
+
 store::page store::list(const std::string& kind, int limit, const std::string& after) {
   const std::lock_guard lock(mutex_);
   std::int64_t from = 0;

@@ -323,7 +323,6 @@ fc::transform make_transform(const cli_options& o) {
     throw fc::precondition_error("masses", "expected " + std::to_string(n) + " masses, got " +
                                                std::to_string(masses.size()));
   }
-  if (n < 2) return fc::transform::jacobi(n, masses);  // the precondition error for n
   return fc::transform::jacobi(
       n, masses, o.last_agent_first ? fc::transform::last_agent_first(n) : std::vector<int>{});
 }

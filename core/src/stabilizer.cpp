@@ -68,13 +68,13 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
   // unit-step D (unit_step_candidate.hpp) costs a few eigen-solves and is
   // taken as it is, without the polish, when it works.
   std::optional<std::pair<cvector, std::vector<int>>> built;
-  bool unit_step = false;
+  std::optional<double> unit_step_min_real_part;  // set when the unit-step D is taken
   if (inverse.rows() > unit_step_first_above) {
-    if (auto d = detail::unit_step_candidate(inverse)) {
+    if (auto candidate = detail::unit_step_candidate(inverse)) {
       std::vector<int> natural(static_cast<std::size_t>(inverse.rows()));
       for (std::size_t k = 0; k < natural.size(); ++k) natural[k] = static_cast<int>(k);
-      built.emplace(std::move(*d), std::move(natural));
-      unit_step = true;
+      built.emplace(std::move(candidate->d), std::move(natural));
+      unit_step_min_real_part = candidate->min_real_part;
     }
   }
   std::string reason;
@@ -85,10 +85,15 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
   if (!built) return no_stabilizer{failure_kind::not_found, reason};
 
   // The verified result for a diagonal: scaled to the requested rate, then
-  // checked from scratch (eigenvalues and a Lyapunov certificate).
-  auto finish = [&](cvector d) {
-    if (options.rate)
-      d *= *options.rate / eigenvalues(cmatrix(d.asDiagonal() * inverse)).real().minCoeff();
+  // checked from scratch (eigenvalues and a Lyapunov certificate). The
+  // scaling reuses min Re λ when it is already known.
+  auto finish = [&](cvector d, std::optional<double> min_real_part = std::nullopt) {
+    if (options.rate) {
+      if (!min_real_part) {
+        min_real_part = eigenvalues(cmatrix(d.asDiagonal() * inverse)).real().minCoeff();
+      }
+      d *= *options.rate / *min_real_part;
+    }
     single_stabilizer out;
     out.verified = verify_single(inverse, d);
     out.real = is_real(d);
@@ -96,8 +101,8 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
     out.ordering = built->second;
     return out;
   };
-  single_stabilizer out = finish(built->first);
-  if (options.polish && !unit_step) {
+  single_stabilizer out = finish(built->first, unit_step_min_real_part);
+  if (options.polish && !unit_step_min_real_part) {
     // Each polish iteration costs an eigen-decomposition, O(n³): fewer of
     // them for large n keeps the polish a fraction of the construction.
     const double n = static_cast<double>(inverse.rows());

@@ -29,7 +29,7 @@ std::optional<cvector> natural_pivots(cmatrix m) {
 
 }  // namespace
 
-std::optional<cvector> unit_step_candidate(const cmatrix& a) {
+std::optional<unit_step_d> unit_step_candidate(const cmatrix& a) {
   const std::optional<cvector> pivots = natural_pivots(a);
   if (!pivots) return std::nullopt;
   const Eigen::Index n = a.rows();
@@ -39,9 +39,9 @@ std::optional<cvector> unit_step_candidate(const cmatrix& a) {
     d(k) = std::conj((*pivots)(k)) / std::abs((*pivots)(k));
     if (k + 1 < n) smallest = std::min(smallest, std::abs((*pivots)(k)));
   }
-  if (n == 1) return d;
+  if (n == 1) return unit_step_d{d, (d(0) * a(0, 0)).real()};
   const complex last_direction = std::conj((*pivots)(n - 1)) / std::norm((*pivots)(n - 1));
-  std::optional<cvector> best;
+  std::optional<unit_step_d> best;
   double best_margin = 0.0;
   // The new eigenvalue sits near c: a tenth of the others' scale is where
   // the Jacobi case peaks (seen: ρ = 0.11 at n = 200, 0.076 at n = 1000).
@@ -51,7 +51,7 @@ std::optional<cvector> unit_step_candidate(const cmatrix& a) {
     const double rho = margin(lambda);
     if (lambda.real().minCoeff() > stability_threshold(lambda) && rho > best_margin) {
       best_margin = rho;
-      best = d;
+      best = unit_step_d{d, lambda.real().minCoeff()};
     } else if (best) {
       break;  // past the peak
     }

@@ -13,9 +13,14 @@
 
 namespace formation::core::detail {
 
+struct unit_step_d {
+  cvector d;
+  double min_real_part = 0.0;  // of eig(DA), from the trial that chose it
+};
+
 // The best such D by margin ρ, when one of them has every eigenvalue of DA
 // in the open right half plane; nullopt otherwise (a zero pivot, or none of
 // the c works).
-[[nodiscard]] std::optional<cvector> unit_step_candidate(const cmatrix& a);
+[[nodiscard]] std::optional<unit_step_d> unit_step_candidate(const cmatrix& a);
 
 }  // namespace formation::core::detail

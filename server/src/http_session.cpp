@@ -11,13 +11,12 @@ namespace {
 
 using clock = std::chrono::steady_clock;
 
-http::response<http::string_body> to_beast(const api::response& r, unsigned version,
-                                           bool keep_alive) {
+http::response<http::string_body> to_beast(api::response r, unsigned version, bool keep_alive) {
   http::response<http::string_body> out{static_cast<http::status>(r.status), version};
   out.set(http::field::server, "formation-server");
   if (!r.content_type.empty()) out.set(http::field::content_type, r.content_type);
   for (const auto& [name, value] : r.headers) out.set(name, value);
-  out.body() = r.body;
+  out.body() = std::move(r.body);
   out.keep_alive(keep_alive);
   out.prepare_payload();
   return out;
@@ -139,9 +138,9 @@ void http_session::answer() {
   const bool keep_alive = request.keep_alive();
   const api::route route = state_.service.routes().route_of(call);
   if (route.cost == api::route_cost::instant) {  // health, metrics: answered right here
-    const api::response result = state_.service.handle(call);
-    return send(to_beast(result, version, keep_alive && !closing_ && !state_.stopping),
-                route.pattern);
+    return send(
+        to_beast(state_.service.handle(call), version, keep_alive && !closing_ && !state_.stopping),
+        route.pattern);
   }
   // The handler may compute for seconds (a simulation): off the socket
   // threads. The guard keeps the socket threads running meanwhile.
@@ -151,9 +150,9 @@ void http_session::answer() {
                                      guard = std::move(guard)]() mutable {
     api::response result = self->state_.service.handle(call);
     boost::asio::post(self->stream_.get_executor(),
-                      [self, result = std::move(result), pattern, version, keep_alive]() {
+                      [self, result = std::move(result), pattern, version, keep_alive]() mutable {
                         const bool keep = keep_alive && !self->closing_ && !self->state_.stopping;
-                        self->send(to_beast(result, version, keep), pattern);
+                        self->send(to_beast(std::move(result), version, keep), pattern);
                       });
     guard.reset();
   });
@@ -162,8 +161,8 @@ void http_session::answer() {
 void http_session::reject(int status, const std::string& slug, const std::string& title,
                           const std::string& detail) {
   if (started_ == clock::time_point{}) started_ = clock::now();
-  const api::response problem = api::problem_response(api::api_error(status, slug, title, detail));
-  send(to_beast(problem, 11, false), "");  // the connection is not reusable after this
+  send(to_beast(api::problem_response(api::api_error(status, slug, title, detail)), 11, false),
+       "");  // the connection is not reusable after this
 }
 
 void http_session::send(http::response<http::string_body> response, const std::string& route) {

@@ -28,6 +28,10 @@ class store {
   void replace(const std::string& kind, const std::string& id, const nlohmann::json& body);
   [[nodiscard]] std::optional<nlohmann::json> get(const std::string& kind, const std::string& id);
   bool remove(const std::string& kind, const std::string& id);
+  // Every document of kind whose "status" is from gets status to and the
+  // given "detail", in one statement; returns how many changed.
+  int set_status_where(const std::string& kind, const std::string& from, const std::string& to,
+                       const std::string& detail);
 
   struct page {
     std::vector<std::pair<std::string, nlohmann::json>> items;  // (id, body), oldest first
