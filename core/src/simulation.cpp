@@ -44,6 +44,9 @@ void check_options(const simulation_options& o) {
     }
   };
   positive(o.duration, "duration");
+  if (!std::isfinite(o.start_time)) {
+    throw precondition_error("start_time", "start_time must be a finite number");
+  }
   if (o.duration > o.max_duration) {
     std::ostringstream msg;
     msg << "duration " << o.duration << " exceeds the limit of " << o.max_duration << " s";
@@ -72,7 +75,7 @@ void warn_if_desired_distance_below(const formation_dynamics& dynamics,
                                     simulation_summary& summary) {
   const double step = options.sample_interval / 4.0;
   neighbour_grid grid;
-  for (double t = 0.0; t <= options.duration; t += step) {
+  for (double t = options.start_time; t <= options.start_time + options.duration; t += step) {
     const cvector goal = dynamics.desired().desired(t).position;
     const double d = min_pair_distance(goal, typical_spacing(goal), grid);
     if (d < r) {
@@ -234,7 +237,7 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
     summary.collisions += collisions.commit();
     const long events = detections.commit();
     summary.avoidance_events += events;
-    if (t1 >= 0.9 * options.duration) late_events += events;
+    if (t1 >= options.start_time + 0.9 * options.duration) late_events += events;
     if (nearest.distance < summary.min_distance) {
       summary.min_distance = nearest.distance;
       summary.min_distance_time = t0 + nearest.fraction * (t1 - t0);
@@ -277,7 +280,8 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
   // sample times k·interval, and the end of the run when it falls between
   const auto sample_count =
       static_cast<long>(std::ceil(options.duration / options.sample_interval - 1e-9));
-  double t = 0.0;
+  const double t0 = options.start_time;
+  double t = t0;
   cvector here = positions_of(x);
   if (watch) commit_scan(t, t, scan(here, here));
   bool go_on = record(t, x);
@@ -292,7 +296,7 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
   const double min_dt = 1e-12 * options.duration;
   for (long k = 1; k <= sample_count && go_on; ++k) {
     const double target =
-        std::min(options.duration, static_cast<double>(k) * options.sample_interval);
+        t0 + std::min(options.duration, static_cast<double>(k) * options.sample_interval);
     while (t < target && go_on) {
       if (summary.steps + summary.rejected_steps >= options.max_steps) {
         summary.stop = stop_reason::step_limit;

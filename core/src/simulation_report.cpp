@@ -70,7 +70,8 @@ void finish_summary(const formation_dynamics& dynamics, const simulation_options
   simulation_summary& summary = result.summary;
   const simulation_sample& last = result.samples.back();
   summary.final_error = last.error;
-  const double tail_start = 0.9 * last.t;
+  const double start = result.samples.front().t;
+  const double tail_start = start + 0.9 * (last.t - start);
   for (const auto& s : result.samples) {
     if (s.t >= tail_start) summary.tail_error = std::max(summary.tail_error, s.error);
   }

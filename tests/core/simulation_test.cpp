@@ -366,3 +366,32 @@ TEST(Simulation, OverflowBetweenSamplesIsADivergence) {
 }
 
 }  // namespace
+
+namespace {
+
+// Continuing from t = 5 with the state reached there gives the run 0 → 10.
+TEST(Simulation, ARunContinuesFromItsStartTime) {
+  const formation_dynamics dyn = jacobi_hexagon();
+  simulation_options options;
+  options.method = integration_method::rk4;
+  options.fixed_step = 1e-3;
+  options.sample_interval = 0.5;
+  options.duration = 10.0;
+  const simulation_result whole = simulate(dyn, {line_start(), std::nullopt}, options);
+  options.duration = 5.0;
+  const simulation_result first = simulate(dyn, {line_start(), std::nullopt}, options);
+  options.start_time = 5.0;
+  const simulation_result second = simulate(dyn, {first.samples.back().z, std::nullopt}, options);
+  EXPECT_DOUBLE_EQ(second.samples.front().t, 5.0);
+  EXPECT_DOUBLE_EQ(second.samples.back().t, 10.0);
+  EXPECT_EQ(second.samples.size(), 11u);
+  EXPECT_MATRIX_NEAR(second.samples.back().z, whole.samples.back().z, 1e-9);
+  EXPECT_NEAR(second.summary.final_error, whole.summary.final_error, 1e-9);
+  options.start_time = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(formation::test::catch_precondition([&] {
+              (void)simulate(dyn, {line_start(), std::nullopt}, options);
+            }).field,
+            "start_time");
+}
+
+}  // namespace

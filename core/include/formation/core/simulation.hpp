@@ -19,6 +19,10 @@ enum class integration_method { dormand_prince, rk4 };
 struct simulation_options {
   simulation_domain domain = simulation_domain::z;
   integration_method method = integration_method::dormand_prince;
+  // The run covers [start_time, start_time + duration]; the desired
+  // formation is a function of absolute time, so a run can continue from
+  // where another stopped (say, with a new formation: a retarget).
+  double start_time = 0.0;
   double duration = 10.0;
   double sample_interval = 0.1;
   double absolute_tolerance = 1e-8;  // Dormand–Prince error control
