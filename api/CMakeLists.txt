@@ -24,6 +24,7 @@ add_library(formation_api
   src/simulation_routes.cpp
   src/potential_routes.cpp
   src/metrics.cpp
+  src/frame_queue.cpp
   src/simulation_jobs.cpp
   src/service.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cpp)
