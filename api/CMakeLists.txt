@@ -25,6 +25,7 @@ add_library(formation_api
   src/potential_routes.cpp
   src/metrics.cpp
   src/frame_queue.cpp
+  src/stream_protocol.cpp
   src/simulation_jobs.cpp
   src/service.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cpp)

@@ -38,6 +38,7 @@ add_executable(formation_api_tests
   api/metrics_test.cpp
   api/openapi_test.cpp
   api/frame_queue_test.cpp
+  api/stream_protocol_test.cpp
   support/test_support.cpp)
 target_include_directories(formation_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(formation_api_tests

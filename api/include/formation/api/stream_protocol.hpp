@@ -1,0 +1,39 @@
+#pragma once
+// The JSON streaming protocol of GET /api/v1/stream (issue #5), without the
+// socket: client messages parsed into commands (or an api_error naming the
+// field), and the server's frames and summaries encoded.
+#include <optional>
+#include <string>
+#include <variant>
+
+#include "formation/api/json_codec.hpp"
+#include "formation/core/simulation.hpp"
+
+namespace formation::api::stream {
+
+struct start {
+  json simulation;              // the body of POST /api/v1/simulations
+  double fps = 30.0;            // frames per wall second, at most
+  std::optional<double> speed;  // simulated seconds per wall second; none: "max"
+};
+struct pause {};
+struct resume {};
+struct stop {};
+struct set_speed {
+  std::optional<double> speed;  // none: "max"
+};
+struct retarget {
+  json formation;  // a formation spec, as in POST /api/v1/formations
+};
+
+using command = std::variant<start, pause, resume, stop, set_speed, retarget>;
+
+// One text message from the client. Malformed JSON, an unknown "type" or a
+// bad field is an api_error (400 or 422) that names it.
+[[nodiscard]] command parse(const std::string& message);
+
+// {"type":"frame","seq":k,"t":…,"z":[[x,y],…],"xi":[…],"error":…,
+//  "min_distance":…[,"velocity":[…]][,"dropped":k]}
+[[nodiscard]] std::string frame(long seq, const core::simulation_sample& s, long dropped = 0);
+
+}  // namespace formation::api::stream
