@@ -9,7 +9,8 @@ find_package(Threads REQUIRED)
 add_executable(formation-server
   src/main.cpp
   src/http_server.cpp
-  src/http_session.cpp)
+  src/http_session.cpp
+  src/websocket_session.cpp)
 target_link_libraries(formation-server
   PRIVATE formation::api formation::project_options Boost::headers CLI11::CLI11 spdlog::spdlog
           Threads::Threads)

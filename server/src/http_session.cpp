@@ -5,6 +5,7 @@
 #include <boost/asio/post.hpp>
 
 #include "formation/api/problem.hpp"
+#include "websocket_session.hpp"
 
 namespace formation::server {
 namespace {
@@ -133,6 +134,11 @@ void http_session::on_body(beast::error_code ec) {
 
 void http_session::answer() {
   http::request<http::string_body> request = parser_->release();
+  if (websocket::is_upgrade(request) && api::split(target_).path == "/api/v1/stream") {
+    stream_.expires_never();  // the WebSocket stream keeps its own timeouts
+    std::make_shared<websocket_session>(std::move(stream_), state_)->run(std::move(request));
+    return;
+  }
   api::request call{method_, target_, std::string(request[http::field::content_type]),
                     std::move(request.body())};
   const unsigned version = request.version();

@@ -22,6 +22,7 @@ class service {
   router& routes() noexcept { return router_; }
   [[nodiscard]] api::metrics& metrics() noexcept { return metrics_; }
   [[nodiscard]] const limits& bounds() const noexcept { return bounds_; }
+  [[nodiscard]] store& db() noexcept { return db_; }
 
  private:
   void mark_interrupted_runs();

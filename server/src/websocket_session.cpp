@@ -1,0 +1,150 @@
+#include "websocket_session.hpp"
+
+#include <boost/asio/post.hpp>
+#include <chrono>
+
+#include "formation/api/problem.hpp"
+#include "formation/api/simulation_json.hpp"
+#include "formation/api/stream_protocol.hpp"
+
+namespace formation::server {
+
+websocket_session::websocket_session(beast::tcp_stream&& stream, server_state& state)
+    : ws_(std::move(stream)), state_(state) {}
+
+websocket_session::~websocket_session() {
+  stop_ = true;
+  if (!run_.joinable()) return;
+  // The run thread may hold the last reference itself.
+  if (run_.get_id() == std::this_thread::get_id()) {
+    run_.detach();
+  } else {
+    run_.join();
+  }
+}
+
+void websocket_session::run(http::request<http::string_body> upgrade) {
+  ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+  ws_.read_message_max(64 * 1024);
+  state_.service.metrics().stream_opened();
+  ws_.async_accept(upgrade, [self = shared_from_this()](beast::error_code ec) {
+    if (ec) return self->state_.service.metrics().stream_closed();
+    self->read();
+  });
+}
+
+void websocket_session::read() {
+  ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+    if (ec) {  // closed, reset, too big (1009 is sent by Beast), timeout
+      self->stop_ = true;
+      self->state_.service.metrics().stream_closed();
+      return;
+    }
+    if (!self->ws_.got_text()) {
+      self->buffer_.consume(self->buffer_.size());
+      return self->fail(1003, api::problem_response(api::bad_request("text messages only")).body);
+    }
+    std::string text = beast::buffers_to_string(self->buffer_.data());
+    self->buffer_.consume(self->buffer_.size());
+    self->on_message(text);
+    if (!self->closing_) self->read();
+  });
+}
+
+void websocket_session::on_message(const std::string& text) {
+  try {
+    const api::stream::command c = api::stream::parse(text);
+    if (std::holds_alternative<api::stream::start>(c)) {
+      if (run_.joinable()) throw api::bad_request("the stream has already started");
+      return start_run(text);
+    }
+    if (std::holds_alternative<api::stream::stop>(c)) {
+      stop_ = true;
+      return;
+    }
+    throw api::api_error(422, "not-implemented-yet", "Not implemented",
+                         "this message type is not served yet on this build");
+  } catch (const api::api_error& e) {
+    send_control(nlohmann::json{{"type", "error"},
+                                {"problem", nlohmann::json::parse(api::problem_response(e).body)}}
+                     .dump());
+  }
+}
+
+void websocket_session::start_run(const std::string& text) {
+  const auto s = std::get<api::stream::start>(api::stream::parse(text));
+  auto setup = std::make_shared<api::simulation_setup>(
+      api::simulation_from_request(s.simulation, state_.service.db(), state_.service.bounds()));
+  run_ = std::thread([self = shared_from_this(), setup, s] {
+    const auto begin = std::chrono::steady_clock::now();
+    const double t0 = setup->options.start_time;
+    const core::simulation_result result = core::simulate(
+        setup->dynamics, setup->initial, setup->options, [&](const core::simulation_sample& x) {
+          if (s.speed) {  // pace: simulated time runs at `speed` per wall second
+            const auto due = begin + std::chrono::duration<double>((x.t - t0) / *s.speed);
+            std::this_thread::sleep_until(due);
+          }
+          std::string frame = api::stream::frame(0, x);
+          boost::asio::post(self->ws_.get_executor(), [self, frame = std::move(frame)]() mutable {
+            self->send_frame(std::move(frame));
+          });
+          return !self->stop_;
+        });
+    nlohmann::json summary = {{"type", "summary"}, {"summary", api::summary_json(result.summary)}};
+    boost::asio::post(self->ws_.get_executor(), [self, message = summary.dump()]() mutable {
+      self->send_control(std::move(message));
+    });
+  });
+}
+
+void websocket_session::send_control(std::string message) {
+  control_.push_back(std::move(message));
+  write_next();
+}
+
+void websocket_session::send_frame(std::string frame) {
+  frames_.push(std::move(frame));
+  write_next();
+}
+
+void websocket_session::write_next() {
+  if (write_in_flight_ || closing_) return;
+  if (!control_.empty()) {
+    writing_ = std::move(control_.front());
+    control_.pop_front();
+  } else if (auto taken = frames_.take()) {
+    // seq and dropped are stamped here, where the order is known
+    nlohmann::json f = nlohmann::json::parse(taken->frame);
+    f["seq"] = seq_++;
+    if (taken->dropped_before > 0) f["dropped"] = taken->dropped_before;
+    writing_ = f.dump();
+  } else {
+    return;
+  }
+  write_in_flight_ = true;
+  ws_.text(true);
+  ws_.async_write(boost::asio::buffer(writing_),
+                  [self = shared_from_this()](beast::error_code ec, std::size_t) {
+                    self->write_in_flight_ = false;
+                    if (ec) {
+                      self->stop_ = true;
+                      return;
+                    }
+                    self->write_next();
+                  });
+}
+
+void websocket_session::fail(int close_code, const std::string& problem_json) {
+  closing_ = true;
+  stop_ = true;
+  auto message = std::make_shared<std::string>(
+      nlohmann::json{{"type", "error"}, {"problem", nlohmann::json::parse(problem_json)}}.dump());
+  ws_.text(true);
+  ws_.async_write(boost::asio::buffer(*message), [self = shared_from_this(), message, close_code](
+                                                     beast::error_code, std::size_t) {
+    self->ws_.async_close(websocket::close_reason(static_cast<websocket::close_code>(close_code)),
+                          [self](beast::error_code) {});
+  });
+}
+
+}  // namespace formation::server

@@ -1,0 +1,54 @@
+#pragma once
+// Internal: one WebSocket stream of GET /api/v1/stream (issue #5, work in
+// progress on this branch): the client's start message runs a simulation
+// on a thread of its own; its samples become frames in a bounded
+// newest-wins queue (api::frame_queue) written on the connection's strand;
+// then the summary. stop ends the run. (Pacing by fps/speed is by sleeping
+// in the sample callback; pause/resume and retarget are not done yet.)
+#include <atomic>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <deque>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "formation/api/frame_queue.hpp"
+#include "server_state.hpp"
+
+namespace formation::server {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+
+class websocket_session : public std::enable_shared_from_this<websocket_session> {
+ public:
+  websocket_session(beast::tcp_stream&& stream, server_state& state);
+  ~websocket_session();
+  void run(http::request<http::string_body> upgrade);
+
+ private:
+  void read();
+  void on_message(const std::string& text);
+  void start_run(const std::string& text);
+  void send_control(std::string message);  // never dropped: summaries, errors
+  void send_frame(std::string frame);      // dropped when the reader is slow
+  void write_next();
+  void fail(int close_code, const std::string& problem_json);
+
+  websocket::stream<beast::tcp_stream> ws_;
+  beast::flat_buffer buffer_;
+  server_state& state_;
+  api::frame_queue frames_{8};
+  std::deque<std::string> control_;
+  std::string writing_;
+  bool write_in_flight_ = false;
+  bool closing_ = false;
+  std::atomic<bool> stop_{false};
+  std::thread run_;
+  long seq_ = 0;
+};
+
+}  // namespace formation::server
