@@ -14,6 +14,8 @@ packages=(
   libboost-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev
   # Integration tests (Python's standard library) and the README's session.
   python3 curl
+  # WebSocket tests (issue #5)
+  python3-websockets
 )
 
 missing=()

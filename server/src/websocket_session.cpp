@@ -14,6 +14,7 @@ websocket_session::websocket_session(beast::tcp_stream&& stream, server_state& s
 
 websocket_session::~websocket_session() {
   stop_ = true;
+  pacing_changed_.notify_all();
   if (!run_.joinable()) return;
   // The run thread may hold the last reference itself.
   if (run_.get_id() == std::this_thread::get_id()) {
@@ -37,6 +38,7 @@ void websocket_session::read() {
   ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
     if (ec) {  // closed, reset, too big (1009 is sent by Beast), timeout
       self->stop_ = true;
+      self->pacing_changed_.notify_all();
       self->state_.service.metrics().stream_closed();
       return;
     }
@@ -60,6 +62,20 @@ void websocket_session::on_message(const std::string& text) {
     }
     if (std::holds_alternative<api::stream::stop>(c)) {
       stop_ = true;
+      pacing_changed_.notify_all();
+      return;
+    }
+    if (std::holds_alternative<api::stream::pause>(c) ||
+        std::holds_alternative<api::stream::resume>(c) ||
+        std::holds_alternative<api::stream::set_speed>(c)) {
+      const std::lock_guard lock(pacing_mutex_);
+      // re-anchor the clock where the run is now
+      sim_anchor_ = last_t_;
+      wall_anchor_ = std::chrono::steady_clock::now();
+      if (std::holds_alternative<api::stream::pause>(c)) paused_ = true;
+      if (std::holds_alternative<api::stream::resume>(c)) paused_ = false;
+      if (const auto* s = std::get_if<api::stream::set_speed>(&c)) speed_ = s->speed.value_or(0.0);
+      pacing_changed_.notify_all();
       return;
     }
     throw api::api_error(422, "not-implemented-yet", "Not implemented",
@@ -75,15 +91,16 @@ void websocket_session::start_run(const std::string& text) {
   const auto s = std::get<api::stream::start>(api::stream::parse(text));
   auto setup = std::make_shared<api::simulation_setup>(
       api::simulation_from_request(s.simulation, state_.service.db(), state_.service.bounds()));
+  {
+    const std::lock_guard lock(pacing_mutex_);
+    speed_ = s.speed.value_or(0.0);
+    sim_anchor_ = last_t_ = setup->options.start_time;
+    wall_anchor_ = std::chrono::steady_clock::now();
+  }
   run_ = std::thread([self = shared_from_this(), setup, s] {
-    const auto begin = std::chrono::steady_clock::now();
-    const double t0 = setup->options.start_time;
     const core::simulation_result result = core::simulate(
         setup->dynamics, setup->initial, setup->options, [&](const core::simulation_sample& x) {
-          if (s.speed) {  // pace: simulated time runs at `speed` per wall second
-            const auto due = begin + std::chrono::duration<double>((x.t - t0) / *s.speed);
-            std::this_thread::sleep_until(due);
-          }
+          self->pace(x.t);
           std::string frame = api::stream::frame(0, x);
           boost::asio::post(self->ws_.get_executor(), [self, frame = std::move(frame)]() mutable {
             self->send_frame(std::move(frame));
@@ -95,6 +112,24 @@ void websocket_session::start_run(const std::string& text) {
       self->send_control(std::move(message));
     });
   });
+}
+
+// Blocks the run thread while paused, and until simulated time t is due on
+// the pacing clock; wakes at once for stop, pause, resume and speed.
+void websocket_session::pace(double t) {
+  std::unique_lock lock(pacing_mutex_);
+  for (;;) {
+    if (stop_) return;
+    if (paused_) {
+      pacing_changed_.wait(lock);
+      continue;
+    }
+    if (speed_ <= 0.0) break;  // "max"
+    const auto due = wall_anchor_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                        std::chrono::duration<double>((t - sim_anchor_) / speed_));
+    if (pacing_changed_.wait_until(lock, due) == std::cv_status::timeout) break;
+  }
+  last_t_ = t;
 }
 
 void websocket_session::send_control(std::string message) {

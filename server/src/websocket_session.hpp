@@ -3,14 +3,17 @@
 // progress on this branch): the client's start message runs a simulation
 // on a thread of its own; its samples become frames in a bounded
 // newest-wins queue (api::frame_queue) written on the connection's strand;
-// then the summary. stop ends the run. (Pacing by fps/speed is by sleeping
-// in the sample callback; pause/resume and retarget are not done yet.)
+// then the summary. stop ends the run; pause/resume and speed change the
+// pacing clock. (retarget, replay and Foxglove are not done yet.)
 #include <atomic>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
+#include <chrono>
+#include <condition_variable>
 #include <deque>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 
@@ -47,6 +50,16 @@ class websocket_session : public std::enable_shared_from_this<websocket_session>
   bool write_in_flight_ = false;
   bool closing_ = false;
   std::atomic<bool> stop_{false};
+  // Shared with the run thread: pause and the pacing clock (simulated time
+  // sim_anchor_ was reached at wall time wall_anchor_; speed_ ≤ 0: "max").
+  std::mutex pacing_mutex_;
+  std::condition_variable pacing_changed_;
+  bool paused_ = false;
+  double speed_ = 1.0;
+  double sim_anchor_ = 0.0;
+  std::chrono::steady_clock::time_point wall_anchor_;
+  double last_t_ = 0.0;
+  void pace(double t);
   std::thread run_;
   long seq_ = 0;
 };
