@@ -2,7 +2,9 @@
 
 #include <boost/asio/post.hpp>
 #include <chrono>
+#include <limits>
 
+#include "formation/api/formation_json.hpp"
 #include "formation/api/problem.hpp"
 #include "formation/api/simulation_json.hpp"
 #include "formation/api/stream_protocol.hpp"
@@ -78,8 +80,20 @@ void websocket_session::on_message(const std::string& text) {
       pacing_changed_.notify_all();
       return;
     }
-    throw api::api_error(422, "not-implemented-yet", "Not implemented",
-                         "this message type is not served yet on this build");
+    if (const auto* r = std::get_if<api::stream::retarget>(&c)) {
+      if (!run_.joinable()) throw api::bad_request("retarget needs a started stream");
+      core::desired_formation next =
+          api::formation_from_spec(r->formation, state_.service.bounds(), "/formation");
+      if (next.size() != agents_) {
+        throw api::invalid_field("/formation",
+                                 "the new formation has " + std::to_string(next.size()) +
+                                     " points, the stream " + std::to_string(agents_) + " agents");
+      }
+      const std::lock_guard lock(pacing_mutex_);
+      retarget_.emplace(std::move(next));
+      pacing_changed_.notify_all();
+      return;
+    }
   } catch (const api::api_error& e) {
     send_control(nlohmann::json{{"type", "error"},
                                 {"problem", nlohmann::json::parse(api::problem_response(e).body)}}
@@ -97,16 +111,40 @@ void websocket_session::start_run(const std::string& text) {
     sim_anchor_ = last_t_ = setup->options.start_time;
     wall_anchor_ = std::chrono::steady_clock::now();
   }
-  run_ = std::thread([self = shared_from_this(), setup, s] {
-    const core::simulation_result result = core::simulate(
-        setup->dynamics, setup->initial, setup->options, [&](const core::simulation_sample& x) {
-          self->pace(x.t);
-          std::string frame = api::stream::frame(0, x);
-          boost::asio::post(self->ws_.get_executor(), [self, frame = std::move(frame)]() mutable {
-            self->send_frame(std::move(frame));
-          });
-          return !self->stop_;
-        });
+  agents_ = setup->dynamics.size();
+  run_ = std::thread([self = shared_from_this(), setup] {
+    core::formation_dynamics dynamics = setup->dynamics;
+    core::initial_condition initial = setup->initial;
+    core::simulation_options options = setup->options;
+    const double end = options.start_time + options.duration;
+    double emitted = -std::numeric_limits<double>::infinity();
+    core::simulation_result result;
+    for (;;) {  // one segment per formation
+      result = core::simulate(dynamics, initial, options, [&](const core::simulation_sample& x) {
+        if (!self->pace(x.t)) return false;  // stop, or a retarget: the segment ends
+        if (x.t > emitted) {                 // a new segment starts where the last one ended
+          emitted = x.t;
+          boost::asio::post(self->ws_.get_executor(),
+                            [self, frame = api::stream::frame(0, x)]() mutable {
+                              self->send_frame(std::move(frame));
+                            });
+        }
+        return true;
+      });
+      std::optional<core::desired_formation> next;
+      {
+        const std::lock_guard lock(self->pacing_mutex_);
+        next.swap(self->retarget_);
+      }
+      const core::simulation_sample& last = result.samples.back();
+      if (!next || self->stop_ || last.t >= end) break;
+      initial = {last.z,
+                 dynamics.is_double() ? std::optional<core::cvector>(last.velocity) : std::nullopt};
+      options.start_time = last.t;
+      options.duration = end - last.t;
+      dynamics = core::formation_dynamics(dynamics.phi(), dynamics.d(), std::move(*next),
+                                          dynamics.radii(), dynamics.d2());
+    }
     nlohmann::json summary = {{"type", "summary"}, {"summary", api::summary_json(result.summary)}};
     boost::asio::post(self->ws_.get_executor(), [self, message = summary.dump()]() mutable {
       self->send_control(std::move(message));
@@ -115,11 +153,12 @@ void websocket_session::start_run(const std::string& text) {
 }
 
 // Blocks the run thread while paused, and until simulated time t is due on
-// the pacing clock; wakes at once for stop, pause, resume and speed.
-void websocket_session::pace(double t) {
+// the pacing clock; wakes at once for stop, pause, resume, speed and
+// retarget. false: end the segment (stop or retarget).
+bool websocket_session::pace(double t) {
   std::unique_lock lock(pacing_mutex_);
   for (;;) {
-    if (stop_) return;
+    if (stop_ || retarget_) return false;
     if (paused_) {
       pacing_changed_.wait(lock);
       continue;
@@ -130,6 +169,7 @@ void websocket_session::pace(double t) {
     if (pacing_changed_.wait_until(lock, due) == std::cv_status::timeout) break;
   }
   last_t_ = t;
+  return true;
 }
 
 void websocket_session::send_control(std::string message) {

@@ -4,7 +4,9 @@
 // on a thread of its own; its samples become frames in a bounded
 // newest-wins queue (api::frame_queue) written on the connection's strand;
 // then the summary. stop ends the run; pause/resume and speed change the
-// pacing clock. (retarget, replay and Foxglove are not done yet.)
+// pacing clock; retarget ends the current segment and the run continues
+// from the state reached with the new formation. (Replay and Foxglove are
+// not done yet.)
 #include <atomic>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
@@ -14,10 +16,12 @@
 #include <deque>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 
 #include "formation/api/frame_queue.hpp"
+#include "formation/core/formation.hpp"
 #include "server_state.hpp"
 
 namespace formation::server {
@@ -59,7 +63,9 @@ class websocket_session : public std::enable_shared_from_this<websocket_session>
   double sim_anchor_ = 0.0;
   std::chrono::steady_clock::time_point wall_anchor_;
   double last_t_ = 0.0;
-  void pace(double t);
+  std::optional<core::desired_formation> retarget_;  // taken by the run thread
+  int agents_ = 0;
+  bool pace(double t);
   std::thread run_;
   long seq_ = 0;
 };

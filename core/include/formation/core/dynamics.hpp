@@ -22,6 +22,8 @@ class formation_dynamics {
   [[nodiscard]] bool is_double() const noexcept { return d2_.has_value(); }
   [[nodiscard]] const transform& phi() const noexcept { return phi_; }
   [[nodiscard]] const desired_formation& desired() const noexcept { return desired_; }
+  [[nodiscard]] const cvector& d() const noexcept { return d_; }
+  [[nodiscard]] const std::optional<cvector>& d2() const noexcept { return d2_; }
   // R and r when avoidance is on.
   [[nodiscard]] const std::optional<avoidance_radii>& radii() const noexcept { return radii_; }
 
