@@ -134,10 +134,23 @@ void http_session::on_body(beast::error_code ec) {
 
 void http_session::answer() {
   http::request<http::string_body> request = parser_->release();
-  if (websocket::is_upgrade(request) && api::split(target_).path == "/api/v1/stream") {
-    stream_.expires_never();  // the WebSocket stream keeps its own timeouts
-    std::make_shared<websocket_session>(std::move(stream_), state_)->run(std::move(request));
-    return;
+  if (websocket::is_upgrade(request)) {
+    const std::string path = api::split(target_).path;
+    const std::string prefix = "/api/v1/simulations/";
+    const std::string suffix = "/stream";
+    if (path == "/api/v1/stream") {
+      stream_.expires_never();  // the WebSocket stream keeps its own timeouts
+      std::make_shared<websocket_session>(std::move(stream_), state_)->run(std::move(request));
+      return;
+    }
+    if (path.starts_with(prefix) && path.ends_with(suffix) &&
+        path.size() > prefix.size() + suffix.size()) {
+      std::string id = path.substr(prefix.size(), path.size() - prefix.size() - suffix.size());
+      stream_.expires_never();
+      std::make_shared<websocket_session>(std::move(stream_), state_)
+          ->replay(std::move(request), std::move(id));
+      return;
+    }
   }
   api::request call{method_, target_, std::string(request[http::field::content_type]),
                     std::move(request.body())};

@@ -36,6 +36,75 @@ void websocket_session::run(http::request<http::string_body> upgrade) {
   });
 }
 
+void websocket_session::replay(http::request<http::string_body> upgrade, std::string id) {
+  const auto speed = api::query_parameter(api::split(std::string(upgrade.target())).query, "speed");
+  if (speed && *speed != "max") {
+    try {
+      speed_ = std::stod(*speed);
+    } catch (const std::exception&) {
+      speed_ = 1.0;
+    }
+  } else {
+    speed_ = speed ? 0.0 : 1.0;
+  }
+  ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+  ws_.read_message_max(64 * 1024);
+  state_.service.metrics().stream_opened();
+  ws_.async_accept(upgrade, [self = shared_from_this(), id](beast::error_code ec) {
+    if (ec) return self->state_.service.metrics().stream_closed();
+    self->start_replay(id);
+    self->read();
+  });
+}
+
+void websocket_session::start_replay(const std::string& id) {
+  const std::optional<nlohmann::json> doc = state_.service.db().get("simulations", id);
+  const std::optional<std::string> stored = state_.service.db().get_blob(id);
+  if (!doc || !stored) {
+    return fail(1008, api::problem_response(
+                          api::not_found("no stored trajectory for simulation \"" + id + "\""))
+                          .body);
+  }
+  const core::desired_formation goal = api::formation_from_spec(
+      doc->at("request").at("formation"), state_.service.bounds(), "/formation");
+  auto trajectory = std::make_shared<nlohmann::json>(nlohmann::json::parse(*stored));
+  {
+    const std::lock_guard lock(pacing_mutex_);
+    sim_anchor_ = last_t_ = trajectory->at("t").at(0).get<double>();
+    wall_anchor_ = std::chrono::steady_clock::now();
+  }
+  const nlohmann::json stored_summary = doc->value("summary", nlohmann::json::object());
+  run_ = std::thread([self = shared_from_this(), trajectory, goal, id, stored_summary] {
+    const nlohmann::json& t = trajectory->at("t");
+    for (std::size_t k = 0; k < t.size(); ++k) {
+      core::simulation_sample s;
+      s.t = t[k].get<double>();
+      if (!self->pace(s.t)) break;
+      s.z = trajectory->at("z").at(k).get<core::cvector>();
+      s.xi = trajectory->at("xi").at(k).get<core::cvector>();
+      if (trajectory->contains("velocity")) {
+        s.velocity = trajectory->at("velocity").at(k).get<core::cvector>();
+      }
+      s.error = (s.z - goal.desired(s.t).position).norm();
+      s.min_distance = std::numeric_limits<double>::infinity();
+      for (Eigen::Index i = 0; i < s.z.size(); ++i) {
+        for (Eigen::Index j = i + 1; j < s.z.size(); ++j) {
+          s.min_distance = std::min(s.min_distance, std::abs(s.z(i) - s.z(j)));
+        }
+      }
+      boost::asio::post(self->ws_.get_executor(),
+                        [self, frame = api::stream::frame(0, s)]() mutable {
+                          self->send_frame(std::move(frame));
+                        });
+    }
+    nlohmann::json summary = {
+        {"type", "summary"}, {"simulation_id", id}, {"summary", stored_summary}};
+    boost::asio::post(self->ws_.get_executor(), [self, message = summary.dump()]() mutable {
+      self->send_control(std::move(message));
+    });
+  });
+}
+
 void websocket_session::read() {
   ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
     if (ec) {  // closed, reset, too big (1009 is sent by Beast), timeout
@@ -59,7 +128,7 @@ void websocket_session::on_message(const std::string& text) {
   try {
     const api::stream::command c = api::stream::parse(text);
     if (std::holds_alternative<api::stream::start>(c)) {
-      if (run_.joinable()) throw api::bad_request("the stream has already started");
+      if (run_.joinable() || closing_) throw api::bad_request("the stream has already started");
       return start_run(text);
     }
     if (std::holds_alternative<api::stream::stop>(c)) {

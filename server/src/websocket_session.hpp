@@ -35,11 +35,15 @@ class websocket_session : public std::enable_shared_from_this<websocket_session>
   websocket_session(beast::tcp_stream&& stream, server_state& state);
   ~websocket_session();
   void run(http::request<http::string_body> upgrade);
+  // GET /api/v1/simulations/{id}/stream: replay a stored run, paced by
+  // ?speed= (simulated seconds per wall second, or "max"; default 1).
+  void replay(http::request<http::string_body> upgrade, std::string id);
 
  private:
   void read();
   void on_message(const std::string& text);
   void start_run(const std::string& text);
+  void start_replay(const std::string& id);
   void send_control(std::string message);  // never dropped: summaries, errors
   void send_frame(std::string frame);      // dropped when the reader is slow
   void write_next();
