@@ -24,8 +24,10 @@ add_library(formation_api
   src/simulation_routes.cpp
   src/potential_routes.cpp
   src/metrics.cpp
-  src/frame_queue.cpp
+  src/stream_pacer.cpp
   src/stream_protocol.cpp
+  src/stream_run.cpp
+  src/stream_service.cpp
   src/simulation_jobs.cpp
   src/service.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cpp)

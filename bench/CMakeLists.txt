@@ -11,3 +11,18 @@ add_executable(simulation_bench simulation_bench.cpp)
 target_link_libraries(simulation_bench
   PRIVATE formation::core formation::project_options
           benchmark::benchmark benchmark::benchmark_main)
+
+# stream_load: a plain load generator (CLI11, not Google Benchmark) for the
+# WebSocket stream; bench/stream_bench.sh runs it against a server. Built into
+# tools/, not bench/: the smoke run of scripts/test.sh runs every executable
+# of bench/ with --benchmark_min_time, which it does not take.
+find_package(Boost 1.74 REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(Threads REQUIRED)
+
+add_executable(stream_load stream_load.cpp)
+target_link_libraries(stream_load
+  PRIVATE formation::project_options Boost::headers CLI11::CLI11 nlohmann_json::nlohmann_json
+          Threads::Threads)
+set_target_properties(stream_load PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tools)

@@ -17,6 +17,13 @@ packages=(
   # WebSocket tests (issue #5)
   python3-websockets
 )
+# The Foxglove test's client (Node and npm): Debian's, unless a Node is
+# installed already (e.g. NodeSource's, which brings its own npm).
+if ! command -v node >/dev/null 2>&1; then
+  packages+=(nodejs npm)
+elif ! command -v npm >/dev/null 2>&1; then
+  packages+=(npm)
+fi
 
 missing=()
 for pkg in "${packages[@]}"; do

@@ -10,9 +10,12 @@ add_executable(formation-server
   src/main.cpp
   src/http_server.cpp
   src/http_session.cpp
-  src/websocket_session.cpp)
+  src/stream_connection.cpp
+  src/json_stream.cpp
+  src/foxglove_stream.cpp)
 target_link_libraries(formation-server
   PRIVATE formation::api formation::project_options Boost::headers CLI11::CLI11 spdlog::spdlog
           Threads::Threads)
 target_precompile_headers(formation-server PRIVATE <boost/beast/core.hpp> <boost/beast/http.hpp>
+                          <boost/beast/websocket.hpp>
                           <nlohmann/json.hpp>)

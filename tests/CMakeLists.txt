@@ -39,6 +39,8 @@ add_executable(formation_api_tests
   api/openapi_test.cpp
   api/frame_queue_test.cpp
   api/stream_protocol_test.cpp
+  api/stream_pacer_test.cpp
+  api/stream_run_test.cpp
   support/test_support.cpp)
 target_include_directories(formation_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(formation_api_tests
@@ -53,3 +55,18 @@ add_test(NAME integration.server
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_server.py
           $<TARGET_FILE:formation-server>)
 set_tests_properties(integration.server PROPERTIES LABELS integration TIMEOUT 300)
+
+# /foxglove watched by @foxglove/ws-protocol's own client (Node; the test
+# installs it from npm into a temporary directory).
+add_test(NAME integration.foxglove
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_foxglove.py
+          $<TARGET_FILE:formation-server>)
+set_tests_properties(integration.foxglove PROPERTIES LABELS integration TIMEOUT 300)
+
+# The WebSocket streams over real sockets. Debian's interpreter, which has
+# python3-websockets (scripts/install-deps.sh), whatever python3 is first
+# on PATH.
+add_test(NAME integration.stream
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_stream.py
+          $<TARGET_FILE:formation-server>)
+set_tests_properties(integration.stream PROPERTIES LABELS integration TIMEOUT 600)

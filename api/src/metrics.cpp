@@ -32,6 +32,14 @@ bool metrics::try_start_simulation(int max) {
 
 void metrics::finish_simulation() { --simulations_; }
 
+bool metrics::try_open_stream(int max) {
+  int open = streams_.load();
+  while (open < max) {
+    if (streams_.compare_exchange_weak(open, open + 1)) return true;
+  }
+  return false;
+}
+
 std::string metrics::prometheus_text() const {
   std::ostringstream out;
   const std::lock_guard lock(mutex_);
@@ -66,6 +74,18 @@ std::string metrics::prometheus_text() const {
          "# TYPE formation_websocket_streams_open gauge\n"
          "formation_websocket_streams_open "
       << streams_.load() << '\n';
+  out << "# HELP formation_stream_producers_running Live runs and replays producing frames.\n"
+         "# TYPE formation_stream_producers_running gauge\n"
+         "formation_stream_producers_running "
+      << producers_.load() << '\n';
+  out << "# HELP formation_stream_frames_sent_total Stream frames written to clients.\n"
+         "# TYPE formation_stream_frames_sent_total counter\n"
+         "formation_stream_frames_sent_total "
+      << frames_sent_.load() << '\n';
+  out << "# HELP formation_stream_frames_dropped_total Stream frames dropped for slow readers.\n"
+         "# TYPE formation_stream_frames_dropped_total counter\n"
+         "formation_stream_frames_dropped_total "
+      << frames_dropped_.load() << '\n';
   return out.str();
 }
 

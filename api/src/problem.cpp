@@ -3,6 +3,8 @@
 #include <nlohmann/json.hpp>
 #include <utility>
 
+#include "formation/core/error.hpp"
+
 namespace formation::api {
 
 api_error::api_error(int status, std::string slug, std::string title, std::string detail,
@@ -55,6 +57,20 @@ response problem_response(const api_error& error) {
   out.body = body.dump();
   out.headers = error.headers;
   return out;
+}
+
+api_error current_problem() {
+  try {
+    throw;
+  } catch (const api_error& e) {
+    return e;
+  } catch (const core::precondition_error& e) {
+    // The core names the culprit with a path that mirrors the request body.
+    return invalid_field(json_pointer(e.field()), e.what());
+  } catch (...) {
+    return api_error(500, "internal", "Internal Server Error",
+                     "the server failed to answer this request");
+  }
 }
 
 }  // namespace formation::api

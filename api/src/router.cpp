@@ -5,7 +5,6 @@
 #include <utility>
 
 #include "formation/api/problem.hpp"
-#include "formation/core/error.hpp"
 
 namespace formation::api {
 namespace {
@@ -99,15 +98,10 @@ response router::handle(const request& r) const {
                     r.method + " is not allowed here; allowed: " + allow);
     error.headers.emplace_back("Allow", allow);
     throw error;
-  } catch (const api_error& e) {
-    return problem_response(e);
-  } catch (const core::precondition_error& e) {
-    // The core names the culprit with a path that mirrors the request body.
-    return problem_response(invalid_field(json_pointer(e.field()), e.what()));
   } catch (const std::exception& e) {
-    if (on_internal_error) on_internal_error(e.what());
-    return problem_response(api_error(500, "internal", "Internal Server Error",
-                                      "the server failed to answer this request"));
+    api_error problem = current_problem();
+    if (problem.status() == 500 && on_internal_error) on_internal_error(e.what());
+    return problem_response(problem);
   }
 }
 

@@ -6,6 +6,21 @@ namespace formation::api {
 
 simulation_jobs::~simulation_jobs() { cancel_all_and_join(); }
 
+void simulation_jobs::job::request_cancel() {
+  cancel = true;
+  std::function<void()> wake;
+  {
+    const std::lock_guard lock(waker_mutex_);
+    wake = waker_;
+  }
+  if (wake) wake();
+}
+
+void simulation_jobs::job::set_waker(std::function<void()> wake) {
+  const std::lock_guard lock(waker_mutex_);
+  waker_ = std::move(wake);
+}
+
 std::shared_ptr<simulation_jobs::job> simulation_jobs::start(const std::string& id,
                                                              std::function<void(job&)> work) {
   auto j = std::make_shared<job>();
@@ -43,7 +58,7 @@ void simulation_jobs::cancel_all_and_join() {
   std::map<std::string, std::thread> threads;
   {
     const std::lock_guard lock(mutex_);
-    for (auto& [id, j] : running_) j->cancel = true;
+    for (auto& [id, j] : running_) j->request_cancel();
     threads.swap(threads_);
   }
   for (auto& [id, t] : threads) t.join();

@@ -189,15 +189,35 @@ json trajectory_json(const core::simulation_result& r) {
   json z = json::array();
   json xi = json::array();
   json v = json::array();
+  json error = json::array();
+  json min_distance = json::array();
   for (const core::simulation_sample& s : r.samples) {
     t.push_back(s.t);
     z.push_back(s.z);
     xi.push_back(s.xi);
     if (s.velocity.size() > 0) v.push_back(s.velocity);
+    error.push_back(s.error);
+    min_distance.push_back(std::isfinite(s.min_distance) ? json(s.min_distance) : json(nullptr));
   }
-  json out = {{"t", std::move(t)}, {"z", std::move(z)}, {"xi", std::move(xi)}};
+  json out = {{"t", std::move(t)},
+              {"z", std::move(z)},
+              {"xi", std::move(xi)},
+              {"error", std::move(error)},
+              {"min_distance", std::move(min_distance)}};
   if (!v.empty()) out["velocity"] = std::move(v);
   return out;
+}
+
+void store_finished_run(store& db, const std::string& id, const core::simulation_result& r,
+                        json summary, json request, double duration, json extra) {
+  db.put_blob(id, trajectory_json(r).dump());
+  json doc = {{"status", std::string(core::to_string(r.summary.stop))},
+              {"progress", r.samples.empty() ? 0.0 : r.samples.back().t / duration},
+              {"summary", std::move(summary)},
+              {"samples", r.samples.size()},
+              {"request", std::move(request)}};
+  doc.update(extra);
+  db.replace("simulations", id, doc);
 }
 
 std::string trajectory_csv(const json& trajectory) {

@@ -35,13 +35,7 @@ void compute(store& db, const std::string& id, simulation_setup& setup, json req
     summary["wall_time_ms"] =
         std::chrono::duration<double, std::milli>(clock::now() - begin).count();
     slot.reset();
-    db.put_blob(id, trajectory_json(result).dump());
-    db.replace("simulations", id,
-               {{"status", std::string(core::to_string(result.summary.stop))},
-                {"progress", result.samples.back().t / duration},
-                {"summary", std::move(summary)},
-                {"samples", result.samples.size()},
-                {"request", std::move(request)}});
+    store_finished_run(db, id, result, std::move(summary), std::move(request), duration);
   } catch (const std::exception& e) {
     slot.reset();
     db.replace("simulations", id,
@@ -96,7 +90,7 @@ void add_simulation_routes(router& r, store& db, const limits& bounds, metrics& 
     const std::string& id = p.at("id");
     (void)load(db, "simulations", id);  // 404 for an unknown id
     if (const auto job = jobs.find(id)) {
-      job->cancel = true;
+      job->request_cancel();
       job->finished.wait();
       return json_response(200, load(db, "simulations", id));
     }

@@ -5,12 +5,11 @@
 #include "formation/api/problem.hpp"
 
 namespace formation::api::stream {
-namespace {
 
-// "speed": a positive number or "max"
 std::optional<double> speed_of(const json& message) {
   const auto found = message.find("speed");
-  if (found == message.end() || *found == "max") return std::nullopt;
+  if (found == message.end()) return 1.0;
+  if (*found == "max") return std::nullopt;
   if (!found->is_number() || !(found->get<double>() > 0.0) ||
       !std::isfinite(found->get<double>())) {
     throw invalid_field("/speed", "speed is a positive number or \"max\"");
@@ -18,7 +17,16 @@ std::optional<double> speed_of(const json& message) {
   return found->get<double>();
 }
 
-}  // namespace
+std::optional<double> fps_of(const json& message) {
+  const auto found = message.find("fps");
+  if (found == message.end()) return 30.0;
+  if (*found == "max") return std::nullopt;
+  if (!found->is_number() || !(found->get<double>() > 0.0 && found->get<double>() <= max_fps)) {
+    throw invalid_field("/fps", "fps is a number in (0, " + std::to_string(static_cast<int>(max_fps)) +
+                                    "] or \"max\"");
+  }
+  return found->get<double>();
+}
 
 command parse(const std::string& message) {
   const json m = parse_object(message);
@@ -29,14 +37,7 @@ command parse(const std::string& message) {
       throw invalid_field("/simulation",
                           "start needs \"simulation\": the body of POST /api/v1/simulations");
     }
-    start s{*found, field<std::optional<double>>(m, "fps").value_or(30.0), std::nullopt};
-    if (!(s.fps > 0.0 && s.fps <= 1000.0)) throw invalid_field("/fps", "fps must be in (0, 1000]");
-    if (m.contains("speed")) {
-      s.speed = speed_of(m);
-    } else {
-      s.speed = 1.0;
-    }
-    return s;
+    return start{*found, fps_of(m), speed_of(m)};
   }
   if (type == "pause") return pause{};
   if (type == "resume") return resume{};

@@ -13,15 +13,15 @@
 
 namespace formation::server {
 
-void server_state::add_session(const std::shared_ptr<http_session>& s) {
+void server_state::add_session(const std::shared_ptr<stoppable>& s) {
   const std::lock_guard lock(sessions_mutex);
-  std::erase_if(sessions, [](const std::weak_ptr<http_session>& w) { return w.expired(); });
+  std::erase_if(sessions, [](const std::weak_ptr<stoppable>& w) { return w.expired(); });
   sessions.push_back(s);
 }
 
-std::vector<std::shared_ptr<http_session>> server_state::live_sessions() {
+std::vector<std::shared_ptr<stoppable>> server_state::live_sessions() {
   const std::lock_guard lock(sessions_mutex);
-  std::vector<std::shared_ptr<http_session>> out;
+  std::vector<std::shared_ptr<stoppable>> out;
   for (const auto& w : sessions) {
     if (auto s = w.lock()) out.push_back(std::move(s));
   }

@@ -5,7 +5,9 @@
 #include <boost/asio/post.hpp>
 
 #include "formation/api/problem.hpp"
-#include "websocket_session.hpp"
+#include "formation/api/stream_protocol.hpp"
+#include "foxglove_stream.hpp"
+#include "json_stream.hpp"
 
 namespace formation::server {
 namespace {
@@ -131,26 +133,92 @@ void http_session::on_body(beast::error_code ec) {
   answer();
 }
 
-void http_session::answer() {
-  http::request<http::string_body> request = parser_->release();
-  if (websocket::is_upgrade(request)) {
-    const std::string path = api::split(target_).path;
-    const std::string prefix = "/api/v1/simulations/";
-    const std::string suffix = "/stream";
-    if (path == "/api/v1/stream") {
-      stream_.expires_never();  // the WebSocket stream keeps its own timeouts
-      std::make_shared<websocket_session>(std::move(stream_), state_)->run(std::move(request));
-      return;
-    }
-    if (path.starts_with(prefix) && path.ends_with(suffix) &&
-        path.size() > prefix.size() + suffix.size()) {
-      std::string id = path.substr(prefix.size(), path.size() - prefix.size() - suffix.size());
-      stream_.expires_never();
-      std::make_shared<websocket_session>(std::move(stream_), state_)
-          ->replay(std::move(request), std::move(id));
-      return;
+// The stream endpoints: a WebSocket upgrade hands the connection over to a
+// stream; a plain request there is told to upgrade (426).
+bool http_session::upgrade_stream(http::request<http::string_body>& request) {
+  const api::split_target target = api::split(target_);
+  const std::string prefix = "/api/v1/simulations/";
+  const std::string suffix = "/stream";
+  std::optional<std::string> replay_id;
+  if (target.path.starts_with(prefix) && target.path.ends_with(suffix) &&
+      target.path.size() > prefix.size() + suffix.size()) {
+    replay_id = target.path.substr(prefix.size(),
+                                   target.path.size() - prefix.size() - suffix.size());
+  } else if (target.path != "/api/v1/stream" && target.path != "/foxglove") {
+    return false;
+  }
+  if (!websocket::is_upgrade(request)) {
+    reject(426, "upgrade-required", "Upgrade Required",
+           target.path + " is a WebSocket endpoint: send an Upgrade: websocket request",
+           {{"Upgrade", "websocket"}, {"Connection", "Upgrade"}});
+    return true;
+  }
+  if (target.path == "/foxglove") return upgrade_foxglove(request, target.query);
+  api::stream::pacer::settings pacing;
+  if (replay_id) {
+    try {  // ?speed= and ?fps= read as the start message's fields
+      api::json query = api::json::object();
+      for (const char* name : {"speed", "fps"}) {
+        if (const auto v = api::query_parameter(target.query, name)) {
+          query[name] = *v == "max" ? api::json(*v) : api::json(std::stod(*v));
+        }
+      }
+      pacing = {api::stream::speed_of(query), api::stream::fps_of(query)};
+    } catch (const std::exception&) {
+      reject(400, "bad-request", "Bad Request",
+             "speed is a positive number or \"max\"; fps a number in (0, 10000] or \"max\"");
+      return true;
     }
   }
+  if (!state_.service.metrics().try_open_stream(state_.config.max_streams)) {
+    reject(503, "busy", "Service Unavailable",
+           "the server has " + std::to_string(state_.config.max_streams) +
+               " streams open; try again later");
+    return true;
+  }
+  if (state_.access_log) {
+    state_.access_log(
+        {method_, target_, 101, std::chrono::duration<double>(clock::now() - started_).count()});
+  }
+  stream_.expires_never();  // the WebSocket stream keeps its own timeouts
+  std::shared_ptr<stream_connection> stream =
+      replay_id ? std::make_shared<json_stream>(std::move(stream_), state_, std::move(*replay_id),
+                                                pacing)
+                : std::make_shared<json_stream>(std::move(stream_), state_);
+  stream->accept(std::move(request));
+  return true;
+}
+
+// The Foxglove WebSocket protocol: what to show is in the query
+// (docs/streaming.md); a bad query is a 400 before the upgrade.
+bool http_session::upgrade_foxglove(http::request<http::string_body>& request,
+                                    const std::string& query) {
+  std::shared_ptr<stream_connection> stream;
+  try {
+    foxglove_source source = foxglove_source::from_query(query, state_.service.bounds());
+    if (!state_.service.metrics().try_open_stream(state_.config.max_streams)) {
+      reject(503, "busy", "Service Unavailable",
+             "the server has " + std::to_string(state_.config.max_streams) +
+                 " streams open; try again later");
+      return true;
+    }
+    if (state_.access_log) {
+      state_.access_log(
+          {method_, target_, 101, std::chrono::duration<double>(clock::now() - started_).count()});
+    }
+    stream_.expires_never();
+    stream = std::make_shared<foxglove_stream>(std::move(stream_), state_, std::move(source));
+  } catch (const api::api_error& e) {
+    reject(e.status(), e.slug(), e.title(), e.what());
+    return true;
+  }
+  stream->accept(std::move(request), std::string(foxglove_stream::subprotocol));
+  return true;
+}
+
+void http_session::answer() {
+  http::request<http::string_body> request = parser_->release();
+  if (upgrade_stream(request)) return;
   api::request call{method_, target_, std::string(request[http::field::content_type]),
                     std::move(request.body())};
   const unsigned version = request.version();
@@ -178,9 +246,12 @@ void http_session::answer() {
 }
 
 void http_session::reject(int status, const std::string& slug, const std::string& title,
-                          const std::string& detail) {
+                          const std::string& detail,
+                          std::vector<std::pair<std::string, std::string>> extra) {
   if (started_ == clock::time_point{}) started_ = clock::now();
-  send(to_beast(api::problem_response(api::api_error(status, slug, title, detail)), 11, false),
+  api::api_error problem(status, slug, title, detail);
+  problem.headers = std::move(extra);
+  send(to_beast(api::problem_response(problem), 11, false),
        "");  // the connection is not reusable after this
 }
 

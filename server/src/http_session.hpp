@@ -16,12 +16,12 @@ namespace beast = boost::beast;
 namespace http = beast::http;
 using tcp = boost::asio::ip::tcp;
 
-class http_session : public std::enable_shared_from_this<http_session> {
+class http_session : public std::enable_shared_from_this<http_session>, public stoppable {
  public:
   http_session(tcp::socket&& socket, server_state& state);
   void start();
   // From any thread: close now if idle, after the current response if busy.
-  void stop();
+  void stop() override;
 
  private:
   void read_header();
@@ -29,8 +29,11 @@ class http_session : public std::enable_shared_from_this<http_session> {
   void read_body();
   void on_body(beast::error_code ec);
   void answer();
+  bool upgrade_stream(http::request<http::string_body>& request);
+  bool upgrade_foxglove(http::request<http::string_body>& request, const std::string& query);
   void reject(int status, const std::string& slug, const std::string& title,
-              const std::string& detail);
+              const std::string& detail,
+              std::vector<std::pair<std::string, std::string>> extra = {});
   void send(http::response<http::string_body> response, const std::string& route);
   void on_write(bool close, beast::error_code ec);
   void close();

@@ -30,6 +30,7 @@ struct options {
   std::string data_dir = "./data";
   long read_timeout = 30;
   long idle_timeout = 60;
+  long stream_idle_timeout = 30;
 };
 
 void define(CLI::App& app, options& o) {
@@ -52,6 +53,21 @@ void define(CLI::App& app, options& o) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--idle-timeout", o.idle_timeout, "seconds a kept-alive connection may idle")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-streams", o.server.max_streams, "WebSocket streams open at once (more: 503)")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  app.add_option("--max-stream-message", o.server.max_stream_message_bytes,
+                 "largest message a stream client may send, bytes (more: close 1009)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--stream-send-buffer", o.server.stream_send_buffer_bytes,
+                 "kernel send buffer of a stream's socket, bytes")
+      ->check(CLI::Range(4096, 64 << 20))
+      ->capture_default_str();
+  app.add_option("--stream-idle-timeout", o.stream_idle_timeout,
+                 "seconds a stream may go without hearing from its client (pinged at half)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   app.add_option("--max-agents", o.limits.max_agents, "largest n of a transform")
@@ -82,6 +98,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   o.server.read_timeout = std::chrono::seconds(o.read_timeout);
   o.server.idle_timeout = std::chrono::seconds(o.idle_timeout);
+  o.server.stream_idle_timeout = std::chrono::seconds(o.stream_idle_timeout);
   o.limits.max_body_bytes = o.server.max_body_bytes;
 
   // stderr is unbuffered by default: a write(2) per access-log line. It is

@@ -12,7 +12,12 @@
 
 namespace formation::server {
 
-class http_session;
+// A connection the server closes when it stops (HTTP session or stream).
+class stoppable {
+ public:
+  virtual ~stoppable() = default;
+  virtual void stop() = 0;  // from any thread
+};
 
 struct server_state {
   server_state(api::service& s, server_config c, std::function<void(const request_record&)> log)
@@ -27,11 +32,11 @@ struct server_state {
   boost::asio::thread_pool workers;  // the API's handlers run here
   std::atomic<bool> stopping{false};
 
-  // Live sessions, so that stop() can close the idle ones.
+  // Live connections, so that stop() can close them.
   std::mutex sessions_mutex;
-  std::vector<std::weak_ptr<http_session>> sessions;
-  void add_session(const std::shared_ptr<http_session>& s);
-  std::vector<std::shared_ptr<http_session>> live_sessions();
+  std::vector<std::weak_ptr<stoppable>> sessions;
+  void add_session(const std::shared_ptr<stoppable>& s);
+  std::vector<std::shared_ptr<stoppable>> live_sessions();
 };
 
 }  // namespace formation::server

@@ -4,10 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <stdexcept>
+#include <string>
 
 namespace {
 
-using formation::api::frame_queue;
+using frame_queue = formation::api::frame_queue<std::string>;
 
 TEST(FrameQueue, KeepsOrderWithinCapacity) {
   frame_queue q(3);

@@ -21,8 +21,15 @@ class metrics {
   void finish_simulation();
   [[nodiscard]] int simulations_running() const noexcept { return simulations_.load(); }
 
-  void stream_opened() { ++streams_; }
+  // A WebSocket stream, or false when max are already open.
+  bool try_open_stream(int max);
   void stream_closed() { --streams_; }
+  [[nodiscard]] int streams_open() const noexcept { return streams_.load(); }
+  // The threads producing streams' frames (live runs and replays).
+  void producer_started() { ++producers_; }
+  void producer_finished() { --producers_; }
+  void frame_sent() { ++frames_sent_; }
+  void frame_dropped() { ++frames_dropped_; }
 
   [[nodiscard]] std::string prometheus_text() const;
 
@@ -40,6 +47,9 @@ class metrics {
   std::map<std::string, histogram> latency_;
   std::atomic<int> simulations_{0};
   std::atomic<int> streams_{0};
+  std::atomic<int> producers_{0};
+  std::atomic<long> frames_sent_{0};
+  std::atomic<long> frames_dropped_{0};
 };
 
 // Holds a simulation slot for its lifetime.

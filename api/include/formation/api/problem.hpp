@@ -38,6 +38,11 @@ class api_error : public std::runtime_error {
 [[nodiscard]] api_error bad_request(const std::string& detail);
 [[nodiscard]] api_error invalid_field(const std::string& pointer, const std::string& detail);
 
+// The problem of the exception being handled (call it in a catch block):
+// an api_error as it is, a core precondition_error as a 422 naming its field,
+// anything else a 500 that says nothing of the server's insides.
+[[nodiscard]] api_error current_problem();
+
 // `type` is "urn:formation:problem:<slug>"; the catalogue of slugs is in the
 // OpenAPI document.
 [[nodiscard]] response problem_response(const api_error& error);

@@ -23,6 +23,7 @@ class service {
   [[nodiscard]] api::metrics& metrics() noexcept { return metrics_; }
   [[nodiscard]] const limits& bounds() const noexcept { return bounds_; }
   [[nodiscard]] store& db() noexcept { return db_; }
+  [[nodiscard]] simulation_jobs& jobs() noexcept { return jobs_; }
 
  private:
   void mark_interrupted_runs();

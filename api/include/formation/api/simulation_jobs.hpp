@@ -19,6 +19,14 @@ class simulation_jobs {
     std::atomic<double> progress{0.0};  // simulated time / duration
     std::atomic<bool> cancel{false};
     std::shared_future<void> finished;
+
+    // Sets cancel and wakes the work if it is waiting (a paused stream).
+    void request_cancel();
+    void set_waker(std::function<void()> wake);
+
+   private:
+    std::mutex waker_mutex_;
+    std::function<void()> waker_;
   };
 
   simulation_jobs() = default;

@@ -25,8 +25,15 @@ struct simulation_setup {
 
 [[nodiscard]] json summary_json(const core::simulation_summary& s);
 
-// {"t":[…],"z":[[…]],"xi":[[…]]} (and "velocity" for double integrators).
+// {"t":[…],"z":[[…]],"xi":[[…]],"error":[…],"min_distance":[…]} (and
+// "velocity" for double integrators): per sample, as simulation_sample.
 [[nodiscard]] json trajectory_json(const core::simulation_result& r);
+// Stores a finished run: its trajectory, then its document (status from the
+// stop reason, progress, summary, sample count, request), so that a
+// finished status always has a trajectory. `extra` fields join the document.
+void store_finished_run(store& db, const std::string& id, const core::simulation_result& r,
+                        json summary, json request, double duration,
+                        json extra = json::object());
 // One line per sample and agent: t,agent,x,y,xi_re,xi_im[,vx,vy].
 [[nodiscard]] std::string trajectory_csv(const json& trajectory);
 

@@ -13,7 +13,7 @@ namespace formation::api::stream {
 
 struct start {
   json simulation;              // the body of POST /api/v1/simulations
-  double fps = 30.0;            // frames per wall second, at most
+  std::optional<double> fps = 30.0;  // frames per wall second at most; none: "max"
   std::optional<double> speed;  // simulated seconds per wall second; none: "max"
 };
 struct pause {};
@@ -27,6 +27,13 @@ struct retarget {
 };
 
 using command = std::variant<start, pause, resume, stop, set_speed, retarget>;
+
+inline constexpr double max_fps = 10000.0;
+// "speed" of a message: a positive number, or "max" (none); absent: 1.
+// "fps": a number in (0, max_fps], or "max" (none: no cap); absent: 30.
+// (A replay's query parameters are read with them too.)
+[[nodiscard]] std::optional<double> speed_of(const json& message);
+[[nodiscard]] std::optional<double> fps_of(const json& message);
 
 // One text message from the client. Malformed JSON, an unknown "type" or a
 // bad field is an api_error (400 or 422) that names it.

@@ -1,0 +1,142 @@
+#include "formation/api/stream_pacer.hpp"
+
+#include <stdexcept>
+
+namespace formation::api::stream {
+namespace {
+
+pacer::clock::duration seconds(double s) {
+  return std::chrono::duration_cast<pacer::clock::duration>(std::chrono::duration<double>(s));
+}
+
+}  // namespace
+
+pacer::pacer(settings s) : settings_(s) {
+  if (s.window < 1 || s.paced_window < 1) {
+    throw std::invalid_argument("a stream needs a window of at least one frame");
+  }
+}
+
+std::optional<pacer::clock::time_point> pacer::due(double t) const {
+  if (!settings_.speed) return std::nullopt;
+  return wall_anchor_ + seconds((t - sim_anchor_) / *settings_.speed);
+}
+
+void pacer::reanchor(clock::time_point now) {
+  sim_anchor_ = last_t_;
+  wall_anchor_ = now;
+}
+
+pacer::verdict pacer::next(double t, bool last) {
+  std::unique_lock lock(mutex_);
+  if (!anchored_) {
+    anchored_ = true;
+    last_t_ = t;
+    reanchor(clock::now());
+  }
+  for (;;) {
+    if (stopped_) return verdict::stopped;
+    if (interrupted_) {
+      interrupted_ = false;
+      return verdict::interrupted;
+    }
+    if (paused_ || outstanding_ >= (settings_.speed ? settings_.paced_window : settings_.window)) {
+      changed_.wait(lock);
+      continue;
+    }
+    std::optional<clock::time_point> wake = due(t);
+    const bool capped = settings_.fps && last_sent_ && !last;
+    const clock::time_point next_frame =
+        capped ? *last_sent_ + seconds(1.0 / *settings_.fps) : clock::time_point{};
+    // At a finite speed a sample due before the next frame may leave is
+    // skipped without waiting for it (a hundredth of a frame's time is
+    // allowed, so samples exactly 1/fps apart all go); at speed "max" the
+    // cap is waited for.
+    if (capped && wake && *wake + seconds(0.01 / *settings_.fps) < next_frame) {
+      return verdict::skip;
+    }
+    if (capped && !wake) wake = next_frame;
+    if (wake && clock::now() < *wake) {
+      changed_.wait_until(lock, *wake);
+      continue;  // woken early or on time: look again
+    }
+    last_t_ = t;
+    // At a finite speed the cap counts from when the frame was due, so that
+    // a late wake-up does not push the next frame out.
+    last_sent_ = settings_.speed ? *wake : clock::now();
+    return verdict::send;
+  }
+}
+
+void pacer::handed() {
+  const std::lock_guard lock(mutex_);
+  ++outstanding_;
+}
+
+void pacer::done(long n) {
+  {
+    const std::lock_guard lock(mutex_);
+    outstanding_ -= n;
+  }
+  changed_.notify_all();
+}
+
+void pacer::pause() {
+  {
+    const std::lock_guard lock(mutex_);
+    if (!paused_) reanchor(clock::now());
+    paused_ = true;
+  }
+  changed_.notify_all();
+}
+
+void pacer::resume() {
+  {
+    const std::lock_guard lock(mutex_);
+    if (paused_) reanchor(clock::now());
+    paused_ = false;
+  }
+  changed_.notify_all();
+}
+
+void pacer::set_speed(std::optional<double> speed) {
+  {
+    const std::lock_guard lock(mutex_);
+    reanchor(clock::now());
+    settings_.speed = speed;
+  }
+  changed_.notify_all();
+}
+
+void pacer::stop() {
+  {
+    const std::lock_guard lock(mutex_);
+    stopped_ = true;
+  }
+  changed_.notify_all();
+}
+
+void pacer::interrupt() {
+  {
+    const std::lock_guard lock(mutex_);
+    interrupted_ = true;
+  }
+  changed_.notify_all();
+}
+
+bool pacer::stopped() const {
+  const std::lock_guard lock(mutex_);
+  return stopped_;
+}
+
+bool pacer::paused() const {
+  const std::lock_guard lock(mutex_);
+  return paused_;
+}
+
+double pacer::last_time() const {
+  const std::lock_guard lock(mutex_);
+  return last_t_;
+}
+
+}  // namespace formation::api::stream

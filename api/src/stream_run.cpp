@@ -1,0 +1,146 @@
+#include "formation/api/stream_run.hpp"
+
+#include <cmath>
+#include <limits>
+
+#include "formation/api/formation_json.hpp"
+#include "formation/api/store.hpp"
+
+namespace formation::api::stream {
+namespace {
+
+// The sample at the end of a run is never skipped by the fps cap.
+bool is_last(double t, double end) {
+  return t >= end - 1e-9 * std::max(1.0, std::abs(end));
+}
+
+}  // namespace
+
+live_run::live_run(simulation_setup setup, pacer& clock) : setup_(std::move(setup)), clock_(clock) {}
+
+void live_run::retarget(core::desired_formation next, json spec) {
+  {
+    const std::lock_guard lock(mutex_);
+    pending_.emplace(std::move(next), std::move(spec));
+  }
+  clock_.interrupt();
+}
+
+live_run::outcome live_run::run(const emit_fn& emit,
+                                const std::function<bool(double)>& keep_going) {
+  core::formation_dynamics dynamics = setup_.dynamics;
+  core::initial_condition initial = setup_.initial;
+  core::simulation_options options = setup_.options;
+  const double begin = options.start_time;
+  const double end = begin + options.duration;
+  const auto progress = [&](double t) { return (t - begin) / setup_.options.duration; };
+  json spec = setup_.description.value("formation", json(nullptr));
+  outcome out;
+  for (;;) {  // one segment per formation
+    bool first_of_segment = true;
+    const bool continuing = !out.result.samples.empty();
+    core::simulation_result segment = core::simulate(
+        dynamics, initial, options,
+        [&](const core::simulation_sample& s) {
+          // A later segment's first sample repeats the state the previous
+          // one ended in, now measured against the new formation.
+          if (!(first_of_segment && continuing)) out.result.samples.push_back(s);
+          first_of_segment = false;
+          if (!keep_going(progress(s.t))) return false;
+          switch (clock_.next(s.t, is_last(s.t, end))) {
+            case pacer::verdict::send:
+              emit(s, dynamics.desired());
+              return true;
+            case pacer::verdict::skip:
+              return true;
+            case pacer::verdict::stopped:
+            case pacer::verdict::interrupted:
+              return false;
+          }
+          return false;
+        },
+        [&](double t, long) { return keep_going(progress(t)) && !clock_.stopped(); });
+    out.segments.push_back({{"start_time", options.start_time},
+                            {"formation", spec},
+                            {"summary", summary_json(segment.summary)}});
+    out.result.summary = std::move(segment.summary);
+    std::optional<std::pair<core::desired_formation, json>> next;
+    {
+      const std::lock_guard lock(mutex_);
+      next.swap(pending_);
+    }
+    const core::simulation_sample& last = out.result.samples.back();
+    if (!next || clock_.stopped() || is_last(last.t, end) ||
+        out.result.summary.stop != core::stop_reason::callback) {
+      break;
+    }
+    initial = {last.z,
+               dynamics.is_double() ? std::optional<core::cvector>(last.velocity) : std::nullopt};
+    options.start_time = last.t;
+    options.duration = end - last.t;
+    options.max_samples = std::max<long>(1, options.max_samples -
+                                                static_cast<long>(out.result.samples.size()));
+    dynamics = core::formation_dynamics(dynamics.phi(), dynamics.d(), std::move(next->first),
+                                        dynamics.radii(), dynamics.d2());
+    spec = std::move(next->second);
+  }
+  return out;
+}
+
+std::optional<stored_run> load_stored_run(store& db, const std::string& id) {
+  std::optional<json> doc = db.get("simulations", id);
+  std::optional<std::string> blob = db.get_blob(id);
+  if (!doc || !blob) return std::nullopt;
+  return stored_run{id, std::move(*doc), json::parse(*blob)};
+}
+
+formation_schedule::formation_schedule(const json& document, const limits& bounds) {
+  const json& request = document.at("request");
+  by_start_.emplace_back(-std::numeric_limits<double>::infinity(),
+                         formation_from_spec(request.at("formation"), bounds, "/formation"));
+  // A streamed run that was retargeted records each segment.
+  for (const json& s : document.value("segments", json::array())) {
+    if (s.at("formation").is_null()) continue;
+    by_start_.emplace_back(s.at("start_time").get<double>(),
+                           formation_from_spec(s.at("formation"), bounds, "/formation"));
+  }
+}
+
+const core::desired_formation& formation_schedule::at(double t) const {
+  const core::desired_formation* in_force = &by_start_.front().second;
+  for (const auto& [start, f] : by_start_) {
+    if (start <= t) in_force = &f;
+  }
+  return *in_force;
+}
+
+bool replay(const stored_run& run, const limits& bounds, pacer& clock, const emit_fn& emit) {
+  const formation_schedule goals(run.document, bounds);
+  const json& trajectory = run.trajectory;
+  const json& t = trajectory.at("t");
+  const bool has_velocity = trajectory.contains("velocity");
+  const double end = t.empty() ? 0.0 : t.back().get<double>();
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    core::simulation_sample s;
+    s.t = t[k].get<double>();
+    switch (clock.next(s.t, is_last(s.t, end))) {
+      case pacer::verdict::send:
+        break;
+      case pacer::verdict::skip:
+      case pacer::verdict::interrupted:
+        continue;
+      case pacer::verdict::stopped:
+        return false;
+    }
+    s.z = trajectory.at("z").at(k).get<core::cvector>();
+    s.xi = trajectory.at("xi").at(k).get<core::cvector>();
+    if (has_velocity) s.velocity = trajectory.at("velocity").at(k).get<core::cvector>();
+    s.error = trajectory.at("error").at(k).get<double>();
+    const json& d = trajectory.at("min_distance").at(k);
+    s.min_distance = d.is_null() ? std::numeric_limits<double>::infinity() : d.get<double>();
+    emit(s, goals.at(s.t));
+  }
+  return true;
+}
+
+}  // namespace formation::api::stream

@@ -1,0 +1,477 @@
+#include "foxglove_stream.hpp"
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "formation/api/problem.hpp"
+
+namespace formation::server {
+namespace {
+
+using api::json;
+
+std::string problem_json(const api::api_error& e) { return api::problem_response(e).body; }
+
+// Channel ids as advertised; also indexes of a sample's payloads.
+enum channel : int { agents = 1, desired = 2, metrics = 3, poses = 4 };
+constexpr int channel_count = 4;
+
+// --- JSON Schemas of the channels (schemaEncoding "jsonschema") ---
+
+json number_schema() { return {{"type", "number"}}; }
+
+json time_schema() {
+  return {{"type", "object"},
+          {"title", "time"},
+          {"properties",
+           {{"sec", {{"type", "integer"}, {"minimum", 0}}},
+            {"nsec", {{"type", "integer"}, {"minimum", 0}, {"maximum", 999999999}}}}}};
+}
+
+json points_schema() {
+  return {{"type", "array"},
+          {"items",
+           {{"type", "object"}, {"properties", {{"x", number_schema()}, {"y", number_schema()}}}}}};
+}
+
+json agents_schema() {
+  return {{"title", "formation.Agents"},
+          {"description", "Agent positions z_i (and velocities for a double integrator)"},
+          {"type", "object"},
+          {"properties",
+           {{"timestamp", time_schema()},
+            {"positions", points_schema()},
+            {"velocities", points_schema()}}}};
+}
+
+json desired_schema() {
+  return {{"title", "formation.DesiredFormation"},
+          {"description", "Desired positions z_d(t) of the formation being tracked"},
+          {"type", "object"},
+          {"properties", {{"timestamp", time_schema()}, {"positions", points_schema()}}}};
+}
+
+json metrics_schema() {
+  return {{"title", "formation.Metrics"},
+          {"description", "Tracking error |z - z_d(t)| and the closest pair's distance"},
+          {"type", "object"},
+          {"properties",
+           {{"t", number_schema()},
+            {"error", number_schema()},
+            {"min_distance", {{"type", json::array({"number", "null"})}}}}}};
+}
+
+json vector3_schema(const char* title, std::initializer_list<const char*> axes) {
+  json properties = json::object();
+  for (const char* a : axes) {
+    properties[a] = {{"type", "number"}, {"description", std::string(a) + " value"}};
+  }
+  return {{"title", title}, {"type", "object"}, {"properties", std::move(properties)}};
+}
+
+// foxglove.PosesInFrame as Foxglove publishes it (github.com/foxglove/schemas).
+json poses_schema() {
+  json position = vector3_schema("foxglove.Vector3", {"x", "y", "z"});
+  position["description"] = "Point denoting position in 3D space";
+  for (const char* a : {"x", "y", "z"}) {
+    position["properties"][a]["description"] = std::string(a) + " coordinate length";
+  }
+  json orientation = vector3_schema("foxglove.Quaternion", {"x", "y", "z", "w"});
+  orientation["description"] = "Quaternion denoting orientation in 3D space";
+  json timestamp = time_schema();
+  timestamp["description"] = "Timestamp of pose";
+  return {
+      {"title", "foxglove.PosesInFrame"},
+      {"description", "An array of timestamped poses for an object or reference frame in 3D space"},
+      {"type", "object"},
+      {"properties",
+       {{"timestamp", std::move(timestamp)},
+        {"frame_id",
+         {{"type", "string"},
+          {"description", "Frame of reference for pose position and orientation"}}},
+        {"poses",
+         {{"type", "array"},
+          {"items",
+           {{"title", "foxglove.Pose"},
+            {"description",
+             "A position and orientation for an object or reference frame in 3D space"},
+            {"type", "object"},
+            {"properties",
+             {{"position", std::move(position)}, {"orientation", std::move(orientation)}}}}},
+          {"description", "Poses in 3D space"}}}}}};
+}
+
+json advertisement() {
+  struct row {
+    channel id;
+    const char* topic;
+    json schema;
+  };
+  const std::array<row, channel_count> rows{{{agents, "/formation/agents", agents_schema()},
+                                             {desired, "/formation/desired", desired_schema()},
+                                             {metrics, "/formation/metrics", metrics_schema()},
+                                             {poses, "/formation/poses", poses_schema()}}};
+  json channels = json::array();
+  for (const row& r : rows) {
+    channels.push_back({{"id", r.id},
+                        {"topic", r.topic},
+                        {"encoding", "json"},
+                        {"schemaName", r.schema.at("title")},
+                        {"schema", r.schema.dump()},
+                        {"schemaEncoding", "jsonschema"}});
+  }
+  return {{"op", "advertise"}, {"channels", std::move(channels)}};
+}
+
+// --- Payloads ---
+
+// Simulated time on the nanosecond clock of Message Data (t ≥ 0).
+std::uint64_t nanoseconds(double t) {
+  return t > 0.0 ? static_cast<std::uint64_t>(std::llround(t * 1e9)) : 0;
+}
+
+json time_json(std::uint64_t ns) {
+  return {{"sec", ns / 1'000'000'000}, {"nsec", ns % 1'000'000'000}};
+}
+
+json points_json(const core::cvector& z) {
+  json out = json::array();
+  for (Eigen::Index i = 0; i < z.size(); ++i)
+    out.push_back({{"x", z(i).real()}, {"y", z(i).imag()}});
+  return out;
+}
+
+json poses_json(const core::cvector& z, std::uint64_t ns) {
+  const json identity = {{"x", 0.0}, {"y", 0.0}, {"z", 0.0}, {"w", 1.0}};
+  json list = json::array();
+  for (Eigen::Index i = 0; i < z.size(); ++i) {
+    list.push_back({{"position", {{"x", z(i).real()}, {"y", z(i).imag()}, {"z", 0.0}}},
+                    {"orientation", identity}});
+  }
+  return {{"timestamp", time_json(ns)}, {"frame_id", "world"}, {"poses", std::move(list)}};
+}
+
+std::string payload(int channel_id, const core::simulation_sample& s,
+                    const core::desired_formation& goal, std::uint64_t ns) {
+  switch (channel_id) {
+    case agents: {
+      json out = {{"timestamp", time_json(ns)}, {"positions", points_json(s.z)}};
+      if (s.velocity.size() > 0) out["velocities"] = points_json(s.velocity);
+      return out.dump();
+    }
+    case desired:
+      return json{{"timestamp", time_json(ns)},
+                  {"positions", points_json(goal.desired(s.t).position)}}
+          .dump();
+    case metrics:
+      return json{{"t", s.t},
+                  {"error", s.error},
+                  {"min_distance", std::isfinite(s.min_distance) ? json(s.min_distance) : json()}}
+          .dump();
+    default:
+      return poses_json(s.z, ns).dump();
+  }
+}
+
+template <class Int>
+void append_little_endian(std::string& out, Int value) {
+  for (std::size_t b = 0; b < sizeof(Int); ++b) {
+    out += static_cast<char>((value >> (8 * b)) & 0xff);
+  }
+}
+
+// Message Data: opcode 0x01, subscription id, timestamp, payload.
+std::string message_data(std::uint32_t subscription, std::uint64_t ns, const std::string& body) {
+  std::string out;
+  out.reserve(1 + 4 + 8 + body.size());
+  out += '\x01';
+  append_little_endian(out, subscription);
+  append_little_endian(out, ns);
+  out += body;
+  return out;
+}
+
+// --- Status messages ---
+
+std::string status_json(int level, const std::string& message, const std::string& id) {
+  return json{{"op", "status"}, {"level", level}, {"message", message}, {"id", id}}.dump();
+}
+
+// "Invalid field: … (/subscriptions/0/channelId)": the pointer says which entry.
+std::string problem_message(const json& problem) {
+  std::string text = problem.value("title", "Error") + ": " + problem.value("detail", "");
+  for (const json& f : problem.value("errors", json::array())) {
+    if (!f.value("pointer", "").empty()) text += " (" + f.value("pointer", "") + ")";
+  }
+  return text;
+}
+
+// The producer's last message as a status: the summary (level 0) or the error.
+std::string ending_status(const json& m) {
+  if (m.at("type") != "summary") return status_json(2, problem_message(m.at("problem")), "error");
+  const json& summary = m.at("summary");
+  const auto stop = summary.value("stop", std::string("unknown"));
+  const std::string error =
+      summary.contains("final_error") ? summary.at("final_error").dump() : "unknown";
+  return status_json(0,
+                     "simulation " + m.value("simulation_id", std::string()) + " ended: stop " +
+                         stop + ", final error " + error,
+                     "summary");
+}
+
+// The same for every connection of this process, so that a client can tell
+// a reconnection from a restarted server.
+const std::string& session_id() {
+  static const std::string id =
+      std::to_string(std::chrono::duration_cast<std::chrono::milliseconds>(
+                         std::chrono::system_clock::now().time_since_epoch())
+                         .count());
+  return id;
+}
+
+std::string pace_text(const std::optional<double>& v) { return v ? json(*v).dump() : "max"; }
+
+// --- The query ---
+
+// A query value as a start message's field: a number if it reads as one,
+// else the text itself (which speed_of / fps_of reject by name).
+json query_value(const std::string& text) {
+  if (text == "max") return text;
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(text, &used);
+    if (used == text.size() && std::isfinite(v)) return v;
+  } catch (const std::exception&) {  // not a number: reported below by its field
+  }
+  return text;
+}
+
+api::stream::pacer::settings pacing_of(const std::string& query) {
+  json fields = json::object();
+  for (const char* name : {"speed", "fps"}) {
+    if (const auto v = api::query_parameter(query, name)) fields[name] = query_value(*v);
+  }
+  return {.speed = api::stream::speed_of(fields), .fps = api::stream::fps_of(fields)};
+}
+
+json start_body(const std::string& text, const api::limits& bounds) {
+  // The query escapes the body's size limit: it comes with the header.
+  if (text.size() > bounds.max_body_bytes) {
+    throw api::api_error(413, "body-too-large", "Content Too Large",
+                         "?start= exceeds " + std::to_string(bounds.max_body_bytes) + " bytes");
+  }
+  json body = json::parse(text, nullptr, false);
+  if (body.is_discarded() || !body.is_object()) {
+    throw api::bad_request(
+        "?start= is the URL-encoded JSON body of POST /api/v1/simulations: not a JSON object");
+  }
+  return body;
+}
+
+}  // namespace
+
+foxglove_source foxglove_source::from_query(const std::string& query, const api::limits& bounds) {
+  std::optional<std::string> id = api::query_parameter(query, "simulation");
+  const std::optional<std::string> start = api::query_parameter(query, "start");
+  if (id.has_value() == start.has_value()) {
+    throw api::bad_request(
+        "/foxglove shows one run: ?simulation=<id> replays a stored one, ?start=<URL-encoded body "
+        "of POST /api/v1/simulations> runs one live");
+  }
+  if (id && id->empty()) throw api::bad_request("?simulation= needs a simulation id");
+  foxglove_source out;
+  if (id) {
+    out.simulation_id = std::move(id);
+  } else {
+    out.simulation = start_body(*start, bounds);
+  }
+  out.pacing = pacing_of(query);
+  return out;
+}
+
+std::vector<foxglove_stream::subscription> foxglove_stream::subscription_table::snapshot() {
+  const std::lock_guard lock(mutex);
+  return list;
+}
+
+foxglove_stream::foxglove_stream(beast::tcp_stream&& stream, server_state& state,
+                                 foxglove_source source)
+    : stream_connection(std::move(stream), state), source_(std::move(source)) {}
+
+std::string foxglove_stream::error_text(const std::string& problem) {
+  const json p = json::parse(problem);
+  return status_json(2, problem_message(p), p.value("type", std::string("error")));
+}
+
+void foxglove_stream::warn(int level, const std::string& text, const std::string& id) {
+  send_now({status_json(level, text, id)});
+}
+
+void foxglove_stream::open() {
+  json metadata = {{"source", source_.simulation_id ? "replay" : "live"},
+                   {"speed", pace_text(source_.pacing.speed)},
+                   {"fps", pace_text(source_.pacing.fps)}};
+  if (source_.simulation_id) metadata["simulation_id"] = *source_.simulation_id;
+  send_now({json{{"op", "serverInfo"},
+                 {"name", "formation-server"},
+                 {"capabilities", json::array()},
+                 {"supportedEncodings", json::array({"json"})},
+                 {"metadata", std::move(metadata)},
+                 {"sessionId", session_id()}}
+                .dump()});
+  send_now({advertisement().dump()});
+}
+
+void foxglove_stream::on_text(const std::string& text) {
+  try {
+    const json m = json::parse(text, nullptr, false);
+    if (m.is_discarded() || !m.is_object()) {
+      throw api::bad_request("a message is a JSON object with an \"op\"");
+    }
+    const auto op = api::field<std::string>(m, "op");
+    if (op == "subscribe") return subscribe(m);
+    if (op == "unsubscribe") return unsubscribe(m);
+    throw api::invalid_field(
+        "/op", "unsupported op \"" + op + "\": this server takes subscribe and unsubscribe");
+  } catch (const std::exception&) {
+    send_now({error_text(problem_json(api::current_problem()))});  // the stream goes on
+  }
+}
+
+// Clients send no binary messages to a server without clientPublish or
+// services; an error, but the stream goes on.
+void foxglove_stream::on_binary(const std::string&) {
+  send_now({error_text(problem_json(
+      api::bad_request("this server takes no binary messages (no clientPublish, no services)")))});
+}
+
+// Each entry stands alone: a bad one is reported, the others are taken.
+void foxglove_stream::subscribe(const json& request) {
+  const auto found = request.find("subscriptions");
+  if (found == request.end() || !found->is_array()) {
+    throw api::invalid_field("/subscriptions",
+                             "subscribe needs \"subscriptions\": [{id, channelId}]");
+  }
+  bool added = false;
+  for (std::size_t k = 0; k < found->size(); ++k) {
+    const json& entry = (*found)[k];
+    const std::string at = "/subscriptions/" + std::to_string(k);
+    try {
+      if (!entry.is_object() || !entry.contains("id") || !entry["id"].is_number_unsigned() ||
+          entry["id"].get<std::uint64_t>() > std::numeric_limits<std::uint32_t>::max()) {
+        throw api::invalid_field(at + "/id", "a subscription id is a uint32");
+      }
+      const auto id = entry["id"].get<std::uint32_t>();
+      const json channel_id = entry.value("channelId", json());
+      if (!channel_id.is_number_integer() || channel_id.get<long>() < 1 ||
+          channel_id.get<long>() > channel_count) {
+        throw api::invalid_field(at + "/channelId", "no such channel: the channels are 1 to " +
+                                                        std::to_string(channel_count));
+      }
+      const int c = channel_id.get<int>();
+      const std::lock_guard lock(subscriptions_->mutex);
+      for (const subscription& s : subscriptions_->list) {
+        if (s.id == id) {
+          throw api::invalid_field(at + "/id", "subscription " + std::to_string(id) + " is in use");
+        }
+        if (s.channel == c) {
+          throw api::invalid_field(
+              at + "/channelId",
+              "channel " + std::to_string(c) + " already has subscription " + std::to_string(s.id));
+        }
+      }
+      subscriptions_->list.push_back({id, c});
+      added = true;
+    } catch (const std::exception&) {
+      send_now({error_text(problem_json(api::current_problem()))});
+    }
+  }
+  if (added && !started_) start_producer();
+}
+
+void foxglove_stream::unsubscribe(const json& request) {
+  const auto found = request.find("subscriptionIds");
+  if (found == request.end() || !found->is_array()) {
+    throw api::invalid_field("/subscriptionIds", "unsubscribe needs \"subscriptionIds\": [id]");
+  }
+  for (const json& id : *found) {
+    std::size_t removed = 0;
+    {
+      const std::lock_guard lock(subscriptions_->mutex);
+      removed =
+          std::erase_if(subscriptions_->list, [&id](const subscription& s) { return id == s.id; });
+    }
+    if (removed == 0) {
+      warn(1, "no subscription " + id.dump() + " to unsubscribe", "unsubscribe");
+    }
+  }
+}
+
+// At the first subscription, so that the client sees the run from its start.
+void foxglove_stream::start_producer() {
+  started_ = true;
+  auto clock = std::make_shared<api::stream::pacer>(source_.pacing);
+  // Before the producer starts: its thread reads pacer_ in hand().
+  producing(clock);
+  try {
+    if (source_.simulation_id) {
+      api::stream::start_replay(state_.service, *source_.simulation_id, clock, emitter(),
+                                finisher());
+      return;
+    }
+    const api::stream::live_stream live = api::stream::start_live(
+        state_.service,
+        api::stream::start{*source_.simulation, source_.pacing.fps, source_.pacing.speed}, clock,
+        emitter(), finisher());
+    warn(0,
+         "simulation " + live.simulation_id + " started with " + std::to_string(live.agents) +
+             " agents",
+         "started");
+  } catch (const std::exception&) {
+    const api::api_error problem = api::current_problem();
+    fail(problem_json(problem), problem.status() >= 500 ? websocket::close_code::internal_error
+                                                        : websocket::close_code::policy_error);
+  }
+}
+
+// One frame per sample: a Message Data for each subscription at that moment,
+// each channel's payload encoded once.
+api::stream::emit_fn foxglove_stream::emitter() {
+  std::weak_ptr<stream_connection> to = shared_from_this();
+  return [to, table = subscriptions_](const core::simulation_sample& s,
+                                      const core::desired_formation& goal) {
+    const std::vector<subscription> subs = table->snapshot();
+    if (subs.empty()) return;  // all unsubscribed: a frame needs a message
+    const std::uint64_t ns = nanoseconds(s.t);
+    std::array<std::optional<std::string>, channel_count + 1> payloads;
+    frame f;
+    f.reserve(subs.size());
+    for (const subscription& sub : subs) {
+      auto& p = payloads.at(static_cast<std::size_t>(sub.channel));
+      if (!p) p = payload(sub.channel, s, goal, ns);
+      f.push_back({message_data(sub.id, ns, *p), true});
+    }
+    hand(to, std::move(f));
+  };
+}
+
+// The producer's last message, on the strand: the summary closes normally,
+// an error with 1008 (the request) or 1011 (the server).
+api::stream::done_fn foxglove_stream::finisher() {
+  std::weak_ptr<foxglove_stream> to = std::static_pointer_cast<foxglove_stream>(shared_from_this());
+  return [to](api::stream::ending e) {
+    const auto self = to.lock();
+    if (!self) return;
+    const websocket::close_code code = e.internal_error ? websocket::close_code::internal_error
+                                       : e.message.at("type") == "error"
+                                           ? websocket::close_code::policy_error
+                                           : websocket::close_code::normal;
+    self->on_strand([self, text = ending_status(e.message), code]() mutable {
+      self->send_last({std::move(text)}, code);
+    });
+  };
+}
+
+}  // namespace formation::server

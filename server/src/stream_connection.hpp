@@ -1,0 +1,107 @@
+#pragma once
+// Internal: what every WebSocket stream has in common (issue #5), whatever
+// its protocol (JSON at /api/v1/stream and …/{id}/stream, Foxglove at
+// /foxglove): the upgrade, the read loop, one write at a time on the
+// connection's strand, and the bounded send queue.
+//
+// A producer (a simulation or a replay on a thread of its own) hands frames
+// from its thread; they queue on the strand, newest kept, at most
+// `queue_capacity` (api::frame_queue), and the pacer counts them until they
+// are written or dropped, so a slow reader holds at most that many. Replies
+// and errors go before frames; the producer's last message goes after all
+// of them, then the close. The producer holds only a weak reference: when
+// the client goes, the connection dies at once and the producer stops.
+#include <boost/asio/post.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <deque>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "formation/api/frame_queue.hpp"
+#include "formation/api/stream_pacer.hpp"
+#include "server_state.hpp"
+
+namespace formation::server {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+
+class stream_connection : public std::enable_shared_from_this<stream_connection>,
+                          public stoppable {
+ public:
+  struct message {
+    std::string data;
+    bool binary = false;
+  };
+  using frame = std::vector<message>;  // what one sample becomes
+  static constexpr std::size_t queue_capacity = 8;
+
+  // Made once metrics().try_open_stream() has counted it; the destructor
+  // uncounts it.
+  stream_connection(beast::tcp_stream&& stream, server_state& state);
+  ~stream_connection() override;
+  stream_connection(const stream_connection&) = delete;
+  stream_connection& operator=(const stream_connection&) = delete;
+
+  // Completes the upgrade (agreeing to `subprotocol` if not empty), then
+  // calls open() on the strand.
+  void accept(http::request<http::string_body> upgrade, std::string subprotocol = {});
+  // Server shutdown, any thread: the producer stops, its last message is
+  // sent, then close 1001 (at once if nothing is being produced).
+  void stop() override;
+
+ protected:
+  virtual void open() = 0;
+  virtual void on_text(const std::string& text) = 0;
+  virtual void on_binary(const std::string& data);  // default: error, close 1003
+  // JSON frames say how many frames were dropped before them.
+  virtual void stamp_dropped(frame& f, long dropped);
+  // The text of an error message (the protocol's own form).
+  virtual std::string error_text(const std::string& problem_json) = 0;
+
+  // On the strand.
+  void send_now(message m);  // before any frame
+  void send_last(message m, websocket::close_code code);
+  void fail(const std::string& problem_json, websocket::close_code code);
+  // A producer was started: stop() waits for its last message.
+  void producing(std::shared_ptr<api::stream::pacer> clock);
+  [[nodiscard]] bool closing() const noexcept { return close_code_.has_value(); }
+
+  // From the producer's thread.
+  static void hand(const std::weak_ptr<stream_connection>& to, frame f);
+  template <class F>
+  void on_strand(F&& f) {
+    boost::asio::post(ws_.get_executor(), std::forward<F>(f));
+  }
+
+  server_state& state_;
+  std::shared_ptr<api::stream::pacer> pacer_;  // set by producing()
+
+ private:
+  void read();
+  void on_read(beast::error_code ec);
+  void write_next();
+  void on_write(beast::error_code ec);
+
+  websocket::stream<beast::tcp_stream> ws_;
+  beast::flat_buffer buffer_;
+  bool accepted_ = false;  // the handshake is done
+  std::deque<message> now_;
+  api::frame_queue<frame> frames_{queue_capacity};
+  std::optional<message> last_;
+  // the write in flight: a reply, the messages of one frame, or the last
+  frame writing_;
+  std::size_t writing_index_ = 0;
+  bool writing_frame_ = false;
+  bool write_in_flight_ = false;
+  bool shutting_down_ = false;
+  std::optional<websocket::close_code> close_code_;  // close once the writes are done
+  bool close_sent_ = false;
+};
+
+}  // namespace formation::server

@@ -1,0 +1,162 @@
+// What a stream streams, without the socket: a live run is the same
+// simulation a POST runs, a retarget switches the formation and continues
+// from the state reached, and a replay gives back the stored samples.
+#include "formation/api/stream_run.hpp"
+
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "api/api_test_support.hpp"
+#include "formation/api/formation_json.hpp"
+#include "formation/api/stream_service.hpp"
+#include "support/matrix_near.hpp"
+
+namespace {
+
+using namespace formation;
+using formation::test::api_client;
+using formation::test::body_of;
+using nlohmann::json;
+namespace st = api::stream;
+
+json hexagon_run(double duration) {
+  json z = json::array();
+  for (int i = 0; i < 6; ++i) z.push_back({1.5 * i - 3.75, -4.0});
+  return {{"transform", {{"kind", "paper_hexagon"}}},
+          {"formation", {{"shape", {{"kind", "paper_hexagon"}, {"side", 2}}}}},
+          {"avoidance", {{"detection_radius", 1}, {"avoidance_radius", 0.4}}},
+          {"initial", {{"positions", z}}},
+          {"duration", duration},
+          {"sample_interval", 0.1}};
+}
+
+st::pacer::settings as_fast_as_possible() { return {std::nullopt, std::nullopt, 4, 64}; }
+
+struct recorded {
+  std::vector<core::simulation_sample> samples;
+  std::vector<int> goal_sizes;
+};
+
+TEST(StreamRun, ALiveRunStreamsTheSamplesOfThePlainSimulation) {
+  api_client c;
+  const api::simulation_setup setup =
+      api::simulation_from_request(hexagon_run(5), c.db, c.service.bounds());
+  const core::simulation_result plain = core::simulate(setup.dynamics, setup.initial, setup.options);
+  st::pacer clock(as_fast_as_possible());
+  st::live_run run(setup, clock);
+  recorded got;
+  const st::live_run::outcome o = run.run(
+      [&](const core::simulation_sample& s, const core::desired_formation& goal) {
+        got.samples.push_back(s);
+        got.goal_sizes.push_back(goal.size());
+      },
+      [](double) { return true; });
+  ASSERT_EQ(got.samples.size(), plain.samples.size());  // no fps cap: every sample
+  for (std::size_t k = 0; k < plain.samples.size(); ++k) {
+    EXPECT_EQ(got.samples[k].t, plain.samples[k].t);
+    EXPECT_EQ(got.samples[k].z, plain.samples[k].z) << "at t = " << plain.samples[k].t;
+  }
+  EXPECT_EQ(o.result.samples.size(), plain.samples.size());
+  EXPECT_EQ(o.result.summary.final_error, plain.summary.final_error);
+  EXPECT_EQ(o.segments.size(), 1u);
+}
+
+TEST(StreamRun, RetargetContinuesFromTheStateReachedTowardsTheNewFormation) {
+  api_client c;
+  const api::simulation_setup setup =
+      api::simulation_from_request(hexagon_run(30), c.db, c.service.bounds());
+  st::pacer clock(as_fast_as_possible());
+  st::live_run run(setup, clock);
+  const json square_spec = {{"shape", {{"kind", "regular_polygon"}, {"n", 6}, {"side", 3}}}};
+  recorded got;
+  bool retargeted = false;
+  const st::live_run::outcome o = run.run(
+      [&](const core::simulation_sample& s, const core::desired_formation&) {
+        got.samples.push_back(s);
+        if (!retargeted && s.t >= 15.0 - 1e-9) {  // from the producer's own thread
+          retargeted = true;
+          run.retarget(api::formation_from_spec(square_spec, c.service.bounds()), square_spec);
+        }
+      },
+      [](double) { return true; });
+  ASSERT_EQ(o.segments.size(), 2u);
+  const double switched = o.segments[1].at("start_time").get<double>();
+  EXPECT_NEAR(switched, 15.1, 1e-9);  // the segment ends at the next sample
+  EXPECT_EQ(o.segments[1].at("formation"), square_spec);
+  // simulated time strictly increases across the switch, to the end
+  for (std::size_t k = 1; k < got.samples.size(); ++k) {
+    ASSERT_LT(got.samples[k - 1].t, got.samples[k].t);
+  }
+  EXPECT_NEAR(got.samples.back().t, 30.0, 1e-9);
+  // Stored and streamed: one sample per 0.1 s. At the switch the stream
+  // shows the new segment's first sample (the error against the new shape),
+  // the store keeps the old segment's last (the same state).
+  ASSERT_EQ(o.result.samples.size(), got.samples.size());
+  ASSERT_EQ(o.result.samples.size(), 301u);
+  const std::size_t k_switch = 151;
+  EXPECT_NEAR(o.result.samples[k_switch].t, switched, 1e-12);
+  EXPECT_EQ(o.result.samples[k_switch].z, got.samples[k_switch].z);
+  EXPECT_LT(o.result.samples[k_switch].error, 1e-3);
+  EXPECT_GT(got.samples[k_switch].error, 1.0);
+  // before: on the hexagon; just after: far from the new shape; at the end: on it
+  const auto at = [&](double t) {
+    for (const auto& s : got.samples) {
+      if (s.t >= t - 1e-9) return s;
+    }
+    return got.samples.back();
+  };
+  EXPECT_LT(at(15.0).error, 1e-3);
+  EXPECT_GT(at(switched).error, 1.0);
+  EXPECT_LT(got.samples.back().error, 1e-3);
+  // and it agrees with a fresh run of the new formation from that state
+  const core::simulation_sample& from = at(switched);
+  core::simulation_options options = setup.options;
+  options.start_time = from.t;
+  options.duration = 30.0 - from.t;
+  const core::formation_dynamics square(setup.dynamics.phi(), setup.dynamics.d(),
+                                        api::formation_from_spec(square_spec, c.service.bounds()),
+                                        setup.dynamics.radii(), setup.dynamics.d2());
+  const core::simulation_result fresh = core::simulate(square, {from.z, std::nullopt}, options);
+  EXPECT_MATRIX_NEAR(got.samples.back().z, fresh.samples.back().z, 1e-12);
+}
+
+TEST(StreamRun, AReplayStreamsTheStoredSamples) {
+  api_client c;
+  const json posted = body_of(c.post("/api/v1/simulations", hexagon_run(3)));
+  const json trajectory = body_of(c.get("/api/v1/simulations/" +
+                                        posted.at("id").get<std::string>() + "/trajectory"));
+  const std::optional<st::stored_run> stored =
+      st::load_stored_run(c.db, posted.at("id").get<std::string>());
+  ASSERT_TRUE(stored.has_value());
+  st::pacer clock(as_fast_as_possible());
+  recorded got;
+  EXPECT_TRUE(st::replay(*stored, c.service.bounds(), clock,
+                         [&](const core::simulation_sample& s, const core::desired_formation& g) {
+                           got.samples.push_back(s);
+                           got.goal_sizes.push_back(g.size());
+                         }));
+  ASSERT_EQ(got.samples.size(), trajectory.at("t").size());
+  for (std::size_t k = 0; k < got.samples.size(); ++k) {
+    EXPECT_EQ(got.samples[k].t, trajectory.at("t")[k].get<double>());
+    EXPECT_EQ(got.samples[k].error, trajectory.at("error")[k].get<double>());
+    EXPECT_EQ(got.samples[k].z, trajectory.at("z")[k].get<core::cvector>());
+    EXPECT_EQ(got.goal_sizes[k], 6);
+  }
+  EXPECT_FALSE(st::load_stored_run(c.db, "si_nope").has_value());
+}
+
+TEST(StreamRun, AStoppedReplayReportsIt) {
+  api_client c;
+  const json posted = body_of(c.post("/api/v1/simulations", hexagon_run(3)));
+  const auto stored = st::load_stored_run(c.db, posted.at("id").get<std::string>());
+  st::pacer clock(as_fast_as_possible());
+  int frames = 0;
+  EXPECT_FALSE(st::replay(*stored, c.service.bounds(), clock,
+                          [&](const core::simulation_sample&, const core::desired_formation&) {
+                            if (++frames == 5) clock.stop();
+                          }));
+  EXPECT_EQ(frames, 5);
+}
+
+}  // namespace
