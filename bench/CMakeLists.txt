@@ -12,6 +12,11 @@ target_link_libraries(simulation_bench
   PRIVATE formation::core formation::project_options
           benchmark::benchmark benchmark::benchmark_main)
 
+add_executable(frame_bench frame_bench.cpp)
+target_link_libraries(frame_bench
+  PRIVATE formation::api formation::project_options
+          benchmark::benchmark benchmark::benchmark_main)
+
 # stream_load: a plain load generator (CLI11, not Google Benchmark) for the
 # WebSocket stream; bench/stream_bench.sh runs it against a server. Built into
 # tools/, not bench/: the smoke run of scripts/test.sh runs every executable

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "formation/api/formation_json.hpp"
+#include "formation/api/json_text.hpp"
 #include "formation/core/double_integrator.hpp"
 #include "formation/core/error.hpp"
 #include "formation/core/stabilizer.hpp"
@@ -184,33 +185,39 @@ json summary_json(const core::simulation_summary& s) {
   return out;
 }
 
-json trajectory_json(const core::simulation_result& r) {
-  json t = json::array();
-  json z = json::array();
-  json xi = json::array();
-  json v = json::array();
-  json error = json::array();
-  json min_distance = json::array();
-  for (const core::simulation_sample& s : r.samples) {
-    t.push_back(s.t);
-    z.push_back(s.z);
-    xi.push_back(s.xi);
-    if (s.velocity.size() > 0) v.push_back(s.velocity);
-    error.push_back(s.error);
-    min_distance.push_back(std::isfinite(s.min_distance) ? json(s.min_distance) : json(nullptr));
+std::string trajectory_text(const core::simulation_result& r) {
+  const auto column = [&](std::string& out, const char* name, auto&& write_one) {
+    out += '"';
+    out += name;
+    out += "\":[";
+    for (std::size_t k = 0; k < r.samples.size(); ++k) {
+      if (k > 0) out += ',';
+      write_one(r.samples[k]);
+    }
+    out += ']';
+  };
+  std::string out = "{";
+  using sample = core::simulation_sample;
+  column(out, "t", [&](const sample& s) { text::append_number(out, s.t); });
+  out += ',';
+  column(out, "z", [&](const sample& s) { text::append_complex_vector(out, s.z); });
+  out += ',';
+  column(out, "xi", [&](const sample& s) { text::append_complex_vector(out, s.xi); });
+  if (!r.samples.empty() && r.samples.front().velocity.size() > 0) {
+    out += ',';
+    column(out, "velocity", [&](const sample& s) { text::append_complex_vector(out, s.velocity); });
   }
-  json out = {{"t", std::move(t)},
-              {"z", std::move(z)},
-              {"xi", std::move(xi)},
-              {"error", std::move(error)},
-              {"min_distance", std::move(min_distance)}};
-  if (!v.empty()) out["velocity"] = std::move(v);
+  out += ',';
+  column(out, "error", [&](const sample& s) { text::append_number(out, s.error); });
+  out += ',';
+  column(out, "min_distance", [&](const sample& s) { text::append_number(out, s.min_distance); });
+  out += '}';
   return out;
 }
 
 void store_finished_run(store& db, const std::string& id, const core::simulation_result& r,
                         json summary, json request, double duration, json extra) {
-  db.put_blob(id, trajectory_json(r).dump());
+  db.put_blob(id, trajectory_text(r));
   json doc = {{"status", std::string(core::to_string(r.summary.stop))},
               {"progress", r.samples.empty() ? 0.0 : r.samples.back().t / duration},
               {"summary", std::move(summary)},

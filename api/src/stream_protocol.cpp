@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "formation/api/json_text.hpp"
 #include "formation/api/problem.hpp"
 
 namespace formation::api::stream {
@@ -58,17 +59,29 @@ command parse(const std::string& message) {
 }
 
 std::string frame(long seq, const core::simulation_sample& s, long dropped) {
-  json out = {
-      {"type", "frame"},
-      {"seq", seq},
-      {"t", s.t},
-      {"z", s.z},
-      {"xi", s.xi},
-      {"error", s.error},
-      {"min_distance", std::isfinite(s.min_distance) ? json(s.min_distance) : json(nullptr)}};
-  if (s.velocity.size() > 0) out["velocity"] = s.velocity;
-  if (dropped > 0) out["dropped"] = dropped;
-  return out.dump();
+  std::string out = R"({"type":"frame","seq":)";
+  out.reserve(static_cast<std::size_t>(64 + 2 * 48 * s.z.size()));
+  text::append_integer(out, seq);
+  out += R"(,"t":)";
+  text::append_number(out, s.t);
+  out += R"(,"z":)";
+  text::append_complex_vector(out, s.z);
+  out += R"(,"xi":)";
+  text::append_complex_vector(out, s.xi);
+  out += R"(,"error":)";
+  text::append_number(out, s.error);
+  out += R"(,"min_distance":)";
+  text::append_number(out, s.min_distance);
+  if (s.velocity.size() > 0) {
+    out += R"(,"velocity":)";
+    text::append_complex_vector(out, s.velocity);
+  }
+  if (dropped > 0) {
+    out += R"(,"dropped":)";
+    text::append_integer(out, dropped);
+  }
+  out += '}';
+  return out;
 }
 
 }  // namespace formation::api::stream

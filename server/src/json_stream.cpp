@@ -96,18 +96,29 @@ void json_stream::on_text(const std::string& text) {
   }
 }
 
+// The setup (transform, stabilizer, the stored document) is computed on the
+// worker pool, as an HTTP request's would be, not on the socket thread that
+// every other stream's frames go through.
 void json_stream::start(const api::stream::start& request) {
   auto clock = std::make_shared<api::stream::pacer>(
       api::stream::pacer::settings{request.speed, request.fps});
   producing(clock);  // before the producer starts: it reads pacer_
-  try {
-    const api::stream::live_stream live =
-        api::stream::start_live(state_.service, request, clock, emitter(), finisher());
-    run_ = live.run;
-    agents_ = live.agents;
-  } catch (const std::exception&) {
-    fail(problem_json(api::current_problem()), websocket::close_code::policy_error);
-  }
+  auto self = std::static_pointer_cast<json_stream>(shared_from_this());
+  boost::asio::post(state_.workers, [self, request, clock, emit = emitter(),
+                                     done = finisher()]() mutable {
+    try {
+      api::stream::live_stream live = api::stream::start_live(
+          self->state_.service, request, clock, std::move(emit), std::move(done));
+      self->on_strand([self, live = std::move(live)] {
+        self->run_ = live.run;
+        self->agents_ = live.agents;
+      });
+    } catch (const std::exception&) {
+      self->on_strand([self, problem = problem_json(api::current_problem())] {
+        self->fail(problem, websocket::close_code::policy_error);
+      });
+    }
+  });
 }
 
 void json_stream::control(const api::stream::command& c) {
@@ -116,7 +127,8 @@ void json_stream::control(const api::stream::command& c) {
   if (std::holds_alternative<api::stream::resume>(c)) return pacer_->resume();
   if (const auto* s = std::get_if<api::stream::set_speed>(&c)) return pacer_->set_speed(s->speed);
   if (const auto* r = std::get_if<api::stream::retarget>(&c)) {
-    if (!run_) throw api::bad_request("a replay cannot be retargeted");
+    if (replay_id_) throw api::bad_request("a replay cannot be retargeted");
+    if (!run_) throw api::bad_request("the run is still starting: retarget it once frames come");
     core::desired_formation next =
         api::formation_from_spec(r->formation, state_.service.bounds(), "/formation");
     if (next.size() != agents_) {

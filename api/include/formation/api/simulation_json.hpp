@@ -26,8 +26,10 @@ struct simulation_setup {
 [[nodiscard]] json summary_json(const core::simulation_summary& s);
 
 // {"t":[…],"z":[[…]],"xi":[[…]],"error":[…],"min_distance":[…]} (and
-// "velocity" for double integrators): per sample, as simulation_sample.
-[[nodiscard]] json trajectory_json(const core::simulation_result& r);
+// "velocity" for double integrators): per sample, as simulation_sample;
+// written as text (json_text.hpp), since a DOM of it would be ten times its
+// size.
+[[nodiscard]] std::string trajectory_text(const core::simulation_result& r);
 // Stores a finished run: its trajectory, then its document (status from the
 // stop reason, progress, summary, sample count, request), so that a
 // finished status always has a trajectory. `extra` fields join the document.
