@@ -388,7 +388,7 @@ void foxglove_stream::subscribe(const json& request) {
       send_now({error_text(problem_json(api::current_problem()))});
     }
   }
-  if (added && !started_) start_producer();
+  if (added && !started_) schedule_start();
 }
 
 void foxglove_stream::unsubscribe(const json& request) {
@@ -409,31 +409,47 @@ void foxglove_stream::unsubscribe(const json& request) {
   }
 }
 
-// At the first subscription, so that the client sees the run from its start.
-void foxglove_stream::start_producer() {
+// Shortly after the first subscription: a client subscribes channel by
+// channel, and every channel should see the run from its start.
+void foxglove_stream::schedule_start() {
   started_ = true;
+  start_timer_.emplace(executor());
+  start_timer_->expires_after(subscribe_grace);
+  auto self = std::static_pointer_cast<foxglove_stream>(shared_from_this());
+  start_timer_->async_wait([self](beast::error_code ec) {
+    if (!ec && !self->closing()) self->start_producer();
+  });
+}
+
+void foxglove_stream::start_producer() {
   auto clock = std::make_shared<api::stream::pacer>(source_.pacing);
   // Before the producer starts: its thread reads pacer_ in hand().
   producing(clock);
-  try {
-    if (source_.simulation_id) {
-      api::stream::start_replay(state_.service, *source_.simulation_id, clock, emitter(),
-                                finisher());
-      return;
+  auto self = std::static_pointer_cast<foxglove_stream>(shared_from_this());
+  off_strand([self, clock, emit = emitter(), done = finisher()]() mutable {
+    try {
+      const foxglove_source& source = self->source_;
+      if (source.simulation_id) {
+        api::stream::start_replay(self->state_.service, *source.simulation_id, clock,
+                                  std::move(emit), std::move(done));
+        return;
+      }
+      const api::stream::live_stream live = api::stream::start_live(
+          self->state_.service,
+          api::stream::start{*source.simulation, source.pacing.fps, source.pacing.speed}, clock,
+          std::move(emit), std::move(done));
+      self->on_strand([self, id = live.simulation_id, n = live.agents] {
+        self->warn(0, "simulation " + id + " started with " + std::to_string(n) + " agents",
+                   "started");
+      });
+    } catch (const std::exception&) {
+      const api::api_error problem = api::current_problem();
+      self->on_strand([self, text = problem_json(problem), internal = problem.status() >= 500] {
+        self->fail(text, internal ? websocket::close_code::internal_error
+                                  : websocket::close_code::policy_error);
+      });
     }
-    const api::stream::live_stream live = api::stream::start_live(
-        state_.service,
-        api::stream::start{*source_.simulation, source_.pacing.fps, source_.pacing.speed}, clock,
-        emitter(), finisher());
-    warn(0,
-         "simulation " + live.simulation_id + " started with " + std::to_string(live.agents) +
-             " agents",
-         "started");
-  } catch (const std::exception&) {
-    const api::api_error problem = api::current_problem();
-    fail(problem_json(problem), problem.status() >= 500 ? websocket::close_code::internal_error
-                                                        : websocket::close_code::policy_error);
-  }
+  });
 }
 
 // One frame per sample: a Message Data for each subscription at that moment,

@@ -9,6 +9,8 @@
 // panel). The run starts at the first subscribe, so that no sample is lost;
 // each paced sample becomes one frame holding a Message Data per
 // subscription. The run's end is a status message, then the close.
+#include <boost/asio/steady_timer.hpp>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -57,6 +59,7 @@ class foxglove_stream : public stream_connection {
 
   void subscribe(const api::json& request);
   void unsubscribe(const api::json& request);
+  void schedule_start();
   void start_producer();
   void warn(int level, const std::string& text, const std::string& id);
   [[nodiscard]] api::stream::emit_fn emitter();
@@ -64,7 +67,9 @@ class foxglove_stream : public stream_connection {
 
   foxglove_source source_;
   std::shared_ptr<subscription_table> subscriptions_ = std::make_shared<subscription_table>();
-  bool started_ = false;  // the producer was started (or failed to start)
+  bool started_ = false;  // the producer was scheduled (or failed to start)
+  std::optional<boost::asio::steady_timer> start_timer_;
+  static constexpr std::chrono::milliseconds subscribe_grace{100};
 };
 
 }  // namespace formation::server

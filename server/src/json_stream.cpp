@@ -34,11 +34,17 @@ void json_stream::open() {
   if (!replay_id_) return;  // a live stream waits for its start message
   auto clock = std::make_shared<api::stream::pacer>(replay_pacing_);
   producing(clock);  // before the producer starts: it reads pacer_
-  try {
-    api::stream::start_replay(state_.service, *replay_id_, clock, emitter(), finisher());
-  } catch (const std::exception&) {
-    fail(problem_json(api::current_problem()), websocket::close_code::policy_error);
-  }
+  auto self = std::static_pointer_cast<json_stream>(shared_from_this());
+  off_strand([self, clock, emit = emitter(), done = finisher()]() mutable {
+    try {
+      api::stream::start_replay(self->state_.service, *self->replay_id_, clock, std::move(emit),
+                                std::move(done));
+    } catch (const std::exception&) {
+      self->on_strand([self, problem = problem_json(api::current_problem())] {
+        self->fail(problem, websocket::close_code::policy_error);
+      });
+    }
+  });
 }
 
 // Frames are numbered as they are made: a gap in seq is frames dropped.
@@ -104,8 +110,7 @@ void json_stream::start(const api::stream::start& request) {
       api::stream::pacer::settings{request.speed, request.fps});
   producing(clock);  // before the producer starts: it reads pacer_
   auto self = std::static_pointer_cast<json_stream>(shared_from_this());
-  boost::asio::post(state_.workers, [self, request, clock, emit = emitter(),
-                                     done = finisher()]() mutable {
+  off_strand([self, request, clock, emit = emitter(), done = finisher()]() mutable {
     try {
       api::stream::live_stream live = api::stream::start_live(
           self->state_.service, request, clock, std::move(emit), std::move(done));

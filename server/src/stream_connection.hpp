@@ -78,6 +78,14 @@ class stream_connection : public std::enable_shared_from_this<stream_connection>
   void on_strand(F&& f) {
     boost::asio::post(ws_.get_executor(), std::forward<F>(f));
   }
+  // Setup work that may take a while (a stabilizer, a stored trajectory
+  // read and parsed) runs on the worker pool, off the socket thread that
+  // other streams' frames go through.
+  template <class F>
+  void off_strand(F&& f) {
+    boost::asio::post(state_.workers, std::forward<F>(f));
+  }
+  [[nodiscard]] auto executor() { return ws_.get_executor(); }
 
   server_state& state_;
   std::shared_ptr<api::stream::pacer> pacer_;  // set by producing()

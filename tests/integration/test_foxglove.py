@@ -160,9 +160,11 @@ class FoxgloveTest(unittest.TestCase):
         last = self.assertWatchedRun(seen)
         self.assertEqual(seen["serverInfo"]["metadata"]["simulation_id"], self.stored["id"])
         self.assertIn(self.stored["id"], last["message"])
-        # At speed "max" nothing is skipped, and the run starts at the first
-        # subscription: that channel sees every stored sample.
-        self.assertEqual(seen["counts"]["/formation/agents"], self.samples)
+        # At speed "max" nothing is skipped, and the run starts shortly after
+        # the first subscription: every channel sees every stored sample.
+        for topic in ("/formation/agents", "/formation/desired", "/formation/metrics",
+                      "/formation/poses"):
+            self.assertEqual(seen["counts"][topic], self.samples, topic)
         self.assertEqual([s["level"] for s in seen["statuses"]], [0])
 
     def test_live_with_errors_along_the_way(self):
