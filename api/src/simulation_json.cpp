@@ -196,14 +196,19 @@ std::string trajectory_text(const core::simulation_result& r) {
     }
     out += ']';
   };
-  std::string out = "{";
+  // Reserved up front: doubling as it grows would hold up to twice its size.
+  std::string out;
+  const std::size_t n = r.samples.empty() ? 0 : static_cast<std::size_t>(r.samples.front().z.size());
+  const bool velocities = !r.samples.empty() && r.samples.front().velocity.size() > 0;
+  out.reserve(128 + r.samples.size() * (72 + (velocities ? 3 : 2) * n * 48));
+  out += '{';
   using sample = core::simulation_sample;
   column(out, "t", [&](const sample& s) { text::append_number(out, s.t); });
   out += ',';
   column(out, "z", [&](const sample& s) { text::append_complex_vector(out, s.z); });
   out += ',';
   column(out, "xi", [&](const sample& s) { text::append_complex_vector(out, s.xi); });
-  if (!r.samples.empty() && r.samples.front().velocity.size() > 0) {
+  if (velocities) {
     out += ',';
     column(out, "velocity", [&](const sample& s) { text::append_complex_vector(out, s.velocity); });
   }

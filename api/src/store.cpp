@@ -25,6 +25,13 @@ class statement {
                             SQLITE_TRANSIENT));
     return *this;
   }
+  // Without SQLite's copy, for big texts (trajectories): `text` must outlive
+  // the statement's step.
+  statement& bind_unowned(int index, const std::string& text) {
+    check(sqlite3_bind_text(stmt_, index, text.data(), static_cast<int>(text.size()),
+                            SQLITE_STATIC));
+    return *this;
+  }
   statement& bind(int index, std::int64_t value) {
     check(sqlite3_bind_int64(stmt_, index, value));
     return *this;
@@ -187,7 +194,7 @@ store::page store::list(const std::string& kind, int limit, const std::string& a
 void store::put_blob(const std::string& id, const std::string& data) {
   const std::lock_guard lock(mutex_);
   statement insert(db_, "INSERT OR REPLACE INTO blobs(id, data) VALUES(?, ?)");
-  insert.bind(1, id).bind(2, data);
+  insert.bind(1, id).bind_unowned(2, data);
   insert.step();
 }
 

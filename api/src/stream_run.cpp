@@ -37,15 +37,10 @@ live_run::outcome live_run::run(const emit_fn& emit,
   json spec = setup_.description.value("formation", json(nullptr));
   outcome out;
   for (;;) {  // one segment per formation
-    bool first_of_segment = true;
     const bool continuing = !out.result.samples.empty();
     core::simulation_result segment = core::simulate(
         dynamics, initial, options,
         [&](const core::simulation_sample& s) {
-          // A later segment's first sample repeats the state the previous
-          // one ended in, now measured against the new formation.
-          if (!(first_of_segment && continuing)) out.result.samples.push_back(s);
-          first_of_segment = false;
           if (!keep_going(progress(s.t))) return false;
           switch (clock_.next(s.t, is_last(s.t, end))) {
             case pacer::verdict::send:
@@ -64,6 +59,14 @@ live_run::outcome live_run::run(const emit_fn& emit,
                             {"formation", spec},
                             {"summary", summary_json(segment.summary)}});
     out.result.summary = std::move(segment.summary);
+    // Kept for the store, moved rather than copied (a long run at n = 100
+    // holds hundreds of MB). A later segment's first sample repeats the state
+    // the previous one ended in, measured against the new formation: the
+    // store keeps the earlier one.
+    auto first = segment.samples.begin() + (continuing ? 1 : 0);
+    out.result.samples.insert(out.result.samples.end(), std::make_move_iterator(first),
+                              std::make_move_iterator(segment.samples.end()));
+    segment.samples.clear();
     std::optional<std::pair<core::desired_formation, json>> next;
     {
       const std::lock_guard lock(mutex_);
