@@ -22,7 +22,9 @@ TEST(FrameQueue, KeepsOrderWithinCapacity) {
 
 TEST(FrameQueue, AFullQueueDropsTheOldestAndTheNextTakeSaysHowMany) {
   frame_queue q(2);
-  for (const char* f : {"1", "2", "3", "4", "5"}) q.push(f);
+  EXPECT_FALSE(q.push("1"));
+  EXPECT_FALSE(q.push("2"));
+  for (const char* f : {"3", "4", "5"}) EXPECT_TRUE(q.push(f)) << "full: " << f << " drops one";
   EXPECT_EQ(q.size(), 2u);  // bounded whatever the producer does
   const auto first = q.take();
   EXPECT_EQ(first->frame, "4");

@@ -26,6 +26,9 @@ TEST(StreamProtocol, ParsesEveryClientMessage) {
   EXPECT_EQ(s.simulation.at("duration"), 5);
   EXPECT_EQ(s.fps, 20.0);
   EXPECT_FALSE(s.speed.has_value());
+  const auto uncapped =
+      std::get<st::start>(st::parse(R"({"type":"start","simulation":{},"fps":"max"})"));
+  EXPECT_FALSE(uncapped.fps.has_value());
   const auto d = std::get<st::start>(st::parse(R"({"type":"start","simulation":{}})"));
   EXPECT_EQ(d.fps, 30.0);
   EXPECT_EQ(d.speed, 1.0);
@@ -45,6 +48,9 @@ TEST(StreamProtocol, BadMessagesNameTheField) {
   EXPECT_EQ(pointer_of(R"({"type":"jump"})"), "/type");
   EXPECT_EQ(pointer_of(R"({"type":"start"})"), "/simulation");
   EXPECT_EQ(pointer_of(R"({"type":"start","simulation":{},"fps":0})"), "/fps");
+  EXPECT_EQ(pointer_of(R"({"type":"start","simulation":{},"fps":10001})"), "/fps");
+  EXPECT_EQ(pointer_of(R"({"type":"start","simulation":{},"fps":"fast"})"), "/fps");
+  EXPECT_EQ(pointer_of(R"({"type":"start","simulation":{},"fps":10000})"), "(accepted)");
   EXPECT_EQ(pointer_of(R"({"type":"speed","speed":-1})"), "/speed");
   EXPECT_EQ(pointer_of(R"({"type":"speed"})"), "/speed");
   EXPECT_EQ(pointer_of(R"({"type":"retarget"})"), "/formation");

@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <future>
+#include <stdexcept>
 #include <vector>
 
 #include "api/api_test_support.hpp"
@@ -157,6 +159,44 @@ TEST(StreamRun, AStoppedReplayReportsIt) {
                             if (++frames == 5) clock.stop();
                           }));
   EXPECT_EQ(frames, 5);
+}
+
+// A run that fails inside the server ends its stream with a 500 problem,
+// marked internal (the transport closes with 1011), and is stored as failed.
+TEST(StreamService, AFailureInsideTheRunEndsTheStreamAsInternal) {
+  api_client c;
+  st::start message{hexagon_run(3), std::nullopt, std::nullopt};
+  auto clock = std::make_shared<st::pacer>(as_fast_as_possible());
+  std::promise<st::ending> ended;
+  const st::live_stream live = st::start_live(
+      c.service, message, clock,
+      [](const core::simulation_sample& s, const core::desired_formation&) {
+        if (s.t > 1.0) throw std::runtime_error("the frame could not be made");
+      },
+      [&](st::ending e) { ended.set_value(std::move(e)); });
+  const st::ending e = ended.get_future().get();
+  EXPECT_TRUE(e.internal_error);
+  EXPECT_EQ(e.message.at("type"), "error");
+  EXPECT_EQ(e.message.at("problem").at("status"), 500);
+  // the server's insides are not shown
+  EXPECT_EQ(e.message.dump().find("could not be made"), std::string::npos);
+  c.service.jobs().cancel_all_and_join();
+  EXPECT_EQ(body_of(c.get("/api/v1/simulations/" + live.simulation_id)).at("status"), "failed");
+}
+
+TEST(StreamService, BadInputIsAnErrorBeforeAnythingIsStored) {
+  api_client c;
+  json bad = hexagon_run(3);
+  bad["duration"] = -1;
+  st::start message{bad, 30.0, 1.0};
+  auto clock = std::make_shared<st::pacer>(as_fast_as_possible());
+  EXPECT_THROW((void)st::start_live(
+                   c.service, message, clock,
+                   [](const core::simulation_sample&, const core::desired_formation&) {},
+                   [](st::ending) {}),
+               std::exception);
+  EXPECT_EQ(c.service.metrics().prometheus_text().find("formation_stream_producers_running 1"),
+            std::string::npos);
 }
 
 }  // namespace
