@@ -24,6 +24,7 @@ add_library(formation_api
   src/simulation_routes.cpp
   src/potential_routes.cpp
   src/metrics.cpp
+  src/foxglove_protocol.cpp
   src/json_text.cpp
   src/stream_pacer.cpp
   src/stream_protocol.cpp

@@ -41,6 +41,7 @@ add_executable(formation_api_tests
   api/stream_protocol_test.cpp
   api/stream_pacer_test.cpp
   api/json_text_test.cpp
+  api/foxglove_protocol_test.cpp
   api/stream_run_test.cpp
   support/test_support.cpp)
 target_include_directories(formation_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
