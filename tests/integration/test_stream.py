@@ -555,17 +555,20 @@ class SlowReaderTest(unittest.TestCase):
                     for _ in range(int(stall / 0.5)):
                         await asyncio.sleep(0.5)  # not reading
                         rss.append(server.rss_kib())
-                    # what was in the socket buffers, then a frame that
-                    # says how many were dropped meanwhile
-                    dropped = 0
+                    # What the socket buffers held, then a frame that says
+                    # how many were dropped meanwhile. Had the server queued
+                    # every frame of the stall (about 800), they would all
+                    # come first.
+                    before_drop, dropped = 0, 0
                     for _ in range(2000):
                         m = json.loads(await ws.recv())
                         dropped += m.get("dropped", 0)
                         if dropped:
                             break
+                        before_drop += 1
                     await ws.send(json.dumps({"type": "stop"}))
                     await read_to_end(ws)
-                    return rss, dropped
+                    return rss, before_drop, dropped
 
             async def go():
                 slow_task = asyncio.create_task(slow(8))
@@ -573,14 +576,20 @@ class SlowReaderTest(unittest.TestCase):
                 rates = await asyncio.gather(*(normal(i, 4) for i in range(3)))
                 return rates, await slow_task
 
-            rates, (rss, dropped) = run(go())
+            rates, (rss, before_drop, dropped) = run(go())
             for rate, late_share in rates:
                 self.assertGreater(rate, 25)  # 30 frames a second each
                 self.assertLess(late_share, 0.05)
-            self.assertGreater(dropped, 0)
-            self.assertGreater(server.metric("formation_stream_frames_dropped_total"), 0)
-            # bounded: 8 s of 1 MB/s frames would be 8 MB; the server holds a few
-            self.assertLess(max(rss) - rss[0], 20 * 1024, rss)
+            # Bounded: the kernel's buffers (a 128 KiB send buffer, a 4 KiB
+            # receive buffer) hold a few dozen 8 kB frames, the server's queue
+            # 8; everything else of the stall was dropped, newest kept.
+            self.assertLess(before_drop, 100, (before_drop, dropped))
+            self.assertGreater(dropped, 100, (before_drop, dropped))
+            self.assertGreaterEqual(server.metric("formation_stream_frames_dropped_total"), dropped)
+            # and the server's memory did not grow while the reader stalled
+            # (compared with its first seconds: under ASan the resident size
+            # moves by tens of MB either way, so only a gross growth shows)
+            self.assertLess(rss[-1] - max(rss[:4]), 50 * 1024, rss)
         finally:
             code, log = server.stop()
             self.assertEqual(code, 0, log)
