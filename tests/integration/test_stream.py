@@ -322,7 +322,11 @@ class StreamTest(unittest.TestCase):
         # the summary is the last segment's; the stored run keeps both
         status, doc = self.server.get("/api/v1/simulations/" + last["simulation_id"])
         self.assertEqual([s["formation"] for s in doc["segments"]][1], new_shape)
-        self.assertAlmostEqual(doc["segments"][1]["start_time"], after[0]["t"], delta=0.06)
+        # the switch came after the last frame before it; the first frame of
+        # the new segment may be a later sample (the fps cap skips some)
+        switched = doc["segments"][1]["start_time"]
+        self.assertGreater(switched, before[-1]["t"])
+        self.assertLessEqual(switched, after[0]["t"])
 
     def test_retarget_with_the_wrong_size_is_an_error_and_the_run_goes_on(self):
         async def go():
