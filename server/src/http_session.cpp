@@ -170,22 +170,29 @@ bool http_session::upgrade_stream(http::request<http::string_body>& request) {
       return true;
     }
   }
-  if (!state_.service.metrics().try_open_stream(state_.config.max_streams)) {
-    reject(503, "busy", "Service Unavailable",
-           "the server has " + std::to_string(state_.config.max_streams) +
-               " streams open; try again later");
-    return true;
-  }
-  if (state_.access_log) {
-    state_.access_log(
-        {method_, target_, 101, std::chrono::duration<double>(clock::now() - started_).count()});
-  }
-  stream_.expires_never();  // the WebSocket stream keeps its own timeouts
+  if (!hand_over_to_stream()) return true;
   std::shared_ptr<stream_connection> stream =
       replay_id ? std::make_shared<json_stream>(std::move(stream_), state_, std::move(*replay_id),
                                                 pacing)
                 : std::make_shared<json_stream>(std::move(stream_), state_);
   stream->accept(std::move(request));
+  return true;
+}
+
+// A stream slot (503 when --max-streams are open), the access-log line of
+// the upgrade, and the connection's timeouts left to the stream's own.
+bool http_session::hand_over_to_stream() {
+  if (!state_.service.metrics().try_open_stream(state_.config.max_streams)) {
+    reject(503, "busy", "Service Unavailable",
+           "the server has " + std::to_string(state_.config.max_streams) +
+               " streams open; try again later");
+    return false;
+  }
+  if (state_.access_log) {
+    state_.access_log(
+        {method_, target_, 101, std::chrono::duration<double>(clock::now() - started_).count()});
+  }
+  stream_.expires_never();
   return true;
 }
 
@@ -196,17 +203,7 @@ bool http_session::upgrade_foxglove(http::request<http::string_body>& request,
   std::shared_ptr<stream_connection> stream;
   try {
     foxglove_source source = foxglove_source::from_query(query, state_.service.bounds());
-    if (!state_.service.metrics().try_open_stream(state_.config.max_streams)) {
-      reject(503, "busy", "Service Unavailable",
-             "the server has " + std::to_string(state_.config.max_streams) +
-                 " streams open; try again later");
-      return true;
-    }
-    if (state_.access_log) {
-      state_.access_log(
-          {method_, target_, 101, std::chrono::duration<double>(clock::now() - started_).count()});
-    }
-    stream_.expires_never();
+    if (!hand_over_to_stream()) return true;
     stream = std::make_shared<foxglove_stream>(std::move(stream_), state_, std::move(source));
   } catch (const api::api_error& e) {
     reject(e.status(), e.slug(), e.title(), e.what());

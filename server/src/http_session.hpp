@@ -30,6 +30,7 @@ class http_session : public std::enable_shared_from_this<http_session>, public s
   void on_body(beast::error_code ec);
   void answer();
   bool upgrade_stream(http::request<http::string_body>& request);
+  bool hand_over_to_stream();
   bool upgrade_foxglove(http::request<http::string_body>& request, const std::string& query);
   void reject(int status, const std::string& slug, const std::string& title,
               const std::string& detail,

@@ -63,10 +63,7 @@ api::stream::done_fn json_stream::finisher() {
   return [to](api::stream::ending e) {
     const auto self = to.lock();
     if (!self) return;
-    const websocket::close_code code = e.internal_error ? websocket::close_code::internal_error
-                                       : e.message.at("type") == "error"
-                                           ? websocket::close_code::policy_error
-                                           : websocket::close_code::normal;
+    const websocket::close_code code = close_code_of(e);
     self->on_strand([self, text = e.message.dump(), code]() mutable {
       self->send_last({std::move(text)}, code);
     });

@@ -94,6 +94,12 @@ void stream_connection::on_binary(const std::string&) {
 
 void stream_connection::stamp_dropped(frame&, long) {}
 
+websocket::close_code stream_connection::close_code_of(const api::stream::ending& e) {
+  if (e.internal_error) return websocket::close_code::internal_error;
+  return e.message.at("type") == "error" ? websocket::close_code::policy_error
+                                         : websocket::close_code::normal;
+}
+
 void stream_connection::send_now(message m) {
   if (closing()) return;
   now_.push_back(std::move(m));

@@ -23,6 +23,7 @@
 
 #include "formation/api/frame_queue.hpp"
 #include "formation/api/stream_pacer.hpp"
+#include "formation/api/stream_service.hpp"
 #include "server_state.hpp"
 
 namespace formation::server {
@@ -71,6 +72,10 @@ class stream_connection : public std::enable_shared_from_this<stream_connection>
   // A producer was started: stop() waits for its last message.
   void producing(std::shared_ptr<api::stream::pacer> clock);
   [[nodiscard]] bool closing() const noexcept { return close_code_.has_value(); }
+
+  // How a producer's ending closes: a summary normally, an error with 1008
+  // (the request) or 1011 (the server).
+  [[nodiscard]] static websocket::close_code close_code_of(const api::stream::ending& e);
 
   // From the producer's thread.
   static void hand(const std::weak_ptr<stream_connection>& to, frame f);
