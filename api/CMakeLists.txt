@@ -26,6 +26,8 @@ add_library(formation_api
   src/metrics.cpp
   src/foxglove_protocol.cpp
   src/json_text.cpp
+  src/plot_svg.cpp
+  src/static_files.cpp
   src/stream_pacer.cpp
   src/stream_protocol.cpp
   src/stream_run.cpp

@@ -16,6 +16,9 @@ packages=(
   python3 curl
   # WebSocket tests (issue #5)
   python3-websockets
+  # The browser viewer's test (issue #6): Debian's Chromium, driven headless
+  # by playwright-core from npm.
+  chromium
 )
 # The Foxglove test's client (Node and npm): Debian's, unless a Node is
 # installed already (e.g. NodeSource's, which brings its own npm).

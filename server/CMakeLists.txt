@@ -16,6 +16,10 @@ add_executable(formation-server
 target_link_libraries(formation-server
   PRIVATE formation::api formation::project_options Boost::headers CLI11::CLI11 spdlog::spdlog
           Threads::Threads)
+# The viewer's files are served from the source tree unless --web-root says
+# otherwise (the README's run command runs the build in place).
+target_compile_definitions(formation-server
+  PRIVATE FORMATION_DEFAULT_WEB_ROOT="${PROJECT_SOURCE_DIR}/clients/web")
 target_precompile_headers(formation-server PRIVATE <boost/beast/core.hpp> <boost/beast/http.hpp>
                           <boost/beast/websocket.hpp>
                           <nlohmann/json.hpp>)

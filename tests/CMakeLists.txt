@@ -43,6 +43,8 @@ add_executable(formation_api_tests
   api/json_text_test.cpp
   api/foxglove_protocol_test.cpp
   api/stream_run_test.cpp
+  api/plot_svg_test.cpp
+  api/static_files_test.cpp
   support/test_support.cpp)
 target_include_directories(formation_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(formation_api_tests
@@ -72,3 +74,15 @@ add_test(NAME integration.stream
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_stream.py
           $<TARGET_FILE:formation-server>)
 set_tests_properties(integration.stream PROPERTIES LABELS integration TIMEOUT 600)
+
+# The Python client and its CLI (clients/python) against the real server.
+add_test(NAME integration.python_client
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_python_client.py
+          $<TARGET_FILE:formation-server>)
+set_tests_properties(integration.python_client PROPERTIES LABELS integration TIMEOUT 300)
+
+# The browser viewer (clients/web) in Debian's Chromium, driven by playwright-core from npm.
+add_test(NAME integration.web_viewer
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_web_viewer.py
+          $<TARGET_FILE:formation-server>)
+set_tests_properties(integration.web_viewer PROPERTIES LABELS integration TIMEOUT 300)

@@ -60,11 +60,24 @@ std::vector<route> router::routes() const {
   return out;
 }
 
+void router::set_fallback(handler h) { fallback_ = std::move(h); }
+
+bool router::falls_back(const request& r, const std::string& path) const {
+  return fallback_ && r.method == "GET" && path.rfind("/api/", 0) != 0;
+}
+
 route router::route_of(const request& r) const {
-  const std::vector<std::string> path = segments_of(split(r.target).path);
+  const std::string target_path = split(r.target).path;
+  const std::vector<std::string> path = segments_of(target_path);
   path_params ignored;
+  bool path_known = false;
   for (const entry& e : entries_) {
-    if (e.where.method == r.method && matches(e.segments, path, ignored)) return e.where;
+    if (!matches(e.segments, path, ignored)) continue;
+    if (e.where.method == r.method) return e.where;
+    path_known = true;
+  }
+  if (!path_known && falls_back(r, target_path)) {
+    return {r.method, static_route, route_cost::compute};  // reads a file
   }
   return {r.method, "", route_cost::instant};
 }
@@ -87,6 +100,7 @@ response router::handle(const request& r) const {
       }
       return e.run(r, params);
     }
+    if (allowed.empty() && falls_back(r, split(r.target).path)) return fallback_(r, {});
     if (allowed.empty()) {
       throw not_found("no route for " + r.method + " " + split(r.target).path);
     }

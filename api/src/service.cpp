@@ -38,6 +38,12 @@ service::service(store& db, limits bounds) : db_(db), bounds_(bounds) {
   detail::add_potential_routes(router_, db_, bounds_);
 }
 
+void service::serve_files(const std::filesystem::path& root) {
+  files_ = static_files(root);  // a bad root throws here, leaving the old one
+  router_.set_fallback(
+      [this](const request& r, const path_params&) { return files_->serve(r); });
+}
+
 // A run that was computing when the server last stopped cannot finish: say so.
 void service::mark_interrupted_runs() {
   (void)db_.set_status_where("simulations", "running", "interrupted",

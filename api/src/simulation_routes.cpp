@@ -3,7 +3,9 @@
 // budget (201 with the result) and otherwise answers 202 while it goes on.
 #include <chrono>
 
+#include "formation/api/plot_svg.hpp"
 #include "formation/api/simulation_json.hpp"
+#include "formation/api/stream_run.hpp"
 #include "responses.hpp"
 #include "routes.hpp"
 
@@ -119,6 +121,20 @@ void add_simulation_routes(router& r, store& db, const limits& bounds, metrics& 
           } else {
             throw bad_request("format must be json or csv");
           }
+          return out;
+        });
+  r.add("GET", "/api/v1/simulations/{id}/plot.svg",
+        [&db, &bounds](const request&, const path_params& p) {
+          const json doc = load(db, "simulations", p.at("id"));  // 404 for an unknown id
+          const std::optional<stream::stored_run> run = stream::load_stored_run(db, p.at("id"));
+          if (!run) {
+            throw api_error(409, "not-ready", "Not Ready",
+                            "the simulation is " + doc.at("status").get<std::string>() +
+                                " and has no trajectory yet");
+          }
+          response out;
+          out.content_type = "image/svg+xml";
+          out.body = svg_of(plot_of(*run, bounds));
           return out;
         });
 }

@@ -14,7 +14,9 @@ namespace {
 
 using clock = std::chrono::steady_clock;
 
-http::response<http::string_body> to_beast(api::response r, unsigned version, bool keep_alive) {
+// A HEAD is answered as its GET would be, without the body (RFC 9110 §9.3.2).
+http::response<http::string_body> to_beast(api::response r, unsigned version, bool keep_alive,
+                                           bool head = false) {
   http::response<http::string_body> out{static_cast<http::status>(r.status), version};
   out.set(http::field::server, "formation-server");
   if (!r.content_type.empty()) out.set(http::field::content_type, r.content_type);
@@ -22,6 +24,9 @@ http::response<http::string_body> to_beast(api::response r, unsigned version, bo
   out.body() = std::move(r.body);
   out.keep_alive(keep_alive);
   out.prepare_payload();
+  if (head) out.body().clear();  // Content-Length stays the GET's
+  // A 304 has no body, and no length (the 200's length is not known here).
+  if (out.result() == http::status::not_modified) out.erase(http::field::content_length);
   return out;
 }
 
@@ -216,27 +221,32 @@ bool http_session::upgrade_foxglove(http::request<http::string_body>& request,
 void http_session::answer() {
   http::request<http::string_body> request = parser_->release();
   if (upgrade_stream(request)) return;
-  api::request call{method_, target_, std::string(request[http::field::content_type]),
-                    std::move(request.body())};
+  // HEAD is GET without the body, for every GET route (RFC 9110 §9.3.2).
+  const bool head = request.method() == http::verb::head;
+  api::request call{head ? "GET" : method_, target_,
+                    std::string(request[http::field::content_type]),
+                    std::move(request.body()), std::string(request[http::field::if_none_match])};
   const unsigned version = request.version();
   const bool keep_alive = request.keep_alive();
   const api::route route = state_.service.routes().route_of(call);
   if (route.cost == api::route_cost::instant) {  // health, metrics: answered right here
     return send(
-        to_beast(state_.service.handle(call), version, keep_alive && !closing_ && !state_.stopping),
+        to_beast(state_.service.handle(call), version, keep_alive && !closing_ && !state_.stopping,
+                 head),
         route.pattern);
   }
   // The handler may compute for seconds (a simulation): off the socket
   // threads. The guard keeps the socket threads running meanwhile.
   auto guard = boost::asio::make_work_guard(stream_.get_executor());
   boost::asio::post(state_.workers, [self = shared_from_this(), call = std::move(call), version,
-                                     keep_alive, pattern = route.pattern,
+                                     keep_alive, head, pattern = route.pattern,
                                      guard = std::move(guard)]() mutable {
     api::response result = self->state_.service.handle(call);
     boost::asio::post(self->stream_.get_executor(),
-                      [self, result = std::move(result), pattern, version, keep_alive]() mutable {
+                      [self, result = std::move(result), pattern, version, keep_alive,
+                       head]() mutable {
                         const bool keep = keep_alive && !self->closing_ && !self->state_.stopping;
-                        self->send(to_beast(std::move(result), version, keep), pattern);
+                        self->send(to_beast(std::move(result), version, keep, head), pattern);
                       });
     guard.reset();
   });

@@ -28,6 +28,7 @@ struct options {
   fs::server_config server;
   fa::limits limits;
   std::string data_dir = "./data";
+  std::string web_root = FORMATION_DEFAULT_WEB_ROOT;  // the source tree's clients/web
   long read_timeout = 30;
   long idle_timeout = 60;
   long stream_idle_timeout = 30;
@@ -37,6 +38,9 @@ void define(CLI::App& app, options& o) {
   app.add_option("--host", o.server.host, "address to listen on")->capture_default_str();
   app.add_option("--port", o.server.port, "port (0: any free port)")->capture_default_str();
   app.add_option("--data-dir", o.data_dir, "directory of the SQLite database")
+      ->capture_default_str();
+  app.add_option("--web-root", o.web_root,
+                 "directory of the browser viewer served at / (\"\": serve none)")
       ->capture_default_str();
   app.add_option("--threads", o.server.worker_threads,
                  "threads computing requests (simulations, stabilizers)")
@@ -116,6 +120,13 @@ int main(int argc, char** argv) {
     std::filesystem::create_directories(o.data_dir);
     fa::store db((std::filesystem::path(o.data_dir) / "formation.sqlite").string());
     fa::service service(db, o.limits);
+    if (!o.web_root.empty()) {
+      if (std::filesystem::is_directory(o.web_root)) {
+        service.serve_files(o.web_root);
+      } else {
+        log->warn("--web-root {} is not a directory: the viewer is not served", o.web_root);
+      }
+    }
     service.routes().on_internal_error = [log](const std::string& what) {
       log->error("internal error: {}", what);
     };

@@ -15,6 +15,7 @@ import time
 import unittest
 import urllib.error
 import urllib.request
+import xml.etree.ElementTree as ET
 
 SERVER = None  # path to the binary, from argv
 
@@ -221,6 +222,84 @@ class ServerTest(unittest.TestCase):
         self.assertIn('formation_http_requests_total{route="/healthz",status="200"}', text)
         self.assertIn("formation_http_request_duration_seconds_bucket", text)
         self.assertIn("formation_simulations_running 0", text)
+
+
+class PlotAndFilesTest(unittest.TestCase):
+    """GET …/plot.svg parsed by a real XML parser; the static files of
+    --web-root over real HTTP (HEAD, 304, traversal as sent on the wire)."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.data = tempfile.mkdtemp(prefix="formation-plot-")
+        cls.web = os.path.join(cls.data, "web")
+        os.makedirs(cls.web)
+        with open(os.path.join(cls.web, "index.html"), "w") as f:
+            f.write("<!doctype html><title>test page</title>")
+        with open(os.path.join(cls.data, "outside.txt"), "w") as f:
+            f.write("secret")
+        cls.server = Server(os.path.join(cls.data, "db"), "--web-root", cls.web)
+        cls.base = cls.server.base
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.stop()
+        shutil.rmtree(cls.data, ignore_errors=True)
+
+    def test_plot_svg_is_valid_svg_of_the_stored_run(self):
+        start = [[1.5 * i - 3.0, -4.0] for i in range(6)]
+        status, _, run = call(self.base, "POST", "/api/v1/simulations", {
+            "transform": {"kind": "paper_hexagon"},
+            "formation": {"shape": {"kind": "paper_hexagon", "side": 2}},
+            "avoidance": {"detection_radius": 1.2, "avoidance_radius": 0.5},
+            "initial": {"positions": start}, "duration": 4, "sample_interval": 0.1})
+        self.assertEqual(status, 201, run)
+        status, headers, text = call(self.base, "GET", "/api/v1/simulations/%s/plot.svg" % run["id"])
+        self.assertEqual(status, 200)
+        self.assertEqual(headers["Content-Type"], "image/svg+xml")
+        root = ET.fromstring(text.encode())
+        ns = "{http://www.w3.org/2000/svg}"
+        self.assertEqual(root.tag, ns + "svg")
+        paths = [e for e in root.iter(ns + "polyline") if "data-agent" in e.attrib]
+        self.assertEqual(len(paths), 6)
+        starts = sorted((int(e.get("data-agent")), float(e.get("cx")), float(e.get("cy")))
+                        for e in root.iter(ns + "circle") if e.get("class") == "start")
+        self.assertEqual([(i, x, y) for i, (x, y) in enumerate(start)], starts)
+        ids = {e.get("id") for e in root.iter() if e.get("id")}
+        self.assertTrue({"error", "min-distance", "r-line", "R-line", "desired"} <= ids, ids)
+        self.assertProblem404(call(self.base, "GET", "/api/v1/simulations/si_missing/plot.svg"))
+
+    def assertProblem404(self, answer):
+        status, headers, body = answer
+        self.assertEqual(status, 404)
+        self.assertEqual(headers["Content-Type"], "application/problem+json")
+
+    def test_files_head_and_revalidation(self):
+        conn = http.client.HTTPConnection("127.0.0.1", self.server.port, timeout=30)
+        conn.request("GET", "/")
+        r = conn.getresponse()
+        page = r.read()
+        self.assertEqual((r.status, r.getheader("Content-Type")), (200, "text/html; charset=utf-8"))
+        self.assertEqual(page, b"<!doctype html><title>test page</title>")
+        etag = r.getheader("ETag")
+        self.assertEqual(r.getheader("Cache-Control"), "no-cache")
+        conn.request("HEAD", "/index.html")
+        r = conn.getresponse()
+        self.assertEqual((r.status, r.read()), (200, b""))
+        self.assertEqual(int(r.getheader("Content-Length")), len(page))
+        self.assertEqual(r.getheader("ETag"), etag)
+        conn.request("GET", "/", headers={"If-None-Match": etag})
+        r = conn.getresponse()
+        self.assertEqual((r.status, r.read()), (304, b""))
+        conn.request("HEAD", "/healthz")  # HEAD works wherever GET does
+        r = conn.getresponse()
+        self.assertEqual((r.status, r.read()), (200, b""))
+        self.assertEqual(int(r.getheader("Content-Length")), len(b'{"status":"ok"}'))
+        conn.close()
+        for target in ("/../outside.txt", "/%2e%2e/outside.txt", "/..%2foutside.txt"):
+            line, text = raw_exchange(self.server.port, (
+                "GET %s HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n" % target).encode())
+            self.assertEqual(line, "HTTP/1.1 404 Not Found", target)
+            self.assertNotIn("secret", text)
 
 
 class BackgroundSimulationTest(unittest.TestCase):

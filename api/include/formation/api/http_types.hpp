@@ -4,6 +4,7 @@
 // transport (server/) converts to and from these.
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -14,6 +15,7 @@ struct request {
   std::string target;  // path and query, e.g. "/api/v1/transforms?limit=10"
   std::string content_type;
   std::string body;
+  std::string if_none_match = {};  // the If-None-Match header (static files' revalidation)
 };
 
 struct response {
@@ -29,6 +31,10 @@ struct split_target {
   std::string query;
 };
 [[nodiscard]] split_target split(const std::string& target);
+
+// "%2e%2E" → "..". A '+' is a space in a query (form encoding), not in a
+// path. A '%' not followed by two hex digits stays as it is.
+[[nodiscard]] std::string percent_decode(std::string_view s, bool plus_is_space);
 
 // The value of key in a query string ("a=1&b=2"), percent-decoded.
 [[nodiscard]] std::optional<std::string> query_parameter(const std::string& query,

@@ -40,6 +40,11 @@ class router {
 
   [[nodiscard]] std::vector<route> routes() const;
 
+  // GET of a path outside /api/ that no route matches goes to h (the static
+  // files); route_of names it static_route.
+  void set_fallback(handler h);
+  static constexpr const char* static_route = "/{static file}";
+
   // Called with the message of an unexpected exception (the 500's cause),
   // e.g. to log it; the client sees none of it.
   std::function<void(const std::string&)> on_internal_error;
@@ -50,7 +55,10 @@ class router {
     std::vector<std::string> segments;
     handler run;
   };
+  [[nodiscard]] bool falls_back(const request& r, const std::string& path) const;
+
   std::vector<entry> entries_;
+  handler fallback_;
 };
 
 }  // namespace formation::api

@@ -2,10 +2,14 @@
 // The formation server's HTTP API as a function from request to response:
 // every route of the OpenAPI document, over a store. The transport (server/)
 // only moves bytes; tests call handle() directly.
+#include <filesystem>
+#include <optional>
+
 #include "formation/api/limits.hpp"
 #include "formation/api/metrics.hpp"
 #include "formation/api/router.hpp"
 #include "formation/api/simulation_jobs.hpp"
+#include "formation/api/static_files.hpp"
 #include "formation/api/store.hpp"
 
 namespace formation::api {
@@ -25,6 +29,11 @@ class service {
   [[nodiscard]] store& db() noexcept { return db_; }
   [[nodiscard]] simulation_jobs& jobs() noexcept { return jobs_; }
 
+  // GET of any other path outside /api/ serves the files under root (the
+  // browser viewer, clients/web). Throws std::invalid_argument when root is
+  // not a directory.
+  void serve_files(const std::filesystem::path& root);
+
  private:
   void mark_interrupted_runs();
 
@@ -32,6 +41,7 @@ class service {
   limits bounds_;
   api::metrics metrics_;
   router router_;
+  std::optional<static_files> files_;
   simulation_jobs jobs_;  // last: destroyed (cancelled and joined) first
 };
 

@@ -1,0 +1,70 @@
+"""formation-server as a child process for the integration tests: started on
+port 0 with its own temporary data directory, its port read from the first
+line it prints, stopped with a signal. Standard library only."""
+import shutil
+import signal
+import subprocess
+import tempfile
+import threading
+
+
+class Server:
+    """Start: Server(path_to_binary, *extra_flags). Stop: stop() → (code, log)."""
+
+    def __init__(self, binary, *flags, data_dir=None):
+        self.owns_data = data_dir is None
+        self.data = data_dir if data_dir is not None else tempfile.mkdtemp(prefix="formation-it-")
+        self.proc = subprocess.Popen(
+            [binary, "--port", "0", "--data-dir", self.data, *flags],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        line = self.proc.stdout.readline().strip()
+        if not line.startswith("listening on http://127.0.0.1:"):
+            self.proc.kill()
+            raise RuntimeError("unexpected first line %r: %s" % (line, self.proc.stderr.read()))
+        self.port = int(line.rsplit(":", 1)[1])
+        # The access log (a line per request) is read as it comes: a pipe
+        # left unread fills at 64 KB and then blocks the server.
+        self.log_lines = []
+        self.log_reader = threading.Thread(target=self._read_log, daemon=True)
+        self.log_reader.start()
+        self.base = "http://127.0.0.1:%d" % self.port
+        self.ws = "ws://127.0.0.1:%d" % self.port
+
+    def _read_log(self):
+        for line in self.proc.stderr:
+            self.log_lines.append(line)
+
+    def log(self):
+        """What the server wrote to stderr so far."""
+        return "".join(self.log_lines)
+
+    def running(self):
+        return self.proc.poll() is None
+
+    def stop(self, sig=signal.SIGTERM):
+        """Sends sig and waits; returns the exit code and the server's log."""
+        if self.running():
+            self.proc.send_signal(sig)
+        return self.wait()
+
+    def wait(self):
+        try:
+            code = self.proc.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            raise
+        self.log_reader.join(timeout=10)
+        log = self.log()
+        self.proc.stdout.close()
+        self.proc.stderr.close()
+        if self.owns_data:
+            shutil.rmtree(self.data, ignore_errors=True)
+        return code, log
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if self.running():
+            self.stop()
+        return False
