@@ -1,0 +1,50 @@
+// The REST API (api/openapi.json), same origin: POST JSON, problems as ApiError.
+
+// An RFC 9457 problem from the server (or a transport failure dressed as one).
+export class ApiError extends Error {
+  constructor(problem) {
+    super(problem.detail || problem.title || "request failed");
+    this.problem = problem;
+  }
+}
+
+export async function post(path, body) {
+  let response;
+  try {
+    response = await fetch(path, {
+      method: "POST",
+      headers: { "Content-Type": "application/json", Accept: "application/json" },
+      body: JSON.stringify(body),
+    });
+  } catch (e) {
+    throw new ApiError({ title: "Server unreachable", detail: `${path}: ${e.message}`, status: 0 });
+  }
+  const text = await response.text();
+  let parsed = null;
+  try {
+    parsed = text ? JSON.parse(text) : null;
+  } catch {
+    parsed = null;
+  }
+  if (!response.ok) {
+    const problem = parsed && typeof parsed === "object" ? parsed
+      : { title: response.statusText, detail: text.slice(0, 300) };
+    throw new ApiError({ status: response.status, ...problem });
+  }
+  if (response.status === 202) {
+    // a simulation still computing: not used by the viewer, which streams
+    throw new ApiError({ title: "Still running", detail: `${path} answered 202`, status: 202 });
+  }
+  return parsed;
+}
+
+export const createTransform = (spec) => post("/api/v1/transforms", spec);
+export const createStabilizer = (request) => post("/api/v1/stabilizers", request);
+export const createFormation = (spec) => post("/api/v1/formations", spec);
+
+// Prefixes the pointers of a problem answered to a sub-request so that they
+// point into the viewer's whole request (e.g. "/n" of a transform → "/transform/n").
+export function rebase(problem, prefix) {
+  if (!problem.errors) return problem;
+  return { ...problem, errors: problem.errors.map((e) => ({ ...e, pointer: prefix + (e.pointer || "") })) };
+}

@@ -1,0 +1,138 @@
+#!/usr/bin/python3
+"""Integration test of the browser viewer (clients/web) served by
+formation-server at /: the static serving checked with raw HTTP requests
+(content types, caching headers, every module the page imports, traversal
+refused), then the page itself in Debian's Chromium driven by the npm package
+playwright-core (web/viewer_test.mjs, installed into a temporary directory):
+analysis, stabilizer and eigenvalue plot, a live stream drawn on the canvas,
+pause/resume, retarget, speed, stop, and server errors next to their fields.
+Standard library only. Run: test_web_viewer.py PATH/TO/formation-server
+Env: VIEWER_SCREENSHOT=PATH saves the mid-stream screenshot there (default:
+viewer.png in the current directory); CHROMIUM overrides /usr/bin/chromium."""
+import http.client
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import unittest
+
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from server_process import Server  # noqa: E402
+
+SERVER = None  # path to the binary, from argv
+HERE = os.path.dirname(os.path.abspath(__file__))
+WEB_ROOT = os.path.normpath(os.path.join(HERE, "..", "..", "clients", "web"))
+SCRIPT = os.path.join(HERE, "web", "viewer_test.mjs")
+CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
+# playwright-core 1.66 drives Chromium 156 (Debian 12's) over CDP.
+PACKAGES = ["playwright-core@1.66.0"]
+
+
+def raw_get(port, target, headers=None):
+    """(status, headers dict with lower-case names, body bytes) of GET target, sent as is."""
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
+    try:
+        conn.putrequest("GET", target, skip_accept_encoding=True)  # target not normalised
+        for k, v in (headers or {}).items():
+            conn.putheader(k, v)
+        conn.endheaders()
+        r = conn.getresponse()
+        return r.status, {k.lower(): v for k, v in r.getheaders()}, r.read()
+    finally:
+        conn.close()
+
+
+class WebViewerTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.server = Server(SERVER, "--web-root", WEB_ROOT)
+        cls.port = cls.server.port
+
+    @classmethod
+    def tearDownClass(cls):
+        code, log = cls.server.stop()
+        assert code == 0, log
+
+    def test_static_files_with_their_types_and_caching(self):
+        for target, media_type in (("/", "text/html"), ("/index.html", "text/html"),
+                                   ("/main.js", "text/javascript"), ("/style.css", "text/css"),
+                                   ("/favicon.svg", "image/svg+xml")):
+            status, headers, body = raw_get(self.port, target)
+            self.assertEqual(status, 200, target)
+            self.assertEqual(headers["content-type"].split(";")[0].strip(), media_type, target)
+            self.assertIn("etag", headers, target)
+            self.assertIn("cache-control", headers, target)
+            name = "index.html" if target == "/" else target[1:]
+            with open(os.path.join(WEB_ROOT, name), "rb") as f:
+                self.assertEqual(body, f.read(), target)
+            again, _, _ = raw_get(self.port, target, {"If-None-Match": headers["etag"]})
+            self.assertEqual(again, 304, target)
+
+    def test_every_module_the_page_loads_is_served(self):
+        """index.html's script and stylesheet, and every ES module imported from there on."""
+        _, _, page = raw_get(self.port, "/")
+        html = page.decode()
+        todo = re.findall(r'<script[^>]+src="([^"]+)"', html) + re.findall(r'<link[^>]+href="([^"]+)"', html)
+        self.assertIn("main.js", todo)
+        seen = set()
+        while todo:
+            name = todo.pop()
+            if name in seen:
+                continue
+            seen.add(name)
+            self.assertFalse(re.match(r"^[a-z]+:|^//", name), "loaded from elsewhere: " + name)
+            status, headers, body = raw_get(self.port, "/" + name.lstrip("./"))
+            self.assertEqual(status, 200, name)
+            if name.endswith(".js"):
+                self.assertTrue(headers["content-type"].startswith("text/javascript"), (name, headers))
+                todo += [m.lstrip("./") for m in re.findall(r'from\s+"(\./[^"]+)"', body.decode())]
+        self.assertGreaterEqual(len([s for s in seen if s.endswith(".js")]), 8, seen)
+
+    def test_nothing_outside_the_root(self):
+        for target in ("/../CMakeLists.txt", "/../../CMakeLists.txt", "/%2e%2e/CMakeLists.txt",
+                       "/%2e%2e/%2e%2e/CMakeLists.txt", "/%2E%2E%2FREADME.md", "/..%2f..%2fREADME.md",
+                       "/./../README.md", "/%2e%2e/", "/nope.js", "/README.md/../../../CMakeLists.txt"):
+            status, _, body = raw_get(self.port, target)
+            self.assertEqual(status, 404, target)
+            self.assertNotIn(b"cmake_minimum_required", body, target)
+            self.assertNotIn(b"# formation server", body, target)
+
+    def test_the_api_is_still_the_api(self):
+        status, headers, body = raw_get(self.port, "/healthz")
+        self.assertEqual((status, json.loads(body)), (200, {"status": "ok"}))
+
+    def test_viewer_in_chromium(self):
+        if not os.path.exists(CHROMIUM):
+            self.skipTest("%s is missing: apt-get install chromium (CI installs it)" % CHROMIUM)
+        for tool in ("node", "npm"):
+            if shutil.which(tool) is None:
+                raise RuntimeError("%s is missing: scripts/install-deps.sh installs it" % tool)
+        tmp = tempfile.mkdtemp(prefix="formation-web-")
+        try:
+            # ESM imports resolve from the script's directory: it runs next to its node_modules.
+            subprocess.run(["npm", "install", "--no-audit", "--no-fund", "--prefix", tmp, *PACKAGES],
+                           check=True, stdout=subprocess.DEVNULL, timeout=600)
+            script = os.path.join(tmp, "viewer_test.mjs")
+            shutil.copy(SCRIPT, script)
+            env = dict(os.environ, CHROMIUM=CHROMIUM,
+                       VIEWER_SCREENSHOT=os.path.abspath(os.environ.get("VIEWER_SCREENSHOT", "viewer.png")))
+            done = subprocess.run(["node", script, self.server.base], capture_output=True, text=True,
+                                  timeout=180, env=env)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+        lines = done.stdout.strip().splitlines()
+        seen = json.loads(lines[-1]) if lines else {}
+        self.assertEqual(done.returncode, 0, "%s\n%s\n%s" % (seen.get("failure"), done.stdout, done.stderr))
+        self.assertGreaterEqual(len(seen["checks"]), 30, seen["checks"])
+        self.assertTrue(os.path.getsize(seen["screenshot"]) > 10000, seen["screenshot"])
+        print("\n  %d checks passed; frames %s; screenshot %s"
+              % (len(seen["checks"]), seen["frames"], seen["screenshot"]), file=sys.stderr)
+
+
+if __name__ == "__main__":
+    SERVER = sys.argv.pop(1)
+    unittest.main(verbosity=2)

@@ -1,0 +1,276 @@
+// The browser viewer (clients/web) in a real Chromium, driven by playwright-core.
+// Usage: node viewer_test.mjs BASE_URL   (env: CHROMIUM, VIEWER_SCREENSHOT)
+// Prints one line of JSON with what it saw; exits 1 on the first failed check.
+import { chromium } from "playwright-core";
+
+const BASE = process.argv[2];
+const SCREENSHOT = process.env.VIEWER_SCREENSHOT || "viewer.png";
+const N = 6;
+const seen = { checks: [] };
+
+function check(ok, what, detail) {
+  if (!ok) throw new Error(`${what}${detail === undefined ? "" : `: ${JSON.stringify(detail)}`}`);
+  seen.checks.push(what);
+}
+
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
+  args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"],
+});
+let failure = null;
+try {
+  const page = await browser.newPage({ viewport: { width: 1500, height: 1050 } });
+  const consoleErrors = [];
+  page.on("console", (m) => { if (m.type() === "error") consoleErrors.push(m.text()); });
+  page.on("pageerror", (e) => consoleErrors.push(`pageerror: ${e.message}`));
+  const failed = [];
+  page.on("requestfailed", (r) => failed.push(`${r.url()} ${r.failure()?.errorText}`));
+  const state = () => page.evaluate(() => ({ ...window.viewerState, problems: undefined, transform: undefined }));
+  const waitState = (predicate, arg, timeout = 20000) =>
+    page.waitForFunction(predicate, arg, { timeout, polling: 50 });
+  const fill = (id, value) => page.fill(`#${id}`, String(value));
+
+  // 1. The page loads, its modules run, nothing is logged as an error.
+  const response = await page.goto(`${BASE}/`, { waitUntil: "load" });
+  check(response.status() === 200, "GET / is 200", response.status());
+  await page.waitForSelector("body[data-ready=true]", { timeout: 10000 });
+  check(await page.title() === "Formation viewer — formation-server", "title", await page.title());
+  check(consoleErrors.length === 0 && failed.length === 0, "no console errors or failed requests on load",
+    { consoleErrors, failed });
+
+  // 2. Jacobi n = 6: the analysis, D and the eigenvalues of DΦ⁻¹ on the plane.
+  await page.selectOption("#transform-kind", "jacobi");
+  await fill("transform-n", N);
+  await page.click("#analyse");
+  await page.waitForSelector("[data-testid=d-table] tbody tr", { timeout: 15000 });
+  const analysis = await page.evaluate(() => ({
+    minors: document.querySelectorAll("[data-testid=leading-minors] tbody tr").length,
+    phiEig: document.querySelectorAll("[data-testid=phi-eigenvalues] tbody tr").length,
+    condition: document.querySelector("[data-testid=condition-number]")?.textContent,
+    d: [...document.querySelectorAll("[data-testid=d-table] tbody tr")].map((r) => r.cells[1].textContent),
+    tableEig: [...document.querySelectorAll("[data-testid=dphi-eigenvalues] tbody tr")].map((r) => Number(r.dataset.re)),
+    plotted: [...document.querySelectorAll("[data-testid=complex-plane] [data-series=dphi] circle")]
+      .map((c) => [Number(c.dataset.re), Number(c.dataset.im), Number(c.getAttribute("cx"))]),
+    plottedPhi: document.querySelectorAll("[data-testid=complex-plane] [data-series=phi] circle").length,
+    axis: (() => { const a = document.querySelector("[data-testid=imaginary-axis]");
+      return a ? Number(a.getAttribute("x1")) : null; })(),
+    stable: document.querySelector("[data-testid=stable]")?.textContent,
+    minRe: Number(document.querySelector("[data-testid=min-real-part]")?.textContent.replace("−", "-")),
+  }));
+  seen.analysis = analysis;
+  check(analysis.minors === N && analysis.phiEig === N, "6 leading minors and 6 eigenvalues of Φ⁻¹ shown", analysis);
+  check(Math.abs(Number(analysis.condition) - Math.sqrt(6)) < 1e-3, "condition number of Jacobi n = 6 is √6", analysis.condition);
+  check(analysis.d.length === N && analysis.d.every((t) => t !== ""), "D has 6 entries", analysis.d);
+  check(analysis.plotted.length === N && analysis.plottedPhi === N, "6 + 6 eigenvalues plotted", analysis.plotted);
+  check(analysis.plotted.every(([re]) => re > 0) && analysis.tableEig.every((re) => re > 0),
+    "every displayed eigenvalue of DΦ⁻¹ has Re > 0", analysis);
+  check(analysis.axis !== null && analysis.plotted.every(([, , cx]) => cx > analysis.axis),
+    "every DΦ⁻¹ marker is right of the imaginary axis", analysis);
+  check(/^Stable/.test(analysis.stable) && analysis.minRe > 0, "the stabilizer is reported stable", analysis.stable);
+  const viewerStab = await page.evaluate(() => window.viewerState.stabilizer);
+  check(viewerStab.eigenvalues.length === N && viewerStab.eigenvalues.every(([re]) => re > 0),
+    "viewerState holds the server's eigenvalues", viewerStab);
+
+  // 3. The paper's transform: its vanishing leading minors are flagged.
+  await page.selectOption("#transform-kind", "paper_hexagon");
+  await page.click("#analyse");
+  await page.waitForFunction(() => document.querySelector("[data-testid=transform-n-value]")?.textContent === "6"
+    && document.querySelectorAll("[data-testid=leading-minors] td").length
+    && [...document.querySelectorAll("[data-testid=leading-minors] td")].some((c) => c.textContent.includes("vanishes"))
+    && document.querySelector("[data-testid=stabilizer-facts]")?.textContent.includes("paper") === false,
+  null, { timeout: 15000 }).catch(() => {});
+  const paper = await page.evaluate(() => ({
+    vanishing: [...document.querySelectorAll("[data-testid=leading-minors] tbody tr")]
+      .filter((r) => r.cells[1].textContent.includes("vanishes")).length,
+    plotted: [...document.querySelectorAll("[data-testid=complex-plane] [data-series=dphi] circle")].map((c) => Number(c.dataset.re)),
+    stabilizer: window.viewerState.stabilizer,
+  }));
+  check(paper.vanishing === 3, "the paper's transform has 3 vanishing leading minors (k = 2, 3, 4)", paper);
+  check(paper.plotted.length === N && paper.plotted.every((re) => re > 0), "paper: DΦ⁻¹ eigenvalues plotted, Re > 0", paper);
+  await page.selectOption("#transform-kind", "jacobi");
+
+  // 4. A stream: regular hexagon, avoidance R = 1, r = 0.4, at 1× so that it outlasts the checks.
+  await page.selectOption("#shape-kind", "regular_polygon");
+  await fill("shape-side", 2);
+  await fill("avoid-R", 1);
+  await fill("avoid-r", 0.4);
+  await fill("duration", 40);
+  await fill("sample-interval", 0.05);
+  await page.selectOption("#speed", "1");
+  await page.click("#start");
+  await waitState(() => window.viewerState.framesDrawn >= 10);
+  let s = await state();
+  check(s.phase === "running", "the stream is running", s.phase);
+  check(s.agentsDrawn === N && s.desiredDrawn === N, "6 agents and 6 desired positions drawn", s);
+  check(await page.getAttribute("#scene", "data-agents") === String(N), "canvas data-agents = 6");
+  const pixels = await page.evaluate(() => {
+    const c = document.getElementById("scene");
+    const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+    let ink = 0;
+    const colours = new Set();
+    for (let i = 0; i < d.length; i += 4) {
+      if (d[i] < 235 || d[i + 1] < 235 || d[i + 2] < 235) ink++;
+      if (d[i + 3] === 255 && Math.max(d[i], d[i + 1], d[i + 2]) - Math.min(d[i], d[i + 1], d[i + 2]) > 80) {
+        colours.add(`${d[i] >> 4},${d[i + 1] >> 4},${d[i + 2] >> 4}`);
+      }
+    }
+    return { ink, total: c.width * c.height, colours: colours.size };
+  });
+  seen.pixels = pixels;
+  check(pixels.ink > 2000, "the scene canvas is not blank", pixels);
+  check(pixels.colours >= 4, "agents are drawn in several colours", pixels);
+  const p0 = s.errorPoints;
+  await sleep(1000);
+  s = await state();
+  check(s.errorPoints > p0 && s.distancePoints > 0, "the error plot grows", { before: p0, after: s.errorPoints });
+  check(s.maxErrorMismatch < 1e-6, "the desired positions drawn give the server's error", s.maxErrorMismatch);
+  await sleep(1500);
+  const errorLine = await page.evaluate(() => {
+    const e = document.getElementById("error-chart");
+    const d = e.getContext("2d").getImageData(0, 0, e.width, e.height).data;
+    let blue = 0;
+    for (let i = 0; i < d.length; i += 4) if (d[i + 2] > 200 && d[i] < 80) blue++;
+    return blue;
+  });
+  check(errorLine > 40, "the error chart has its line", errorLine);
+
+  // 5. Pause stops the frames; resume restarts them.
+  await page.click("#pause");
+  await waitState(() => window.viewerState.phase === "paused");
+  await sleep(600); // frames already on their way
+  const paused = await state();
+  await sleep(1500);
+  const stillPaused = await state();
+  check(stillPaused.framesReceived === paused.framesReceived && stillPaused.lastT === paused.lastT,
+    "no frames while paused", { paused: paused.lastT, later: stillPaused.lastT });
+  check(await page.textContent("#pause") === "Resume", "the pause button offers Resume");
+  await page.click("#pause");
+  await waitState((t) => window.viewerState.lastT > t + 0.2, paused.lastT, 5000);
+  s = await state();
+  check(s.phase === "running", "resumed", s.phase);
+  check(s.lastT - paused.lastT < 1.5, "resume continues where the pause was (no jump)", { from: paused.lastT, at: s.lastT });
+
+  // 6. Retarget: a larger, rotated hexagon; the viewer switches its goal when the server does.
+  await fill("shape-side", 3);
+  await page.selectOption("#tf-rotation-kind", "constant");
+  await fill("tf-rotation-value", 0.5);
+  await page.click("#retarget");
+  await waitState(() => window.viewerState.retargetsApplied === 1, null, 10000);
+  await sleep(500);
+  s = await state();
+  check(s.maxErrorMismatch < 1e-6, "after the retarget the drawn goal still gives the server's error", s.maxErrorMismatch);
+
+  // 7. Speed, then stop: summary, close 1000.
+  await page.selectOption("#speed", "4");
+  const tBefore = s.lastT;
+  await sleep(1500);
+  s = await state();
+  check(s.lastT - tBefore > 3, "speed 4 advances faster than 1×", { from: tBefore, to: s.lastT });
+  // mid-stream, after the retarget: the screenshot (docs/images/viewer.png)
+  await page.screenshot({ path: SCREENSHOT, fullPage: true });
+  seen.screenshot = SCREENSHOT;
+  await page.click("#stop");
+  await waitState(() => window.viewerState.phase === "ended", null, 10000);
+  s = await state();
+  check(s.closeCode === 1000 && s.summary && s.summary.stop === "cancelled", "stop: summary (cancelled), close 1000",
+    { code: s.closeCode, summary: s.summary && s.summary.stop });
+  check(/^si_/.test(s.simulationId) && (await page.textContent("#summary")).includes(s.simulationId),
+    "the summary names the stored run", s.simulationId);
+  seen.frames = { received: s.framesReceived, drawn: s.framesDrawn, lastT: s.lastT, dropped: s.dropped };
+  check(consoleErrors.length === 0, "no console errors while streaming", consoleErrors);
+
+  // 7b. The paper's scenario at full speed, its centroid a sum of time functions:
+  // the run completes and every drawn goal gives the server's error.
+  await page.selectOption("#transform-kind", "paper_hexagon");
+  await page.selectOption("#shape-kind", "paper_hexagon");
+  await fill("shape-side", 2);
+  await page.selectOption("#tf-rotation-kind", "default");
+  await page.selectOption("#tf-cx-kind", "sum");
+  for (const [k, v] of [["offset", 0.5], ["rate", 0.5], ["amplitude", 1], ["omega", 2], ["phase", 0.3]]) {
+    await fill(`tf-cx-${k}`, v);
+  }
+  await page.selectOption("#initial-kind", "line");
+  await fill("duration", 4);
+  await page.selectOption("#speed", "max");
+  await page.click("#start");
+  await waitState(() => window.viewerState.phase === "ended", null, 20000);
+  s = await state();
+  check(s.closeCode === 1000 && s.summary.stop === "completed" && s.lastT === 4, "the paper's run completes",
+    { code: s.closeCode, stop: s.summary && s.summary.stop, t: s.lastT });
+  check(s.framesReceived === 81 && s.dropped === 0, "at speed max every sample is a frame", s.framesReceived);
+  check(s.maxErrorMismatch < 1e-6 && s.agentsDrawn === N, "paper run: drawn goals give the server's error",
+    s.maxErrorMismatch);
+  await page.selectOption("#tf-cx-kind", "default");
+  await page.selectOption("#initial-kind", "random");
+  await page.selectOption("#transform-kind", "jacobi");
+  await page.selectOption("#shape-kind", "regular_polygon");
+
+  // 7c. Double integrator: γ, γ_min and D₂ shown.
+  await page.selectOption("#dynamics", "double");
+  await fill("gamma", 3);
+  await page.click("#analyse");
+  await page.waitForSelector("[data-testid=d-table] th:nth-child(3)", { timeout: 15000 });
+  const facts = await page.textContent("[data-testid=stabilizer-facts]");
+  check(/γ_min/.test(facts) && /double/.test(facts), "double integrator: γ_min shown", facts);
+  await page.selectOption("#dynamics", "single");
+
+  // 8. A server error in the stream's start (r > R): next to the field the pointer names.
+  await fill("avoid-r", 2);
+  await page.click("#start");
+  await waitState(() => window.viewerState.phase === "failed", null, 10000);
+  const rError = await page.evaluate(() => ({
+    R: document.getElementById("avoid-R-error").textContent,
+    invalid: document.getElementById("avoid-R").getAttribute("aria-invalid"),
+    general: document.getElementById("general-error").textContent,
+    code: window.viewerState.closeCode,
+    problem: window.viewerState.problems.at(-1),
+  }));
+  seen.rError = rError;
+  check(/detection radius R must exceed the avoidance radius r/.test(rError.R) && rError.invalid === "true",
+    "r > R: the message is next to R", rError);
+  check(rError.code === 1008 && rError.general === "", "r > R: close 1008, nothing in the general area", rError);
+  check(await page.isVisible("#avoid-R-error"), "the R message is visible");
+  check(consoleErrors.length === 0, "no console errors for a refused stream", consoleErrors);
+
+  // 9. A REST error (n = -3): the transform's "/n" is the form's n.
+  await fill("avoid-r", 0.4);
+  await fill("transform-n", -3);
+  await page.click("#analyse");
+  await page.waitForFunction(() => document.getElementById("transform-n-error").textContent !== "", null, { timeout: 10000 });
+  const nError = await page.evaluate(() => ({
+    n: document.getElementById("transform-n-error").textContent,
+    R: document.getElementById("avoid-R-error").textContent,
+    invalid: document.getElementById("transform-n").getAttribute("aria-invalid"),
+  }));
+  seen.nError = nError;
+  check(/n >= 2/.test(nError.n) && nError.invalid === "true", "n = -3: the message is next to n", nError);
+  check(nError.R === "", "the earlier R message is cleared", nError);
+
+  // 10. A problem without a pointer (no stabilizer exists) goes to the general area.
+  await page.selectOption("#transform-kind", "matrix");
+  await fill("transform-matrix", "0 1\n1 0");
+  await page.click("#analyse");
+  await page.waitForFunction(() => document.getElementById("general-error").textContent !== "", null, { timeout: 10000 });
+  const general = await page.textContent("#general-error");
+  check(/No stabilizer exists/.test(general), "a problem without a pointer: the general message area", general);
+  // and a parse error of the pasted matrix never reaches the server
+  await fill("transform-matrix", "1 2\n3 x");
+  await page.click("#analyse");
+  await page.waitForFunction(() => document.getElementById("transform-matrix-error").textContent !== "", null, { timeout: 5000 });
+  check((await page.textContent("#transform-matrix-error")).includes("row 2"), "a bad matrix entry is named by row");
+
+  const unexpected = consoleErrors.filter((e) => !/Failed to load resource: the server responded with a status of 422/.test(e));
+  check(unexpected.length === 0, "no console errors other than the 422s asked for", consoleErrors);
+  seen.consoleErrors = consoleErrors;
+} catch (e) {
+  failure = e;
+} finally {
+  await browser.close();
+}
+if (failure) {
+  console.log(JSON.stringify({ ...seen, failure: failure.message }));
+  process.exit(1);
+}
+console.log(JSON.stringify(seen));
