@@ -86,3 +86,9 @@ add_test(NAME integration.web_viewer
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_web_viewer.py
           $<TARGET_FILE:formation-server>)
 set_tests_properties(integration.web_viewer PROPERTIES LABELS integration TIMEOUT 300)
+
+# The runnable examples of the paper (examples/), each verdict checked, against
+# a server of their own.
+add_test(NAME integration.examples
+  COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/examples/run_all.py $<TARGET_FILE:formation-server>)
+set_tests_properties(integration.examples PROPERTIES LABELS integration TIMEOUT 300)
