@@ -186,13 +186,17 @@ void paths_panel(std::string& out, const trajectory_plot& p) {
   out += "</g>\n";
 
   const Eigen::Index n = p.z.empty() ? 0 : p.z.front().size();
-  const std::string marker = world(4.5 / scale);  // 4.5 px whatever the scale
+  // Sizes in world units that come out in pixels through the transform
+  // (vector-effect="non-scaling-stroke" would be simpler, but librsvg and
+  // other non-browser renderers ignore it).
+  const std::string marker = world(4.5 / scale);
+  const std::string line = world(1.5 / scale), thin = world(1.0 / scale);
   out += "<g id=\"trajectories\" data-agents=\"" + std::to_string(n) + "\" transform=\"" +
          to_page + "\">\n";
   for (Eigen::Index i = 0; i < n; ++i) {
     const char* colour = palette[static_cast<std::size_t>(i) % palette.size()];
     out += "<polyline data-agent=\"" + std::to_string(i) + "\" fill=\"none\" stroke=\"" +
-           colour + "\" stroke-width=\"1.5\" vector-effect=\"non-scaling-stroke\" points=\"";
+           colour + "\" stroke-width=\"" + line + "\" points=\"";
     bool first = true;
     for (const std::size_t k : drawn) {
       const std::complex<double> q = p.z[k][i];
@@ -208,8 +212,7 @@ void paths_panel(std::string& out, const trajectory_plot& p) {
     const std::complex<double> start = p.z.front()[i], end = p.z.back()[i];
     out += "<circle class=\"start\" data-agent=\"" + std::to_string(i) + "\" cx=\"" +
            world(start.real()) + "\" cy=\"" + world(start.imag()) + "\" r=\"" + marker +
-           "\" fill=\"white\" stroke=\"" + colour +
-           "\" stroke-width=\"1.5\" vector-effect=\"non-scaling-stroke\"/>\n";
+           "\" fill=\"white\" stroke=\"" + colour + "\" stroke-width=\"" + line + "\"/>\n";
     out += "<circle class=\"end\" data-agent=\"" + std::to_string(i) + "\" cx=\"" +
            world(end.real()) + "\" cy=\"" + world(end.imag()) + "\" r=\"" + marker +
            "\" fill=\"" + colour + "\"/>\n";
@@ -225,7 +228,7 @@ void paths_panel(std::string& out, const trajectory_plot& p) {
     out += "<rect data-agent=\"" + std::to_string(i) + "\" x=\"" + world(q.real() - half) +
            "\" y=\"" + world(q.imag() - half) + "\" width=\"" + world(2 * half) +
            "\" height=\"" + world(2 * half) +
-           "\" fill=\"none\" stroke=\"#222\" stroke-width=\"1\" vector-effect=\"non-scaling-stroke\"/>\n";
+           "\" fill=\"none\" stroke=\"#222\" stroke-width=\"" + thin + "\"/>\n";
   }
   out += "</g>\n";
 

@@ -29,6 +29,13 @@ std::optional<double> fps_of(const json& message) {
   return found->get<double>();
 }
 
+bool desired_of(const json& message) {
+  const auto found = message.find("desired");
+  if (found == message.end()) return false;
+  if (!found->is_boolean()) throw invalid_field("/desired", "desired is true or false");
+  return found->get<bool>();
+}
+
 command parse(const std::string& message) {
   const json m = parse_object(message);
   const auto type = field<std::string>(m, "type");
@@ -38,7 +45,7 @@ command parse(const std::string& message) {
       throw invalid_field("/simulation",
                           "start needs \"simulation\": the body of POST /api/v1/simulations");
     }
-    return start{*found, fps_of(m), speed_of(m)};
+    return start{*found, fps_of(m), speed_of(m), desired_of(m)};
   }
   if (type == "pause") return pause{};
   if (type == "resume") return resume{};
@@ -58,10 +65,13 @@ command parse(const std::string& message) {
                                    "\": start, pause, resume, stop, speed or retarget");
 }
 
-std::string frame(long seq, const core::simulation_sample& s, long dropped) {
+std::string frame(long seq, const core::simulation_sample& s, int segment,
+                  const core::cvector* desired, long dropped) {
   std::string out = R"({"type":"frame","seq":)";
-  out.reserve(static_cast<std::size_t>(64 + 2 * 48 * s.z.size()));
+  out.reserve(static_cast<std::size_t>(80 + (desired ? 3 : 2) * 48 * s.z.size()));
   text::append_integer(out, seq);
+  out += R"(,"segment":)";
+  text::append_integer(out, segment);
   out += R"(,"t":)";
   text::append_number(out, s.t);
   out += R"(,"z":)";
@@ -75,6 +85,10 @@ std::string frame(long seq, const core::simulation_sample& s, long dropped) {
   if (s.velocity.size() > 0) {
     out += R"(,"velocity":)";
     text::append_complex_vector(out, s.velocity);
+  }
+  if (desired != nullptr) {
+    out += R"(,"desired":)";
+    text::append_complex_vector(out, *desired);
   }
   if (dropped > 0) {
     out += R"(,"dropped":)";

@@ -36,7 +36,7 @@ live_run::outcome live_run::run(const emit_fn& emit,
   const auto progress = [&](double t) { return (t - begin) / setup_.options.duration; };
   json spec = setup_.description.value("formation", json(nullptr));
   outcome out;
-  for (;;) {  // one segment per formation
+  for (int number = 0;; ++number) {  // one segment per formation
     const bool continuing = !out.result.samples.empty();
     core::simulation_result segment = core::simulate(
         dynamics, initial, options,
@@ -44,7 +44,7 @@ live_run::outcome live_run::run(const emit_fn& emit,
           if (!keep_going(progress(s.t))) return false;
           switch (clock_.next(s.t, is_last(s.t, end))) {
             case pacer::verdict::send:
-              emit(s, dynamics.desired());
+              emit(s, dynamics.desired(), number);
               return true;
             case pacer::verdict::skip:
               return true;
@@ -99,22 +99,35 @@ std::optional<stored_run> load_stored_run(store& db, const std::string& id) {
 
 formation_schedule::formation_schedule(const json& document, const limits& bounds) {
   const json& request = document.at("request");
-  by_start_.emplace_back(-std::numeric_limits<double>::infinity(),
-                         formation_from_spec(request.at("formation"), bounds, "/formation"));
-  // A streamed run that was retargeted records each segment.
-  for (const json& s : document.value("segments", json::array())) {
-    if (s.at("formation").is_null()) continue;
-    by_start_.emplace_back(s.at("start_time").get<double>(),
-                           formation_from_spec(s.at("formation"), bounds, "/formation"));
+  by_start_.push_back({-std::numeric_limits<double>::infinity(), 0,
+                       formation_from_spec(request.at("formation"), bounds, "/formation")});
+  // A streamed run records its segments, the first one's formation being
+  // the request's (null when the request's was given by id).
+  const json segments = document.value("segments", json::array());
+  for (std::size_t k = 0; k < segments.size(); ++k) {
+    const json& s = segments[k];
+    const int number = static_cast<int>(k);
+    by_start_.push_back({s.at("start_time").get<double>(), number,
+                         s.at("formation").is_null()
+                             ? by_start_.back().formation
+                             : formation_from_spec(s.at("formation"), bounds, "/formation")});
   }
 }
 
-const core::desired_formation& formation_schedule::at(double t) const {
-  const core::desired_formation* in_force = &by_start_.front().second;
-  for (const auto& [start, f] : by_start_) {
-    if (start <= t) in_force = &f;
+const formation_schedule::in_force& formation_schedule::entry_at(double t) const {
+  // The sample at a switch time belongs to the segment that ended there:
+  // the store keeps it, measured against that formation.
+  const in_force* found = &by_start_.front();
+  for (const in_force& e : by_start_) {
+    if (e.start < t) found = &e;
   }
-  return *in_force;
+  return *found;
+}
+
+int formation_schedule::segment_at(double t) const { return entry_at(t).segment; }
+
+const core::desired_formation& formation_schedule::at(double t) const {
+  return entry_at(t).formation;
 }
 
 bool replay(const stored_run& run, const limits& bounds, pacer& clock, const emit_fn& emit) {
@@ -141,7 +154,8 @@ bool replay(const stored_run& run, const limits& bounds, pacer& clock, const emi
     s.error = trajectory.at("error").at(k).get<double>();
     const json& d = trajectory.at("min_distance").at(k);
     s.min_distance = d.is_null() ? std::numeric_limits<double>::infinity() : d.get<double>();
-    emit(s, goals.at(s.t));
+    const int segment = goals.segment_at(s.t);
+    emit(s, goals.at(s.t), segment);
   }
   return true;
 }

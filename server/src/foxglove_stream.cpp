@@ -252,7 +252,7 @@ void foxglove_stream::start_producer() {
 api::stream::emit_fn foxglove_stream::emitter() {
   std::weak_ptr<stream_connection> to = shared_from_this();
   return [to, table = subscriptions_](const core::simulation_sample& s,
-                                      const core::desired_formation& goal) {
+                                      const core::desired_formation& goal, int) {
     const std::vector<subscription> subs = table->snapshot();
     if (subs.empty()) return;  // all unsubscribed: a frame needs a message
     const std::uint64_t ns = nanoseconds(s.t);

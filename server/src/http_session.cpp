@@ -160,25 +160,32 @@ bool http_session::upgrade_stream(http::request<http::string_body>& request) {
   }
   if (target.path == "/foxglove") return upgrade_foxglove(request, target.query);
   api::stream::pacer::settings pacing;
+  bool desired = false;
   if (replay_id) {
-    try {  // ?speed= and ?fps= read as the start message's fields
+    try {  // ?speed=, ?fps= and ?desired= read as the start message's fields
       api::json query = api::json::object();
       for (const char* name : {"speed", "fps"}) {
         if (const auto v = api::query_parameter(target.query, name)) {
           query[name] = *v == "max" ? api::json(*v) : api::json(std::stod(*v));
         }
       }
+      if (const auto v = api::query_parameter(target.query, "desired")) {
+        query["desired"] = *v == "true" ? api::json(true) : *v == "false" ? api::json(false)
+                                                                          : api::json(*v);
+      }
       pacing = {api::stream::speed_of(query), api::stream::fps_of(query)};
+      desired = api::stream::desired_of(query);
     } catch (const std::exception&) {
       reject(400, "bad-request", "Bad Request",
-             "speed is a positive number or \"max\"; fps a number in (0, 10000] or \"max\"");
+             "speed is a positive number or \"max\"; fps a number in (0, 10000] or \"max\"; "
+             "desired true or false");
       return true;
     }
   }
   if (!hand_over_to_stream()) return true;
   std::shared_ptr<stream_connection> stream =
       replay_id ? std::make_shared<json_stream>(std::move(stream_), state_, std::move(*replay_id),
-                                                pacing)
+                                                pacing, desired)
                 : std::make_shared<json_stream>(std::move(stream_), state_);
   stream->accept(std::move(request));
   return true;

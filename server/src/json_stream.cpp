@@ -17,10 +17,11 @@ json_stream::json_stream(beast::tcp_stream&& stream, server_state& state)
     : stream_connection(std::move(stream), state) {}
 
 json_stream::json_stream(beast::tcp_stream&& stream, server_state& state, std::string replay_id,
-                         api::stream::pacer::settings pacing)
+                         api::stream::pacer::settings pacing, bool desired)
     : stream_connection(std::move(stream), state),
       replay_id_(std::move(replay_id)),
-      replay_pacing_(pacing) {}
+      replay_pacing_(pacing),
+      replay_desired_(desired) {}
 
 std::weak_ptr<json_stream> json_stream::weak_self() {
   return std::static_pointer_cast<json_stream>(shared_from_this());
@@ -35,7 +36,7 @@ void json_stream::open() {
   auto clock = std::make_shared<api::stream::pacer>(replay_pacing_);
   producing(clock);  // before the producer starts: it reads pacer_
   auto self = std::static_pointer_cast<json_stream>(shared_from_this());
-  off_strand([self, clock, emit = emitter(), done = finisher()]() mutable {
+  off_strand([self, clock, emit = emitter(replay_desired_), done = finisher()]() mutable {
     try {
       api::stream::start_replay(self->state_.service, *self->replay_id_, clock, std::move(emit),
                                 std::move(done));
@@ -48,11 +49,14 @@ void json_stream::open() {
 }
 
 // Frames are numbered as they are made: a gap in seq is frames dropped.
-api::stream::emit_fn json_stream::emitter() {
+api::stream::emit_fn json_stream::emitter(bool desired) {
   auto seq = std::make_shared<std::atomic<long>>(0);
   std::weak_ptr<stream_connection> to = shared_from_this();
-  return [to, seq](const core::simulation_sample& s, const core::desired_formation&) {
-    hand(to, {{api::stream::frame((*seq)++, s)}});
+  return [to, seq, desired](const core::simulation_sample& s, const core::desired_formation& goal,
+                            int segment) {
+    if (!desired) return hand(to, {{api::stream::frame((*seq)++, s, segment)}});
+    const core::cvector positions = goal.desired(s.t).position;
+    hand(to, {{api::stream::frame((*seq)++, s, segment, &positions)}});
   };
 }
 
@@ -107,7 +111,8 @@ void json_stream::start(const api::stream::start& request) {
       api::stream::pacer::settings{request.speed, request.fps});
   producing(clock);  // before the producer starts: it reads pacer_
   auto self = std::static_pointer_cast<json_stream>(shared_from_this());
-  off_strand([self, request, clock, emit = emitter(), done = finisher()]() mutable {
+  off_strand([self, request, clock, emit = emitter(request.desired),
+              done = finisher()]() mutable {
     try {
       api::stream::live_stream live = api::stream::start_live(
           self->state_.service, request, clock, std::move(emit), std::move(done));

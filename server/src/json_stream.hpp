@@ -17,7 +17,7 @@ class json_stream : public stream_connection {
   json_stream(beast::tcp_stream&& stream, server_state& state);
   // A replay of `replay_id`, paced as the upgrade's query says.
   json_stream(beast::tcp_stream&& stream, server_state& state, std::string replay_id,
-              api::stream::pacer::settings pacing);
+              api::stream::pacer::settings pacing, bool desired);
 
  protected:
   void open() override;
@@ -28,12 +28,14 @@ class json_stream : public stream_connection {
  private:
   void start(const api::stream::start& request);
   void control(const api::stream::command& c);
-  [[nodiscard]] api::stream::emit_fn emitter();
+  // Frames with z_d(t) when the client asked for "desired".
+  [[nodiscard]] api::stream::emit_fn emitter(bool desired);
   [[nodiscard]] api::stream::done_fn finisher();
   std::weak_ptr<json_stream> weak_self();
 
   std::optional<std::string> replay_id_;
   api::stream::pacer::settings replay_pacing_;
+  bool replay_desired_ = false;
   std::shared_ptr<api::stream::live_run> run_;
   int agents_ = 0;
 };

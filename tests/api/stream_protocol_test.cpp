@@ -63,14 +63,32 @@ TEST(StreamProtocol, FramesCarryTheSampleAndTheDropCount) {
   s.xi = core::cvector::Zero(2);
   s.error = 0.25;
   s.min_distance = 0.9;
-  const json f = json::parse(st::frame(7, s, 3));
+  const json f = json::parse(st::frame(7, s, 2, nullptr, 3));
   EXPECT_EQ(f.at("type"), "frame");
   EXPECT_EQ(f.at("seq"), 7);
+  EXPECT_EQ(f.at("segment"), 2);
   EXPECT_EQ(f.at("t"), 1.5);
   EXPECT_EQ(f.at("z").at(1), json::parse("[1.0,-1.0]"));
   EXPECT_EQ(f.at("dropped"), 3);
   EXPECT_FALSE(f.contains("velocity"));
-  EXPECT_FALSE(json::parse(st::frame(8, s)).contains("dropped"));
+  EXPECT_FALSE(f.contains("desired"));
+  const json plain = json::parse(st::frame(8, s));
+  EXPECT_FALSE(plain.contains("dropped"));
+  EXPECT_EQ(plain.at("segment"), 0);
+  const core::cvector goal = core::cvector::Constant(2, core::complex(0.5, 2));
+  const json with_goal = json::parse(st::frame(9, s, 0, &goal));
+  EXPECT_EQ(with_goal.at("desired"), json::parse("[[0.5,2.0],[0.5,2.0]]"));
+}
+
+TEST(StreamProtocol, DesiredIsAskedForWithABoolean) {
+  const auto start_of = [](const std::string& text) {
+    return std::get<st::start>(st::parse(text));
+  };
+  EXPECT_FALSE(start_of(R"({"type":"start","simulation":{}})").desired);
+  EXPECT_TRUE(start_of(R"({"type":"start","simulation":{},"desired":true})").desired);
+  EXPECT_EQ(pointer_of(R"({"type":"start","simulation":{},"desired":"yes"})"), "/desired");
+  EXPECT_FALSE(st::desired_of(json::object()));
+  EXPECT_THROW((void)st::desired_of({{"desired", 1}}), api::api_error);
 }
 
 }  // namespace

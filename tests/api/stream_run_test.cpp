@@ -49,7 +49,8 @@ TEST(StreamRun, ALiveRunStreamsTheSamplesOfThePlainSimulation) {
   st::live_run run(setup, clock);
   recorded got;
   const st::live_run::outcome o = run.run(
-      [&](const core::simulation_sample& s, const core::desired_formation& goal) {
+      [&](const core::simulation_sample& s, const core::desired_formation& goal, int segment) {
+        EXPECT_EQ(segment, 0);
         got.samples.push_back(s);
         got.goal_sizes.push_back(goal.size());
       },
@@ -72,10 +73,12 @@ TEST(StreamRun, RetargetContinuesFromTheStateReachedTowardsTheNewFormation) {
   st::live_run run(setup, clock);
   const json square_spec = {{"shape", {{"kind", "regular_polygon"}, {"n", 6}, {"side", 3}}}};
   recorded got;
+  std::vector<int> segments;
   bool retargeted = false;
   const st::live_run::outcome o = run.run(
-      [&](const core::simulation_sample& s, const core::desired_formation&) {
+      [&](const core::simulation_sample& s, const core::desired_formation&, int segment) {
         got.samples.push_back(s);
+        segments.push_back(segment);
         if (!retargeted && s.t >= 15.0 - 1e-9) {  // from the producer's own thread
           retargeted = true;
           run.retarget(api::formation_from_spec(square_spec, c.service.bounds()), square_spec);
@@ -101,6 +104,10 @@ TEST(StreamRun, RetargetContinuesFromTheStateReachedTowardsTheNewFormation) {
   EXPECT_EQ(o.result.samples[k_switch].z, got.samples[k_switch].z);
   EXPECT_LT(o.result.samples[k_switch].error, 1e-3);
   EXPECT_GT(got.samples[k_switch].error, 1.0);
+  // the frames say which formation they track from the switch on
+  for (std::size_t k = 0; k < segments.size(); ++k) {
+    ASSERT_EQ(segments[k], k < k_switch ? 0 : 1) << "sample " << k;
+  }
   // before: on the hexagon; just after: far from the new shape; at the end: on it
   const auto at = [&](double t) {
     for (const auto& s : got.samples) {
@@ -134,7 +141,8 @@ TEST(StreamRun, AReplayStreamsTheStoredSamples) {
   st::pacer clock(as_fast_as_possible());
   recorded got;
   EXPECT_TRUE(st::replay(*stored, c.service.bounds(), clock,
-                         [&](const core::simulation_sample& s, const core::desired_formation& g) {
+                         [&](const core::simulation_sample& s, const core::desired_formation& g, int segment) {
+                           EXPECT_EQ(segment, 0);
                            got.samples.push_back(s);
                            got.goal_sizes.push_back(g.size());
                          }));
@@ -148,6 +156,35 @@ TEST(StreamRun, AReplayStreamsTheStoredSamples) {
   EXPECT_FALSE(st::load_stored_run(c.db, "si_nope").has_value());
 }
 
+// What a replay tracks at time t: the request's formation, then each
+// retarget's from its start time on; the sample at a switch time is the
+// ended segment's (the store keeps that one).
+TEST(StreamRun, ScheduleFollowsTheStoredSegments) {
+  const api::limits bounds;
+  const json hexagon = {{"shape", {{"kind", "paper_hexagon"}, {"side", 2}}}};
+  const json square = {{"shape", {{"kind", "regular_polygon"}, {"n", 6}, {"side", 3}}}};
+  const json document = {
+      {"request", {{"formation", hexagon}}},
+      {"segments", {{{"start_time", 0.0}, {"formation", hexagon}},
+                    {{"start_time", 15.1}, {"formation", square}},
+                    {{"start_time", 20.0}, {"formation", nullptr}}}}};
+  const st::formation_schedule schedule(document, bounds);
+  EXPECT_EQ(schedule.segment_at(0.0), 0);
+  EXPECT_EQ(schedule.segment_at(15.1), 0);
+  EXPECT_EQ(schedule.segment_at(15.2), 1);
+  EXPECT_EQ(schedule.segment_at(20.5), 2);
+  const core::desired_formation h = api::formation_from_spec(hexagon, bounds);
+  const core::desired_formation q = api::formation_from_spec(square, bounds);
+  EXPECT_EQ(schedule.at(15.1).desired(15.1).position, h.desired(15.1).position);
+  EXPECT_EQ(schedule.at(15.2).desired(15.2).position, q.desired(15.2).position);
+  // a segment without a formation of its own keeps the one before
+  EXPECT_EQ(schedule.at(20.5).desired(20.5).position, q.desired(20.5).position);
+  // a stored run that was never retargeted
+  const st::formation_schedule plain({{"request", {{"formation", hexagon}}}}, bounds);
+  EXPECT_EQ(plain.segment_at(99.0), 0);
+  EXPECT_EQ(plain.at(99.0).desired(99.0).position, h.desired(99.0).position);
+}
+
 TEST(StreamRun, AStoppedReplayReportsIt) {
   api_client c;
   const json posted = body_of(c.post("/api/v1/simulations", hexagon_run(3)));
@@ -155,7 +192,7 @@ TEST(StreamRun, AStoppedReplayReportsIt) {
   st::pacer clock(as_fast_as_possible());
   int frames = 0;
   EXPECT_FALSE(st::replay(*stored, c.service.bounds(), clock,
-                          [&](const core::simulation_sample&, const core::desired_formation&) {
+                          [&](const core::simulation_sample&, const core::desired_formation&, int) {
                             if (++frames == 5) clock.stop();
                           }));
   EXPECT_EQ(frames, 5);
@@ -170,7 +207,7 @@ TEST(StreamService, AFailureInsideTheRunEndsTheStreamAsInternal) {
   std::promise<st::ending> ended;
   const st::live_stream live = st::start_live(
       c.service, message, clock,
-      [](const core::simulation_sample& s, const core::desired_formation&) {
+      [](const core::simulation_sample& s, const core::desired_formation&, int) {
         if (s.t > 1.0) throw std::runtime_error("the frame could not be made");
       },
       [&](st::ending e) { ended.set_value(std::move(e)); });
@@ -192,7 +229,7 @@ TEST(StreamService, BadInputIsAnErrorBeforeAnythingIsStored) {
   auto clock = std::make_shared<st::pacer>(as_fast_as_possible());
   EXPECT_THROW((void)st::start_live(
                    c.service, message, clock,
-                   [](const core::simulation_sample&, const core::desired_formation&) {},
+                   [](const core::simulation_sample&, const core::desired_formation&, int) {},
                    [](st::ending) {}),
                std::exception);
   EXPECT_EQ(c.service.metrics().prometheus_text().find("formation_stream_producers_running 1"),

@@ -437,6 +437,19 @@ class StreamTest(unittest.TestCase):
         self.assertEqual(r.summary["summary"], run["summary"])
         self.assertEqual(r.simulation_id, run["id"])
 
+    def test_desired_positions_on_request(self):
+        run = self.client.simulate(hexagon_run(duration=2, sample_interval=0.1))
+        with self.client.replay(run["id"], fps="max", speed="max", desired=True) as r:
+            frames = list(r)
+        with self.client.stream(hexagon_run(duration=1, sample_interval=0.1), fps="max",
+                                speed="max", desired=True) as s:
+            frames += list(s)
+        for f in frames:  # the frame's error is the distance to its desired positions
+            gap = sum((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 for a, b in zip(f["z"], f["desired"]))
+            self.assertAlmostEqual(gap ** 0.5, f["error"], delta=1e-9 * (1 + f["error"]))
+        with self.client.replay(run["id"], fps="max", speed="max") as r:
+            self.assertNotIn("desired", next(iter(r)))
+
     def test_replay_of_an_unknown_run_raises_404(self):
         with self.client.replay("si_nope") as r:
             with self.assertRaises(FormationError) as caught:

@@ -5,14 +5,12 @@ python3-websockets) and raw sockets for what a well-behaved client never
 does. Run: test_stream.py PATH/TO/formation-server"""
 import asyncio
 import json
+import math
 import os
-import shutil
 import signal
 import socket
 import struct
-import subprocess
 import sys
-import tempfile
 import time
 import unittest
 import urllib.error
@@ -20,37 +18,14 @@ import urllib.request
 
 import websockets
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from server_process import Server as ServerProcess  # noqa: E402
+
 SERVER = None  # path to the binary, from argv
 
 
-class Server:
-    """formation-server as a child process; its port read from stdout."""
-
-    def __init__(self, *flags):
-        self.data = tempfile.mkdtemp(prefix="formation-stream-")
-        self.proc = subprocess.Popen(
-            [SERVER, "--port", "0", "--data-dir", self.data, *flags],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        line = self.proc.stdout.readline().strip()
-        if not line.startswith("listening on http://127.0.0.1:"):
-            self.proc.kill()
-            raise RuntimeError("unexpected first line %r: %s" % (line, self.proc.stderr.read()))
-        self.port = int(line.rsplit(":", 1)[1])
-        self.base = "http://127.0.0.1:%d" % self.port
-        self.ws = "ws://127.0.0.1:%d" % self.port
-
-    def stop(self, sig=signal.SIGTERM):
-        self.proc.send_signal(sig)
-        try:
-            code = self.proc.wait(timeout=60)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            raise
-        log = self.proc.stderr.read()
-        self.proc.stdout.close()
-        self.proc.stderr.close()
-        shutil.rmtree(self.data, ignore_errors=True)
-        return code, log
+class Server(ServerProcess):
+    """The shared helper, with the HTTP look-ups these tests make."""
 
     def get(self, path):
         try:
@@ -176,7 +151,7 @@ def client_frame(payload, opcode=0x1):
 class StreamTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.server = Server("--max-stream-message", "65536")
+        cls.server = Server(SERVER, "--max-stream-message", "65536")
 
     @classmethod
     def tearDownClass(cls):
@@ -328,6 +303,63 @@ class StreamTest(unittest.TestCase):
         self.assertGreater(switched, before[-1]["t"])
         self.assertLessEqual(switched, after[0]["t"])
 
+    def test_frames_carry_their_segment_and_on_request_the_desired_positions(self):
+        """"desired": true puts z_d(t) in every frame; "segment" counts the
+        retargets. Checked against the frame's own error, ‖z − z_d‖, which the
+        server computes apart from the frame's desired positions."""
+        new_shape = {"shape": {"kind": "regular_polygon", "n": 6, "side": 3}}
+        def norm_of_difference(z, d):
+            return math.sqrt(sum((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 for a, b in zip(z, d)))
+        def assert_consistent(frames):
+            for f in frames:
+                self.assertEqual(len(f["desired"]), 6)
+                self.assertAlmostEqual(norm_of_difference(f["z"], f["desired"]), f["error"],
+                                       delta=1e-9 * (1 + f["error"]), msg="t = %g" % f["t"])
+        async def live():
+            async with websockets.connect(self.server.ws + "/api/v1/stream") as ws:
+                await ws.send(json.dumps({"type": "start", "desired": True, "speed": 4, "fps": "max",
+                                          "simulation": hexagon_run(duration=6, sample_interval=0.05)}))
+                frames = []
+                while True:
+                    frames.append(json.loads(await ws.recv()))
+                    if frames[-1]["t"] >= 3:
+                        break
+                await ws.send(json.dumps({"type": "retarget", "formation": new_shape}))
+                rest, last, code = await read_to_end(ws)
+                return frames + rest, last
+        frames, last = run(live())
+        assert_consistent(frames)
+        segments = [f["segment"] for f in frames]
+        self.assertEqual(sorted(set(segments)), [0, 1])
+        self.assertEqual(segments, sorted(segments))
+        # which shape each frame tracks: the hexagon of side 2, then side 3
+        def side(points):
+            return min(math.dist(a, b) for i, a in enumerate(points) for b in points[i + 1:])
+        for f in frames:
+            self.assertAlmostEqual(side(f["desired"]), 2.0 if f["segment"] == 0 else 3.0, places=9)
+        doc = self.server.get("/api/v1/simulations/" + last["simulation_id"])[1]
+        switched = doc["segments"][1]["start_time"]
+
+        async def replay(query):
+            path = "/api/v1/simulations/%s/stream%s" % (last["simulation_id"], query)
+            async with websockets.connect(self.server.ws + path) as ws:
+                return await read_to_end(ws)
+        replayed, _, code = run(replay("?speed=max&fps=max&desired=true"))
+        self.assertEqual(code, 1000)
+        assert_consistent(replayed)  # the stored error, against the formation in force
+        self.assertEqual([f["segment"] for f in replayed],
+                         [0 if f["t"] <= switched else 1 for f in replayed])
+        plain, _, _ = run(replay("?speed=max&fps=max"))
+        self.assertNotIn("desired", plain[0])
+        self.assertEqual(plain[-1]["segment"], 1)
+        async def refused():
+            try:
+                await websockets.connect(self.server.ws + "/api/v1/simulations/%s/stream?desired=yes"
+                                         % last["simulation_id"])
+            except websockets.exceptions.InvalidStatusCode as e:
+                return e.status_code
+        self.assertEqual(run(refused()), 400)
+
     def test_retarget_with_the_wrong_size_is_an_error_and_the_run_goes_on(self):
         async def go():
             async with websockets.connect(self.server.ws + "/api/v1/stream") as ws:
@@ -454,7 +486,7 @@ class CleanupTest(unittest.TestCase):
     """Clients that go away: the stream and its run end at once."""
 
     def setUp(self):
-        self.server = Server("--stream-idle-timeout", "2")
+        self.server = Server(SERVER, "--stream-idle-timeout", "2")
 
     def tearDown(self):
         code, log = self.server.stop()
@@ -522,7 +554,7 @@ class CleanupTest(unittest.TestCase):
         self.assertEqual(last["summary"]["stop"], "cancelled")
         self.assertEqual(code, 1001)
         self.assertEqual(self.server.proc.wait(timeout=30), 0)
-        self.server.proc.send_signal = lambda sig: None  # tearDown: already stopped
+        # tearDown's stop() sends no signal to a server that has exited
 
 
 class SlowReaderTest(unittest.TestCase):
@@ -530,7 +562,7 @@ class SlowReaderTest(unittest.TestCase):
     queued; the others stream on at their rate; memory stays bounded."""
 
     def test_slow_reader_does_not_hurt_the_others(self):
-        server = Server()
+        server = Server(SERVER)
         try:
             async def normal(name, seconds):
                 async with websockets.connect(server.ws + "/api/v1/stream") as ws:

@@ -114,20 +114,23 @@ class Client:
         return self._request("GET", "/api/v1/simulations/%s/plot.svg" % _segment(id))[1]
 
     # -- streams ----------------------------------------------------------
-    def stream(self, body: dict, fps=30, speed=1):
+    def stream(self, body: dict, fps=30, speed=1, desired=False):
         """A live run of a POST /api/v1/simulations body over /api/v1/stream.
 
         Returns a connected ``Stream`` (iterate it for frames). fps and speed
-        are numbers or "max" (docs/streaming.md).
+        are numbers or "max" (docs/streaming.md). desired=True adds z_d(t),
+        the positions being tracked, to every frame as "desired".
         """
         from .stream import Stream  # websockets is needed for streams only
-        start = {"type": "start", "simulation": body, "fps": fps, "speed": speed}
+        start = {"type": "start", "simulation": body, "fps": fps, "speed": speed,
+                 "desired": bool(desired)}
         return Stream(self._ws_url("/api/v1/stream"), start=start, timeout=self.timeout)
 
-    def replay(self, id, fps=30, speed=1):
+    def replay(self, id, fps=30, speed=1, desired=False):
         """A stored run replayed over /api/v1/simulations/{id}/stream."""
         from .stream import Stream
-        query = urllib.parse.urlencode({"fps": fps, "speed": speed})
+        query = urllib.parse.urlencode({"fps": fps, "speed": speed,
+                                        "desired": "true" if desired else "false"})
         path = "/api/v1/simulations/%s/stream?%s" % (_segment(id), query)
         return Stream(self._ws_url(path), start=None, timeout=self.timeout)
 

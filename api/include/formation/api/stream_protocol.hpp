@@ -15,6 +15,7 @@ struct start {
   json simulation;              // the body of POST /api/v1/simulations
   std::optional<double> fps = 30.0;  // frames per wall second at most; none: "max"
   std::optional<double> speed;  // simulated seconds per wall second; none: "max"
+  bool desired = false;         // frames carry z_d(t), the positions being tracked
 };
 struct pause {};
 struct resume {};
@@ -39,8 +40,13 @@ inline constexpr double max_fps = 10000.0;
 // bad field is an api_error (400 or 422) that names it.
 [[nodiscard]] command parse(const std::string& message);
 
-// {"type":"frame","seq":k,"t":…,"z":[[x,y],…],"xi":[…],"error":…,
-//  "min_distance":…[,"velocity":[…]][,"dropped":k]}
-[[nodiscard]] std::string frame(long seq, const core::simulation_sample& s, long dropped = 0);
+// "desired" of a message (or a replay's query): true or false; absent: false.
+[[nodiscard]] bool desired_of(const json& message);
+
+// {"type":"frame","seq":k,"segment":m,"t":…,"z":[[x,y],…],"xi":[…],
+//  "error":…,"min_distance":…[,"velocity":[…]][,"desired":[…]][,"dropped":k]}
+// `segment` counts retargets (emit_fn); `desired`, when given, is z_d(t).
+[[nodiscard]] std::string frame(long seq, const core::simulation_sample& s, int segment = 0,
+                                const core::cvector* desired = nullptr, long dropped = 0);
 
 }  // namespace formation::api::stream

@@ -20,8 +20,10 @@
 
 namespace formation::api::stream {
 
-using emit_fn =
-    std::function<void(const core::simulation_sample&, const core::desired_formation& goal)>;
+// `segment` counts the formations tracked: 0 until the first retarget, then
+// 1, 2, … (a stored run's "segments" in the same order).
+using emit_fn = std::function<void(const core::simulation_sample&,
+                                   const core::desired_formation& goal, int segment)>;
 
 class live_run {
  public:
@@ -63,14 +65,23 @@ struct stored_run {
 bool replay(const stored_run& run, const limits& bounds, pacer& clock, const emit_fn& emit);
 
 // The formation a stored run was tracking at time t (its request's, or the
-// retarget in force then).
+// retarget in force then; at a switch time, the one that ended there).
 class formation_schedule {
  public:
   formation_schedule(const json& document, const limits& bounds);
   [[nodiscard]] const core::desired_formation& at(double t) const;
+  // Which one that is: 0 for the request's, k for the k-th retarget's.
+  [[nodiscard]] int segment_at(double t) const;
 
  private:
-  std::vector<std::pair<double, core::desired_formation>> by_start_;
+  struct in_force {
+    double start;
+    int segment;
+    core::desired_formation formation;
+  };
+  [[nodiscard]] const in_force& entry_at(double t) const;
+
+  std::vector<in_force> by_start_;  // by start time
 };
 
 }  // namespace formation::api::stream
