@@ -7,7 +7,6 @@ Standard library only. Run: test_foxglove.py PATH/TO/formation-server"""
 import json
 import os
 import shutil
-import signal
 import socket
 import subprocess
 import sys
@@ -15,6 +14,9 @@ import tempfile
 import unittest
 import urllib.parse
 import urllib.request
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from server_process import Server  # noqa: E402
 
 SERVER = None  # path to the binary, from argv
 CLIENT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "foxglove", "client.mjs")
@@ -25,34 +27,6 @@ RUN = {"transform": {"kind": "paper_hexagon"},
        "formation": {"shape": {"kind": "paper_hexagon", "side": 2}},
        "initial": {"positions": [[1.5 * i - 3.0, -4.0] for i in range(N)]},
        "duration": 4, "sample_interval": 0.1}
-
-
-class Server:
-    """formation-server as a child process; its port read from stdout."""
-
-    def __init__(self, data_dir):
-        self.proc = subprocess.Popen(
-            [SERVER, "--port", "0", "--data-dir", data_dir],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        line = self.proc.stdout.readline().strip()
-        if not line.startswith("listening on http://127.0.0.1:"):
-            self.proc.kill()
-            raise RuntimeError("unexpected first line: %r, stderr: %s" % (line, self.proc.stderr.read()))
-        self.port = int(line.rsplit(":", 1)[1])
-        self.base = "http://127.0.0.1:%d" % self.port
-
-    def stop(self):
-        """SIGTERM; returns the exit code and the log."""
-        self.proc.send_signal(signal.SIGTERM)
-        try:
-            code = self.proc.wait(timeout=60)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            raise
-        log = self.proc.stderr.read()
-        self.proc.stdout.close()
-        self.proc.stderr.close()
-        return code, log
 
 
 def call(base, method, path, body=None):
@@ -107,7 +81,7 @@ class FoxgloveTest(unittest.TestCase):
         shutil.copy(CLIENT, cls.client)
         data = os.path.join(cls.tmp, "data")
         os.mkdir(data)
-        cls.server = Server(data)
+        cls.server = Server(SERVER, data_dir=data)
         status, cls.stored = call(cls.server.base, "POST", "/api/v1/simulations", RUN)
         assert status == 201, cls.stored
         _, trajectory = call(cls.server.base, "GET", "/api/v1/simulations/%s/trajectory" % cls.stored["id"])

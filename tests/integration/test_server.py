@@ -8,7 +8,6 @@ import os
 import shutil
 import signal
 import socket
-import subprocess
 import sys
 import tempfile
 import time
@@ -17,38 +16,10 @@ import urllib.error
 import urllib.request
 import xml.etree.ElementTree as ET
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from server_process import Server  # noqa: E402
+
 SERVER = None  # path to the binary, from argv
-
-
-class Server:
-    """formation-server as a child process; its port read from stdout."""
-
-    def __init__(self, data_dir, *flags):
-        self.proc = subprocess.Popen(
-            [SERVER, "--port", "0", "--data-dir", data_dir, *flags],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        line = self.proc.stdout.readline().strip()
-        if not line.startswith("listening on http://127.0.0.1:"):
-            self.proc.kill()
-            raise RuntimeError("unexpected first line: %r, stderr: %s" % (line, self.proc.stderr.read()))
-        self.port = int(line.rsplit(":", 1)[1])
-        self.base = "http://127.0.0.1:%d" % self.port
-
-    def stop(self):
-        """SIGTERM; returns the exit code and the log."""
-        self.proc.send_signal(signal.SIGTERM)
-        return self.stop_waited()
-
-    def stop_waited(self):
-        try:
-            code = self.proc.wait(timeout=60)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            raise
-        log = self.proc.stderr.read()
-        self.proc.stdout.close()
-        self.proc.stderr.close()
-        return code, log
 
 
 def call(base, method, path, body=None, content_type="application/json", raw=None):
@@ -89,15 +60,12 @@ def raw_exchange(port, request_bytes):
 class ServerTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.data = tempfile.mkdtemp(prefix="formation-it-")
-        cls.server = Server(cls.data, "--max-body", "65536", "--max-header", "4096")
+        cls.server = Server(SERVER, "--max-body", "65536", "--max-header", "4096")
         cls.base = cls.server.base
 
     @classmethod
     def tearDownClass(cls):
-        if cls.server.proc.poll() is None:
-            cls.server.stop()
-        shutil.rmtree(cls.data, ignore_errors=True)
+        cls.server.stop()
 
     def assertProblem(self, status, headers, body, expected):
         self.assertEqual(status, expected, body)
@@ -237,7 +205,7 @@ class PlotAndFilesTest(unittest.TestCase):
             f.write("<!doctype html><title>test page</title>")
         with open(os.path.join(cls.data, "outside.txt"), "w") as f:
             f.write("secret")
-        cls.server = Server(os.path.join(cls.data, "db"), "--web-root", cls.web)
+        cls.server = Server(SERVER, "--web-root", cls.web, data_dir=os.path.join(cls.data, "db"))
         cls.base = cls.server.base
 
     @classmethod
@@ -307,14 +275,12 @@ class BackgroundSimulationTest(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
-        cls.data = tempfile.mkdtemp(prefix="formation-bg-")
-        cls.server = Server(cls.data, "--sync-budget-ms", "0")
+        cls.server = Server(SERVER, "--sync-budget-ms", "0")
         cls.base = cls.server.base
 
     @classmethod
     def tearDownClass(cls):
         cls.server.stop()
-        shutil.rmtree(cls.data, ignore_errors=True)
 
     def run_body(self, duration):
         return {"transform": {"kind": "paper_hexagon"},
@@ -366,13 +332,11 @@ class TimeoutTest(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
-        cls.data = tempfile.mkdtemp(prefix="formation-timeout-")
-        cls.server = Server(cls.data, "--idle-timeout", "1", "--read-timeout", "1")
+        cls.server = Server(SERVER, "--idle-timeout", "1", "--read-timeout", "1")
 
     @classmethod
     def tearDownClass(cls):
         cls.server.stop()
-        shutil.rmtree(cls.data, ignore_errors=True)
 
     def closed_after(self, sock):
         """Seconds until the server closes the connection (recv returns b'')."""
@@ -402,14 +366,14 @@ class RestartTest(unittest.TestCase):
     def test_restart_keeps_the_data_and_sigterm_exits_0(self):
         data = tempfile.mkdtemp(prefix="formation-restart-")
         try:
-            first = Server(data)
+            first = Server(SERVER, data_dir=data)
             _, _, t = call(first.base, "POST", "/api/v1/transforms", {"kind": "jacobi", "n": 5})
             _, _, s = call(first.base, "POST", "/api/v1/stabilizers", {"transform_id": t["id"]})
             code, log = first.stop()
             self.assertEqual(code, 0, log)
             self.assertIn("POST /api/v1/transforms 201", log)  # the access log
             self.assertTrue(os.path.exists(os.path.join(data, "formation.sqlite")))
-            second = Server(data)
+            second = Server(SERVER, data_dir=data)
             self.assertEqual(call(second.base, "GET", "/api/v1/transforms/" + t["id"])[2], t)
             self.assertEqual(call(second.base, "GET", "/api/v1/stabilizers/" + s["id"])[2], s)
             self.assertEqual(second.stop()[0], 0)
@@ -421,7 +385,7 @@ class RestartTest(unittest.TestCase):
         try:
             # the budget is raised so a slow (sanitizer) build still answers
             # synchronously: the test is about draining, not about the budget
-            server = Server(data, "--sync-budget-ms", "60000")
+            server = Server(SERVER, "--sync-budget-ms", "60000", data_dir=data)
             conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=90)
             # a request that takes a while: n = 300 (the stabilizer alone takes
             # about a second in Release), then a short simulation with avoidance
@@ -439,7 +403,7 @@ class RestartTest(unittest.TestCase):
             self.assertEqual(r.status, 201)
             self.assertEqual(json.loads(r.read())["status"], "completed")
             conn.close()
-            code, log = server.stop_waited()
+            code, log = server.wait()  # SIGTERM was sent above
             self.assertEqual(code, 0, log)
             # the signal came while the request was being computed
             self.assertLess(log.index("signal 15: stopping"),
