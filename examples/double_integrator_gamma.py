@@ -7,11 +7,13 @@ the paper's 6-agent transform just above (1.1·γ_min) and just below
 unpolished, as a simulation computes it) and is recomputed here from
 σ = eig(D₁Φ⁻¹). Above the bound the server simulates the run (no avoidance:
 the linear closed loop alone, so the error decays at the rate the server's
-closed-loop eigenvalues predict). Below it the server refuses both the
-stabilizer and the simulation (gamma-too-small); its verify endpoint then
-shows the closed-loop eigenvalues in the right half plane, and the error
-dynamics ë = −Φ⁻¹D₁e − Φ⁻¹D₂ė, integrated here with the server's D₁, D₂ and
-Φ⁻¹ (RK4; the same integration reproduces the server's stable run), grows.
+closed-loop eigenvalues predict). Below it the server refuses to compute a
+stabilizer or a simulation with that γ (gamma-too-small); its verify endpoint
+shows the closed-loop eigenvalues in the right half plane, and a simulation
+given the gains explicitly ("d" and "gamma": run as given, stable or not)
+shows the error growing at their rate. The error dynamics
+ë = −Φ⁻¹D₁e − Φ⁻¹D₂ė integrated here (RK4, with the server's D₁, D₂ and Φ⁻¹)
+reproduce both runs.
 
 Run:  examples/double_integrator_gamma.py [--server URL] [--svg OUT.svg]"""
 import math
@@ -195,10 +197,20 @@ def main(argv=None):
         print("  server: %s %s (%s): %s" % (e.status, e.title, problem_slug(e), e.detail))
     v.check("below: simulation refused", refused is not None and problem_slug(refused)
             == "gamma-too-small", "422 gamma-too-small" if refused else "it ran")
-    d2_lo = cvec(lo["d2"])
-    grown = integrate_error(a, d1, d2_lo, e0, v0, DURATION, STEP, every)
-    show_errors("integrated here,", times, grown)
-    rate_lo = fitted_rate(times, grown)
+    explicit = dict(run, d=s["d"], gamma=g_lo)
+    del explicit["rate"]
+    doc_lo = c.simulate(explicit)
+    traj_lo = c.trajectory(doc_lo["id"])
+    grown = traj_lo["error"]
+    print("  with the gains given (d, γ): %s, status %s, recorded stable: %s"
+          % (doc_lo["id"], doc_lo["status"], doc_lo["request"]["stable"]))
+    show_errors("server's", traj_lo["t"], grown)
+    local_lo = integrate_error(a, d1, cvec(lo["d2"]), e0, v0, DURATION, STEP, every)
+    diff_lo = max(abs(x - y) for x, y in zip(local_lo, grown)) / max(grown)
+    v.check("below: independent integration", len(local_lo) == len(grown) and diff_lo < 1e-4
+            and doc_lo["request"]["stable"] is False,
+            "RK4 here matches the server's growing ‖e(t)‖ to %.1e (relative to max ‖e‖)" % diff_lo)
+    rate_lo = fitted_rate(traj_lo["t"], grown)
     worst_lo = max(x.real for x in lam_lo)
     print("  fitted growth over t ∈ [%g, %g]: e^(%s t); the verify eigenvalues predict e^(%s t)"
           % (DURATION / 2, DURATION, fn(rate_lo, 4), fn(worst_lo, 4)))

@@ -8,6 +8,7 @@
 #include "formation/core/double_integrator.hpp"
 #include "formation/core/error.hpp"
 #include "formation/core/stabilizer.hpp"
+#include "formation/core/verification.hpp"
 #include "responses.hpp"
 
 namespace formation::api {
@@ -30,11 +31,53 @@ std::string one_of(const json& body, const char* key, std::initializer_list<cons
   throw invalid_field(std::string("/") + key, std::string(key) + " must be one of " + list);
 }
 
-// A stored stabilizer, or one computed for this run. Simulations compute
-// theirs unpolished by default (README: the polish clusters eigenvalues and
-// slows the transient) at rate 1.
+// The caller's own d (and d2, or gamma: D₂ = γD₁), simulated as given,
+// stable or not, so that an unstable choice can be watched diverging; their
+// verification is recorded beside them.
+gains callers_gains(const json& body, const core::transform& t, bool second_order,
+                    json& description) {
+  const core::cvector d = field<core::cvector>(body, "d");
+  const auto n = static_cast<Eigen::Index>(t.size());
+  const auto check_size = [n](const core::cvector& v, const char* pointer) {
+    if (v.size() != n) {
+      throw invalid_field(pointer, std::string(pointer + 1) + " has " + std::to_string(v.size()) +
+                                       " entries; the transform has n = " + std::to_string(n));
+    }
+  };
+  check_size(d, "/d");
+  if (!second_order) {
+    if (body.contains("d2")) throw invalid_field("/d2", "d2 is for double integrators");
+    const core::single_verification v = core::verify_single(t.inverse(), d);
+    description["stable"] = v.stable;
+    return {d, std::nullopt, v.min_real_part};
+  }
+  core::cvector d2;
+  if (body.contains("d2")) {
+    if (body.contains("gamma")) throw invalid_field("/gamma", "give d2 or gamma, not both");
+    d2 = field<core::cvector>(body, "d2");
+    check_size(d2, "/d2");
+  } else if (const auto gamma = field<std::optional<double>>(body, "gamma")) {
+    d2 = *gamma * d;
+  } else {
+    throw invalid_field("/d2", "a double integrator with d needs d2 or gamma");
+  }
+  const core::double_verification v = core::verify_double(t.inverse(), d, d2);
+  description["stable"] = v.stable;
+  description["decay_rate"] = v.decay_rate;
+  if (v.gamma_min) description["gamma_min"] = *v.gamma_min;
+  return {d, d2, v.min_real_part};
+}
+
+// The caller's gains, a stored stabilizer, or one computed for this run.
+// Simulations compute theirs unpolished by default (README: the polish
+// clusters eigenvalues and slows the transient) at rate 1.
 gains gains_for(const json& body, const core::transform& t, bool second_order,
                 const std::optional<json>& stored, json& description) {
+  if (body.contains("d2") && !body.contains("d")) throw invalid_field("/d2", "d2 goes with d");
+  if (body.contains("d")) {
+    if (stored) throw invalid_field("/d", "give d or stabilizer_id, not both");
+    return callers_gains(body, t, second_order, description);
+  }
   if (stored) {
     if ((stored->at("dynamics") == "double") != second_order) {
       throw invalid_field("/stabilizer_id", "the stabilizer is for the other dynamics");

@@ -109,6 +109,113 @@ TEST(SimulationsApi, ByIdsWithStoredStabilizerAndDoubleIntegrator) {
   EXPECT_TRUE(traj.contains("velocity"));
 }
 
+// The error's growth rate between two windows of a stored run, from the
+// envelope (the largest error in each 10 s window): the slow modes are
+// oscillating pairs, whose error at a single time depends on the phase.
+double growth_rate(const json& trajectory, double from, double to) {
+  double e_from = 0, e_to = 0;
+  for (std::size_t k = 0; k < trajectory.at("t").size(); ++k) {
+    const double t = trajectory.at("t")[k].get<double>();
+    const double e = trajectory.at("error")[k].get<double>();
+    if (t > from - 10 && t <= from) e_from = std::max(e_from, e);
+    if (t > to - 10 && t <= to) e_to = std::max(e_to, e);
+  }
+  return std::log(e_to / e_from) / (to - from);
+}
+
+// Max Re of the double integrator's 2n closed-loop eigenvalues,
+// [[0, I], [−Φ⁻¹D₁, −Φ⁻¹D₂]], solved here with Eigen apart from the server.
+double closed_loop_growth(const json& phi_rows, const core::cvector& d1, const core::cvector& d2) {
+  const Eigen::Index n = d1.size();
+  core::cmatrix phi(n, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < n; ++j) {
+      phi(i, j) = phi_rows[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)]
+                      .get<core::complex>();
+    }
+  }
+  const core::cmatrix a = phi.inverse();
+  core::cmatrix m = core::cmatrix::Zero(2 * n, 2 * n);
+  m.topRightCorner(n, n).setIdentity();
+  m.bottomLeftCorner(n, n) = -a * d1.asDiagonal();
+  m.bottomRightCorner(n, n) = -a * d2.asDiagonal();
+  return Eigen::ComplexEigenSolver<core::cmatrix>(m).eigenvalues().real().maxCoeff();
+}
+
+// The caller's D₁ with D₂ = γD₁ either side of γ_min is simulated as given:
+// above it the error decays, below it grows, at the rate of the closed
+// loop's rightmost eigenvalue (MATH.md §3).
+TEST(SimulationsApi, CallersGainsAreSimulatedAsGivenStableOrNot) {
+  api_client c;
+  const json t = body_of(c.post("/api/v1/transforms", {{"kind", "jacobi"}, {"n", 6}}));
+  const json s = body_of(c.post(
+      "/api/v1/stabilizers", {{"transform_id", t.at("id")}, {"dynamics", "double"}, {"rate", 1}}));
+  const core::cvector d1 = s.at("d").get<core::cvector>();
+  const double gamma_min = s.at("gamma_min").get<double>();
+  ASSERT_GT(gamma_min, 0.0);
+  const auto run_with = [&](double gamma) {
+    const api::response r = c.post(
+        "/api/v1/simulations",
+        {{"transform_id", t.at("id")},
+         {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", 6}, {"side", 2}}}}},
+         {"dynamics", "double"},
+         {"d", s.at("d")},
+         {"gamma", gamma},
+         {"initial", {{"random", {{"seed", 3}, {"radius", 5}}}}},
+         {"duration", 80},
+         {"sample_interval", 0.25}});
+    EXPECT_EQ(r.status, 201) << r.body;
+    return body_of(r);
+  };
+  for (const double factor : {0.9, 1.1}) {
+    const double gamma = factor * gamma_min;
+    const json run = run_with(gamma);
+    EXPECT_EQ(run.at("request").at("stable").get<bool>(), factor > 1) << factor;
+    EXPECT_EQ(run.at("request").at("d2").get<core::cvector>(), (gamma * d1).eval());
+    const double expected = closed_loop_growth(t.at("matrix"), d1, gamma * d1);
+    EXPECT_EQ(expected > 0, factor < 1) << expected;
+    const json trajectory =
+        body_of(c.get("/api/v1/simulations/" + run.at("id").get<std::string>() + "/trajectory"));
+    EXPECT_NEAR(growth_rate(trajectory, 40, 80), expected, 0.2 * std::abs(expected)) << factor;
+  }
+}
+
+TEST(SimulationsApi, CallersGainsAreChecked) {
+  api_client c;
+  auto pointer_of = [&](json body) {
+    const api::response r = c.post("/api/v1/simulations", body);
+    EXPECT_EQ(r.status, 422) << r.body;
+    return body_of(r).at("errors").at(0).at("pointer").get<std::string>();
+  };
+  const json ok = paper_scenario("z");
+  json b = ok;
+  b["d"] = {1, 2, 3};
+  EXPECT_EQ(pointer_of(b), "/d");
+  b = ok;
+  b["d2"] = {1, 1, 1, 1, 1, 1};
+  EXPECT_EQ(pointer_of(b), "/d2");  // without d
+  b["d"] = {1, 1, 1, 1, 1, 1};
+  EXPECT_EQ(pointer_of(b), "/d2");  // single integrators have none
+  b.erase("d2");
+  b["dynamics"] = "double";
+  EXPECT_EQ(pointer_of(b), "/d2");  // neither d2 nor gamma
+  b["d2"] = {1, 1, 1};
+  EXPECT_EQ(pointer_of(b), "/d2");
+  // an unstable single-integrator D runs, and its error grows
+  json unstable = ok;
+  unstable["d"] = {-1, -1, -1, -1, -1, -1};
+  unstable.erase("avoidance");
+  unstable["duration"] = 6;  // grows like e^{0.87 t} (Re of an eigenvalue of Φ⁻¹)
+  const api::response r = c.post("/api/v1/simulations", unstable);
+  ASSERT_EQ(r.status, 201) << r.body;
+  const json run = body_of(r);
+  EXPECT_FALSE(run.at("request").at("stable").get<bool>());
+  const json trajectory =
+      body_of(c.get("/api/v1/simulations/" + run.at("id").get<std::string>() + "/trajectory"));
+  EXPECT_GT(trajectory.at("error").back().get<double>(),
+            10 * trajectory.at("error").front().get<double>());
+}
+
 TEST(SimulationsApi, BadRequestsNameTheField) {
   api_client c;
   auto pointer_of = [&](json body) {
