@@ -64,6 +64,8 @@ TEST(StabilizersApi, ImpossibilityAndGammaTooSmallAre422WithTheReason) {
       {{"transform", {{"kind", "jacobi"}, {"n", 6}}}, {"dynamics", "double"}, {"gamma", 1e-4}});
   EXPECT_EQ(small.status, 422) << small.body;
   EXPECT_EQ(body_of(small).at("type"), "urn:formation:problem:gamma-too-small");
+  EXPECT_EQ(body_of(small).at("errors").at(0).at("pointer"), "/gamma");  // the caller's γ
+  EXPECT_FALSE(body_of(none).contains("errors"));  // no field is at fault there
 }
 
 TEST(StabilizersApi, BadRequestsNameTheField) {
