@@ -19,13 +19,18 @@ export class Scene {
     this.z = null;
     this.desired = null;
     this.t = 0;
+    this.seq = null;
+    this.segment = null;
     this.view = null;
     this.dirty = true;
-    this.drawn = { agents: 0, desired: 0 };
+    this.drawn = { agents: 0, desired: 0, seq: null, segment: null, goal: [] };
   }
 
-  // one frame of the stream and the desired positions at its t
-  update(t, z, desired) {
+  // one frame of the stream: its seq, segment and t, the agents z and the
+  // desired positions it carries (the frame's "desired", z_d at its t)
+  update({ seq, segment, t, z, desired }) {
+    this.seq = seq;
+    this.segment = segment;
     this.t = t;
     this.z = z;
     this.desired = desired;
@@ -146,7 +151,8 @@ export class Scene {
     ctx.textAlign = "left";
     ctx.textBaseline = "top";
     ctx.fillText(`t = ${this.t.toFixed(2)} s`, 10, 8);
-    this.drawn = { agents, desired: desired.length };
+    this.drawn = { agents, desired: desired.length, seq: this.seq, segment: this.segment,
+      goal: desired };
     return true;
   }
 

@@ -12,7 +12,7 @@ export class TimeChart {
     this.references = references;
     this.points = [];
     this.tEnd = 1;
-    this.markers = []; // times of retargets
+    this.markers = []; // times of retargets: the first frame of each new segment
     this.dirty = true;
   }
 
@@ -23,6 +23,7 @@ export class TimeChart {
     this.references = references;
     this.dirty = true;
     this.canvas.dataset.points = "0";
+    this.canvas.dataset.markers = "";
   }
 
   add(t, value) {
@@ -33,8 +34,10 @@ export class TimeChart {
     this.dirty = true;
   }
 
-  mark(t) {
-    this.markers.push(t);
+  // a vertical marker at t, labelled (e.g. the new segment's number)
+  mark(t, label = "") {
+    this.markers.push({ t, label });
+    this.canvas.dataset.markers = this.markers.map((m) => m.t).join(" ");
     this.dirty = true;
   }
 
@@ -90,14 +93,21 @@ export class TimeChart {
       const t = (tEnd * k) / 5;
       ctx.fillText(`${formatReal(t, 3)} s`, X(t), h - bottom + 6);
     }
-    for (const t of this.markers) {
+    for (const { t, label } of this.markers) {
       ctx.strokeStyle = "#a855f7";
       ctx.setLineDash([2, 3]);
       ctx.beginPath();
       ctx.moveTo(X(t), top);
       ctx.lineTo(X(t), h - bottom);
       ctx.stroke();
+      if (label) {
+        ctx.fillStyle = "#7e22ce";
+        ctx.textAlign = "left";
+        ctx.textBaseline = "top";
+        ctx.fillText(label, X(t) + 3, top + 2);
+      }
     }
+    ctx.setLineDash([]);
     for (const r of this.references) {
       ctx.strokeStyle = r.color;
       ctx.setLineDash([6, 4]);

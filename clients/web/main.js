@@ -1,11 +1,13 @@
 // The viewer: wires the form, the REST calls, the eigenvalue plot and the
 // live stream together. window.viewerState mirrors what the page has drawn.
+// The stream is asked for "desired": every frame carries z_d at its t and its
+// segment (0 until the first retarget, then 1, 2, …), so the page draws the
+// server's goal as it is and marks a retarget where the segment changes.
 import { ApiError, createFormation, createStabilizer, createTransform, rebase } from "./api.js";
 import { showStabilizer, showTransform } from "./analysis.js";
 import { TimeChart } from "./charts.js";
 import { drawComplexPlane } from "./complex_plot.js";
 import { formatReal } from "./complex.js";
-import { DesiredFormation, formationError } from "./desired.js";
 import { Scene } from "./animation.js";
 import {
   FormErrors, buildTimeFunctionEditors, clearErrors, readForm, showFormErrors, showGeneralError, showProblem,
@@ -26,9 +28,12 @@ const state = {
   errorPoints: 0,
   distancePoints: 0,
   dropped: 0,
-  maxErrorMismatch: 0, // max |‖z − z_d‖ computed here − frame.error| / max(1, frame.error)
-  retargets: 0,
-  retargetsApplied: 0,
+  segment: null, // of the last frame
+  segmentStarts: [], // [{segment, seq, t}]: the first frame of each segment
+  goals: [], // [{seq, segment, goal}]: the goal the scene took from each frame (the last LOG)
+  drawn: [], // [{seq, segment, goal}]: what each draw of the canvas showed (the last LOG)
+  retargets: 0, // sent
+  retargetsApplied: 0, // segments begun after the first
   closeCode: null,
   closeReason: null,
   simulationId: null,
@@ -42,8 +47,7 @@ window.viewerState = state;
 
 const cache = { transforms: new Map(), stabilizers: new Map() };
 let stream = null;
-let desired = null; // the DesiredFormation in force
-let pending = null; // one sent by retarget, in force from the first frame measured against it
+const LOG = 5000; // entries kept in viewerState.goals and .drawn
 let fields = new Map();
 const scene = new Scene($("scene"));
 const errorChart = new TimeChart($("error-chart"), { log: true, color: "#2563eb" });
@@ -144,13 +148,12 @@ async function onStart() {
   clearErrors();
   setPhase("analysing", "Analysing…");
   let form;
-  let formation;
   try {
     form = readForm();
     fields = form.fields;
     const { transform, stabilizer } = await analyse(form);
     try {
-      formation = await createFormation(form.formation);
+      await createFormation(form.formation); // its problems point into the form
     } catch (e) {
       if (e instanceof ApiError) throw Object.assign(e, { prefix: "/formation" });
       throw e;
@@ -166,12 +169,10 @@ async function onStart() {
     setPhase("idle", "Not started: see the messages in the form.");
     return;
   }
-  begin(form, formation);
+  begin(form);
 }
 
-function begin(form, formation) {
-  desired = new DesiredFormation(form.formation, formation.basis_points);
-  pending = null;
+function begin(form) {
   const av = form.simulation.avoidance;
   scene.reset({ R: av ? av.detection_radius : null, r: av ? av.avoidance_radius : null });
   errorChart.reset(form.simulation.duration);
@@ -181,12 +182,13 @@ function begin(form, formation) {
   ] : []);
   Object.assign(state, {
     framesReceived: 0, framesDrawn: 0, lastSeq: null, lastT: null, agentsDrawn: 0, desiredDrawn: 0,
-    errorPoints: 0, distancePoints: 0, dropped: 0, maxErrorMismatch: 0, retargets: 0, retargetsApplied: 0,
+    errorPoints: 0, distancePoints: 0, dropped: 0, segment: null, segmentStarts: [], goals: [], drawn: [],
+    retargets: 0, retargetsApplied: 0,
     closeCode: null, closeReason: null, simulationId: null, summary: null,
   });
   $("summary").textContent = "";
   setPhase("connecting", "Connecting…");
-  stream = new Stream({ simulation: form.simulation, ...form.stream }, {
+  stream = new Stream({ simulation: form.simulation, ...form.stream, desired: true }, {
     open: () => setStatus("Starting the run…"),
     frame: onFrame,
     summary: onSummary,
@@ -198,36 +200,38 @@ function begin(form, formation) {
   });
 }
 
+const remember = (log, entry) => {
+  log.push(entry);
+  if (log.length > LOG) log.splice(0, log.length - LOG);
+};
+
 function onFrame(m) {
   if (state.phase === "connecting") setPhase("running");
   state.framesReceived++;
   state.lastSeq = m.seq;
   state.lastT = m.t;
   if (m.dropped) state.dropped += m.dropped;
-  let goal = desired.at(m.t);
-  let mismatch = Math.abs(formationError(m.z, goal) - m.error) / Math.max(1, m.error);
-  if (pending) {
-    // the first frame after a retarget measures the same state against the new formation
-    const next = pending.at(m.t);
-    const nextMismatch = Math.abs(formationError(m.z, next) - m.error) / Math.max(1, m.error);
-    if (nextMismatch < mismatch) {
-      desired = pending;
-      pending = null;
-      goal = next;
-      mismatch = nextMismatch;
+  const segment = m.segment ?? 0;
+  if (segment !== state.segment) {
+    // the first frame of a segment is the first one tracking its formation
+    state.segmentStarts.push({ segment, seq: m.seq, t: m.t });
+    if (state.segment !== null) {
       state.retargetsApplied++;
-      errorChart.mark(m.t);
-      distanceChart.mark(m.t);
+      errorChart.mark(m.t, String(segment));
+      distanceChart.mark(m.t, String(segment));
     }
+    state.segment = segment;
   }
-  state.maxErrorMismatch = Math.max(state.maxErrorMismatch, mismatch);
-  scene.update(m.t, m.z, goal);
+  const goal = m.desired || [];
+  remember(state.goals, { seq: m.seq, segment, goal });
+  scene.update({ seq: m.seq, segment, t: m.t, z: m.z, desired: goal });
   errorChart.add(m.t, m.error);
   distanceChart.add(m.t, m.min_distance);
   state.errorPoints = errorChart.points.length;
   state.distancePoints = distanceChart.points.length;
   if (state.phase === "running") {
     setStatus(`Running: t = ${m.t.toFixed(2)} s, error ${formatReal(m.error)}, min distance ${formatReal(m.min_distance)}` +
+      (segment ? `, segment ${segment} (since the retarget at t = ${state.segmentStarts.at(-1).t.toFixed(2)} s)` : "") +
       (state.dropped ? `, ${state.dropped} frames dropped` : ""));
   }
 }
@@ -304,15 +308,14 @@ async function onRetarget() {
       showGeneralError("Retarget", `the stream has ${state.n} agents; keep the transform's n`);
       return;
     }
-    let formation;
     try {
-      formation = await createFormation(form.formation);
+      await createFormation(form.formation); // its problems point into the form
     } catch (e) {
       if (e instanceof ApiError) throw Object.assign(e, { prefix: "/formation" });
       throw e;
     }
     if (!stream) return;
-    pending = new DesiredFormation(form.formation, formation.basis_points);
+    // the goal switches with the frames: at the first one of the next segment
     state.retargets++;
     stream.retarget(form.formation);
   } catch (e) {
@@ -331,6 +334,8 @@ function loop() {
     state.framesDrawn++;
     state.agentsDrawn = scene.drawn.agents;
     state.desiredDrawn = scene.drawn.desired;
+    const { seq, segment, goal } = scene.drawn;
+    if (seq !== null) remember(state.drawn, { seq, segment, goal }); // not the empty scene of a reset
     $("scene").dataset.agents = String(scene.drawn.agents);
     $("scene").dataset.frames = String(state.framesDrawn);
   }

@@ -5,10 +5,14 @@ formation-server at /: the static serving checked with raw HTTP requests
 refused), then the page itself in Debian's Chromium driven by the npm package
 playwright-core (web/viewer_test.mjs, installed into a temporary directory):
 analysis, stabilizer and eigenvalue plot, a live stream drawn on the canvas,
-pause/resume, retarget, speed, stop, and server errors next to their fields.
+pause/resume, retarget, speed, stop, and server errors next to their fields;
+the stream's frames, taken off the wire, checked against what the page drew
+(their "desired" positions and "segment") and against their own "error".
 Standard library only. Run: test_web_viewer.py PATH/TO/formation-server
 Env: VIEWER_SCREENSHOT=PATH saves the mid-stream screenshot there (default:
-viewer.png in the current directory); CHROMIUM overrides /usr/bin/chromium."""
+viewer.png in the current directory); CHROMIUM overrides /usr/bin/chromium;
+VIEWER_WEB_ROOT serves another copy of the page (e.g. a broken one, to see the
+test fail) instead of clients/web."""
 import http.client
 import json
 import os
@@ -25,7 +29,8 @@ from server_process import Server  # noqa: E402
 
 SERVER = None  # path to the binary, from argv
 HERE = os.path.dirname(os.path.abspath(__file__))
-WEB_ROOT = os.path.normpath(os.path.join(HERE, "..", "..", "clients", "web"))
+WEB_ROOT = os.path.abspath(os.environ.get("VIEWER_WEB_ROOT")
+                           or os.path.join(HERE, "..", "..", "clients", "web"))
 SCRIPT = os.path.join(HERE, "web", "viewer_test.mjs")
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 # playwright-core 1.66 drives Chromium 156 (Debian 12's) over CDP.

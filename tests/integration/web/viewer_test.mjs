@@ -15,6 +15,23 @@ function check(ok, what, detail) {
 
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
+// The frames as they came over the wire, checked here without the page:
+// ‖z − desired‖ of a frame is its error, to 1e-9 relative.
+const TOL = 1e-9;
+const distance = (z, d) => Math.sqrt(z.reduce((acc, [x, y], i) => acc + (x - d[i][0]) ** 2 + (y - d[i][1]) ** 2, 0));
+const relative = (a, b) => (a === b ? 0 : Math.abs(a - b) / Math.abs(b));
+const same = (a, b) => JSON.stringify(a) === JSON.stringify(b); // the same doubles, parsed from the same text
+const centroid = (ps) => ps.reduce((c, [x, y]) => [c[0] + x / ps.length, c[1] + y / ps.length], [0, 0]);
+const minPairDistance = (ps) => Math.min(...ps.flatMap(([x, y], i) => ps.slice(i + 1).map(([u, v]) => Math.hypot(x - u, y - v))));
+function worstFrameError(frames) {
+  let worst = 0;
+  for (const f of frames) {
+    if (!Array.isArray(f.desired) || f.desired.length !== f.z.length) return Infinity;
+    worst = Math.max(worst, relative(distance(f.z, f.desired), f.error));
+  }
+  return worst;
+}
+
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
   args: ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"],
@@ -27,7 +44,45 @@ try {
   page.on("pageerror", (e) => consoleErrors.push(`pageerror: ${e.message}`));
   const failed = [];
   page.on("requestfailed", (r) => failed.push(`${r.url()} ${r.failure()?.errorText}`));
-  const state = () => page.evaluate(() => ({ ...window.viewerState, problems: undefined, transform: undefined }));
+  // every WebSocket the page opens: the messages it sent and the frames it got
+  const sockets = [];
+  page.on("websocket", (ws) => {
+    const rec = { url: ws.url(), sent: [], frames: [], bySeq: new Map() };
+    sockets.push(rec);
+    ws.on("framesent", ({ payload }) => rec.sent.push(JSON.parse(String(payload))));
+    ws.on("framereceived", ({ payload }) => {
+      const m = JSON.parse(String(payload));
+      if (m.type !== "frame") return;
+      rec.frames.push(m);
+      rec.bySeq.set(m.seq, m);
+    });
+  });
+  const state = () => page.evaluate(() => ({ ...window.viewerState, problems: undefined, transform: undefined,
+    goals: undefined, drawn: undefined }));
+  // What the page's scene took from each frame and what each draw showed,
+  // against the frames on the wire: the same desired positions, the same segment,
+  // and ‖z − goal drawn‖ the frame's error.
+  async function drawnAgainstWire(rec) {
+    let logs;
+    for (let tries = 0; ; tries++) { // the wire's events may trail the page by a little
+      logs = await page.evaluate(() => ({ goals: window.viewerState.goals, drawn: window.viewerState.drawn }));
+      if (logs.goals.every((g) => rec.bySeq.has(g.seq)) || tries > 40) break;
+      await sleep(50);
+    }
+    const bad = [];
+    let worst = 0;
+    for (const [what, log] of [["goals", logs.goals], ["drawn", logs.drawn]]) {
+      for (const e of log) {
+        const f = rec.bySeq.get(e.seq);
+        if (!f || !same(e.goal, f.desired) || e.segment !== f.segment) {
+          bad.push({ what, seq: e.seq, segment: e.segment, frame: f ? f.segment : "missing" });
+          continue;
+        }
+        worst = Math.max(worst, relative(distance(f.z, e.goal), f.error));
+      }
+    }
+    return { ...logs, bad: bad.slice(0, 5), badCount: bad.length, worst };
+  }
   const waitState = (predicate, arg, timeout = 20000) =>
     page.waitForFunction(predicate, arg, { timeout, polling: 50 });
   const fill = (id, value) => page.fill(`#${id}`, String(value));
@@ -125,7 +180,20 @@ try {
   await sleep(1000);
   s = await state();
   check(s.errorPoints > p0 && s.distancePoints > 0, "the error plot grows", { before: p0, after: s.errorPoints });
-  check(s.maxErrorMismatch < 1e-6, "the desired positions drawn give the server's error", s.maxErrorMismatch);
+  const live = sockets.at(-1);
+  check(sockets.length === 1 && /\/api\/v1\/stream$/.test(live.url), "one WebSocket, to /api/v1/stream", sockets.map((r) => r.url));
+  check(live.sent[0]?.type === "start" && live.sent[0].desired === true, "the start message asks for \"desired\": true",
+    live.sent[0]);
+  check(live.frames.length > 10 && live.frames.every((f) => f.segment === 0 && f.desired?.length === N),
+    "every frame carries segment 0 and 6 desired positions", live.frames.slice(0, 2));
+  check(worstFrameError(live.frames) <= TOL, "‖z − desired‖ of every frame is its error (1e-9 relative)",
+    worstFrameError(live.frames));
+  check(live.frames.every((f) => Math.abs(minPairDistance(f.desired) - 2) < 1e-9 && Math.hypot(...centroid(f.desired)) < 1e-9),
+    "the frames' desired positions are the hexagon of side 2 about the origin", live.frames[0].desired);
+  let drawn = await drawnAgainstWire(live);
+  check(drawn.badCount === 0 && drawn.drawn.length > 5, "the drawn desired positions are the frames' desired",
+    { bad: drawn.bad, drawn: drawn.drawn.length });
+  check(drawn.worst <= TOL, "the desired positions drawn give the server's error", drawn.worst);
   await sleep(1500);
   const errorLine = await page.evaluate(() => {
     const e = document.getElementById("error-chart");
@@ -160,7 +228,34 @@ try {
   await waitState(() => window.viewerState.retargetsApplied === 1, null, 10000);
   await sleep(500);
   s = await state();
-  check(s.maxErrorMismatch < 1e-6, "after the retarget the drawn goal still gives the server's error", s.maxErrorMismatch);
+  const segments = live.frames.map((f) => f.segment);
+  const k = segments.indexOf(1); // the first frame tracking the new formation
+  check(k > 0 && segments.slice(0, k).every((g) => g === 0) && segments.slice(k).every((g) => g === 1),
+    "after the retarget the segment goes 0 → 1, once", { k, segments: [...new Set(segments)] });
+  const [before, first] = [live.frames[k - 1], live.frames[k]];
+  check(first.seq === before.seq + 1 || first.dropped > 0, "no frame is lost at the switch", { before: before.seq, first: first.seq });
+  check(!same(before.desired, first.desired) && Math.abs(minPairDistance(first.desired) - 3) < 1e-9
+      && live.frames.slice(k).every((f) => same(f.desired, first.desired)),
+  "segment 1's desired positions are the hexagon of side 3", { before: before.desired, first: first.desired });
+  check(worstFrameError(live.frames) <= TOL, "‖z − desired‖ is every frame's error across the retarget (1e-9 relative)",
+    worstFrameError(live.frames));
+  check(s.segment === 1 && s.segmentStarts.length === 2 && s.segmentStarts[1].seq === first.seq
+      && s.segmentStarts[1].t === first.t, "the page saw segment 1 begin at that frame", { starts: s.segmentStarts, k: first.seq });
+  drawn = await drawnAgainstWire(live);
+  const took = (seq) => drawn.goals.find((g) => g.seq === seq);
+  check(took(before.seq) && same(took(before.seq).goal, before.desired) && same(took(first.seq).goal, first.desired),
+    "the scene's goal switches exactly at the first frame of segment 1", { before: took(before.seq), first: took(first.seq) });
+  const lastOld = drawn.drawn.filter((d) => d.seq < first.seq).at(-1);
+  const firstNew = drawn.drawn.find((d) => d.seq >= first.seq);
+  check(lastOld && firstNew && lastOld.segment === 0 && same(lastOld.goal, before.desired) && firstNew.segment === 1
+      && same(firstNew.goal, first.desired), "the drawn goal switches at the first drawn frame of segment 1",
+  { lastOld: lastOld?.seq, firstNew: firstNew?.seq, switchFrame: first.seq });
+  seen.retarget = { seq: first.seq, t: first.t, firstNewDrawn: firstNew.seq };
+  check(drawn.badCount === 0, "after the retarget the drawn desired positions are still the frames' desired", drawn.bad);
+  check(drawn.worst <= TOL, "after the retarget the drawn goal still gives the server's error", drawn.worst);
+  const markers = await page.evaluate(() => ["error-chart", "distance-chart"].map((id) => document.getElementById(id).dataset.markers));
+  check(markers.every((m) => m === String(first.t)), "both plots mark the switch at the first frame of segment 1",
+    { markers, t: first.t });
 
   // 7. Speed, then stop: summary, close 1000.
   await page.selectOption("#speed", "4");
@@ -179,6 +274,10 @@ try {
   check(/^si_/.test(s.simulationId) && (await page.textContent("#summary")).includes(s.simulationId),
     "the summary names the stored run", s.simulationId);
   seen.frames = { received: s.framesReceived, drawn: s.framesDrawn, lastT: s.lastT, dropped: s.dropped };
+  check(s.framesReceived === live.frames.length && worstFrameError(live.frames) <= TOL,
+    "the whole run: as many frames as on the wire, each error ‖z − desired‖", { page: s.framesReceived, wire: live.frames.length });
+  drawn = await drawnAgainstWire(live);
+  check(drawn.badCount === 0 && drawn.worst <= TOL, "the whole run: every goal drawn is its frame's desired", drawn.bad);
   check(consoleErrors.length === 0, "no console errors while streaming", consoleErrors);
 
   // 7b. The paper's scenario at full speed, its centroid a sum of time functions:
@@ -200,8 +299,21 @@ try {
   check(s.closeCode === 1000 && s.summary.stop === "completed" && s.lastT === 4, "the paper's run completes",
     { code: s.closeCode, stop: s.summary && s.summary.stop, t: s.lastT });
   check(s.framesReceived === 81 && s.dropped === 0, "at speed max every sample is a frame", s.framesReceived);
-  check(s.maxErrorMismatch < 1e-6 && s.agentsDrawn === N, "paper run: drawn goals give the server's error",
-    s.maxErrorMismatch);
+  const paperRun = sockets.at(-1);
+  check(sockets.length === 2 && paperRun.sent[0].desired === true && paperRun.frames.length === 81,
+    "paper run: its own WebSocket asking for desired, 81 frames", { sockets: sockets.length, frames: paperRun.frames.length });
+  check(worstFrameError(paperRun.frames) <= TOL && paperRun.frames.every((f) => f.segment === 0),
+    "paper run: ‖z − desired‖ is every frame's error, segment 0 throughout", worstFrameError(paperRun.frames));
+  // c(t) = (0.5 + 0.5t + sin(2t + 0.3), sin t): the desired positions are those of the frame's own t
+  const offCentre = Math.max(...paperRun.frames.map((f) => {
+    const [x, y] = centroid(f.desired);
+    return Math.hypot(x - (0.5 + 0.5 * f.t + Math.sin(2 * f.t + 0.3)), y - Math.sin(f.t));
+  }));
+  check(offCentre < 1e-9, "paper run: the desired centroid is c(t) at each frame's t", offCentre);
+  drawn = await drawnAgainstWire(paperRun);
+  check(drawn.badCount === 0 && drawn.worst <= TOL && s.agentsDrawn === N && drawn.drawn.length > 0,
+    "paper run: drawn goals give the server's error", { bad: drawn.bad, worst: drawn.worst });
+  check(s.retargetsApplied === 0 && s.segmentStarts.length === 1, "paper run: no retarget marked", s.segmentStarts);
   await page.selectOption("#tf-cx-kind", "default");
   await page.selectOption("#initial-kind", "random");
   await page.selectOption("#transform-kind", "jacobi");
