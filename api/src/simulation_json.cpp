@@ -36,6 +36,12 @@ std::string one_of(const json& body, const char* key, std::initializer_list<cons
 // verification is recorded beside them.
 gains callers_gains(const json& body, const core::transform& t, bool second_order,
                     json& description) {
+  for (const char* key : {"rate", "polish"}) {  // they shape a computed stabilizer only
+    if (body.contains(key)) {
+      throw invalid_field(std::string("/") + key,
+                          std::string(key) + " is for a stabilizer the server computes; d is run as given");
+    }
+  }
   const core::cvector d = field<core::cvector>(body, "d");
   const auto n = static_cast<Eigen::Index>(t.size());
   const auto check_size = [n](const core::cvector& v, const char* pointer) {

@@ -201,6 +201,10 @@ TEST(SimulationsApi, CallersGainsAreChecked) {
   EXPECT_EQ(pointer_of(b), "/d2");  // neither d2 nor gamma
   b["d2"] = {1, 1, 1};
   EXPECT_EQ(pointer_of(b), "/d2");
+  b.erase("d2");
+  b["gamma"] = 2;
+  b["rate"] = 1;  // shapes a computed stabilizer: meaningless with d
+  EXPECT_EQ(pointer_of(b), "/rate");
   // an unstable single-integrator D runs, and its error grows
   json unstable = ok;
   unstable["d"] = {-1, -1, -1, -1, -1, -1};
