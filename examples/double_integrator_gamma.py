@@ -83,6 +83,16 @@ def show_errors(label, times, errors):
                                                    for k in marks)))
 
 
+def refusal(label, call):
+    """The FormationError that call() raised (printed), or None if it ran."""
+    try:
+        call()
+    except FormationError as e:
+        print("  %s: %s %s (%s): %s" % (label, e.status, e.title, problem_slug(e), e.detail))
+        return e
+    return None
+
+
 def main(argv=None):
     args = parser(__doc__.split("\n")[0]).parse_args(argv)
     c = Client(args.server)
@@ -125,12 +135,7 @@ def main(argv=None):
 
     print()
     print("γ = 0.9·γ_min = %s" % fn(g_lo, 6))
-    try:
-        c.stabilize(dict(request, gamma=g_lo))
-        refused = None
-    except FormationError as e:
-        refused = e
-        print("  stabilizer: %s %s (%s): %s" % (e.status, e.title, problem_slug(e), e.detail))
+    refused = refusal("stabilizer", lambda: c.stabilize(dict(request, gamma=g_lo)))
     v.check("below: stabilizer refused", refused is not None and refused.status == 422
             and problem_slug(refused) == "gamma-too-small",
             "422 gamma-too-small" if refused else "the server accepted γ below γ_min")
@@ -189,12 +194,7 @@ def main(argv=None):
 
     print()
     print("simulation, γ = 0.9·γ_min:")
-    try:
-        c.simulate(dict(run, gamma=g_lo))
-        refused = None
-    except FormationError as e:
-        refused = e
-        print("  server: %s %s (%s): %s" % (e.status, e.title, problem_slug(e), e.detail))
+    refused = refusal("server", lambda: c.simulate(dict(run, gamma=g_lo)))
     v.check("below: simulation refused", refused is not None and problem_slug(refused)
             == "gamma-too-small", "422 gamma-too-small" if refused else "it ran")
     explicit = dict(run, d=s["d"], gamma=g_lo)

@@ -84,7 +84,8 @@ route router::route_of(const request& r) const {
 
 response router::handle(const request& r) const {
   try {
-    const std::vector<std::string> path = segments_of(split(r.target).path);
+    const std::string target_path = split(r.target).path;
+    const std::vector<std::string> path = segments_of(target_path);
     std::vector<std::string> allowed;
     for (const entry& e : entries_) {
       path_params params;
@@ -100,9 +101,9 @@ response router::handle(const request& r) const {
       }
       return e.run(r, params);
     }
-    if (allowed.empty() && falls_back(r, split(r.target).path)) return fallback_(r, {});
+    if (allowed.empty() && falls_back(r, target_path)) return fallback_(r, {});
     if (allowed.empty()) {
-      throw not_found("no route for " + r.method + " " + split(r.target).path);
+      throw not_found("no route for " + r.method + " " + target_path);
     }
     std::sort(allowed.begin(), allowed.end());
     allowed.erase(std::unique(allowed.begin(), allowed.end()), allowed.end());

@@ -125,9 +125,11 @@ void add_simulation_routes(router& r, store& db, const limits& bounds, metrics& 
         });
   r.add("GET", "/api/v1/simulations/{id}/plot.svg",
         [&db, &bounds](const request&, const path_params& p) {
-          const json doc = load(db, "simulations", p.at("id"));  // 404 for an unknown id
+          // The document and trajectory are read once; the document again only
+          // to tell an unknown id (404) from a run still without one (409).
           const std::optional<stream::stored_run> run = stream::load_stored_run(db, p.at("id"));
           if (!run) {
+            const json doc = load(db, "simulations", p.at("id"));
             throw api_error(409, "not-ready", "Not Ready",
                             "the simulation is " + doc.at("status").get<std::string>() +
                                 " and has no trajectory yet");

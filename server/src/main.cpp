@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <stdexcept>
 #include <thread>
 
 #include "access_log_sink.hpp"
@@ -121,10 +122,10 @@ int main(int argc, char** argv) {
     fa::store db((std::filesystem::path(o.data_dir) / "formation.sqlite").string());
     fa::service service(db, o.limits);
     if (!o.web_root.empty()) {
-      if (std::filesystem::is_directory(o.web_root)) {
+      try {
         service.serve_files(o.web_root);
-      } else {
-        log->warn("--web-root {} is not a directory: the viewer is not served", o.web_root);
+      } catch (const std::invalid_argument& e) {  // not a directory
+        log->warn("{}: the viewer is not served", e.what());
       }
     }
     service.routes().on_internal_error = [log](const std::string& what) {
