@@ -10,6 +10,7 @@ configure_file(src/openapi_document.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/openapi_d
 
 add_library(formation_api
   src/http_types.cpp
+  src/utf8.cpp
   src/problem.cpp
   src/json_codec.cpp
   src/router.cpp

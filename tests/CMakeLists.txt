@@ -45,6 +45,7 @@ add_executable(formation_api_tests
   api/stream_run_test.cpp
   api/plot_svg_test.cpp
   api/static_files_test.cpp
+  api/utf8_test.cpp
   support/test_support.cpp)
 target_include_directories(formation_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(formation_api_tests
@@ -53,12 +54,33 @@ target_precompile_headers(formation_api_tests PRIVATE <gtest/gtest.h> <nlohmann/
                           <Eigen/Dense>)
 gtest_discover_tests(formation_api_tests DISCOVERY_TIMEOUT 60)
 
+# formation_server_tests: the transport's pure parts (the request gate).
+add_executable(formation_server_tests
+  server/request_gate_test.cpp)
+target_link_libraries(formation_server_tests
+  PRIVATE formation::server formation::project_options GTest::gtest_main)
+gtest_discover_tests(formation_server_tests DISCOVERY_TIMEOUT 60)
+
 # The real formation-server on port 0, over real HTTP (Python's standard library).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME integration.server
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_server.py
           $<TARGET_FILE:formation-server>)
 set_tests_properties(integration.server PROPERTIES LABELS integration TIMEOUT 300)
+
+# Hostile requests over real HTTP and WebSocket: every one answered with a
+# problem or a close code, and the server still answering after it.
+add_test(NAME integration.hostile
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_hostile.py
+          $<TARGET_FILE:formation-server>)
+set_tests_properties(integration.hostile PROPERTIES LABELS integration TIMEOUT 300)
+
+# Out of descriptors, over the connection, compute-queue and stream limits,
+# a stream client that never reads, unreadable stored documents.
+add_test(NAME integration.resilience
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_resilience.py
+          $<TARGET_FILE:formation-server>)
+set_tests_properties(integration.resilience PROPERTIES LABELS integration TIMEOUT 300)
 
 # /foxglove watched by @foxglove/ws-protocol's own client (Node; the test
 # installs it from npm into a temporary directory).

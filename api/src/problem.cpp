@@ -3,17 +3,33 @@
 #include <nlohmann/json.hpp>
 #include <utility>
 
+#include "formation/api/utf8.hpp"
 #include "formation/core/error.hpp"
 
 namespace formation::api {
+namespace {
+
+// Details echo what a client sent (ids, query values, headers): they are
+// made valid UTF-8 here, once, so that every writer of a problem can encode it.
+constexpr std::size_t max_detail_bytes = 4096;
+
+std::vector<field_problem> printable(std::vector<field_problem> fields) {
+  for (field_problem& f : fields) {
+    f.pointer = printable_utf8(f.pointer, max_detail_bytes);
+    f.detail = printable_utf8(f.detail, max_detail_bytes);
+  }
+  return fields;
+}
+
+}  // namespace
 
 api_error::api_error(int status, std::string slug, std::string title, std::string detail,
                      std::vector<field_problem> fields)
-    : std::runtime_error(std::move(detail)),
+    : std::runtime_error(printable_utf8(detail, max_detail_bytes)),
       status_(status),
-      slug_(std::move(slug)),
-      title_(std::move(title)),
-      fields_(std::move(fields)) {}
+      slug_(printable_utf8(slug, max_detail_bytes)),
+      title_(printable_utf8(title, max_detail_bytes)),
+      fields_(printable(std::move(fields))) {}
 
 api_error not_found(const std::string& detail) { return {404, "not-found", "Not Found", detail}; }
 
@@ -54,7 +70,9 @@ response problem_response(const api_error& error) {
   response out;
   out.status = error.status();
   out.content_type = "application/problem+json";
-  out.body = body.dump();
+  // Every text above is valid UTF-8 already; `replace` keeps this writer
+  // from throwing whatever a caller put in.
+  out.body = body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   out.headers = error.headers;
   return out;
 }

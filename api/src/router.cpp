@@ -1,6 +1,8 @@
 #include "formation/api/router.hpp"
 
 #include <algorithm>
+#include <cctype>
+#include <string_view>
 #include <exception>
 #include <utility>
 
@@ -41,17 +43,29 @@ bool matches(const std::vector<std::string>& pattern, const std::vector<std::str
 
 bool carries_body(const std::string& method) { return method == "POST" || method == "PUT"; }
 
+// "application/json", in any case, with optional white space and parameters
+// (RFC 9110 §8.3.1: the type and subtype are case-insensitive).
 bool is_json(const std::string& content_type) {
-  const std::string media = content_type.substr(0, content_type.find(';'));
-  return media == "application/json";
+  std::string_view media = content_type;
+  media = media.substr(0, media.find(';'));
+  const auto blank = [](char c) { return c == ' ' || c == '\t'; };
+  while (!media.empty() && blank(media.front())) media.remove_prefix(1);
+  while (!media.empty() && blank(media.back())) media.remove_suffix(1);
+  constexpr std::string_view json_type = "application/json";
+  return media.size() == json_type.size() &&
+         std::equal(media.begin(), media.end(), json_type.begin(), [](char a, char b) {
+           return std::tolower(static_cast<unsigned char>(a)) == b;
+         });
 }
 
 }  // namespace
 
-void router::add(std::string method, std::string pattern, handler h, route_cost cost) {
+void router::add(std::string method, std::string pattern, handler h,
+                 std::optional<route_cost> cost) {
   std::vector<std::string> segments = segments_of(pattern);
+  const route_cost c = cost.value_or(method == "POST" ? route_cost::compute : route_cost::read);
   entries_.push_back(
-      {{std::move(method), std::move(pattern), cost}, std::move(segments), std::move(h)});
+      {{std::move(method), std::move(pattern), c}, std::move(segments), std::move(h)});
 }
 
 std::vector<route> router::routes() const {
@@ -77,7 +91,7 @@ route router::route_of(const request& r) const {
     path_known = true;
   }
   if (!path_known && falls_back(r, target_path)) {
-    return {r.method, static_route, route_cost::compute};  // reads a file
+    return {r.method, static_route, route_cost::read};  // reads a file
   }
   return {r.method, "", route_cost::instant};
 }
@@ -113,11 +127,25 @@ response router::handle(const request& r) const {
                     r.method + " is not allowed here; allowed: " + allow);
     error.headers.emplace_back("Allow", allow);
     throw error;
-  } catch (const std::exception& e) {
-    api_error problem = current_problem();
-    if (problem.status() == 500 && on_internal_error) on_internal_error(e.what());
-    return problem_response(problem);
+  } catch (...) {
+    return problem_of_current_exception();
   }
+}
+
+// The answer to whatever a handler threw; a 500 is reported to
+// on_internal_error with its cause, which the client does not see.
+response router::problem_of_current_exception() const {
+  api_error problem = current_problem();
+  if (problem.status() == 500 && on_internal_error) {
+    try {
+      throw;
+    } catch (const std::exception& e) {
+      on_internal_error(e.what());
+    } catch (...) {
+      on_internal_error("an exception that is not a std::exception");
+    }
+  }
+  return problem_response(problem);
 }
 
 }  // namespace formation::api

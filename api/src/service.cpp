@@ -14,6 +14,21 @@ service::service(store& db, limits bounds) : db_(db), bounds_(bounds) {
         return detail::json_response(200, {{"status", "ok"}});
       },
       route_cost::instant);
+  // Readiness: the transport's reasons (a full compute queue, a stop in
+  // progress) and whether the store takes a write.
+  router_.add("GET", "/readyz", [this](const request&, const path_params&) {
+    std::vector<std::string> reasons = readiness_probe_ ? readiness_probe_() : std::vector<std::string>{};
+    if (const std::optional<std::string> failure = db_.probe_write()) {
+      reasons.push_back("the store does not take writes: " + *failure);
+    }
+    if (reasons.empty()) return detail::json_response(200, {{"status", "ready"}});
+    std::string detail;
+    for (const std::string& r : reasons) detail += (detail.empty() ? "" : "; ") + r;
+    api_error not_ready(503, "not-ready", "Service Unavailable", detail);
+    not_ready.headers.emplace_back("Retry-After", "1");
+    response out = problem_response(not_ready);
+    return out;
+  });
   router_.add(
       "GET", "/api/v1/openapi.json",
       [](const request&, const path_params&) {
@@ -38,6 +53,10 @@ service::service(store& db, limits bounds) : db_(db), bounds_(bounds) {
   detail::add_potential_routes(router_, db_, bounds_);
 }
 
+void service::set_readiness_probe(std::function<std::vector<std::string>()> probe) {
+  readiness_probe_ = std::move(probe);
+}
+
 void service::serve_files(const std::filesystem::path& root) {
   files_ = static_files(root);  // a bad root throws here, leaving the old one
   router_.set_fallback(
@@ -46,8 +65,12 @@ void service::serve_files(const std::filesystem::path& root) {
 
 // A run that was computing when the server last stopped cannot finish: say so.
 void service::mark_interrupted_runs() {
-  (void)db_.set_status_where("simulations", "running", "interrupted",
-                             "the server stopped while this simulation was running");
+  const store::status_change changed =
+      db_.set_status_where("simulations", "running", "interrupted",
+                           "the server stopped while this simulation was running");
+  for (const std::string& id : changed.unreadable) {
+    startup_warnings_.push_back("simulation " + id + " cannot be read; it is left as it is");
+  }
 }
 
 }  // namespace formation::api

@@ -32,6 +32,13 @@ class statement {
                             SQLITE_STATIC));
     return *this;
   }
+  statement& bind(int index, const std::optional<std::string>& text) {
+    if (!text) {
+      check(sqlite3_bind_null(stmt_, index));
+      return *this;
+    }
+    return bind(index, *text);
+  }
   statement& bind(int index, std::int64_t value) {
     check(sqlite3_bind_int64(stmt_, index, value));
     return *this;
@@ -57,6 +64,14 @@ class statement {
   sqlite3* db_;
   sqlite3_stmt* stmt_ = nullptr;
 };
+
+// The "status" of a document that has one (simulations), kept in a column
+// of its own so that start-up and queries never run SQL over documents.
+std::optional<std::string> status_of(const nlohmann::json& body) {
+  const auto found = body.find("status");
+  if (found == body.end() || !found->is_string()) return std::nullopt;
+  return found->get<std::string>();
+}
 
 std::string prefix_of(const std::string& kind) {
   // "transforms" → "tr", "stabilizers" → "st", …: ids say what they name
@@ -95,6 +110,37 @@ store::store(const std::string& path) : id_state_(std::random_device{}()) {
         "PRAGMA user_version = 1;"
         "COMMIT;");
   }
+  if (found < 2) migrate_to_status_column();
+}
+
+// Schema 2: resources.status mirrors a document's "status". Filled from the
+// documents in C++ (an unreadable one keeps NULL), in one transaction.
+void store::migrate_to_status_column() {
+  execute(
+      "BEGIN;"
+      "ALTER TABLE resources ADD COLUMN status TEXT;"
+      "CREATE INDEX resources_by_status ON resources(kind, status);"
+      "CREATE TABLE write_probe (id INTEGER PRIMARY KEY, at INTEGER NOT NULL);");
+  try {
+    std::vector<std::pair<std::string, std::string>> found;
+    {
+      statement select(db_, "SELECT id, body FROM resources");
+      while (select.step()) {
+        const nlohmann::json body = nlohmann::json::parse(select.text(1), nullptr, false);
+        if (body.is_discarded()) continue;
+        if (const auto status = status_of(body)) found.emplace_back(select.text(0), *status);
+      }
+    }
+    for (const auto& [id, status] : found) {
+      statement update(db_, "UPDATE resources SET status = ? WHERE id = ?");
+      update.bind(1, status).bind(2, id);
+      update.step();
+    }
+    execute("PRAGMA user_version = 2; COMMIT;");
+  } catch (...) {
+    execute("ROLLBACK;");
+    throw;
+  }
 }
 
 store::~store() { sqlite3_close(db_); }
@@ -124,16 +170,16 @@ std::string store::new_id(const std::string& kind) {
 std::string store::create(const std::string& kind, const nlohmann::json& body) {
   const std::lock_guard lock(mutex_);
   const std::string id = new_id(kind);
-  statement insert(db_, "INSERT INTO resources(kind, id, body) VALUES(?, ?, ?)");
-  insert.bind(1, kind).bind(2, id).bind(3, body.dump());
+  statement insert(db_, "INSERT INTO resources(kind, id, body, status) VALUES(?, ?, ?, ?)");
+  insert.bind(1, kind).bind(2, id).bind(3, body.dump()).bind(4, status_of(body));
   insert.step();
   return id;
 }
 
 void store::replace(const std::string& kind, const std::string& id, const nlohmann::json& body) {
   const std::lock_guard lock(mutex_);
-  statement update(db_, "UPDATE resources SET body = ? WHERE kind = ? AND id = ?");
-  update.bind(1, body.dump()).bind(2, kind).bind(3, id);
+  statement update(db_, "UPDATE resources SET body = ?, status = ? WHERE kind = ? AND id = ?");
+  update.bind(1, body.dump()).bind(2, status_of(body)).bind(3, kind).bind(4, id);
   update.step();
 }
 
@@ -157,15 +203,41 @@ bool store::remove(const std::string& kind, const std::string& id) {
   return removed;
 }
 
-int store::set_status_where(const std::string& kind, const std::string& from, const std::string& to,
-                            const std::string& detail) {
+store::status_change store::set_status_where(const std::string& kind, const std::string& from,
+                                             const std::string& to, const std::string& detail) {
   const std::lock_guard lock(mutex_);
-  statement update(db_,
-                   "UPDATE resources SET body = json_set(body, '$.status', ?, '$.detail', ?) "
-                   "WHERE kind = ? AND json_extract(body, '$.status') = ?");
-  update.bind(1, to).bind(2, detail).bind(3, kind).bind(4, from);
-  update.step();
-  return sqlite3_changes(db_);
+  std::vector<std::pair<std::string, std::string>> rows;
+  {
+    statement select(db_, "SELECT id, body FROM resources WHERE kind = ? AND status = ?");
+    select.bind(1, kind).bind(2, from);
+    while (select.step()) rows.emplace_back(select.text(0), select.text(1));
+  }
+  status_change out;
+  execute("BEGIN;");
+  try {
+    for (const auto& [id, text] : rows) {
+      nlohmann::json body = nlohmann::json::parse(text, nullptr, false);
+      if (!body.is_object()) {
+        // unreadable: its column changes, so that it is not read again
+        out.unreadable.push_back(id);
+        statement update(db_, "UPDATE resources SET status = ? WHERE id = ?");
+        update.bind(1, to).bind(2, id);
+        update.step();
+        continue;
+      }
+      body["status"] = to;
+      body["detail"] = detail;
+      statement update(db_, "UPDATE resources SET body = ?, status = ? WHERE id = ?");
+      update.bind(1, body.dump()).bind(2, to).bind(3, id);
+      update.step();
+      ++out.changed;
+    }
+    execute("COMMIT;");
+  } catch (...) {
+    execute("ROLLBACK;");
+    throw;
+  }
+  return out;
 }
 
 store::page store::list(const std::string& kind, int limit, const std::string& after) {
@@ -186,9 +258,23 @@ store::page store::list(const std::string& kind, int limit, const std::string& a
       out.next = out.items.back().first;
       break;
     }
-    out.items.emplace_back(select.text(0), nlohmann::json::parse(select.text(1)));
+    nlohmann::json body = nlohmann::json::parse(select.text(1), nullptr, false);
+    if (body.is_discarded()) continue;  // unreadable: left out of listings
+    out.items.emplace_back(select.text(0), std::move(body));
   }
   return out;
+}
+
+std::optional<std::string> store::probe_write() {
+  const std::lock_guard lock(mutex_);
+  try {
+    statement write(db_, "INSERT OR REPLACE INTO write_probe(id, at) VALUES(1, ?)");
+    write.bind(1, static_cast<std::int64_t>(++probes_));
+    write.step();
+    return std::nullopt;
+  } catch (const std::exception& e) {
+    return std::string(e.what());
+  }
 }
 
 void store::put_blob(const std::string& id, const std::string& data) {

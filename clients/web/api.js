@@ -8,12 +8,31 @@ export class ApiError extends Error {
   }
 }
 
+// The server's bearer token, when it needs one (--auth-token-file): given in
+// the page's address as #token=… (a fragment never reaches the server or its
+// log), kept for this tab in sessionStorage, and taken out of the address.
+const TOKEN_KEY = "formation-token";
+
+export function accessToken(loc = window.location, storage = window.sessionStorage) {
+  const match = /(?:^#|&)token=([^&]*)/.exec(loc.hash || "");
+  if (match) {
+    storage.setItem(TOKEN_KEY, decodeURIComponent(match[1]));
+    if (window.history?.replaceState) window.history.replaceState(null, "", loc.pathname + loc.search);
+  }
+  return storage.getItem(TOKEN_KEY);
+}
+
+function authHeaders() {
+  const token = accessToken();
+  return token ? { Authorization: `Bearer ${token}` } : {};
+}
+
 export async function post(path, body) {
   let response;
   try {
     response = await fetch(path, {
       method: "POST",
-      headers: { "Content-Type": "application/json", Accept: "application/json" },
+      headers: { "Content-Type": "application/json", Accept: "application/json", ...authHeaders() },
       body: JSON.stringify(body),
     });
   } catch (e) {
@@ -29,6 +48,9 @@ export async function post(path, body) {
   if (!response.ok) {
     const problem = parsed && typeof parsed === "object" ? parsed
       : { title: response.statusText, detail: text.slice(0, 300) };
+    if (response.status === 401) {
+      problem.detail = `${problem.detail || "unauthorized"}: open the page as /#token=<the server's token>`;
+    }
     throw new ApiError({ status: response.status, ...problem });
   }
   if (response.status === 202) {

@@ -1,4 +1,5 @@
 // The JSON streaming protocol of /api/v1/stream (docs/streaming.md).
+import { accessToken } from "./api.js";
 
 const CLOSE_REASONS = {
   1000: "the run ended",
@@ -15,8 +16,10 @@ export function describeClose(code, reason) {
   return `${text} (close ${code}${reason ? `: ${reason}` : ""})`;
 }
 
-export function streamUrl(loc = window.location) {
-  return `${loc.protocol === "https:" ? "wss:" : "ws:"}//${loc.host}/api/v1/stream`;
+// Browsers cannot set headers on a WebSocket: the token goes in the query.
+export function streamUrl(loc = window.location, token = accessToken()) {
+  const query = token ? `?token=${encodeURIComponent(token)}` : "";
+  return `${loc.protocol === "https:" ? "wss:" : "ws:"}//${loc.host}/api/v1/stream${query}`;
 }
 
 // handlers: {open, frame(m), summary(m), error(problem), close(code, reason)}

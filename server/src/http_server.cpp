@@ -1,17 +1,101 @@
 #include "http_server.hpp"
 
+#include <algorithm>
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
+#include <boost/asio/write.hpp>
+#include <cctype>
 #include <optional>
 #include <stdexcept>
 #include <thread>
 #include <vector>
 
+#include "formation/api/problem.hpp"
 #include "http_session.hpp"
 
 namespace formation::server {
+namespace {
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+// The loopback names, the bound address and --allow-host; any host when
+// bound to every address with no --allow-host (remote clients then name the
+// machine as they know it, and a token is required: main.cpp).
+std::vector<std::string> allowed_hosts(const server_config& c) {
+  const std::string bound = lower(c.host);
+  if (c.allow_hosts.empty() && (bound == "0.0.0.0" || bound == "::")) return {};
+  std::vector<std::string> out = {"localhost", "127.0.0.1", "::1", bound};
+  for (const std::string& h : c.allow_hosts) out.push_back(lower(h));
+  return out;
+}
+
+access_policy policy_of(const api::service& service, const server_config& c) {
+  access_policy p;
+  p.token = c.auth_token;
+  p.allowed_hosts = allowed_hosts(c);
+  for (const std::string& o : c.allow_origins) p.allowed_origins.push_back(lower(o));
+  for (const api::route& r : service.routes().routes()) p.implemented_methods.insert(r.method);
+  p.implemented_methods.insert("HEAD");  // wherever GET is
+  if (!p.allowed_origins.empty()) p.implemented_methods.insert("OPTIONS");  // CORS preflight
+  return p;
+}
+
+}  // namespace
+
+server_state::server_state(api::service& s, server_config c,
+                           std::function<void(const request_record&)> log)
+    : service(s),
+      config(std::move(c)),
+      policy(policy_of(s, config)),
+      access_log(std::move(log)),
+      workers(static_cast<std::size_t>(config.worker_threads)),
+      readers(static_cast<std::size_t>(config.reader_threads)) {}
+
+int server_state::compute_capacity() const noexcept {
+  return config.worker_threads + config.compute_queue;
+}
+
+// What a handle points to: giving it back when the last copy goes.
+struct slot_counter::slot {
+  slot_counter& owner;
+  std::string key;
+  ~slot() { owner.give_back(key); }
+};
+
+std::shared_ptr<void> slot_counter::try_take(const std::string& key, int max) {
+  {
+    const std::lock_guard lock(mutex_);
+    const auto found = held_.find(key);
+    if (found != held_.end() && found->second >= max) return nullptr;
+    if (max <= 0) return nullptr;
+    ++held_[key];
+    ++total_;
+  }
+  return std::shared_ptr<slot>(new slot{*this, key});
+}
+
+void slot_counter::give_back(const std::string& key) {
+  const std::lock_guard lock(mutex_);
+  --total_;
+  if (--held_[key] == 0) held_.erase(key);
+}
+
+int slot_counter::held(const std::string& key) const {
+  const std::lock_guard lock(mutex_);
+  const auto found = held_.find(key);
+  return found == held_.end() ? 0 : found->second;
+}
+
+int slot_counter::total() const {
+  const std::lock_guard lock(mutex_);
+  return total_;
+}
 
 void server_state::add_session(const std::shared_ptr<stoppable>& s) {
   const std::lock_guard lock(sessions_mutex);
@@ -42,18 +126,61 @@ struct http_server::impl {
       guards.emplace_back(contexts.back()->get_executor());
     }
     acceptor.emplace(boost::asio::make_strand(*contexts.front()));
+    accept_timer.emplace(acceptor->get_executor());
   }
 
   void accept() {
     boost::asio::io_context& next = *contexts[next_context++ % contexts.size()];
     acceptor->async_accept(
         boost::asio::make_strand(next), [this](beast::error_code ec, tcp::socket socket) {
-          if (ec || state.stopping) return;  // closed by stop(), or failed
-          auto session = std::make_shared<http_session>(std::move(socket), state);
-          state.add_session(session);
-          session->start();
+          if (state.stopping) return;  // closed by stop()
+          if (ec) return accept_later(ec);
+          accept_backoff = std::chrono::milliseconds(0);
+          std::shared_ptr<void> slot = state.connections.try_take("", state.config.max_connections);
+          if (!slot) {
+            refuse(std::move(socket));
+          } else {
+            auto session = std::make_shared<http_session>(std::move(socket), state, std::move(slot));
+            state.add_session(session);
+            session->start();
+          }
           accept();
         });
+  }
+
+  // An accept that failed (out of file descriptors, say) is tried again
+  // after a pause that doubles up to a second, so that the listener neither
+  // spins nor stops for good.
+  void accept_later(const beast::error_code& ec) {
+    accept_backoff = std::clamp(accept_backoff * 2, std::chrono::milliseconds(10),
+                                std::chrono::milliseconds(1000));
+    state.log_error("accept failed (" + ec.message() + "); trying again in " +
+                    std::to_string(accept_backoff.count()) + " ms");
+    accept_timer->expires_after(accept_backoff);
+    accept_timer->async_wait([this](beast::error_code timer_ec) {
+      if (timer_ec || state.stopping) return;
+      accept();
+    });
+  }
+
+  // Over --max-connections: a 503 written as the connection is accepted,
+  // without reading it, then the close.
+  void refuse(tcp::socket socket) {
+    api::api_error busy(503, "busy", "Service Unavailable",
+                        "the server has " + std::to_string(state.config.max_connections) +
+                            " connections open; try again later");
+    const api::response r = api::problem_response(busy);
+    auto out = std::make_shared<std::pair<tcp::socket, std::string>>(
+        std::move(socket),
+        "HTTP/1.1 503 Service Unavailable\r\nContent-Type: " + r.content_type +
+            "\r\nRetry-After: 1\r\nConnection: close\r\nContent-Length: " +
+            std::to_string(r.body.size()) + "\r\n\r\n" + r.body);
+    boost::asio::async_write(out->first, boost::asio::buffer(out->second),
+                             [out](beast::error_code, std::size_t) {
+                               beast::error_code ignored;
+                               out->first.shutdown(tcp::socket::shutdown_both, ignored);
+                               out->first.close(ignored);
+                             });
   }
 
   std::vector<std::unique_ptr<boost::asio::io_context>> contexts;
@@ -61,13 +188,28 @@ struct http_server::impl {
   std::size_t next_context = 0;
   server_state state;
   std::optional<tcp::acceptor> acceptor;
+  std::optional<boost::asio::steady_timer> accept_timer;  // on the acceptor's strand
+  std::chrono::milliseconds accept_backoff{0};
 };
 
 http_server::http_server(api::service& service, server_config config,
                          std::function<void(const request_record&)> access_log)
-    : impl_(std::make_unique<impl>(service, config, std::move(access_log))) {}
+    : impl_(std::make_unique<impl>(service, config, std::move(access_log))) {
+  service.set_readiness_probe([&state = impl_->state] {
+    std::vector<std::string> reasons;
+    if (state.stopping) reasons.emplace_back("the server is stopping");
+    if (state.computations.total() >= state.compute_capacity()) {
+      reasons.push_back("the compute queue is full (" + std::to_string(state.compute_capacity()) +
+                        " running or waiting)");
+    }
+    return reasons;
+  });
+}
 
-http_server::~http_server() { impl_->state.workers.join(); }
+http_server::~http_server() {
+  impl_->state.workers.join();
+  impl_->state.readers.join();
+}
 
 unsigned short http_server::start() {
   const server_config& c = impl_->state.config;
@@ -93,11 +235,20 @@ void http_server::run() {
   for (std::thread& t : threads) t.join();
 }
 
+void http_server::set_error_log(std::function<void(const std::string&)> log) {
+  impl_->state.error_log = std::move(log);
+}
+
+void server_state::log_error(const std::string& what) const {
+  if (error_log) error_log(what);
+}
+
 void http_server::stop() {
   boost::asio::post(impl_->acceptor->get_executor(), [this] {
     impl_->state.stopping = true;
     beast::error_code ignored;
     impl_->acceptor->close(ignored);
+    impl_->accept_timer->cancel();
     for (const auto& session : impl_->state.live_sessions()) session->stop();
     // Each context now runs until its last connection has closed.
     for (auto& g : impl_->guards) g.reset();

@@ -14,8 +14,9 @@ namespace formation::server {
 
 // One line per request, for the access log.
 struct request_record {
+  std::string client;  // the peer's address, or the one a trusted proxy forwarded for
   std::string method;
-  std::string target;
+  std::string target;  // with any token= value redacted
   int status = 0;
   double seconds = 0.0;
 };
@@ -34,6 +35,9 @@ class http_server {
   void run();
   // Thread-safe; also what SIGTERM/SIGINT call.
   void stop();
+  // Where failures that no client is told of go (a failed accept, a handler
+  // that threw); set before start().
+  void set_error_log(std::function<void(const std::string&)> log);
 
  private:
   struct impl;

@@ -1,11 +1,14 @@
 #include "http_session.hpp"
 
+#include <algorithm>
+#include <limits>
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/post.hpp>
 
 #include "formation/api/problem.hpp"
 #include "formation/api/stream_protocol.hpp"
+#include "formation/api/utf8.hpp"
 #include "foxglove_stream.hpp"
 #include "json_stream.hpp"
 
@@ -34,10 +37,43 @@ bool carries_body(http::verb method) {
   return method == http::verb::post || method == http::verb::put;
 }
 
+// The address a trusted proxy says it forwarded for: the rightmost entry of
+// X-Forwarded-For that is not itself a trusted proxy (entries further left
+// are whatever the client wrote).
+std::string forwarded_client(const http::request_header<>& h, const std::string& peer,
+                             const std::vector<std::string>& trusted) {
+  const auto is_trusted = [&](const std::string& a) {
+    return std::find(trusted.begin(), trusted.end(), a) != trusted.end();
+  };
+  if (!is_trusted(peer)) return peer;
+  std::vector<std::string> hops;
+  for (const auto& f : h) {
+    if (!beast::iequals(f.name_string(), "X-Forwarded-For")) continue;
+    std::string_view rest = f.value();
+    while (!rest.empty()) {
+      const std::size_t comma = rest.find(',');
+      std::string hop(rest.substr(0, comma));
+      std::erase_if(hop, [](char c) { return c == ' ' || c == '\t'; });
+      if (!hop.empty()) hops.push_back(std::move(hop));
+      if (comma == std::string_view::npos) break;
+      rest.remove_prefix(comma + 1);
+    }
+  }
+  for (auto it = hops.rbegin(); it != hops.rend(); ++it) {
+    if (!is_trusted(*it)) return *it;
+  }
+  return peer;
+}
+
 }  // namespace
 
-http_session::http_session(tcp::socket&& socket, server_state& state)
-    : stream_(std::move(socket)), state_(state) {}
+http_session::http_session(tcp::socket&& socket, server_state& state, std::shared_ptr<void> slot)
+    : stream_(std::move(socket)), state_(state), connection_slot_(std::move(slot)) {
+  beast::error_code ec;
+  const tcp::endpoint peer = stream_.socket().remote_endpoint(ec);
+  peer_ = ec ? std::string("unknown") : peer.address().to_string();
+  client_ = peer_;
+}
 
 void http_session::start() {
   boost::asio::dispatch(stream_.get_executor(),
@@ -60,7 +96,9 @@ void http_session::read_header() {
   method_.clear();
   target_.clear();
   parser_.emplace();
-  parser_->body_limit(state_.config.max_body_bytes);
+  // The body's limit is applied once the header has passed the gate (a
+  // request without the token is a 401, whatever its length).
+  parser_->body_limit(std::numeric_limits<std::uint64_t>::max());
   parser_->header_limit(static_cast<std::uint32_t>(state_.config.max_header_bytes));
   // Waiting for the next request (or the first one) is the idle time.
   stream_.expires_after(state_.config.idle_timeout);
@@ -89,9 +127,10 @@ void http_session::on_header(beast::error_code ec) {
     return reject(400, "malformed-request", "Bad Request",
                   "malformed HTTP request: " + ec.message());
   const auto& header = parser_->get();
-  method_ = std::string(header.method_string());
-  target_ = std::string(header.target());
+  method_ = api::printable_utf8(header.method_string(), 64);
+  target_ = api::printable_utf8(redacted(header.target()), 2048);
   started_ = clock::now();
+  if (!admit()) return;
   if (carries_body(header.method()) && !header.has_content_length() && !header.chunked()) {
     return reject(411, "length-required", "Length Required",
                   "a " + method_ + " request needs a Content-Length (or chunked) body");
@@ -102,6 +141,7 @@ void http_session::on_header(beast::error_code ec) {
         413, "body-too-large", "Content Too Large",
         "the request body exceeds " + std::to_string(state_.config.max_body_bytes) + " bytes");
   }
+  parser_->body_limit(state_.config.max_body_bytes);
   if (beast::iequals(header[http::field::expect], "100-continue")) {
     continue_ = std::make_shared<http::response<http::empty_body>>(http::status::continue_,
                                                                    header.version());
@@ -141,7 +181,7 @@ void http_session::on_body(beast::error_code ec) {
 // The stream endpoints: a WebSocket upgrade hands the connection over to a
 // stream; a plain request there is told to upgrade (426).
 bool http_session::upgrade_stream(http::request<http::string_body>& request) {
-  const api::split_target target = api::split(target_);
+  const api::split_target target = api::split(route_target_);
   const std::string prefix = "/api/v1/simulations/";
   const std::string suffix = "/stream";
   std::optional<std::string> replay_id;
@@ -182,30 +222,46 @@ bool http_session::upgrade_stream(http::request<http::string_body>& request) {
       return true;
     }
   }
-  if (!hand_over_to_stream()) return true;
+  std::shared_ptr<void> held = hand_over_to_stream();
+  if (!held) return true;
   std::shared_ptr<stream_connection> stream =
       replay_id ? std::make_shared<json_stream>(std::move(stream_), state_, std::move(*replay_id),
                                                 pacing, desired)
                 : std::make_shared<json_stream>(std::move(stream_), state_);
+  stream->hold(std::move(held));
   stream->accept(std::move(request));
   return true;
 }
 
-// A stream slot (503 when --max-streams are open), the access-log line of
-// the upgrade, and the connection's timeouts left to the stream's own.
-bool http_session::hand_over_to_stream() {
+// A stream slot (503 when --max-streams are open, or
+// --max-streams-per-client from this client), the access-log line of the
+// upgrade, and the connection's timeouts left to the stream's own. What the
+// stream must hold while it lives is returned (null: refused).
+std::shared_ptr<void> http_session::hand_over_to_stream() {
+  std::shared_ptr<void> client_slot =
+      state_.client_streams.try_take(client_, state_.config.max_streams_per_client);
+  if (!client_slot) {
+    reject(503, "busy", "Service Unavailable",
+           "this client has " + std::to_string(state_.config.max_streams_per_client) +
+               " streams open; try again later",
+           {{"Retry-After", "1"}});
+    return nullptr;
+  }
   if (!state_.service.metrics().try_open_stream(state_.config.max_streams)) {
     reject(503, "busy", "Service Unavailable",
            "the server has " + std::to_string(state_.config.max_streams) +
-               " streams open; try again later");
-    return false;
+               " streams open; try again later",
+           {{"Retry-After", "1"}});
+    return nullptr;
   }
   if (state_.access_log) {
-    state_.access_log(
-        {method_, target_, 101, std::chrono::duration<double>(clock::now() - started_).count()});
+    state_.access_log({client_, method_, target_, 101,
+                       std::chrono::duration<double>(clock::now() - started_).count()});
   }
   stream_.expires_never();
-  return true;
+  auto held = std::make_shared<std::pair<std::shared_ptr<void>, std::shared_ptr<void>>>(
+      std::move(connection_slot_), std::move(client_slot));
+  return held;
 }
 
 // The Foxglove WebSocket protocol: what to show is in the query
@@ -215,8 +271,10 @@ bool http_session::upgrade_foxglove(http::request<http::string_body>& request,
   std::shared_ptr<stream_connection> stream;
   try {
     foxglove_source source = foxglove_source::from_query(query, state_.service.bounds());
-    if (!hand_over_to_stream()) return true;
+    std::shared_ptr<void> held = hand_over_to_stream();
+    if (!held) return true;
     stream = std::make_shared<foxglove_stream>(std::move(stream_), state_, std::move(source));
+    stream->hold(std::move(held));
   } catch (const api::api_error& e) {
     reject(e.status(), e.slug(), e.title(), e.what());
     return true;
@@ -225,30 +283,87 @@ bool http_session::upgrade_foxglove(http::request<http::string_body>& request,
   return true;
 }
 
+// The header's checks in order (request_gate.hpp); false when refused.
+bool http_session::admit() {
+  const auto& header = parser_->get();
+  client_ = forwarded_client(header, peer_, state_.config.trusted_proxies);
+  auto verdict = server::admit(header, state_.policy,
+                               [this](std::string_view path) { return is_open_path(path); });
+  if (auto* no = std::get_if<refusal>(&verdict)) {
+    reject(no->status, no->slug, no->title, no->detail, std::move(no->headers));
+    return false;
+  }
+  route_target_ = std::move(std::get<admitted>(verdict).target);
+  return true;
+}
+
+// Liveness and the viewer's own files need no token; streams always do.
+bool http_session::is_open_path(std::string_view path) const {
+  if (path == "/healthz") return true;
+  if (path == "/foxglove" || path == "/api/v1/stream" || path.starts_with("/api/")) return false;
+  const api::request probe{"GET", std::string(path), "", ""};
+  return state_.service.routes().route_of(probe).pattern == api::router::static_route;
+}
+
+// CORS preflight (only when --allow-origin is set): what a cross-origin
+// page may send.
+void http_session::answer_preflight(const http::request<http::string_body>& request) {
+  api::response r;
+  r.status = 204;
+  r.content_type.clear();
+  r.headers = cors_headers(request[http::field::origin], state_.policy);
+  if (!r.headers.empty()) {
+    std::string methods;
+    for (const std::string& m : state_.policy.implemented_methods) {
+      methods += (methods.empty() ? "" : ", ") + m;
+    }
+    r.headers.emplace_back("Access-Control-Allow-Methods", methods);
+    r.headers.emplace_back("Access-Control-Allow-Headers", "Authorization, Content-Type");
+    r.headers.emplace_back("Access-Control-Max-Age", "600");
+  }
+  send(to_beast(std::move(r), request.version(), request.keep_alive() && !state_.stopping), "");
+}
+
 void http_session::answer() {
   http::request<http::string_body> request = parser_->release();
   if (upgrade_stream(request)) return;
+  if (request.method() == http::verb::options) return answer_preflight(request);
   // HEAD is GET without the body, for every GET route (RFC 9110 §9.3.2).
   const bool head = request.method() == http::verb::head;
-  api::request call{head ? "GET" : method_, target_,
+  api::request call{head ? "GET" : method_, route_target_,
                     std::string(request[http::field::content_type]),
                     std::move(request.body()), std::string(request[http::field::if_none_match])};
   const unsigned version = request.version();
   const bool keep_alive = request.keep_alive();
+  auto cors = cors_headers(request[http::field::origin], state_.policy);
   const api::route route = state_.service.routes().route_of(call);
   if (route.cost == api::route_cost::instant) {  // health, metrics: answered right here
-    return send(
-        to_beast(state_.service.handle(call), version, keep_alive && !closing_ && !state_.stopping,
-                 head),
-        route.pattern);
+    api::response r = state_.service.handle(call);
+    r.headers.insert(r.headers.end(), cors.begin(), cors.end());
+    return send(to_beast(std::move(r), version, keep_alive && !closing_ && !state_.stopping, head),
+                route.pattern);
   }
-  // The handler may compute for seconds (a simulation): off the socket
-  // threads. The guard keeps the socket threads running meanwhile.
+  std::shared_ptr<void> compute_slot;
+  if (route.cost == api::route_cost::compute) {
+    compute_slot = state_.computations.try_take("", state_.compute_capacity());
+    if (!compute_slot) {
+      return reject(503, "busy", "Service Unavailable",
+                    "the server is computing or queueing " +
+                        std::to_string(state_.compute_capacity()) +
+                        " requests already; try again later",
+                    {{"Retry-After", "1"}}, keep_alive);
+    }
+  }
+  // Reads and computations run off the socket threads, each on a pool of
+  // its own, so that reads never wait behind a long computation. The guard
+  // keeps the socket threads running meanwhile.
   auto guard = boost::asio::make_work_guard(stream_.get_executor());
-  boost::asio::post(state_.workers, [self = shared_from_this(), call = std::move(call), version,
-                                     keep_alive, head, pattern = route.pattern,
-                                     guard = std::move(guard)]() mutable {
-    api::response result = self->state_.service.handle(call);
+  auto work = [self = shared_from_this(), call = std::move(call), version, keep_alive, head,
+               pattern = route.pattern, cors, guard = std::move(guard),
+               compute_slot = std::move(compute_slot)]() mutable {
+    api::response result = self->handle_safely(call);
+    compute_slot.reset();
+    result.headers.insert(result.headers.end(), cors.begin(), cors.end());
     boost::asio::post(self->stream_.get_executor(),
                       [self, result = std::move(result), pattern, version, keep_alive,
                        head]() mutable {
@@ -256,24 +371,50 @@ void http_session::answer() {
                         self->send(to_beast(std::move(result), version, keep, head), pattern);
                       });
     guard.reset();
-  });
+  };
+  if (route.cost == api::route_cost::compute) {
+    boost::asio::post(state_.workers, std::move(work));
+  } else {
+    boost::asio::post(state_.readers, std::move(work));
+  }
 }
 
+// The router answers every failure with a problem; what escapes it even so
+// (memory exhausted while writing one) is a bare 500 here, and a log line,
+// never an exception on a worker thread (which would end the process).
+api::response http_session::handle_safely(const api::request& call) const noexcept {
+  try {
+    return state_.service.handle(call);
+  } catch (const std::exception& e) {
+    state_.log_error(std::string("unanswered request: ") + e.what());
+  } catch (...) {
+    state_.log_error("unanswered request: an exception that is not a std::exception");
+  }
+  api::response r;
+  r.status = 500;
+  r.content_type = "application/problem+json";
+  r.body = R"({"type":"urn:formation:problem:internal","title":"Internal Server Error","status":500})";
+  return r;
+}
+
+// `keep_alive` only once the whole request has been read; a refusal of a
+// header alone closes the connection (its body, if any, is unread).
 void http_session::reject(int status, const std::string& slug, const std::string& title,
                           const std::string& detail,
-                          std::vector<std::pair<std::string, std::string>> extra) {
+                          std::vector<std::pair<std::string, std::string>> extra,
+                          bool keep_alive) {
   if (started_ == clock::time_point{}) started_ = clock::now();
   api::api_error problem(status, slug, title, detail);
   problem.headers = std::move(extra);
-  send(to_beast(api::problem_response(problem), 11, false),
-       "");  // the connection is not reusable after this
+  send(to_beast(api::problem_response(problem), 11, keep_alive && !closing_ && !state_.stopping),
+       "");
 }
 
 void http_session::send(http::response<http::string_body> response, const std::string& route) {
   const double seconds = std::chrono::duration<double>(clock::now() - started_).count();
   const int status = static_cast<int>(response.result_int());
   state_.service.metrics().observe(route, status, seconds);
-  if (state_.access_log) state_.access_log({method_, target_, status, seconds});
+  if (state_.access_log) state_.access_log({client_, method_, target_, status, seconds});
   response_ = std::make_shared<http::response<http::string_body>>(std::move(response));
   const bool close_after = response_->need_eof();
   stream_.expires_after(state_.config.read_timeout);

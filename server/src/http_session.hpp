@@ -18,7 +18,9 @@ using tcp = boost::asio::ip::tcp;
 
 class http_session : public std::enable_shared_from_this<http_session>, public stoppable {
  public:
-  http_session(tcp::socket&& socket, server_state& state);
+  // `slot` counts the connection against --max-connections while it lives
+  // (handed to the stream on an upgrade).
+  http_session(tcp::socket&& socket, server_state& state, std::shared_ptr<void> slot);
   void start();
   // From any thread: close now if idle, after the current response if busy.
   void stop() override;
@@ -28,13 +30,18 @@ class http_session : public std::enable_shared_from_this<http_session>, public s
   void on_header(beast::error_code ec);
   void read_body();
   void on_body(beast::error_code ec);
+  bool admit();
   void answer();
+  [[nodiscard]] bool is_open_path(std::string_view path) const;
+  void answer_preflight(const http::request<http::string_body>& request);
+  [[nodiscard]] api::response handle_safely(const api::request& call) const noexcept;
   bool upgrade_stream(http::request<http::string_body>& request);
-  bool hand_over_to_stream();
+  std::shared_ptr<void> hand_over_to_stream();
   bool upgrade_foxglove(http::request<http::string_body>& request, const std::string& query);
   void reject(int status, const std::string& slug, const std::string& title,
               const std::string& detail,
-              std::vector<std::pair<std::string, std::string>> extra = {});
+              std::vector<std::pair<std::string, std::string>> extra = {},
+              bool keep_alive = false);
   void send(http::response<http::string_body> response, const std::string& route);
   void on_write(bool close, beast::error_code ec);
   void close();
@@ -49,7 +56,11 @@ class http_session : public std::enable_shared_from_this<http_session>, public s
   std::shared_ptr<http::response<http::empty_body>> continue_;
   std::chrono::steady_clock::time_point started_;
   std::string method_;
-  std::string target_;
+  std::string target_;      // as logged: token= redacted
+  std::string route_target_;  // origin form, what the API routes
+  std::string peer_;        // the socket's peer address
+  std::string client_;      // the peer, or whom a trusted proxy forwarded for
+  std::shared_ptr<void> connection_slot_;
 };
 
 }  // namespace formation::server

@@ -6,11 +6,16 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/address.hpp>
 #include <boost/asio/signal_set.hpp>
 #include <csignal>
+#include <cctype>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <stdexcept>
 #include <thread>
@@ -33,7 +38,83 @@ struct options {
   long read_timeout = 30;
   long idle_timeout = 60;
   long stream_idle_timeout = 30;
+  std::string auth_token_file;
+  bool insecure = false;
 };
+
+// Access control and connection limits (docs/security.md).
+void define_access(CLI::App& app, options& o) {
+  app.add_option("--auth-token-file", o.auth_token_file,
+                 "file holding the bearer token every request but /healthz and the viewer's "
+                 "files must carry (else $FORMATION_AUTH_TOKEN; neither: no authentication)");
+  app.add_option("--allow-host", o.server.allow_hosts,
+                 "host names requests may name besides the loopback names and the bound "
+                 "address (\"*\": any; repeatable)");
+  app.add_option("--allow-origin", o.server.allow_origins,
+                 "origins (scheme://host:port) other than the server's own that may open "
+                 "WebSockets and get CORS headers (\"*\": any; repeatable)");
+  app.add_option("--trusted-proxy", o.server.trusted_proxies,
+                 "addresses of reverse proxies whose X-Forwarded-For is believed (repeatable)");
+  app.add_flag("--insecure", o.insecure,
+               "allow listening on a non-loopback address without a token");
+  app.add_option("--max-connections", o.server.max_connections,
+                 "connections open at once, HTTP and streams (more: 503 and closed)")
+      ->check(CLI::Range(1, 1000000))
+      ->capture_default_str();
+  app.add_option("--max-stream-replies", o.server.max_stream_reply_bytes,
+                 "bytes of replies waiting for a stream client that does not read them "
+                 "(more: closed with 1008)")
+      ->check(CLI::Range(std::size_t{4096}, std::size_t{1} << 30))
+      ->capture_default_str();
+  app.add_option("--reader-threads", o.server.reader_threads,
+                 "threads answering reads (stored documents, files), apart from computations")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  app.add_option("--compute-queue", o.server.compute_queue,
+                 "computations that may wait for a --threads worker (more: 503 with Retry-After)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  app.add_option("--max-streams-per-client", o.server.max_streams_per_client,
+                 "streams open at once from one client address (more: 503)")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+}
+
+// The token from --auth-token-file or $FORMATION_AUTH_TOKEN, white space at
+// its ends removed; at least 16 printable characters.
+std::string read_token(const std::string& file) {
+  std::string token;
+  if (!file.empty()) {
+    std::ifstream in(file);
+    if (!in) throw std::runtime_error("cannot read the token file " + file);
+    token.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  } else if (const char* env = std::getenv("FORMATION_AUTH_TOKEN")) {
+    token = env;
+  } else {
+    return "";
+  }
+  const auto blank = [](char c) { return std::isspace(static_cast<unsigned char>(c)) != 0; };
+  while (!token.empty() && blank(token.back())) token.pop_back();
+  while (!token.empty() && blank(token.front())) token.erase(token.begin());
+  if (token.size() < 16 || !std::all_of(token.begin(), token.end(), [](unsigned char c) {
+        return c > 0x20 && c < 0x7F;
+      })) {
+    throw std::runtime_error("the token must be at least 16 printable characters without spaces");
+  }
+  return token;
+}
+
+// Listening beyond loopback with no token lets anyone reach every route.
+void check_exposure(const options& o) {
+  boost::system::error_code ec;
+  const auto address = boost::asio::ip::make_address(o.server.host, ec);
+  const bool loopback = o.server.host == "localhost" || (!ec && address.is_loopback());
+  if (!loopback && o.server.auth_token.empty() && !o.insecure) {
+    throw std::runtime_error("listening on " + o.server.host +
+                             " needs a token (--auth-token-file or FORMATION_AUTH_TOKEN), or "
+                             "--insecure to accept any client");
+  }
+}
 
 void define(CLI::App& app, options& o) {
   app.add_option("--host", o.server.host, "address to listen on")->capture_default_str();
@@ -100,6 +181,7 @@ int main(int argc, char** argv) {
   CLI::App app{"formation-server: multi-agent formation control over HTTP", "formation-server"};
   options o;
   define(app, o);
+  define_access(app, o);
   CLI11_PARSE(app, argc, argv);
   o.server.read_timeout = std::chrono::seconds(o.read_timeout);
   o.server.idle_timeout = std::chrono::seconds(o.idle_timeout);
@@ -118,9 +200,12 @@ int main(int argc, char** argv) {
   spdlog::flush_every(std::chrono::seconds(1));
   log->set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %v");
   try {
+    o.server.auth_token = read_token(o.auth_token_file);
+    check_exposure(o);
     std::filesystem::create_directories(o.data_dir);
     fa::store db((std::filesystem::path(o.data_dir) / "formation.sqlite").string());
     fa::service service(db, o.limits);
+    for (const std::string& w : service.startup_warnings()) log->warn("{}", w);
     if (!o.web_root.empty()) {
       try {
         service.serve_files(o.web_root);
@@ -132,8 +217,9 @@ int main(int argc, char** argv) {
       log->error("internal error: {}", what);
     };
     fs::http_server server(service, o.server, [log](const fs::request_record& r) {
-      log->info("{} {} {} {:.3f} ms", r.method, r.target, r.status, r.seconds * 1e3);
+      log->info("{} {} {} {} {:.3f} ms", r.client, r.method, r.target, r.status, r.seconds * 1e3);
     });
+    server.set_error_log([log](const std::string& what) { log->error("{}", what); });
     const unsigned short port = server.start();
     // The signals are watched on their own small io_context and thread.
     boost::asio::io_context signal_context;

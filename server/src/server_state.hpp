@@ -3,12 +3,15 @@
 #include <atomic>
 #include <boost/asio/thread_pool.hpp>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <vector>
 
 #include "formation/api/service.hpp"
 #include "http_server.hpp"
+#include "request_gate.hpp"
 
 namespace formation::server {
 
@@ -19,17 +22,39 @@ class stoppable {
   virtual void stop() = 0;  // from any thread
 };
 
+// Counts what a connection holds (a connection, streams from one client)
+// for as long as the returned handle lives: copies of it share one count.
+class slot_counter {
+ public:
+  // A handle, or null when `max` are held for key already.
+  std::shared_ptr<void> try_take(const std::string& key, int max);
+  [[nodiscard]] int held(const std::string& key) const;
+  [[nodiscard]] int total() const;
+
+ private:
+  struct slot;
+  void give_back(const std::string& key);
+
+  mutable std::mutex mutex_;
+  std::map<std::string, int> held_;
+  int total_ = 0;
+};
+
 struct server_state {
-  server_state(api::service& s, server_config c, std::function<void(const request_record&)> log)
-      : service(s),
-        config(c),
-        access_log(std::move(log)),
-        workers(static_cast<std::size_t>(c.worker_threads)) {}
+  server_state(api::service& s, server_config c, std::function<void(const request_record&)> log);
 
   api::service& service;
   server_config config;
+  access_policy policy;  // from config and the route table
+  slot_counter connections;     // one key: every connection
+  slot_counter client_streams;  // by client address
   std::function<void(const request_record&)> access_log;
-  boost::asio::thread_pool workers;  // the API's handlers run here
+  std::function<void(const std::string&)> error_log;
+  void log_error(const std::string& what) const;
+  [[nodiscard]] int compute_capacity() const noexcept;  // running + queued
+  boost::asio::thread_pool workers;  // computations (route_cost::compute) run here
+  boost::asio::thread_pool readers;  // reads (route_cost::read) run here
+  slot_counter computations;         // running or queued for a worker
   std::atomic<bool> stopping{false};
 
   // Live connections, so that stop() can close them.

@@ -100,10 +100,31 @@ websocket::close_code stream_connection::close_code_of(const api::stream::ending
                                          : websocket::close_code::normal;
 }
 
+// Replies wait in a queue bounded in bytes (--max-stream-replies): a client
+// that sends requests but does not read the answers is closed with 1008 once
+// it is full, and what it did not read is dropped.
 void stream_connection::send_now(message m) {
   if (closing()) return;
+  if (now_bytes_ + m.data.size() > state_.config.max_stream_reply_bytes) {
+    return abandon_unread_replies();
+  }
+  now_bytes_ += m.data.size();
   now_.push_back(std::move(m));
   write_next();
+}
+
+// The peer is not reading: a close frame would only wait behind what it
+// does not read, so the socket is closed at once.
+void stream_connection::abandon_unread_replies() {
+  if (pacer_) pacer_->stop();
+  now_.clear();
+  now_bytes_ = 0;
+  last_.reset();
+  close_code_ = websocket::close_code::policy_error;
+  close_sent_ = true;
+  beast::error_code ignored;
+  beast::get_lowest_layer(ws_).socket().shutdown(tcp::socket::shutdown_both, ignored);
+  beast::get_lowest_layer(ws_).socket().close(ignored);
 }
 
 void stream_connection::send_last(message m, websocket::close_code code) {
@@ -116,7 +137,9 @@ void stream_connection::send_last(message m, websocket::close_code code) {
 void stream_connection::fail(const std::string& problem_json, websocket::close_code code) {
   if (closing()) return;
   if (pacer_) pacer_->stop();
-  now_.push_back({error_text(problem_json)});
+  std::string text = error_text(problem_json);
+  now_bytes_ += text.size();
+  now_.push_back({std::move(text)});
   close_code_ = code;
   write_next();
 }
@@ -149,6 +172,7 @@ void stream_connection::write_next() {
     writing_.clear();
     writing_index_ = 0;
     if (!now_.empty()) {
+      now_bytes_ -= now_.front().data.size();
       writing_.push_back(std::move(now_.front()));
       now_.pop_front();
     } else if (!(close_code_ && !last_) && frames_.size() > 0) {

@@ -31,6 +31,7 @@ namespace formation::server {
 namespace beast = boost::beast;
 namespace http = beast::http;
 namespace websocket = beast::websocket;
+using tcp = boost::asio::ip::tcp;
 
 class stream_connection : public std::enable_shared_from_this<stream_connection>,
                           public stoppable {
@@ -55,6 +56,9 @@ class stream_connection : public std::enable_shared_from_this<stream_connection>
   // Server shutdown, any thread: the producer stops, its last message is
   // sent, then close 1001 (at once if nothing is being produced).
   void stop() override;
+  // What the connection counts against while it lives (its connection slot,
+  // its client's stream slot): released with it.
+  void hold(std::shared_ptr<void> slots) { held_ = std::move(slots); }
 
  protected:
   virtual void open() = 0;
@@ -104,7 +108,10 @@ class stream_connection : public std::enable_shared_from_this<stream_connection>
   websocket::stream<beast::tcp_stream> ws_;
   beast::flat_buffer buffer_;
   bool accepted_ = false;  // the handshake is done
+  void abandon_unread_replies();
+
   std::deque<message> now_;
+  std::size_t now_bytes_ = 0;  // of the messages in now_
   api::frame_queue<frame> frames_{queue_capacity};
   std::optional<message> last_;
   // the write in flight: a reply, the messages of one frame, or the last
@@ -115,6 +122,7 @@ class stream_connection : public std::enable_shared_from_this<stream_connection>
   bool shutting_down_ = false;
   std::optional<websocket::close_code> close_code_;  // close once the writes are done
   bool close_sent_ = false;
+  std::shared_ptr<void> held_;
 };
 
 }  // namespace formation::server

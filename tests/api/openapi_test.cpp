@@ -65,4 +65,18 @@ TEST(OpenApi, ReferencesResolve) {
   }
 }
 
+// The bearer scheme is declared for every operation but liveness.
+TEST(OpenApi, DeclaresTheBearerTokenEverywhereButLiveness) {
+  api_client c;
+  const nlohmann::json doc = body_of(c.get("/api/v1/openapi.json"));
+  EXPECT_EQ(doc.at("components").at("securitySchemes").at("bearer").at("scheme"), "bearer");
+  EXPECT_EQ(doc.at("security"), nlohmann::json::parse(R"([{"bearer": []}])"));
+  for (const auto& [path, operations] : doc.at("paths").items()) {
+    for (const auto& [method, operation] : operations.items()) {
+      const bool open = operation.contains("security") && operation.at("security").empty();
+      EXPECT_EQ(open, path == "/healthz") << method << " " << path;
+    }
+  }
+}
+
 }  // namespace

@@ -85,10 +85,44 @@ TEST(Router, RouteOfNamesThePatternAndItsCost) {
       "GET", "/fast", [](const api::request&, const api::path_params&) { return api::response{}; },
       api::route_cost::instant);
   EXPECT_EQ(r.route_of({"GET", "/things/7", "", ""}).pattern, "/things/{id}");
-  EXPECT_EQ(r.route_of({"GET", "/things/7", "", ""}).cost, api::route_cost::compute);
+  EXPECT_EQ(r.route_of({"GET", "/things/7", "", ""}).cost, api::route_cost::read);
+  EXPECT_EQ(r.route_of({"POST", "/things", "", ""}).cost, api::route_cost::compute);
   EXPECT_EQ(r.route_of({"GET", "/fast?x", "", ""}).cost, api::route_cost::instant);
   EXPECT_EQ(r.route_of({"GET", "/nothing", "", ""}).pattern, "");  // answered at once: a 404
   EXPECT_EQ(r.route_of({"PUT", "/things/7", "", ""}).cost, api::route_cost::instant);
+}
+
+TEST(Router, MediaTypesMatchCaseInsensitivelyWithParameters) {
+  const api::router r = sample_router();
+  // the handler's own 422 shows the body was let through as JSON
+  for (const char* type : {"application/json", "APPLICATION/JSON", "Application/Json; charset=utf-8",
+                           "application/json ;charset=utf-8", " application/json"}) {
+    expect_problem(r.handle({"POST", "/things", type, "{}"}), 422);
+  }
+  for (const char* type : {"", "text/plain", "application/jsonx", "application/json-seq",
+                           "application/problem+json"}) {
+    expect_problem(r.handle({"POST", "/things", type, "{}"}), 415);
+  }
+}
+
+TEST(Router, ProblemsEchoingInvalidUtf8StayValidJson) {
+  const api::router r = sample_router();
+  const api::response out = r.handle({"GET", "/nothing\xff\xc0\xafhere", "", ""});
+  expect_problem(out, 404);  // expect_problem parses the body as JSON
+  EXPECT_NE(out.body.find("\xEF\xBF\xBD"), std::string::npos) << out.body;  // U+FFFD
+  const api::response bad_type = r.handle({"POST", "/things", "text/\xfe", "{}"});
+  expect_problem(bad_type, 415);
+}
+
+TEST(Router, AnythingThrownIsA500) {
+  api::router r;
+  r.add("GET", "/int", [](const api::request&, const api::path_params&) -> api::response {
+    throw 42;
+  });
+  std::string logged;
+  r.on_internal_error = [&](const std::string& what) { logged = what; };
+  expect_problem(r.handle({"GET", "/int", "", ""}), 500);
+  EXPECT_FALSE(logged.empty());
 }
 
 TEST(Router, QueryParametersArePercentDecoded) {

@@ -1,6 +1,7 @@
 """formation-server as a child process for the integration tests: started on
 port 0 with its own temporary data directory, its port read from the first
 line it prints, stopped with a signal. Standard library only."""
+import os
 import shutil
 import signal
 import subprocess
@@ -9,14 +10,26 @@ import threading
 
 
 class Server:
-    """Start: Server(path_to_binary, *extra_flags). Stop: stop() → (code, log)."""
+    """Start: Server(path_to_binary, *extra_flags, token=None). Stop: stop() → (code, log).
 
-    def __init__(self, binary, *flags, data_dir=None):
+    With a token the server requires it (--auth-token-file in the data
+    directory); auth() gives the header that carries it. `wrapper` runs the
+    server under another command (e.g. ["prlimit", "--nofile=64"])."""
+
+    def __init__(self, binary, *flags, data_dir=None, token=None, wrapper=()):
         self.owns_data = data_dir is None
         self.data = data_dir if data_dir is not None else tempfile.mkdtemp(prefix="formation-it-")
+        self.token = token
+        token_flags = []
+        if token is not None:
+            token_file = os.path.join(self.data, "token")
+            with open(token_file, "w") as f:
+                f.write(token + "\n")
+            os.chmod(token_file, 0o600)
+            token_flags = ["--auth-token-file", token_file]
         self.proc = subprocess.Popen(
-            [binary, "--port", "0", "--data-dir", self.data, *flags],
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            [*wrapper, binary, "--port", "0", "--data-dir", self.data, *token_flags, *flags],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, errors="replace")
         line = self.proc.stdout.readline().strip()
         if not line.startswith("listening on http://127.0.0.1:"):
             self.proc.kill()
@@ -29,6 +42,10 @@ class Server:
         self.log_reader.start()
         self.base = "http://127.0.0.1:%d" % self.port
         self.ws = "ws://127.0.0.1:%d" % self.port
+
+    def auth(self):
+        """The Authorization header for this server ({} without a token)."""
+        return {"Authorization": "Bearer " + self.token} if self.token else {}
 
     def _read_log(self):
         for line in self.proc.stderr:

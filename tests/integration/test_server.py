@@ -132,9 +132,11 @@ class ServerTest(unittest.TestCase):
     def test_error_classes(self):
         self.assertProblem(*call(self.base, "POST", "/api/v1/transforms", raw=b'{"kind":'), 400)
         self.assertProblem(*call(self.base, "GET", "/api/v1/nothing"), 404)
-        status, headers, body = call(self.base, "PATCH", "/api/v1/transforms", raw=b"{}")
+        status, headers, body = call(self.base, "DELETE", "/api/v1/transforms")
         self.assertProblem(status, headers, body, 405)
         self.assertEqual(headers["Allow"], "GET, POST")
+        # a method no route implements is the server's limit, not the path's
+        self.assertProblem(*call(self.base, "PATCH", "/api/v1/transforms", raw=b"{}"), 501)
         self.assertProblem(*call(self.base, "POST", "/api/v1/transforms", raw=b"{}",
                                  content_type="text/plain"), 415)
         status, headers, body = call(self.base, "POST", "/api/v1/transforms",
@@ -150,12 +152,12 @@ class ServerTest(unittest.TestCase):
         self.assertProblem(*call(self.base, "POST", "/api/v1/transforms", raw=big), 413)
         # no Content-Length on a POST
         line, text = raw_exchange(self.server.port,
-                                  b"POST /api/v1/transforms HTTP/1.1\r\nHost: x\r\n"
+                                  b"POST /api/v1/transforms HTTP/1.1\r\nHost: 127.0.0.1\r\n"
                                   b"Content-Type: application/json\r\n\r\n")
         self.assertIn(" 411 ", line, text)
         # too large a header (--max-header 4096)
         line, text = raw_exchange(self.server.port,
-                                  b"GET /healthz HTTP/1.1\r\nHost: x\r\nX-Pad: " + b"y" * 8000 + b"\r\n\r\n")
+                                  b"GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Pad: " + b"y" * 8000 + b"\r\n\r\n")
         self.assertIn(" 431 ", line, text)
         line, text = raw_exchange(self.server.port, b"NOT HTTP AT ALL\r\n\r\n")
         self.assertIn(" 400 ", line, text)
@@ -265,7 +267,7 @@ class PlotAndFilesTest(unittest.TestCase):
         conn.close()
         for target in ("/../outside.txt", "/%2e%2e/outside.txt", "/..%2foutside.txt"):
             line, text = raw_exchange(self.server.port, (
-                "GET %s HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n" % target).encode())
+                "GET %s HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n" % target).encode())
             self.assertEqual(line, "HTTP/1.1 404 Not Found", target)
             self.assertNotIn("secret", text)
 
@@ -354,7 +356,7 @@ class TimeoutTest(unittest.TestCase):
 
     def test_stalled_body_is_closed(self):
         with socket.create_connection(("127.0.0.1", self.server.port)) as s:
-            s.sendall(b"POST /api/v1/transforms HTTP/1.1\r\nHost: x\r\n"
+            s.sendall(b"POST /api/v1/transforms HTTP/1.1\r\nHost: 127.0.0.1\r\n"
                       b"Content-Type: application/json\r\nContent-Length: 40\r\n\r\n{\"ki")
             elapsed = self.closed_after(s)
         self.assertLess(elapsed, 5.0)

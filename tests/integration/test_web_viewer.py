@@ -28,6 +28,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from server_process import Server  # noqa: E402
 
 SERVER = None  # path to the binary, from argv
+TOKEN = "viewer-test-token-0123456789"  # the server is started with it
 HERE = os.path.dirname(os.path.abspath(__file__))
 WEB_ROOT = os.path.abspath(os.environ.get("VIEWER_WEB_ROOT")
                            or os.path.join(HERE, "..", "..", "clients", "web"))
@@ -54,7 +55,9 @@ def raw_get(port, target, headers=None):
 class WebViewerTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        cls.server = Server(SERVER, "--web-root", WEB_ROOT)
+        # With a token: the viewer's own files need none, everything it asks
+        # of the API (REST and its stream) carries the one given in its address.
+        cls.server = Server(SERVER, "--web-root", WEB_ROOT, token=TOKEN)
         cls.port = cls.server.port
 
     @classmethod
@@ -110,6 +113,15 @@ class WebViewerTest(unittest.TestCase):
         status, headers, body = raw_get(self.port, "/healthz")
         self.assertEqual((status, json.loads(body)), (200, {"status": "ok"}))
 
+    def test_the_api_needs_the_token_the_files_do_not(self):
+        status, headers, body = raw_get(self.port, "/api/v1/openapi.json")
+        self.assertEqual(status, 401, body)
+        self.assertIn("bearer", headers["www-authenticate"].lower())
+        status, _, _ = raw_get(self.port, "/api/v1/openapi.json", self.server.auth())
+        self.assertEqual(status, 200)
+        status, _, _ = raw_get(self.port, "/main.js")
+        self.assertEqual(status, 200)
+
     def test_viewer_in_chromium(self):
         if not os.path.exists(CHROMIUM):
             self.skipTest("%s is missing: apt-get install chromium (CI installs it)" % CHROMIUM)
@@ -123,7 +135,7 @@ class WebViewerTest(unittest.TestCase):
                            check=True, stdout=subprocess.DEVNULL, timeout=600)
             script = os.path.join(tmp, "viewer_test.mjs")
             shutil.copy(SCRIPT, script)
-            env = dict(os.environ, CHROMIUM=CHROMIUM,
+            env = dict(os.environ, CHROMIUM=CHROMIUM, VIEWER_TOKEN=TOKEN,
                        VIEWER_SCREENSHOT=os.path.abspath(os.environ.get("VIEWER_SCREENSHOT", "viewer.png")))
             done = subprocess.run(["node", script, self.server.base], capture_output=True, text=True,
                                   timeout=180, env=env)

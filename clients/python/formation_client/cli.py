@@ -29,6 +29,8 @@ DEFAULT_SERVER = "http://127.0.0.1:8080"
 
 EPILOG = """\
 server: --server URL, else $FORMATION_SERVER, else %s.
+token: --token-file FILE, else $FORMATION_AUTH_TOKEN, else none (a server
+started with --auth-token-file needs it).
 output: --json or --table; by default a table when stdout is a terminal,
 JSON otherwise. Progress and errors go to stderr.
 
@@ -268,6 +270,18 @@ def cmd_plot(client, args):
     return EXIT_OK
 
 
+def read_token(path):
+    """The bearer token from the file (white space at its ends removed), or
+    from $FORMATION_AUTH_TOKEN, or None."""
+    if path is None:
+        return os.environ.get("FORMATION_AUTH_TOKEN") or None
+    try:
+        with open(path, encoding="utf-8") as f:
+            return f.read().strip() or None
+    except OSError as e:
+        raise UsageError("cannot read %s: %s" % (path, e.strerror or e)) from None
+
+
 # -- the parser ------------------------------------------------------------
 def common_options(parser, suppress):
     """--server, --timeout, --json/--table. Accepted before and after the
@@ -278,6 +292,9 @@ def common_options(parser, suppress):
                         default=default(os.environ.get("FORMATION_SERVER", DEFAULT_SERVER)),
                         help="base URL of formation-server (default: $FORMATION_SERVER or %s)"
                         % DEFAULT_SERVER)
+    parser.add_argument("--token-file", metavar="FILE", default=default(None),
+                        help="file holding the server's bearer token "
+                             "(default: $FORMATION_AUTH_TOKEN, else none)")
     parser.add_argument("--timeout", type=float, metavar="S", default=default(60.0),
                         help="seconds per HTTP request (default 60)")
     out = parser.add_mutually_exclusive_group()
@@ -363,7 +380,11 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.output is None:
         args.output = "table" if sys.stdout.isatty() else "json"
-    client = Client(args.server, timeout=args.timeout)
+    try:
+        token = read_token(args.token_file)
+    except UsageError as e:
+        parser.error(str(e))
+    client = Client(args.server, timeout=args.timeout, token=token)
     try:
         return args.func(client, args)
     except UsageError as e:

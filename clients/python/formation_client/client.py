@@ -22,11 +22,14 @@ class Client:
 
     timeout is per HTTP request (connect and each read), in seconds; the
     polling of a long simulation is many requests and has no overall limit.
+    token is the server's bearer token (--auth-token-file), sent with every
+    request and stream; None when the server needs none.
     """
 
-    def __init__(self, base_url="http://127.0.0.1:8080", timeout=60.0):
+    def __init__(self, base_url="http://127.0.0.1:8080", timeout=60.0, token=None):
         self.base_url = base_url.rstrip("/")
         self.timeout = timeout
+        self.token = token
 
     # -- service --------------------------------------------------------
     def health(self) -> dict:
@@ -124,7 +127,8 @@ class Client:
         from .stream import Stream  # websockets is needed for streams only
         start = {"type": "start", "simulation": body, "fps": fps, "speed": speed,
                  "desired": bool(desired)}
-        return Stream(self._ws_url("/api/v1/stream"), start=start, timeout=self.timeout)
+        return Stream(self._ws_url("/api/v1/stream"), start=start, timeout=self.timeout,
+                      headers=self._auth())
 
     def replay(self, id, fps=30, speed=1, desired=False):
         """A stored run replayed over /api/v1/simulations/{id}/stream."""
@@ -132,9 +136,13 @@ class Client:
         query = urllib.parse.urlencode({"fps": fps, "speed": speed,
                                         "desired": "true" if desired else "false"})
         path = "/api/v1/simulations/%s/stream?%s" % (_segment(id), query)
-        return Stream(self._ws_url(path), start=None, timeout=self.timeout)
+        return Stream(self._ws_url(path), start=None, timeout=self.timeout,
+                      headers=self._auth())
 
     # -- transport --------------------------------------------------------
+    def _auth(self) -> dict:
+        return {"Authorization": "Bearer " + self.token} if self.token else {}
+
     def _ws_url(self, path: str) -> str:
         scheme, rest = self.base_url.split("://", 1)
         return {"http": "ws", "https": "wss"}.get(scheme, scheme) + "://" + rest + path
@@ -144,7 +152,7 @@ class Client:
         body as {}. A 4xx/5xx answer or a failed exchange raises."""
         url = self.base_url + path
         data = None if body is None else json.dumps(body).encode()
-        request = urllib.request.Request(url, data=data, method=method)
+        request = urllib.request.Request(url, data=data, method=method, headers=self._auth())
         if data is not None:
             request.add_header("Content-Type", "application/json")
         try:

@@ -56,12 +56,13 @@ class Stream:
     """
 
     def __init__(self, url: str, start: dict | None = None, timeout: float = 60.0,
-                 buffer: int = 16):
+                 buffer: int = 16, headers: dict | None = None):
         self.summary = None
         self.simulation_id = None
         self.close_code = None
         self._timeout = timeout
         self._buffer = buffer
+        self._headers = headers or {}
         self._messages = queue.Queue()
         self._ended = False      # the end marker was taken from the queue
         self._closed = False     # close() was called
@@ -178,7 +179,8 @@ class Stream:
         self._slots = asyncio.Semaphore(self._buffer)
         try:
             ws = await websockets.client.connect(url, max_size=MAX_MESSAGE, close_timeout=2,
-                                                 open_timeout=self._timeout)
+                                                 open_timeout=self._timeout,
+                                                 extra_headers=self._headers)
         except websockets.exceptions.InvalidStatusCode as refused:
             raise FormationError(refused.status_code, title="WebSocket upgrade refused",
                                  detail="%s answered %d" % (url, refused.status_code)) from None

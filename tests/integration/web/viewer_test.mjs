@@ -4,6 +4,7 @@
 import { chromium } from "playwright-core";
 
 const BASE = process.argv[2];
+const TOKEN = process.env.VIEWER_TOKEN || ""; // the server's, handed to the page in its address
 const SCREENSHOT = process.env.VIEWER_SCREENSHOT || "viewer.png";
 const N = 6;
 const seen = { checks: [] };
@@ -88,7 +89,8 @@ try {
   const fill = (id, value) => page.fill(`#${id}`, String(value));
 
   // 1. The page loads, its modules run, nothing is logged as an error.
-  const response = await page.goto(`${BASE}/`, { waitUntil: "load" });
+  const response = await page.goto(`${BASE}/${TOKEN ? `#token=${encodeURIComponent(TOKEN)}` : ""}`,
+    { waitUntil: "load" });
   check(response.status() === 200, "GET / is 200", response.status());
   await page.waitForSelector("body[data-ready=true]", { timeout: 10000 });
   check(await page.title() === "Formation viewer — formation-server", "title", await page.title());
@@ -181,7 +183,9 @@ try {
   s = await state();
   check(s.errorPoints > p0 && s.distancePoints > 0, "the error plot grows", { before: p0, after: s.errorPoints });
   const live = sockets.at(-1);
-  check(sockets.length === 1 && /\/api\/v1\/stream$/.test(live.url), "one WebSocket, to /api/v1/stream", sockets.map((r) => r.url));
+  const streamPath = TOKEN ? `/api/v1/stream?token=${encodeURIComponent(TOKEN)}` : "/api/v1/stream";
+  check(sockets.length === 1 && live.url.endsWith(streamPath), "one WebSocket, to /api/v1/stream (with the token)",
+    sockets.map((r) => r.url));
   check(live.sent[0]?.type === "start" && live.sent[0].desired === true, "the start message asks for \"desired\": true",
     live.sent[0]);
   check(live.frames.length > 10 && live.frames.every((f) => f.segment === 0 && f.desired?.length === N),

@@ -3,6 +3,7 @@
 // place where every failure becomes an RFC 9457 problem response.
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,8 +16,11 @@ using handler = std::function<response(const request&, const path_params&)>;
 
 // How a transport may run a handler: `instant` ones answer from memory in
 // microseconds (health, metrics, the OpenAPI document) and may run on a
-// socket thread; `compute` ones (everything else) belong on a worker pool.
-enum class route_cost { compute, instant };
+// socket thread; `read` ones (a stored document, a file) take milliseconds;
+// `compute` ones (analyses, stabilizers, simulations) may take seconds and
+// are admitted to a bounded queue of their own, so reads never wait
+// behind them.
+enum class route_cost { compute, read, instant };
 
 struct route {
   std::string method;
@@ -26,8 +30,9 @@ struct route {
 
 class router {
  public:
+  // Without a cost, a POST computes and any other method reads.
   void add(std::string method, std::string pattern, handler h,
-           route_cost cost = route_cost::compute);
+           std::optional<route_cost> cost = std::nullopt);
 
   // Never throws: 404 for an unknown path, 405 with Allow for a known path
   // and another method, 415 for a body that is not JSON, 400/422 from the
@@ -56,6 +61,7 @@ class router {
     handler run;
   };
   [[nodiscard]] bool falls_back(const request& r, const std::string& path) const;
+  [[nodiscard]] response problem_of_current_exception() const;
 
   std::vector<entry> entries_;
   handler fallback_;

@@ -3,7 +3,10 @@
 // every route of the OpenAPI document, over a store. The transport (server/)
 // only moves bytes; tests call handle() directly.
 #include <filesystem>
+#include <functional>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "formation/api/limits.hpp"
 #include "formation/api/metrics.hpp"
@@ -34,6 +37,15 @@ class service {
   // not a directory.
   void serve_files(const std::filesystem::path& root);
 
+  // GET /readyz asks `probe` why the server is not ready (empty: it is),
+  // besides checking that the store takes a write. Set before serving.
+  void set_readiness_probe(std::function<std::vector<std::string>()> probe);
+
+  // What start-up passed over (stored documents it could not read), to log.
+  [[nodiscard]] const std::vector<std::string>& startup_warnings() const noexcept {
+    return startup_warnings_;
+  }
+
  private:
   void mark_interrupted_runs();
 
@@ -42,6 +54,8 @@ class service {
   api::metrics metrics_;
   router router_;
   std::optional<static_files> files_;
+  std::vector<std::string> startup_warnings_;
+  std::function<std::vector<std::string>()> readiness_probe_;
   simulation_jobs jobs_;  // last: destroyed (cancelled and joined) first
 };
 

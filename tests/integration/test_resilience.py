@@ -1,0 +1,272 @@
+#!/usr/bin/env python3
+"""The server under pressure it must survive: out of file descriptors,
+more connections than allowed, a saturated compute queue, too many streams
+from one client, a stream client that never reads, and stored documents it
+cannot read at start-up. Run: test_resilience.py PATH/TO/formation-server"""
+import http.client
+import json
+import os
+import shutil
+import socket
+import sqlite3
+import sys
+import tempfile
+import threading
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from server_process import Server  # noqa: E402
+
+SERVER = None  # path to the binary, from argv
+
+
+def get(port, path, headers=None, timeout=10):
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=timeout)
+    try:
+        conn.request("GET", path, headers=headers or {})
+        r = conn.getresponse()
+        return r.status, dict(r.getheaders()), r.read().decode()
+    finally:
+        conn.close()
+
+
+def post(port, path, body, timeout=60):
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=timeout)
+    try:
+        conn.request("POST", path, json.dumps(body), {"Content-Type": "application/json"})
+        r = conn.getresponse()
+        return r.status, dict(r.getheaders()), r.read().decode()
+    finally:
+        conn.close()
+
+
+def answers_quickly(test, port):
+    start = time.monotonic()
+    status, _, _ = get(port, "/healthz", timeout=5)
+    test.assertEqual(status, 200)
+    test.assertLess(time.monotonic() - start, 1.0)
+
+
+def slow_run(duration=300):
+    """A simulation that computes for a few seconds."""
+    n = 40
+    return {"transform": {"kind": "jacobi", "n": n},
+            "formation": {"shape": {"kind": "regular_polygon", "n": n, "side": 1.0}},
+            "avoidance": {"detection_radius": 1, "avoidance_radius": 0.4},
+            "initial": {"random": {"seed": 3, "radius": 10}},
+            "duration": duration, "sample_interval": 1}
+
+
+def upgrade(port, path="/api/v1/stream", extra=""):
+    """A raw WebSocket upgrade; returns the socket and the response head."""
+    s = socket.create_connection(("127.0.0.1", port), timeout=10)
+    s.sendall(("GET %s HTTP/1.1\r\nHost: 127.0.0.1:%d\r\nUpgrade: websocket\r\n"
+               "Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
+               "Sec-WebSocket-Version: 13\r\n%s\r\n" % (path, port, extra)).encode())
+    head = b""
+    while b"\r\n\r\n" not in head:
+        chunk = s.recv(4096)
+        if not chunk:
+            break
+        head += chunk
+    return s, head.decode(errors="replace")
+
+
+def masked_text(payload):
+    """A client's WebSocket text frame (masked with a zero key)."""
+    data = payload.encode()
+    n = len(data)
+    if n < 126:
+        head = bytes([0x81, 0x80 | n])
+    elif n < 65536:
+        head = bytes([0x81, 0x80 | 126]) + n.to_bytes(2, "big")
+    else:
+        head = bytes([0x81, 0x80 | 127]) + n.to_bytes(8, "big")
+    return head + b"\0\0\0\0" + data
+
+
+class FileDescriptors(unittest.TestCase):
+    def test_listener_recovers_after_running_out_of_descriptors(self):
+        with Server(SERVER, wrapper=["prlimit", "--nofile=48:48"]) as server:
+            held = []
+            try:
+                for _ in range(80):  # more than the process may open
+                    held.append(socket.create_connection(("127.0.0.1", server.port), timeout=5))
+                time.sleep(0.5)
+            finally:
+                for s in held:
+                    s.close()
+            # the descriptors come back as the server sees the closes; the
+            # listener must then accept again, within its back-off (<= 1 s)
+            deadline = time.monotonic() + 10
+            status = None
+            while time.monotonic() < deadline:
+                try:
+                    status, _, _ = get(server.port, "/healthz", timeout=2)
+                    if status == 200:
+                        break
+                except OSError:
+                    time.sleep(0.2)
+            self.assertEqual(status, 200, server.log()[-2000:])
+            self.assertIn("accept failed", server.log())
+            answers_quickly(self, server.port)
+
+
+class Connections(unittest.TestCase):
+    def test_connections_over_the_limit_get_503_and_close(self):
+        with Server(SERVER, "--max-connections", "4") as server:
+            idle = [socket.create_connection(("127.0.0.1", server.port), timeout=5)
+                    for _ in range(4)]
+            try:
+                time.sleep(0.3)
+                with socket.create_connection(("127.0.0.1", server.port), timeout=5) as s:
+                    data = b""
+                    while True:  # written unread, then closed
+                        chunk = s.recv(4096)
+                        if not chunk:
+                            break
+                        data += chunk
+                head, body = data.decode().split("\r\n\r\n", 1)
+                self.assertTrue(head.startswith("HTTP/1.1 503"), head)
+                self.assertIn("Retry-After: 1", head)
+                self.assertIn("application/problem+json", head)
+                self.assertEqual(json.loads(body)["status"], 503)
+            finally:
+                for s in idle:
+                    s.close()
+            time.sleep(0.3)
+            answers_quickly(self, server.port)
+
+
+class ComputeQueue(unittest.TestCase):
+    def test_full_queue_is_503_and_reads_do_not_wait(self):
+        with Server(SERVER, "--threads", "1", "--compute-queue", "0",
+                    "--sync-budget-ms", "4000") as server:
+            results = {}
+
+            def occupy():
+                results["first"] = post(server.port, "/api/v1/simulations", slow_run())
+
+            worker = threading.Thread(target=occupy)
+            worker.start()
+            time.sleep(0.5)  # the first computation holds the only worker
+            status, headers, body = post(server.port, "/api/v1/stabilizers",
+                                         {"transform": {"kind": "jacobi", "n": 4}})
+            self.assertEqual(status, 503, body)
+            self.assertEqual(headers.get("Retry-After"), "1")
+            self.assertEqual(json.loads(body)["type"], "urn:formation:problem:busy")
+            status, _, body = get(server.port, "/readyz")
+            self.assertEqual(status, 503, body)
+            self.assertIn("compute queue is full", json.loads(body)["detail"])
+            # reads run on their own threads, not behind the computation
+            start = time.monotonic()
+            status, _, _ = get(server.port, "/api/v1/transforms")
+            self.assertEqual(status, 200)
+            self.assertLess(time.monotonic() - start, 1.0)
+            worker.join()
+            self.assertIn(results["first"][0], (201, 202))
+            status, _, body = get(server.port, "/readyz")
+            self.assertEqual((status, json.loads(body)), (200, {"status": "ready"}))
+
+
+class Streams(unittest.TestCase):
+    def test_streams_per_client_are_limited(self):
+        with Server(SERVER, "--max-streams-per-client", "2") as server:
+            first, head1 = upgrade(server.port)
+            second, head2 = upgrade(server.port)
+            try:
+                self.assertTrue(head1.startswith("HTTP/1.1 101"), head1)
+                self.assertTrue(head2.startswith("HTTP/1.1 101"), head2)
+                third, head3 = upgrade(server.port)
+                third.close()
+                self.assertTrue(head3.startswith("HTTP/1.1 503"), head3)
+                self.assertIn("Retry-After: 1", head3)
+            finally:
+                first.close()
+                second.close()
+            time.sleep(0.5)  # the slots come back with the closes
+            again, head = upgrade(server.port)
+            again.close()
+            self.assertTrue(head.startswith("HTTP/1.1 101"), head)
+
+    def test_a_client_that_sends_but_never_reads_is_cut_off(self):
+        # --max-stream-replies 64 KiB: a few hundred unread errors
+        with Server(SERVER, "--max-stream-replies", "65536") as server:
+            s, head = upgrade(server.port)
+            self.assertTrue(head.startswith("HTTP/1.1 101"), head)
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+            # a paced run goes on while every bad control message is answered
+            # with an error that this client never reads
+            s.sendall(masked_text(json.dumps({"type": "start", "speed": 1, "fps": 5,
+                                              "simulation": slow_run(600)})))
+            bad = masked_text('{"type": "speed", "speed": "%s"}' % ("x" * 300))
+            rss_before = rss_kib(server)
+            sent = 0
+            cut = False
+            deadline = time.monotonic() + 30
+            try:
+                while time.monotonic() < deadline:
+                    s.sendall(bad)
+                    sent += 1
+            except (ConnectionResetError, BrokenPipeError):
+                cut = True  # the server closed the connection
+            except socket.timeout:
+                pass  # the server stopped reading but kept the connection: not cut
+            finally:
+                s.close()
+            self.assertTrue(cut, "still open after %d unread errors" % sent)
+            # the errors it could not send were dropped, not kept
+            self.assertLess(rss_kib(server) - rss_before, 50 * 1024)
+            answers_quickly(self, server.port)
+
+
+def rss_kib(server):
+    with open("/proc/%d/status" % server.proc.pid) as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1])
+    return 0
+
+
+class StoredDocuments(unittest.TestCase):
+    def test_start_up_survives_documents_it_cannot_read(self):
+        data = tempfile.mkdtemp(prefix="formation-restart-")
+        try:
+            with Server(SERVER, data_dir=data) as server:
+                status, _, body = post(server.port, "/api/v1/transforms", {"kind": "jacobi", "n": 3})
+                self.assertEqual(status, 201, body)
+                good = json.loads(body)["id"]
+            db = sqlite3.connect(os.path.join(data, "formation.sqlite"))
+            deep = "[" * 5000 + "]" * 5000
+            rows = [("simulations", "si_broken0000000001", "not json at all", "running"),
+                    ("simulations", "si_broken0000000002",
+                     '{"status": "running", "deep": %s}' % deep, "running"),
+                    ("simulations", "si_broken0000000003", '{"status": 7}', "running"),
+                    ("transforms", "tr_broken0000000004", "{", None)]
+            db.executemany("INSERT INTO resources(kind, id, body, status) VALUES(?, ?, ?, ?)", rows)
+            db.commit()
+            db.close()
+            with Server(SERVER, data_dir=data) as server:
+                answers_quickly(self, server.port)
+                status, _, body = get(server.port, "/api/v1/transforms/" + good)
+                self.assertEqual(status, 200, body)
+                status, _, body = get(server.port, "/api/v1/transforms")
+                self.assertEqual(status, 200, body)
+                self.assertEqual([t["id"] for t in json.loads(body)["items"]], [good])
+                status, headers, body = get(server.port, "/api/v1/simulations/si_broken0000000001")
+                self.assertEqual(status, 500, body)
+                self.assertEqual(headers["Content-Type"], "application/problem+json")
+                code, log = server.stop()
+                self.assertEqual(code, 0, log)
+                self.assertIn("si_broken0000000001 cannot be read", log)
+            # and a third start, after the unreadable ones were passed over once
+            with Server(SERVER, data_dir=data) as server:
+                answers_quickly(self, server.port)
+        finally:
+            shutil.rmtree(data, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    SERVER = sys.argv.pop(1)
+    unittest.main(verbosity=2)
