@@ -631,6 +631,74 @@ class CliTest(unittest.TestCase):
             self.assertRegex(text, r"\n  %s +\S" % code)
 
 
+class TokenTest(unittest.TestCase):
+    """A server started with a token: the client, its streams and the CLI carry it."""
+    TOKEN = "python-client-token-0123456789"
+
+    @classmethod
+    def setUpClass(cls):
+        cls.server = Server(SERVER, token=cls.TOKEN)
+        cls.tmp = tempfile.mkdtemp(prefix="formation-token-")
+        cls.token_file = os.path.join(cls.tmp, "token")
+        with open(cls.token_file, "w") as f:
+            f.write(cls.TOKEN + "\n")
+        cls.run_file = os.path.join(cls.tmp, "run.json")
+        with open(cls.run_file, "w") as f:
+            json.dump(hexagon_run(duration=3, sample_interval=1), f)
+
+    @classmethod
+    def tearDownClass(cls):
+        code, log = cls.server.stop()
+        assert code == 0, log
+        assert cls.TOKEN not in log, "the token was logged"
+
+    def test_without_the_token_the_answer_is_401(self):
+        with self.assertRaises(FormationError) as refused:
+            Client(self.server.base).create_transform({"kind": "jacobi", "n": 3})
+        self.assertEqual(refused.exception.status, 401)
+        with self.assertRaises(FormationError) as wrong:
+            Client(self.server.base, token="not-the-token-at-all").transform("tr_0")
+        self.assertEqual(wrong.exception.status, 401)
+        # liveness needs none
+        self.assertEqual(Client(self.server.base).health(), {"status": "ok"})
+
+    def test_rest_and_streams_with_the_token(self):
+        client = Client(self.server.base, token=self.TOKEN)
+        t = client.create_transform({"kind": "jacobi", "n": 3})
+        self.assertEqual(client.transform(t["id"])["n"], 3)
+        with client.stream(hexagon_run(duration=3, sample_interval=1), speed="max", fps="max") as s:
+            frames = [m for m in s]
+        self.assertEqual([f["t"] for f in frames], [0.0, 1.0, 2.0, 3.0])
+        with client.replay(s.simulation_id, speed="max", fps="max") as r:
+            replayed = [m["t"] for m in r]
+        self.assertEqual(replayed, [0.0, 1.0, 2.0, 3.0])
+        with self.assertRaises(FormationError) as refused:
+            Client(self.server.base).stream(hexagon_run(duration=3, sample_interval=1))
+        self.assertEqual(refused.exception.status, 401)
+
+    def formation(self, *args, env_token=None):
+        env = dict(os.environ, PYTHONPATH=CLIENT_DIR)
+        env.pop("FORMATION_AUTH_TOKEN", None)
+        if env_token:
+            env["FORMATION_AUTH_TOKEN"] = env_token
+        return subprocess.run([sys.executable, "-m", "formation_client", "--server", self.server.base,
+                               *args], capture_output=True, text=True, env=env, timeout=60)
+
+    def test_the_command_takes_a_token_file_or_the_environment(self):
+        p = self.formation("--token-file", self.token_file, "transform", "--jacobi", "3")
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertEqual(json.loads(p.stdout)["n"], 3)
+        p = self.formation("transform", "--jacobi", "3", env_token=self.TOKEN)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        p = self.formation("stream", self.run_file, "--speed", "max", env_token=self.TOKEN)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        p = self.formation("transform", "--jacobi", "3")
+        self.assertEqual(p.returncode, 1, p.stderr)
+        self.assertIn("401", p.stderr)
+        p = self.formation("--token-file", os.path.join(self.tmp, "missing"), "transform", "--paper")
+        self.assertEqual(p.returncode, 2, p.stderr)
+
+
 if __name__ == "__main__":
     SERVER = sys.argv.pop(1)
     unittest.main(verbosity=2)
