@@ -29,6 +29,7 @@ gtest_discover_tests(formation_core_tests DISCOVERY_TIMEOUT 60)
 # formation_api_tests: the HTTP API without sockets (router, JSON, store).
 add_executable(formation_api_tests
   api/json_codec_test.cpp
+  api/json_input_test.cpp
   api/router_test.cpp
   api/store_test.cpp
   api/transforms_api_test.cpp

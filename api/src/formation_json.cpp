@@ -14,23 +14,27 @@ double number(const json& object, const char* key, const std::string& pointer,
 
 core::time_function time_function_from_json(const json& j, const std::string& pointer) {
   try {
-    if (j.is_number()) return core::time_function::constant(j.get<double>());
+    if (j.is_number()) return core::time_function::constant(detail::strict_get<double>(j, pointer));
     if (!j.is_object()) {
       throw invalid_field(pointer, "a time function is a number or an object with \"kind\"");
     }
     const auto kind = field<std::string>(j, "kind", pointer);
     if (kind == "constant") {
+      allow_only(j, {"kind", "value"}, pointer);
       return core::time_function::constant(number(j, "value", pointer));
     }
     if (kind == "linear") {
+      allow_only(j, {"kind", "offset", "rate"}, pointer);
       return core::time_function::linear(number(j, "offset", pointer), number(j, "rate", pointer));
     }
     if (kind == "sine") {
+      allow_only(j, {"kind", "offset", "amplitude", "omega", "phase"}, pointer);
       return core::time_function::sine(number(j, "offset", pointer),
                                        number(j, "amplitude", pointer), number(j, "omega", pointer),
                                        number(j, "phase", pointer));
     }
     if (kind == "sum") {
+      allow_only(j, {"kind", "terms"}, pointer);
       const auto found = j.find("terms");
       if (found == j.end() || !found->is_array()) {
         throw invalid_field(pointer + "/terms", "a sum needs an array \"terms\"");
@@ -52,6 +56,7 @@ core::time_function time_function_from_json(const json& j, const std::string& po
 core::desired_formation formation_from_spec(const json& spec, const limits& bounds,
                                             const std::string& base) {
   if (!spec.is_object()) throw invalid_field(base, "a formation is a JSON object");
+  allow_only(spec, {"points", "shape", "scale", "rotation", "centroid"}, base);
   const bool has_points = spec.contains("points");
   const bool has_shape = spec.contains("shape");
   if (has_points == has_shape) {
@@ -74,6 +79,8 @@ core::desired_formation formation_from_spec(const json& spec, const limits& boun
       const json& shape = spec["shape"];
       if (!shape.is_object()) throw invalid_field(shape_base, "a shape is a JSON object");
       const auto kind = field<std::string>(shape, "kind", shape_base);
+      if (kind == "regular_polygon") allow_only(shape, {"kind", "n", "side"}, shape_base);
+      if (kind == "paper_hexagon") allow_only(shape, {"kind", "side"}, shape_base);
       const double side = field<std::optional<double>>(shape, "side", shape_base).value_or(1.0);
       if (kind == "regular_polygon") {
         const int n = field<int>(shape, "n", shape_base);
@@ -108,6 +115,7 @@ core::desired_formation formation_from_spec(const json& spec, const limits& boun
     json centroid = spec.value("centroid", json::object());
     if (!centroid.is_object())
       throw invalid_field(base + "/centroid", "centroid is {\"x\":…, \"y\":…}");
+    allow_only(centroid, {"x", "y"}, base + "/centroid");
     if (centroid.contains("x")) cx = time_function_from_json(centroid["x"], base + "/centroid/x");
     if (centroid.contains("y")) cy = time_function_from_json(centroid["y"], base + "/centroid/y");
     return {basis, function_or("scale", scale), function_or("rotation", {}), cx, cy};

@@ -7,7 +7,7 @@ namespace formation::api::detail {
 
 void add_formation_routes(router& r, store& db, const limits& bounds) {
   r.add("POST", "/api/v1/formations", [&db, &bounds](const request& req, const path_params&) {
-    const json spec = parse_object(req.body);
+    const json spec = parse_object(req.body, bounds.max_json_depth);
     const json doc = formation_document(spec, formation_from_spec(spec, bounds));
     return created("/api/v1/formations", db.create("formations", doc), doc);
   });

@@ -1,6 +1,7 @@
 #include "formation/api/json_codec.hpp"
 
 #include <cmath>
+#include <vector>
 
 namespace formation::api {
 namespace detail {
@@ -11,13 +12,76 @@ void throw_type_mismatch(const std::string& pointer, const std::string& message)
   throw invalid_field(pointer, close == std::string::npos ? message : message.substr(close + 2));
 }
 
+void throw_expected(const std::string& pointer, const std::string& expected, const json& got) {
+  // A number is short and says what was wrong with it; anything else by its type.
+  const char* article = got.is_array() || got.is_object() ? "an " : "a ";
+  const std::string shown = got.is_number() ? got.dump() : article + std::string(got.type_name());
+  throw invalid_field(pointer, "expected " + expected + ", got " + shown);
+}
+
+std::string index_pointer(const std::string& pointer, std::size_t index) {
+  std::string out = pointer;
+  out += '/';
+  out += std::to_string(index);
+  return out;
+}
+
 }  // namespace detail
 
-json parse_object(const std::string& body) {
-  json parsed = json::parse(body, nullptr, false);
-  if (parsed.is_discarded()) throw bad_request("the request body is not valid JSON");
-  if (!parsed.is_object()) throw bad_request("the request body must be a JSON object");
+json parse_object(std::string_view text, int max_depth, const std::string& what) {
+  // nlohmann's parser is iterative; only the DOM it builds could be deep,
+  // and the callback sees each array or object start with the number of
+  // containers around it, before the value is made.
+  const json::parser_callback_t refuse_deep = [max_depth, &what](int depth,
+                                                                 json::parse_event_t event,
+                                                                 json&) {
+    const bool opens = event == json::parse_event_t::object_start ||
+                       event == json::parse_event_t::array_start;
+    if (opens && depth >= max_depth) {
+      throw bad_request(what + " nests deeper than " + std::to_string(max_depth) + " levels");
+    }
+    return true;
+  };
+  json parsed = json::parse(text, refuse_deep, false);
+  if (parsed.is_discarded()) throw bad_request(what + " is not valid JSON");
+  if (!parsed.is_object()) throw bad_request(what + " must be a JSON object");
   return parsed;
+}
+
+std::string pointer_token(std::string_view key) {
+  std::string out;
+  out.reserve(key.size());
+  for (const char c : key) {
+    if (c == '~') {
+      out += "~0";
+    } else if (c == '/') {
+      out += "~1";
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+void allow_only(const json& object, std::initializer_list<std::string_view> known,
+                const std::string& base) {
+  if (!object.is_object()) return;  // the caller refuses a non-object by its own words
+  std::vector<field_problem> unknown;
+  for (const auto& item : object.items()) {
+    bool listed = false;
+    for (const std::string_view k : known) listed = listed || k == item.key();
+    if (!listed) unknown.push_back({base + "/" + pointer_token(item.key()), "unknown field"});
+  }
+  if (unknown.empty()) return;
+  std::string detail = unknown.size() == 1 ? "unknown field " : "unknown fields ";
+  for (std::size_t i = 0; i < unknown.size() && i < 5; ++i) {
+    detail += (i > 0 ? ", " : "") + unknown[i].pointer;
+  }
+  if (unknown.size() > 5) detail += " and " + std::to_string(unknown.size() - 5) + " more";
+  std::string accepted;
+  for (const std::string_view k : known) accepted += (accepted.empty() ? "" : ", ") + std::string(k);
+  detail += " (known here: " + accepted + ")";
+  throw api_error(422, "unknown-field", "Unknown field", detail, std::move(unknown));
 }
 
 }  // namespace formation::api
@@ -85,18 +149,22 @@ void adl_serializer<fc::cmatrix>::to_json(json& j, const fc::cmatrix& m) {
 
 void adl_serializer<fc::cmatrix>::from_json(const json& j, fc::cmatrix& m) {
   if (!j.is_array() || j.empty()) throw decode_error("", "expected a non-empty array of rows");
+  // The shape is checked before anything is allocated: rows × cols is then
+  // at most the number of values the parsed text holds.
   const std::size_t cols = j[0].is_array() ? j[0].size() : 0;
+  for (std::size_t r = 0; r < j.size(); ++r) {
+    if (!j[r].is_array() || j[r].size() != cols || cols == 0) {
+      throw decode_error(child_pointer(r, ""),
+                         "every row must be an array of the same, nonzero length");
+    }
+  }
   m.resize(static_cast<Eigen::Index>(j.size()), static_cast<Eigen::Index>(cols));
   for (std::size_t r = 0; r < j.size(); ++r) {
-    const std::string row_pointer = child_pointer(r, "");
-    if (!j[r].is_array() || j[r].size() != cols || cols == 0) {
-      throw decode_error(row_pointer, "every row must be an array of the same, nonzero length");
-    }
     for (std::size_t c = 0; c < cols; ++c) {
       try {
         m(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = j[r][c].get<fc::complex>();
       } catch (const decode_error& e) {
-        throw decode_error(row_pointer + child_pointer(c, e.pointer()), e.what());
+        throw decode_error(child_pointer(r, child_pointer(c, e.pointer())), e.what());
       }
     }
   }

@@ -8,7 +8,8 @@ namespace formation::api::detail {
 
 void add_potential_routes(router& r, store& db, const limits& bounds) {
   r.add("POST", "/api/v1/potential", [&db, &bounds](const request& req, const path_params&) {
-    const json body = parse_object(req.body);
+    const json body = parse_object(req.body, bounds.max_json_depth);
+    allow_only(body, {"transform", "transform_id", "positions", "avoidance"});
     const resolved_transform t = resolve_transform(body, db, bounds);
     const auto positions = field<core::cvector>(body, "positions");
     if (positions.size() != t.transform.size()) {
@@ -17,6 +18,7 @@ void add_potential_routes(router& r, store& db, const limits& bounds) {
     }
     const json avoidance = field<json>(body, "avoidance");
     if (!avoidance.is_object()) throw invalid_field("/avoidance", "avoidance is a JSON object");
+    allow_only(avoidance, {"detection_radius", "avoidance_radius"}, "/avoidance");
     const core::avoidance_radii radii(field<double>(avoidance, "detection_radius", "/avoidance"),
                                       field<double>(avoidance, "avoidance_radius", "/avoidance"));
     const core::potential_report in_z = core::potential_matrix(positions, radii);

@@ -119,11 +119,20 @@ gains gains_for(const json& body, const core::transform& t, bool second_order,
 core::initial_condition initial_of(const json& body, int n, double min_separation) {
   const json initial = body.value("initial", json::object());
   if (!initial.is_object()) throw invalid_field("/initial", "initial is a JSON object");
+  allow_only(initial, {"positions", "velocities", "random"}, "/initial");
   if (initial.contains("positions")) {
+    if (initial.contains("random")) {
+      throw invalid_field("/initial/random", "give positions or random, not both");
+    }
     return {field<core::cvector>(initial, "positions", "/initial"),
             field<std::optional<core::cvector>>(initial, "velocities", "/initial")};
   }
+  if (initial.contains("velocities")) {
+    throw invalid_field("/initial/velocities", "velocities go with positions");
+  }
   const json random = initial.value("random", json::object());
+  if (!random.is_object()) throw invalid_field("/initial/random", "random is a JSON object");
+  allow_only(random, {"seed", "radius"}, "/initial/random");
   const auto seed = field<std::optional<std::uint64_t>>(random, "seed", "/initial/random");
   const double radius = field<std::optional<double>>(random, "radius", "/initial/random")
                             .value_or(std::max(3.0, std::sqrt(static_cast<double>(n))));
@@ -133,6 +142,11 @@ core::initial_condition initial_of(const json& body, int n, double min_separatio
 }  // namespace
 
 simulation_setup simulation_from_request(const json& body, store& db, const limits& bounds) {
+  if (!body.is_object()) throw invalid_field("", "a simulation request is a JSON object");
+  allow_only(body, {"transform", "transform_id", "formation", "formation_id", "stabilizer_id",
+                    "dynamics", "avoidance", "d", "d2", "gamma", "rate", "polish", "domain",
+                    "method", "duration", "sample_interval", "tolerance", "fixed_step",
+                    "collision_radius", "initial"});
   json description;
   // The stabilizer's own transform when only stabilizer_id is given.
   std::optional<json> stored_stabilizer;
@@ -172,6 +186,8 @@ simulation_setup simulation_from_request(const json& body, store& db, const limi
   std::optional<core::avoidance_radii> radii;
   if (body.contains("avoidance") && !body["avoidance"].is_null()) {
     const json& a = body["avoidance"];
+    if (!a.is_object()) throw invalid_field("/avoidance", "avoidance is a JSON object");
+    allow_only(a, {"detection_radius", "avoidance_radius"}, "/avoidance");
     radii.emplace(field<double>(a, "detection_radius", "/avoidance"),
                   field<double>(a, "avoidance_radius", "/avoidance"));
     description["avoidance"] = a;

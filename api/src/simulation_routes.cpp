@@ -47,7 +47,7 @@ void compute(store& db, const std::string& id, simulation_setup& setup, json req
 
 response start_simulation(store& db, const limits& bounds, metrics& stats, simulation_jobs& jobs,
                           const request& req) {
-  const json body = parse_object(req.body);
+  const json body = parse_object(req.body, bounds.max_json_depth);
   // Everything is checked before anything is stored: bad input is a 422 now.
   auto setup = std::make_shared<simulation_setup>(simulation_from_request(body, db, bounds));
   auto slot = std::make_shared<simulation_slot>(stats, bounds.max_concurrent_simulations);

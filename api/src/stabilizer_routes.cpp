@@ -64,7 +64,8 @@ core::stabilizer_options stabilizer_options_of(const json& body) {
 }
 
 response create_stabilizer(store& db, const limits& bounds, const request& req) {
-  const json body = parse_object(req.body);
+  const json body = parse_object(req.body, bounds.max_json_depth);
+  allow_only(body, {"transform", "transform_id", "dynamics", "field", "rate", "polish", "gamma"});
   const resolved_transform t = resolve_transform(body, db, bounds);
   const core::stabilizer_options options = stabilizer_options_of(body);
   json doc = {{"transform", t.spec}};
@@ -102,7 +103,8 @@ response create_stabilizer(store& db, const limits& bounds, const request& req) 
 }
 
 response verify(store& db, const limits& bounds, const request& req) {
-  const json body = parse_object(req.body);
+  const json body = parse_object(req.body, bounds.max_json_depth);
+  allow_only(body, {"transform", "transform_id", "d", "dynamics", "gamma", "d2"});
   const resolved_transform t = resolve_transform(body, db, bounds);
   const auto d = field<core::cvector>(body, "d");
   if (d.size() != t.transform.size()) {

@@ -7,26 +7,37 @@
 
 namespace formation::api::stream {
 
-std::optional<double> speed_of(const json& message) {
-  const auto found = message.find("speed");
-  if (found == message.end()) return 1.0;
+namespace {
+
+// 1000 as "1000", 0.001 as "0.001".
+std::string bound_text(double v) {
+  return v == std::trunc(v) ? std::to_string(static_cast<long>(v)) : json(v).dump();
+}
+
+// A pacing value: "max" (none) or a number in [low, high].
+std::optional<double> pace_of(const json& message, const char* key, double fallback, double low,
+                              double high) {
+  const auto found = message.find(key);
+  if (found == message.end()) return fallback;
   if (*found == "max") return std::nullopt;
-  if (!found->is_number() || !(found->get<double>() > 0.0) ||
-      !std::isfinite(found->get<double>())) {
-    throw invalid_field("/speed", "speed is a positive number or \"max\"");
+  const bool within = found->is_number() && found->get<double>() >= low &&
+                      found->get<double>() <= high;
+  if (!within) {
+    throw invalid_field(std::string("/") + key, std::string(key) + " is a number in [" +
+                                                    bound_text(low) + ", " +
+                                                    bound_text(high) + "] or \"max\"");
   }
   return found->get<double>();
 }
 
+}  // namespace
+
+std::optional<double> speed_of(const json& message) {
+  return pace_of(message, "speed", 1.0, min_speed, max_speed);
+}
+
 std::optional<double> fps_of(const json& message) {
-  const auto found = message.find("fps");
-  if (found == message.end()) return 30.0;
-  if (*found == "max") return std::nullopt;
-  if (!found->is_number() || !(found->get<double>() > 0.0 && found->get<double>() <= max_fps)) {
-    throw invalid_field("/fps", "fps is a number in (0, " + std::to_string(static_cast<int>(max_fps)) +
-                                    "] or \"max\"");
-  }
-  return found->get<double>();
+  return pace_of(message, "fps", 30.0, min_fps, max_fps);
 }
 
 bool desired_of(const json& message) {
@@ -36,10 +47,11 @@ bool desired_of(const json& message) {
   return found->get<bool>();
 }
 
-command parse(const std::string& message) {
-  const json m = parse_object(message);
+command parse(const std::string& message, int max_depth) {
+  const json m = parse_object(message, max_depth, "the message");
   const auto type = field<std::string>(m, "type");
   if (type == "start") {
+    allow_only(m, {"type", "simulation", "fps", "speed", "desired"});
     const auto found = m.find("simulation");
     if (found == m.end() || !found->is_object()) {
       throw invalid_field("/simulation",
@@ -47,14 +59,17 @@ command parse(const std::string& message) {
     }
     return start{*found, fps_of(m), speed_of(m), desired_of(m)};
   }
+  if (type == "pause" || type == "resume" || type == "stop") allow_only(m, {"type"});
   if (type == "pause") return pause{};
   if (type == "resume") return resume{};
   if (type == "stop") return stop{};
   if (type == "speed") {
+    allow_only(m, {"type", "speed"});
     if (!m.contains("speed")) throw invalid_field("/speed", "\"speed\" is required");
     return set_speed{speed_of(m)};
   }
   if (type == "retarget") {
+    allow_only(m, {"type", "formation"});
     const auto found = m.find("formation");
     if (found == m.end() || !found->is_object()) {
       throw invalid_field("/formation", "retarget needs \"formation\": a formation spec");

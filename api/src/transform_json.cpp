@@ -25,12 +25,28 @@ void check_agents(int n, const limits& bounds, const std::string& pointer) {
   }
 }
 
+// Before the matrix is decoded: its rows and the first row's length within
+// the agent limit (the decoder checks that every row has that length).
+void check_matrix_size(const json& spec, const limits& bounds, const std::string& pointer) {
+  const auto found = spec.find("matrix");
+  if (found == spec.end() || !found->is_array()) return;  // the decoder names what is wrong
+  const std::size_t rows = found->size();
+  const std::size_t cols = rows > 0 && (*found)[0].is_array() ? (*found)[0].size() : 0;
+  const auto most = static_cast<std::size_t>(bounds.max_agents);
+  if (rows > most || cols > most) {
+    throw invalid_field(pointer, "a " + std::to_string(rows) + " x " + std::to_string(cols) +
+                                     " matrix exceeds the limit of " +
+                                     std::to_string(bounds.max_agents) + " agents");
+  }
+}
+
 }  // namespace
 
 core::transform transform_from_spec(const json& spec, const limits& bounds,
                                     const std::string& base) {
   if (!spec.is_object()) throw invalid_field(base, "a transform is a JSON object");
   const auto kind = field<std::string>(spec, "kind", base);
+  (void)field<std::optional<std::string>>(spec, "name", base);  // a string when given
   auto with_weights = [&](core::transform t) {
     if (const auto weights = field<std::optional<core::cvector>>(spec, "weights", base)) {
       try {
@@ -43,6 +59,7 @@ core::transform transform_from_spec(const json& spec, const limits& bounds,
   };
   try {
     if (kind == "jacobi") {
+      allow_only(spec, {"kind", "n", "masses", "order", "weights", "name"}, base);
       const int n = field<int>(spec, "n", base);
       check_agents(n, bounds, base + "/n");
       const auto masses = field<std::optional<std::vector<double>>>(spec, "masses", base);
@@ -50,11 +67,14 @@ core::transform transform_from_spec(const json& spec, const limits& bounds,
       return with_weights(core::transform::jacobi(n, masses.value_or(std::vector<double>{}),
                                                   order.value_or(std::vector<int>{})));
     }
-    if (kind == "paper_hexagon") return with_weights(core::transform::paper_hexagon());
+    if (kind == "paper_hexagon") {
+      allow_only(spec, {"kind", "weights", "name"}, base);
+      return with_weights(core::transform::paper_hexagon());
+    }
     if (kind == "matrix") {
-      const auto m = field<core::cmatrix>(spec, "matrix", base);
-      check_agents(static_cast<int>(m.rows()), bounds, base + "/matrix");
-      return with_weights(core::transform::from_matrix(m));
+      allow_only(spec, {"kind", "matrix", "weights", "name"}, base);
+      check_matrix_size(spec, bounds, base + "/matrix");
+      return with_weights(core::transform::from_matrix(field<core::cmatrix>(spec, "matrix", base)));
     }
   } catch (const core::precondition_error& e) {
     throw invalid_field(base + json_pointer(e.field()), e.what());

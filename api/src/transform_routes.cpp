@@ -8,8 +8,7 @@ namespace formation::api::detail {
 void add_transform_routes(router& r, store& db, const limits& bounds) {
   const std::string prefix = "/api/v1/transforms";
   r.add("POST", prefix, [&db, &bounds, prefix](const request& req, const path_params&) {
-    const json spec = parse_object(req.body);
-    (void)field<std::optional<std::string>>(spec, "name");  // a string when given
+    const json spec = parse_object(req.body, bounds.max_json_depth);
     const core::transform t = transform_from_spec(spec, bounds);
     const json doc = transform_document(spec, t);
     return created(prefix, db.create("transforms", doc), doc);

@@ -57,12 +57,8 @@ json start_body(const std::string& text, const api::limits& bounds) {
     throw api::api_error(413, "body-too-large", "Content Too Large",
                          "?start= exceeds " + std::to_string(bounds.max_body_bytes) + " bytes");
   }
-  json body = json::parse(text, nullptr, false);
-  if (body.is_discarded() || !body.is_object()) {
-    throw api::bad_request(
-        "?start= is the URL-encoded JSON body of POST /api/v1/simulations: not a JSON object");
-  }
-  return body;
+  return api::parse_object(text, bounds.max_json_depth,
+                           "?start= (the URL-encoded JSON body of POST /api/v1/simulations)");
 }
 
 }  // namespace
@@ -121,10 +117,8 @@ void foxglove_stream::open() {
 
 void foxglove_stream::on_text(const std::string& text) {
   try {
-    const json m = json::parse(text, nullptr, false);
-    if (m.is_discarded() || !m.is_object()) {
-      throw api::bad_request("a message is a JSON object with an \"op\"");
-    }
+    const json m = api::parse_object(text, state_.service.bounds().max_json_depth,
+                                     "the message");
     const auto op = api::field<std::string>(m, "op");
     if (op == "subscribe") return subscribe(m);
     if (op == "unsubscribe") return unsubscribe(m);
@@ -144,6 +138,7 @@ void foxglove_stream::on_binary(const std::string&) {
 
 // Each entry stands alone: a bad one is reported, the others are taken.
 void foxglove_stream::subscribe(const json& request) {
+  api::allow_only(request, {"op", "subscriptions"});
   const auto found = request.find("subscriptions");
   if (found == request.end() || !found->is_array()) {
     throw api::invalid_field("/subscriptions",
@@ -154,6 +149,7 @@ void foxglove_stream::subscribe(const json& request) {
     const json& entry = (*found)[k];
     const std::string at = "/subscriptions/" + std::to_string(k);
     try {
+      api::allow_only(entry, {"id", "channelId"}, at);
       if (!entry.is_object() || !entry.contains("id") || !entry["id"].is_number_unsigned() ||
           entry["id"].get<std::uint64_t>() > std::numeric_limits<std::uint32_t>::max()) {
         throw api::invalid_field(at + "/id", "a subscription id is a uint32");
@@ -187,6 +183,7 @@ void foxglove_stream::subscribe(const json& request) {
 }
 
 void foxglove_stream::unsubscribe(const json& request) {
+  api::allow_only(request, {"op", "subscriptionIds"});
   const auto found = request.find("subscriptionIds");
   if (found == request.end() || !found->is_array()) {
     throw api::invalid_field("/subscriptionIds", "unsubscribe needs \"subscriptionIds\": [id]");

@@ -77,7 +77,7 @@ api::stream::done_fn json_stream::finisher() {
 void json_stream::on_text(const std::string& text) {
   api::stream::command c;
   try {
-    c = api::stream::parse(text);
+    c = api::stream::parse(text, state_.service.bounds().max_json_depth);
   } catch (const std::exception&) {
     const std::string problem = problem_json(api::current_problem());
     // Before the stream has started there is nothing to keep going.

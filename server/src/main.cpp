@@ -92,6 +92,10 @@ void define(CLI::App& app, options& o) {
                  "simulations computed at once (more: 503)")
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
+  app.add_option("--max-json-depth", o.limits.max_json_depth,
+                 "arrays and objects nested in one request body or stream message (deeper: 400)")
+      ->check(CLI::Range(2, fa::limits::max_json_depth_ceiling))
+      ->capture_default_str();
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+
 #include "formation/api/problem.hpp"
 #include "support/matrix_near.hpp"
 
@@ -55,6 +57,66 @@ TEST(JsonCodec, ErrorsPointAtTheOffendingEntry) {
     EXPECT_EQ(std::string(e.what()).find("[json.exception"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(api::field<std::optional<int>>(json::parse("{}"), "n").has_value());
+}
+
+// --- parse_object: the one parse of client JSON ---
+
+std::string nested_arrays(std::size_t depth) {
+  return std::string(depth, '[') + std::string(depth, ']');
+}
+
+api::api_error parse_error(const std::string& text, int max_depth) {
+  try {
+    (void)api::parse_object(text, max_depth);
+  } catch (const api::api_error& e) {
+    return e;
+  }
+  ADD_FAILURE() << "accepted: " << text.substr(0, 80);
+  return api::bad_request("none");
+}
+
+TEST(ParseObject, DepthCountsEveryArrayAndObjectFromTheTopLevel) {
+  // depth 3: the body, the array under "a", the object inside it
+  const std::string three = R"({"a": [{"b": 1}], "c": 2})";
+  EXPECT_EQ(api::parse_object(three, 3).at("c"), 2);
+  const api::api_error e = parse_error(three, 2);
+  EXPECT_EQ(e.status(), 400);
+  EXPECT_EQ(e.slug(), "malformed-request");
+  EXPECT_STREQ(e.what(), "the request body nests deeper than 2 levels");
+  // exactly the limit passes, one more does not
+  EXPECT_NO_THROW((void)api::parse_object("{\"x\":" + nested_arrays(63) + "}", 64));
+  EXPECT_EQ(parse_error("{\"x\":" + nested_arrays(64) + "}", 64).status(), 400);
+  // the text's name is the caller's
+  try {
+    (void)api::parse_object("[[[]]]", 2, "the message");
+    ADD_FAILURE() << "accepted";
+  } catch (const api::api_error& e2) {
+    EXPECT_STREQ(e2.what(), "the message nests deeper than 2 levels");
+  }
+}
+
+// 100,000 nested arrays in a field nobody reads, and a sum of sums 50,000
+// deep: refused as soon as the limit is passed, in well under a second,
+// without recursion over the depth (which would overflow the stack).
+TEST(ParseObject, HostileNestingIsRefusedQuicklyAndWithoutRecursion) {
+  const auto begin = std::chrono::steady_clock::now();
+  const api::api_error arrays =
+      parse_error("{\"colour\":" + nested_arrays(100'000) + "}", 64);
+  EXPECT_EQ(arrays.status(), 400);
+  std::string sum;
+  for (int i = 0; i < 50'000; ++i) sum += R"({"kind":"sum","terms":[)";
+  sum += "1";
+  for (int i = 0; i < 50'000; ++i) sum += "]}";
+  const api::api_error sums = parse_error(R"({"formation":{"points":[0,1],"scale":)" + sum + "}}", 64);
+  EXPECT_EQ(sums.status(), 400);
+  EXPECT_STREQ(sums.what(), "the request body nests deeper than 64 levels");
+  EXPECT_LT(std::chrono::steady_clock::now() - begin, std::chrono::seconds(1));
+}
+
+TEST(ParseObject, MalformedTextAndNonObjectsAre400s) {
+  EXPECT_STREQ(parse_error("{\"a\":", 64).what(), "the request body is not valid JSON");
+  EXPECT_STREQ(parse_error("[1, 2]", 64).what(), "the request body must be a JSON object");
+  EXPECT_STREQ(parse_error("{\"a\":\"\xff\"}", 64).what(), "the request body is not valid JSON");
 }
 
 }  // namespace

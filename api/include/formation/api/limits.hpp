@@ -15,6 +15,13 @@ struct limits {
   long sync_budget_ms = 2000;
   int page_size = 50;  // default and maximum list page
   static constexpr int max_page_size = 500;
+  // Arrays and objects nested in one client JSON text (a request body, a
+  // stream message, ?start=); the top-level object is level 1. Deeper text
+  // is refused while it is parsed (docs/security.md, "JSON input").
+  int max_json_depth = 64;
+  // The flag's ceiling: stored documents nest a request a few levels deeper,
+  // and SQLite's JSON functions refuse documents deeper than 1000.
+  static constexpr int max_json_depth_ceiling = 512;
 };
 
 }  // namespace formation::api

@@ -29,16 +29,24 @@ struct retarget {
 
 using command = std::variant<start, pause, resume, stop, set_speed, retarget>;
 
+// Pacing bounds (docs/streaming.md): slower than min_speed a run of seconds
+// would hold its stream for days; below min_fps a speed "max" run would wait
+// as long between frames.
+inline constexpr double min_speed = 1e-3;
+inline constexpr double max_speed = 1e3;
+inline constexpr double min_fps = 1.0;
 inline constexpr double max_fps = 10000.0;
-// "speed" of a message: a positive number, or "max" (none); absent: 1.
-// "fps": a number in (0, max_fps], or "max" (none: no cap); absent: 30.
-// (A replay's query parameters are read with them too.)
+// "speed" of a message: a number in [min_speed, max_speed], or "max"
+// (none); absent: 1. "fps": a number in [min_fps, max_fps], or "max"
+// (none: no cap); absent: 30. Outside: a 422 naming the field. (A replay's
+// and /foxglove's query parameters are read with them too.)
 [[nodiscard]] std::optional<double> speed_of(const json& message);
 [[nodiscard]] std::optional<double> fps_of(const json& message);
 
-// One text message from the client. Malformed JSON, an unknown "type" or a
-// bad field is an api_error (400 or 422) that names it.
-[[nodiscard]] command parse(const std::string& message);
+// One text message from the client. Malformed JSON, nesting deeper than
+// max_depth (limits::max_json_depth), an unknown "type" or a bad or unknown
+// field is an api_error (400 or 422) that names it.
+[[nodiscard]] command parse(const std::string& message, int max_depth);
 
 // "desired" of a message (or a replay's query): true or false; absent: false.
 [[nodiscard]] bool desired_of(const json& message);
