@@ -127,7 +127,7 @@ class Stream:
         self._send({"type": "resume"})
 
     def set_speed(self, speed):
-        """Simulated seconds per wall second, a positive number or "max"."""
+        """Simulated seconds per wall second, a number in [0.001, 1000] or "max"."""
         self._send({"type": "speed", "speed": speed})
 
     def retarget(self, formation: dict):
