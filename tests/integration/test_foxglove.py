@@ -146,8 +146,9 @@ class FoxgloveTest(unittest.TestCase):
                           "--probe-errors")
         last = self.assertWatchedRun(seen)
         errors = [s["message"] for s in seen["statuses"] if s["level"] == 2]
-        self.assertEqual(len(errors), 5, seen["statuses"])
-        for expected in ("frobnicate", "JSON object", "binary", "channelId", "in use"):
+        self.assertEqual(len(errors), 7, seen["statuses"])
+        for expected in ("frobnicate", "not valid JSON", "binary", "channelId", "in use",
+                         "unknown field /subscriptions/0/topic", "nests deeper than 64 levels"):
             self.assertTrue(any(expected in e for e in errors), (expected, errors))
         started = [s for s in seen["statuses"] if s.get("id") == "started"]
         self.assertEqual(len(started), 1, seen["statuses"])
@@ -167,7 +168,9 @@ class FoxgloveTest(unittest.TestCase):
         body = urllib.parse.quote(json.dumps(RUN), safe="")
         for query, status in (("", 400), ("?speed=2", 400), ("?simulation=", 400),
                               ("?simulation=a&start=" + body, 400), ("?start=not%20json", 400),
-                              ("?simulation=a&speed=fast", 422), ("?start=%s&fps=0" % body, 422)):
+                              ("?simulation=a&speed=fast", 422), ("?start=%s&fps=0" % body, 422),
+                              ("?simulation=a&speed=1e-12", 422), ("?simulation=a&fps=20000", 422),
+                              ("?start=" + "%5B" * 100 + "%5D" * 100, 400)):
             line, text = upgrade_status(self.server.port, "/foxglove" + query)
             self.assertEqual(line.split(" ")[:2], ["HTTP/1.1", str(status)], (query, line))
             self.assertEqual(json.loads(text)["status"], status, text)

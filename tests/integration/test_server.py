@@ -160,6 +160,44 @@ class ServerTest(unittest.TestCase):
         line, text = raw_exchange(self.server.port, b"NOT HTTP AT ALL\r\n\r\n")
         self.assertIn(" 400 ", line, text)
 
+    def test_json_input_is_strict_and_bounded(self):
+        """Deep nesting is a 400 (and the process lives on), unknown keys a
+        422 naming each, integers integers; nothing refused is stored."""
+        deep = b'{"kind":"jacobi","n":3,"colour":' + b"[" * 30000 + b"]" * 30000 + b"}"
+        sums = b'{"points":[0,1],"scale":' + b'{"kind":"sum","terms":[' * 2000 + b"1" + b"]}" * 2000 + b"}"
+        for path, raw in (("/api/v1/transforms", deep), ("/api/v1/formations", sums)):
+            status, headers, body = call(self.base, "POST", path, raw=raw)
+            self.assertProblem(status, headers, body, 400)
+            self.assertEqual(body["detail"], "the request body nests deeper than 64 levels")
+        self.assertEqual(call(self.base, "GET", "/healthz")[0], 200)
+        status, headers, body = call(self.base, "POST", "/api/v1/simulations", {
+            "transform": {"kind": "jacobi", "n": 3},
+            "formation": {"shape": {"kind": "regular_polygon", "n": 3, "colour": "red"}},
+            "initial": {"random": {"seed": 1, "spread": 2}}, "steps": 10})
+        self.assertProblem(status, headers, body, 422)
+        self.assertEqual(body["type"], "urn:formation:problem:unknown-field")
+        self.assertEqual([e["pointer"] for e in body["errors"]], ["/steps"])
+        status, headers, body = call(self.base, "POST", "/api/v1/formations",
+                                     {"shape": {"kind": "regular_polygon", "n": 3, "colour": "red",
+                                                "size": 1}})
+        self.assertEqual([e["pointer"] for e in body["errors"]], ["/shape/colour", "/shape/size"])
+        for n in ("6.7", "true", "3e9"):
+            status, headers, body = call(self.base, "POST", "/api/v1/transforms",
+                                         raw=('{"kind":"jacobi","n":%s}' % n).encode())
+            self.assertProblem(status, headers, body, 422)
+            self.assertEqual(body["errors"][0]["pointer"], "/n", n)
+        status, _, body = call(self.base, "POST", "/api/v1/transforms", raw=b'{"kind":"jacobi","n":6.0}')
+        self.assertEqual((status, body["n"]), (201, 6))
+        # a first row within the limit, then rows of another length
+        status, headers, body = call(self.base, "POST", "/api/v1/transforms",
+                                     raw=b'{"kind":"matrix","matrix":[[1,2,3]' + b",[]" * 20000 + b"]}")
+        self.assertProblem(status, headers, body, 422)
+        self.assertEqual(body["errors"][0]["pointer"], "/matrix")  # 20,001 rows > --max-agents
+        status, headers, body = call(self.base, "POST", "/api/v1/transforms",
+                                     raw=b'{"kind":"matrix","matrix":[[1,2,3]' + b",[]" * 500 + b"]}")
+        self.assertProblem(status, headers, body, 422)
+        self.assertEqual(body["errors"][0]["pointer"], "/matrix/1")
+
     def test_concurrent_writes_are_all_stored(self):
         import concurrent.futures
         def create(k):

@@ -413,6 +413,20 @@ class StreamTest(unittest.TestCase):
         self.assertGreater(wall, 0.4)
         self.assertLess(wall, 3.0)
 
+    def test_replay_pacing_out_of_bounds_is_refused_before_the_upgrade(self):
+        _, doc = self.server.post("/api/v1/simulations", hexagon_run(duration=1, sample_interval=0.1))
+        async def refused(query):
+            try:
+                ws = await websockets.connect("%s/api/v1/simulations/%s/stream%s"
+                                              % (self.server.ws, doc["id"], query))
+            except websockets.exceptions.InvalidStatusCode as e:
+                return e.status_code
+            await ws.close()
+            return "upgraded"
+        for query in ("?speed=1e-12", "?speed=5000", "?fps=0.01", "?fps=20000"):
+            with self.subTest(query=query):
+                self.assertEqual(run(refused(query)), 400)
+
     def test_replay_of_an_unknown_run_is_a_404_problem_then_close_1008(self):
         async def go():
             async with websockets.connect(self.server.ws + "/api/v1/simulations/si_nope/stream") as ws:
@@ -437,7 +451,11 @@ class StreamTest(unittest.TestCase):
                 (json.dumps({"type": "dance"}), 422, "/type"),
                 (json.dumps({"type": "pause"}), 400, None),
                 (start({"transform": {"kind": "jacobi", "n": 3}}), 422, "/formation"),
-                (json.dumps({"type": "start", "simulation": hexagon_run(), "fps": 0}), 422, "/fps")]:
+                (json.dumps({"type": "start", "simulation": hexagon_run(), "fps": 0}), 422, "/fps"),
+                (json.dumps({"type": "start", "simulation": hexagon_run(), "speed": 1e-12}), 422, "/speed"),
+                (json.dumps({"type": "start", "simulation": hexagon_run(), "colour": 1}), 422, "/colour"),
+                (start(dict(hexagon_run(), name="x")), 422, "/name"),
+                ('{"type":"start","simulation":{"x":' + "[" * 30000 + "]" * 30000 + "}}", 400, None)]:
             with self.subTest(text=text[:40]):
                 frames, last, code = run(first_message(text))
                 self.assertEqual(frames, [])

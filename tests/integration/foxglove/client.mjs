@@ -8,7 +8,8 @@
 //
 // --probe-errors first sends what the server must answer with an error
 // status but survive: an unknown op, bad JSON, a binary message, an unknown
-// channel, and (once subscribed) a subscription id already in use.
+// channel, a subscription with a key it does not take, a message nested
+// 30,000 deep, and (once subscribed) a subscription id already in use.
 import WebSocket from "ws";
 import wsProtocol from "@foxglove/ws-protocol"; // CommonJS: its exports are the default
 
@@ -108,6 +109,8 @@ client.on("advertise", (channels) => {
     ws.send("{not json");
     ws.send(new Uint8Array([1, 0, 0, 0, 0]));
     ws.send(JSON.stringify({ op: "subscribe", subscriptions: [{ id: 99, channelId: 99 }] }));
+    ws.send(JSON.stringify({ op: "subscribe", subscriptions: [{ id: 98, channelId: 1, topic: "x" }] }));
+    ws.send(`{"op":"subscribe","subscriptions":${"[".repeat(30000)}${"]".repeat(30000)}}`);
   }
   for (const c of channels) topicOf.set(client.subscribe(c.id), c.topic);
   if (probe) {
