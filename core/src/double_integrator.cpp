@@ -59,7 +59,7 @@ stabilization<double_stabilizer> stabilize_double(const cmatrix& inverse,
   }
   out.gamma = options.gamma ? *options.gamma : default_gamma(d1.verified.eigenvalues);
   out.d2 = out.gamma * d1.d;
-  out.verified = verify_double(inverse, d1.d, out.d2);
+  out.verified = verify_double(inverse, d1.d, out.d2, options.single.stop);
   out.d1 = std::move(d1);
   if (!out.verified.stable) {
     return no_stabilizer{failure_kind::not_found,

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "eigen_kernels.hpp"
+#include "formation/core/interrupt.hpp"
 #include "formation/core/spectrum.hpp"
 #include "formation/core/transform_analysis.hpp"
 
@@ -38,9 +39,10 @@ class greedy_builder {
   using vector = typename k::vector;
 
  public:
-  greedy_builder(const cmatrix& inverse, int screened)
+  greedy_builder(const cmatrix& inverse, int screened, const interrupt& stop)
       : a_(k::from(inverse)),
         screened_(std::max(1, screened)),
+        stop_(stop),
         tol_(zero_pivot_tolerance(a_.cwiseAbs().maxCoeff(), static_cast<int>(a_.rows()))) {
     state_.remaining.resize(static_cast<std::size_t>(a_.rows()));
     std::iota(state_.remaining.begin(), state_.remaining.end(), 0);
@@ -66,6 +68,7 @@ class greedy_builder {
     std::deque<builder_state> history;
     int backtracks_left = static_cast<int>(a_.rows());
     while (!state_.remaining.empty()) {
+      stop_.check("the stabilizer search");
       const extension best = best_extension();
       const bool stuck = best.position < 0 || !(best.margin > 0.0);
       const bool collapsed = best.margin < collapse_ratio * state_.margin;
@@ -139,6 +142,7 @@ class greedy_builder {
 
   // ρ of diag(d_S, t/s) A over S ∪ {j}.
   double trial_margin(const matrix& block, Scalar s, double t) const {
+    stop_.check("the stabilizer search");
     const Eigen::Index m = block.rows();
     vector dd(m);
     dd.head(m - 1) = state_.d;
@@ -197,6 +201,7 @@ class greedy_builder {
     const Eigen::Index r = static_cast<Eigen::Index>(state_.remaining.size());
     cvector lambda;
     cmatrix x;
+    stop_.check("the stabilizer search");
     const matrix block = a_(state_.chosen, state_.chosen);
     k::eigen_decomposition(matrix(state_.d.asDiagonal() * block), lambda, x);
     const double scale = lambda.cwiseAbs().maxCoeff();
@@ -251,6 +256,7 @@ class greedy_builder {
 
   matrix a_;
   int screened_;
+  const interrupt& stop_;
   double tol_;
   builder_state state_;
 };
@@ -267,10 +273,11 @@ inline std::vector<int> first_indices(const cmatrix& a, std::size_t how_many) {
 
 template <class Scalar>
 std::optional<std::pair<cvector, std::vector<int>>> build(const cmatrix& a, int screened,
+                                                          const interrupt& stop,
                                                           std::string& reason) {
   // A different start is rarely needed; try a few before reporting failure.
   for (const int first : first_indices(a, 3)) {
-    greedy_builder<Scalar> builder(a, screened);
+    greedy_builder<Scalar> builder(a, screened, stop);
     if (builder.run(first, reason)) return std::make_pair(builder.diagonal(), builder.ordering());
   }
   return std::nullopt;
@@ -278,9 +285,11 @@ std::optional<std::pair<cvector, std::vector<int>>> build(const cmatrix& a, int 
 
 extern template std::optional<std::pair<cvector, std::vector<int>>> build<double>(const cmatrix&,
                                                                                   int,
+                                                                                  const interrupt&,
                                                                                   std::string&);
 extern template std::optional<std::pair<cvector, std::vector<int>>> build<complex>(const cmatrix&,
                                                                                    int,
+                                                                                   const interrupt&,
                                                                                    std::string&);
 
 }  // namespace formation::core::detail

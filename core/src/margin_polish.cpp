@@ -50,6 +50,7 @@ cvector polish(const cmatrix& inverse_in, const cvector& d_in, const polish_opti
   const Eigen::Index dims = options.phases ? 2 * n : n;
   cvector d = d_in;
   auto margin_of = [&](const cvector& dd) {
+    options.stop.check("the margin polish");
     return margin(k::eigenvalues(typename k::matrix(k::from(dd).asDiagonal() * a)));
   };
   double best = margin_of(d);
@@ -58,6 +59,7 @@ cvector polish(const cmatrix& inverse_in, const cvector& d_in, const polish_opti
   cvector lambda;
   cmatrix x;
   for (int it = 0; it < options.max_iterations && active > 1e-6; ++it) {
+    options.stop.check("the margin polish");
     const typename k::matrix m = k::from(d).asDiagonal() * a;
     k::eigen_decomposition(m, lambda, x);
     const cmatrix y = left_eigenvectors(x);

@@ -1,5 +1,6 @@
 #pragma once
 // Internal: local ascent of the scale-free margin ρ over the d_i (MATH.md §3).
+#include "formation/core/interrupt.hpp"
 #include "formation/core/linalg.hpp"
 
 namespace formation::core::detail {
@@ -7,6 +8,7 @@ namespace formation::core::detail {
 struct polish_options {
   bool phases = false;  // also move arg d_i (complex D); magnitudes only otherwise
   int max_iterations = 40;
+  interrupt stop;  // asked before every eigen-solve
 };
 
 // Returns d' with ρ(d') ≥ ρ(d); a step is kept only when the margin recomputed

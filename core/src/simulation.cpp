@@ -75,7 +75,9 @@ void warn_if_desired_distance_below(const formation_dynamics& dynamics,
                                     simulation_summary& summary) {
   const double step = options.sample_interval / 4.0;
   neighbour_grid grid;
+  long checked = 0;
   for (double t = options.start_time; t <= options.start_time + options.duration; t += step) {
+    options.stop.check_every(checked++, 8, "the check of the desired formation");
     const cvector goal = dynamics.desired().desired(t).position;
     const double d = min_pair_distance(goal, typical_spacing(goal), grid);
     if (d < r) {
@@ -91,7 +93,7 @@ void warn_if_desired_distance_below(const formation_dynamics& dynamics,
 }  // namespace
 
 cvector random_positions(int n, std::uint64_t seed, double radius, double min_separation,
-                         complex center) {
+                         complex center, const interrupt& stop) {
   if (n < 1) throw precondition_error("n", "need at least one agent");
   if (!(std::isfinite(radius) && radius > 0.0)) {
     throw precondition_error("initial/random/radius", "radius must be a finite positive number");
@@ -104,6 +106,7 @@ cvector random_positions(int n, std::uint64_t seed, double radius, double min_se
   cvector z(n);
   const long attempts_per_agent = 10000;
   for (int i = 0; i < n; ++i) {
+    stop.check_every(i, 8, "the random initial positions");
     bool placed = false;
     for (long attempt = 0; attempt < attempts_per_agent && !placed; ++attempt) {
       // uniform in the disc: radius·√u, angle 2πv
@@ -298,6 +301,7 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
     const double target =
         t0 + std::min(options.duration, static_cast<double>(k) * options.sample_interval);
     while (t < target && go_on) {
+      options.stop.check_every(summary.steps + summary.rejected_steps, 16, "the integration");
       if (summary.steps + summary.rejected_steps >= options.max_steps) {
         summary.stop = stop_reason::step_limit;
         std::ostringstream msg;

@@ -59,6 +59,7 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
                              "a real D is only constructed for a real transform "
                              "(the sign rule of MATH.md §3 needs real pivots)");
   }
+  options.stop.check("the stabilizer's impossibility check");
   if (auto reason = impossibility(inverse)) {
     return no_stabilizer{failure_kind::proved_impossible, *reason};
   }
@@ -70,7 +71,7 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
   std::optional<std::pair<cvector, std::vector<int>>> built;
   std::optional<double> unit_step_min_real_part;  // set when the unit-step D is taken
   if (inverse.rows() > unit_step_first_above) {
-    if (auto candidate = detail::unit_step_candidate(inverse)) {
+    if (auto candidate = detail::unit_step_candidate(inverse, options.stop)) {
       std::vector<int> natural(static_cast<std::size_t>(inverse.rows()));
       for (std::size_t k = 0; k < natural.size(); ++k) natural[k] = static_cast<int>(k);
       built.emplace(std::move(candidate->d), std::move(natural));
@@ -79,8 +80,12 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
   }
   std::string reason;
   if (!built) {
-    built = real_inverse ? detail::build<double>(inverse, options.screened_candidates, reason)
-                         : detail::build<complex>(inverse, options.screened_candidates, reason);
+    if (options.before_search)
+      options.before_search(static_cast<int>(inverse.rows()), real_inverse);
+    built =
+        real_inverse
+            ? detail::build<double>(inverse, options.screened_candidates, options.stop, reason)
+            : detail::build<complex>(inverse, options.screened_candidates, options.stop, reason);
   }
   if (!built) return no_stabilizer{failure_kind::not_found, reason};
 
@@ -88,6 +93,7 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
   // checked from scratch (eigenvalues and a Lyapunov certificate). The
   // scaling reuses min Re λ when it is already known.
   auto finish = [&](cvector d, std::optional<double> min_real_part = std::nullopt) {
+    options.stop.check("the stabilizer's final check");
     if (options.rate) {
       if (!min_real_part) {
         min_real_part = eigenvalues(cmatrix(d.asDiagonal() * inverse)).real().minCoeff();
@@ -95,7 +101,7 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
       d *= *options.rate / *min_real_part;
     }
     single_stabilizer out;
-    out.verified = verify_single(inverse, d);
+    out.verified = verify_single(inverse, d, options.stop);
     out.real = is_real(d);
     out.d = std::move(d);
     out.ordering = built->second;
@@ -108,7 +114,7 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
     const double n = static_cast<double>(inverse.rows());
     const int iterations = n <= 40 ? 20 : std::max(8, static_cast<int>(20.0 * 1600.0 / (n * n)));
     single_stabilizer polished =
-        finish(detail::polish_margin(inverse, built->first, {complex_d, iterations}));
+        finish(detail::polish_margin(inverse, built->first, {complex_d, iterations, options.stop}));
     // The polish drives eigenvalues together; keep its result unless that
     // cost the Lyapunov certificate the unpolished D had.
     if (polished.verified.stable &&
@@ -140,7 +146,8 @@ stabilization<single_stabilizer> stabilize_single(const transform& t,
       if (auto* found = std::get_if<single_stabilizer>(&real_result)) {
         found->d = w.cwiseProduct(found->d);
         found->real = is_real(found->d);
-        found->verified = verify_single(t.inverse(), found->d);  // from scratch, on Φ itself
+        // from scratch, on Φ itself
+        found->verified = verify_single(t.inverse(), found->d, options.stop);
         if (!found->verified.stable) {
           return no_stabilizer{failure_kind::not_found,
                                "the re-weighted D failed the independent eigenvalue check"};

@@ -19,7 +19,7 @@ namespace {
 // k-th pivot is exactly det A_k / det A_{k−1}. Where a pivot vanishes the
 // elimination cannot go on; the remaining minors then come from an LU
 // factorisation of each leading block (O(n⁴), only on that rare path).
-void leading_minors(const cmatrix& a, transform_analysis& out) {
+void leading_minors(const cmatrix& a, const interrupt& stop, transform_analysis& out) {
   const Eigen::Index n = a.rows();
   const double tol = zero_pivot_tolerance(a.cwiseAbs().maxCoeff(), static_cast<int>(n));
   out.leading_minors = cvector::Zero(n);
@@ -30,6 +30,7 @@ void leading_minors(const cmatrix& a, transform_analysis& out) {
   complex det = 1.0;
   Eigen::Index k = 0;
   for (; k < n; ++k) {
+    stop.check_every(k, 16, "the leading minors");
     const complex pivot = work(k, k);
     if (std::abs(pivot) <= tol) break;
     det *= pivot;
@@ -42,6 +43,7 @@ void leading_minors(const cmatrix& a, transform_analysis& out) {
     }
   }
   for (; k < n; ++k) {
+    stop.check("the leading minors (a vanishing pivot: one LU per leading block)");
     const Eigen::Index size = k + 1;
     const complex minor = a.topLeftCorner(size, size).fullPivLu().determinant();
     out.leading_minors(k) = minor;
@@ -73,7 +75,7 @@ void leading_minors(const cmatrix& a, transform_analysis& out) {
 
 // Symmetric diagonal pivoting: at every step take the remaining index whose
 // Schur-complement diagonal (the next pivot) is largest in modulus.
-void nested_ordering(const cmatrix& a, transform_analysis& out) {
+void nested_ordering(const cmatrix& a, const interrupt& stop, transform_analysis& out) {
   const Eigen::Index n = a.rows();
   const double tol = zero_pivot_tolerance(a.cwiseAbs().maxCoeff(), static_cast<int>(n));
   std::vector<int> order(static_cast<std::size_t>(n));
@@ -81,6 +83,7 @@ void nested_ordering(const cmatrix& a, transform_analysis& out) {
   cmatrix work = a;
   out.nested_pivots = cvector::Zero(n);
   for (Eigen::Index k = 0; k < n; ++k) {
+    stop.check_every(k, 16, "the nested ordering");
     const Eigen::Index rest = n - k;
     Eigen::Index best = 0;
     const double largest = work.diagonal().tail(rest).cwiseAbs().maxCoeff(&best);
@@ -105,20 +108,40 @@ void nested_ordering(const cmatrix& a, transform_analysis& out) {
 
 }  // namespace
 
-transform_analysis analyze_inverse(const cmatrix& inverse) {
+int nonzero_leading_pivots(const cmatrix& a, const interrupt& stop) {
+  require_square(a, "inverse");
+  const Eigen::Index n = a.rows();
+  const double tol = zero_pivot_tolerance(a.cwiseAbs().maxCoeff(), static_cast<int>(n));
+  cmatrix work = a;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    stop.check_every(k, 16, "the leading pivots");
+    const complex pivot = work(k, k);
+    if (!(std::abs(pivot) > tol)) return static_cast<int>(k);
+    const Eigen::Index rest = n - k - 1;
+    if (rest > 0) {
+      work.bottomRightCorner(rest, rest).noalias() -=
+          work.col(k).tail(rest) * (work.row(k).tail(rest) / pivot);
+    }
+  }
+  return static_cast<int>(n);
+}
+
+transform_analysis analyze_inverse(const cmatrix& inverse, const interrupt& stop) {
   require_square(inverse, "inverse");
   require_finite(inverse, "inverse");
   transform_analysis out;
   out.inverse = inverse;
-  leading_minors(inverse, out);
-  nested_ordering(inverse, out);
+  leading_minors(inverse, stop, out);
+  nested_ordering(inverse, stop, out);
+  stop.check("the spectrum of inverse(Phi)");
   out.inverse_eigenvalues = eigenvalues(inverse);
+  stop.check("the condition number");
   out.condition_number = condition_number(inverse);
   return out;
 }
 
-transform_analysis analyze(const transform& t) {
-  transform_analysis out = analyze_inverse(t.inverse());
+transform_analysis analyze(const transform& t, const interrupt& stop) {
+  transform_analysis out = analyze_inverse(t.inverse(), stop);
   out.condition_number = t.condition_number();
   return out;
 }

@@ -12,11 +12,12 @@ namespace {
 
 // Pivots s_k = det A_k / det A_{k−1} by elimination without row exchanges;
 // nullopt when one is (numerically) zero.
-std::optional<cvector> natural_pivots(cmatrix m) {
+std::optional<cvector> natural_pivots(cmatrix m, const interrupt& stop) {
   const Eigen::Index n = m.rows();
   const double tol = zero_pivot_tolerance(m.cwiseAbs().maxCoeff(), static_cast<int>(n));
   cvector pivots(n);
   for (Eigen::Index k = 0; k < n; ++k) {
+    stop.check_every(k, 16, "the unit-step stabilizer");
     pivots(k) = m(k, k);
     if (!(std::abs(pivots(k)) > tol)) return std::nullopt;
     const Eigen::Index rest = n - k - 1;
@@ -29,8 +30,8 @@ std::optional<cvector> natural_pivots(cmatrix m) {
 
 }  // namespace
 
-std::optional<unit_step_d> unit_step_candidate(const cmatrix& a) {
-  const std::optional<cvector> pivots = natural_pivots(a);
+std::optional<unit_step_d> unit_step_candidate(const cmatrix& a, const interrupt& stop) {
+  const std::optional<cvector> pivots = natural_pivots(a, stop);
   if (!pivots) return std::nullopt;
   const Eigen::Index n = a.rows();
   cvector d(n);
@@ -46,6 +47,7 @@ std::optional<unit_step_d> unit_step_candidate(const cmatrix& a) {
   // The new eigenvalue sits near c: a tenth of the others' scale is where
   // the Jacobi case peaks (seen: ρ = 0.11 at n = 200, 0.076 at n = 1000).
   for (const double c : std::array{0.3, 0.1, 0.03, 0.01}) {
+    stop.check("the unit-step stabilizer");
     d(n - 1) = c * smallest * last_direction;
     const cvector lambda = eigenvalues(cmatrix(d.asDiagonal() * a));
     const double rho = margin(lambda);

@@ -9,6 +9,7 @@
 // greedy search's O(n⁴).
 #include <optional>
 
+#include "formation/core/interrupt.hpp"
 #include "formation/core/linalg.hpp"
 
 namespace formation::core::detail {
@@ -21,6 +22,8 @@ struct unit_step_d {
 // The best such D by margin ρ, when one of them has every eigenvalue of DA
 // in the open right half plane; nullopt otherwise (a zero pivot, or none of
 // the c works).
-[[nodiscard]] std::optional<unit_step_d> unit_step_candidate(const cmatrix& a);
+// `stop` is asked between the elimination's rows and between eigen-solves.
+[[nodiscard]] std::optional<unit_step_d> unit_step_candidate(const cmatrix& a,
+                                                             const interrupt& stop);
 
 }  // namespace formation::core::detail

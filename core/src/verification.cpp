@@ -38,9 +38,10 @@ std::optional<double> proportionality(const cvector& d1, const cvector& d2) {
 
 }  // namespace
 
-single_verification verify_single(const cmatrix& inverse, const cvector& d) {
+single_verification verify_single(const cmatrix& inverse, const cvector& d, const interrupt& stop) {
   require_diagonal(inverse, d, "d");
   single_verification out;
+  stop.check("the stabilizer verification");
   spectrum_summary s = summarize(eigenvalues(cmatrix(d.asDiagonal() * inverse)));
   out.eigenvalues = std::move(s.eigenvalues);
   out.min_real_part = s.min_real_part;
@@ -48,19 +49,25 @@ single_verification verify_single(const cmatrix& inverse, const cvector& d) {
   out.stable = out.min_real_part > stability_threshold(out.eigenvalues);
   // −K_z = −Φ⁻¹D is similar to −DΦ⁻¹ but a different matrix: computing its
   // spectrum separately cross-checks the one above.
+  stop.check("the stabilizer verification");
   out.closed_loop_eigenvalues = eigenvalues(cmatrix(-(inverse * d.asDiagonal())));
+  stop.check("the stabilizer verification");
   if (out.stable) out.certificate = certify_right_half_plane(d.asDiagonal() * inverse);
   return out;
 }
 
-double_verification verify_double(const cmatrix& inverse, const cvector& d1, const cvector& d2) {
+double_verification verify_double(const cmatrix& inverse, const cvector& d1, const cvector& d2,
+                                  const interrupt& stop) {
   require_diagonal(inverse, d1, "d1");
   require_diagonal(inverse, d2, "d2");
   double_verification out;
+  stop.check("the stabilizer verification");
   out.eigenvalues = eigenvalues(cmatrix(d1.asDiagonal() * inverse));
   out.min_real_part = out.eigenvalues.real().minCoeff();
   const cmatrix closed_loop = double_integrator_closed_loop(inverse, d1, d2);
+  stop.check("the stabilizer verification");
   out.closed_loop_eigenvalues = eigenvalues(closed_loop);
+  stop.check("the stabilizer verification");
   const double max_real = out.closed_loop_eigenvalues.real().maxCoeff();
   out.decay_rate = -max_real;
   out.stable = -max_real > stability_threshold(out.closed_loop_eigenvalues);

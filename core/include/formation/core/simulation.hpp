@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "formation/core/dynamics.hpp"
+#include "formation/core/interrupt.hpp"
 
 namespace formation::core {
 
@@ -36,6 +37,10 @@ struct simulation_options {
   // avoidance radius r when avoidance is on; give it to count the
   // collisions of a run without avoidance.
   std::optional<double> collision_radius;
+  // Asked during the checks before the run and every few integrator steps;
+  // when it fires simulate() throws core::interrupted (unlike a callback's
+  // stop, which ends the run with its partial result).
+  interrupt stop;
 };
 
 struct initial_condition {
@@ -101,9 +106,11 @@ inline constexpr long progress_interval = 1000;
 
 // n positions drawn uniformly in the disc |z − center| ≤ radius, every pair
 // farther apart than min_separation; deterministic for a seed. Throws
-// precondition_error when the disc is too crowded to place them.
+// precondition_error when the disc is too crowded to place them. `stop` is
+// asked between agents.
 [[nodiscard]] cvector random_positions(int n, std::uint64_t seed, double radius,
-                                       double min_separation, complex center = 0.0);
+                                       double min_separation, complex center = 0.0,
+                                       const interrupt& stop = {});
 
 // The preconditions simulate() checks, for callers that want them checked
 // before they start a run elsewhere (the API's background runs).

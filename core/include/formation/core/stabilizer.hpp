@@ -1,10 +1,12 @@
 #pragma once
 // Diagonal stabilizing matrices for single integrators (MATH.md §3).
+#include <functional>
 #include <optional>
 #include <string>
 #include <variant>
 #include <vector>
 
+#include "formation/core/interrupt.hpp"
 #include "formation/core/transform.hpp"
 #include "formation/core/verification.hpp"
 
@@ -23,6 +25,14 @@ struct stabilizer_options {
   int screened_candidates = 3;
   // Run the local polish of the d_i (magnitudes, and phases when complex).
   bool polish = true;
+  // Asked between eigen-solves of the search, the polish and the final
+  // check; when it fires the call throws core::interrupted.
+  interrupt stop;
+  // Called with n and whether the arithmetic is real just before the
+  // O(n⁴) greedy search starts (at once up to unit_step_first_above agents,
+  // after a failed unit-step D above): a caller with a work budget refuses
+  // the search there by throwing.
+  std::function<void(int n, bool real)> before_search;
 };
 
 struct single_stabilizer {

@@ -3,6 +3,7 @@
 #include <optional>
 #include <vector>
 
+#include "formation/core/interrupt.hpp"
 #include "formation/core/transform.hpp"
 
 namespace formation::core {
@@ -26,10 +27,20 @@ struct transform_analysis {
   cvector nested_pivots;  // pivots along nested_ordering
 };
 
-[[nodiscard]] transform_analysis analyze(const transform& t);
+// `stop` is asked between the rows of the eliminations, between the
+// leading blocks of the O(n⁴) path and before the spectrum.
+[[nodiscard]] transform_analysis analyze(const transform& t, const interrupt& stop = {});
 
 // The same analysis for any square matrix A (assumed to be Φ⁻¹).
-[[nodiscard]] transform_analysis analyze_inverse(const cmatrix& inverse);
+[[nodiscard]] transform_analysis analyze_inverse(const cmatrix& inverse,
+                                                 const interrupt& stop = {});
+
+// How many leading pivots of A, by elimination without row exchanges, are
+// nonzero before the first that vanishes (n when none does). The leading
+// minors past that point cost O(n⁴) instead of O(n³) (see analyze), which
+// is what a caller estimating the work of an analysis needs to know; this
+// costs one O(n³) elimination.
+[[nodiscard]] int nonzero_leading_pivots(const cmatrix& a, const interrupt& stop = {});
 
 // |pivot| at or below this is treated as zero for a matrix with entries of
 // magnitude up to `scale`.

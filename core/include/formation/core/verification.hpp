@@ -2,6 +2,7 @@
 // Independent checks of a diagonal stabilizer, from scratch (MATH.md §2–3).
 #include <optional>
 
+#include "formation/core/interrupt.hpp"
 #include "formation/core/linalg.hpp"
 #include "formation/core/lyapunov.hpp"
 
@@ -18,7 +19,9 @@ struct single_verification {
 };
 
 // Single integrator ż_e = −Φ⁻¹D z_e. `inverse` is Φ⁻¹, `d` the diagonal of D.
-[[nodiscard]] single_verification verify_single(const cmatrix& inverse, const cvector& d);
+// `stop` is asked between the eigen-solves and the certificate.
+[[nodiscard]] single_verification verify_single(const cmatrix& inverse, const cvector& d,
+                                                const interrupt& stop = {});
 
 struct double_verification {
   bool stable = false;              // every closed-loop eigenvalue has Re < 0
@@ -34,6 +37,6 @@ struct double_verification {
 
 // Double integrator z̈_e = −Φ⁻¹D₁ z_e − Φ⁻¹D₂ ż_e.
 [[nodiscard]] double_verification verify_double(const cmatrix& inverse, const cvector& d1,
-                                                const cvector& d2);
+                                                const cvector& d2, const interrupt& stop = {});
 
 }  // namespace formation::core
