@@ -33,6 +33,8 @@ add_library(formation_api
   src/stream_run.cpp
   src/stream_service.cpp
   src/simulation_jobs.cpp
+  src/compute_budget.cpp
+  src/simulation_runner.cpp
   src/service.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cpp)
 add_library(formation::api ALIAS formation_api)

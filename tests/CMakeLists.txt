@@ -46,6 +46,7 @@ add_executable(formation_api_tests
   api/stream_run_test.cpp
   api/plot_svg_test.cpp
   api/static_files_test.cpp
+  api/compute_budget_test.cpp
   support/test_support.cpp)
 target_include_directories(formation_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(formation_api_tests

@@ -22,23 +22,27 @@ void metrics::observe(const std::string& route, int status, double seconds) {
   ++h.count;
 }
 
-bool metrics::try_start_simulation(int max) {
-  int running = simulations_.load();
+namespace {
+
+bool try_increment(std::atomic<int>& counter, int max) {
+  int running = counter.load();
   while (running < max) {
-    if (simulations_.compare_exchange_weak(running, running + 1)) return true;
+    if (counter.compare_exchange_weak(running, running + 1)) return true;
   }
   return false;
 }
+
+}  // namespace
+
+bool metrics::try_start_simulation(int max) { return try_increment(simulations_, max); }
 
 void metrics::finish_simulation() { --simulations_; }
 
-bool metrics::try_open_stream(int max) {
-  int open = streams_.load();
-  while (open < max) {
-    if (streams_.compare_exchange_weak(open, open + 1)) return true;
-  }
-  return false;
-}
+bool metrics::try_start_live_run(int max) { return try_increment(live_runs_, max); }
+
+void metrics::finish_live_run() { --live_runs_; }
+
+bool metrics::try_open_stream(int max) { return try_increment(streams_, max); }
 
 std::string metrics::prometheus_text() const {
   std::ostringstream out;
@@ -66,10 +70,14 @@ std::string metrics::prometheus_text() const {
     out << "formation_http_request_duration_seconds_count{route=\"" << route << "\"} " << h.count
         << '\n';
   }
-  out << "# HELP formation_simulations_running Simulations being computed now.\n"
+  out << "# HELP formation_simulations_running POSTed simulations being computed now.\n"
          "# TYPE formation_simulations_running gauge\n"
          "formation_simulations_running "
       << simulations_.load() << '\n';
+  out << "# HELP formation_live_runs_running Simulations run live by streams now.\n"
+         "# TYPE formation_live_runs_running gauge\n"
+         "formation_live_runs_running "
+      << live_runs_.load() << '\n';
   out << "# HELP formation_websocket_streams_open WebSocket streams open now.\n"
          "# TYPE formation_websocket_streams_open gauge\n"
          "formation_websocket_streams_open "
@@ -89,16 +97,24 @@ std::string metrics::prometheus_text() const {
   return out.str();
 }
 
-simulation_slot::simulation_slot(metrics& m, int max) : metrics_(m) {
-  if (!m.try_start_simulation(max)) {
+simulation_slot::simulation_slot(metrics& m, int max, run_kind kind) : metrics_(m), kind_(kind) {
+  const bool live = kind == run_kind::live;
+  if (!(live ? m.try_start_live_run(max) : m.try_start_simulation(max))) {
     api_error busy(503, "busy", "Service Unavailable",
                    "the server is running its limit of " + std::to_string(max) +
-                       " simulations at once; retry shortly");
+                       (live ? " live streamed simulations" : " simulations") +
+                       " at once; retry shortly");
     busy.headers.emplace_back("Retry-After", "1");
     throw busy;
   }
 }
 
-simulation_slot::~simulation_slot() { metrics_.finish_simulation(); }
+simulation_slot::~simulation_slot() {
+  if (kind_ == run_kind::live) {
+    metrics_.finish_live_run();
+  } else {
+    metrics_.finish_simulation();
+  }
+}
 
 }  // namespace formation::api

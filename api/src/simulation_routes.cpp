@@ -1,10 +1,13 @@
 // POST /api/v1/simulations, GET and DELETE …/{id}, GET …/{id}/trajectory.
-// A run is computed on a thread of its own: the POST waits for it up to the
-// budget (201 with the result) and otherwise answers 202 while it goes on.
+// A run is computed on a thread of its own (simulation_runner.hpp): the POST
+// waits for it up to the sync budget (201 with the result) and otherwise
+// answers 202 while it goes on.
+#include <algorithm>
 #include <chrono>
 
 #include "formation/api/plot_svg.hpp"
 #include "formation/api/simulation_json.hpp"
+#include "formation/api/simulation_runner.hpp"
 #include "formation/api/stream_run.hpp"
 #include "responses.hpp"
 #include "routes.hpp"
@@ -14,56 +17,65 @@ namespace {
 
 using clock = std::chrono::steady_clock;
 
-// The job: simulate, then store the summary and trajectory (the trajectory
-// first, so a completed status always has one).
-// The concurrency slot is given back before the final state is stored, so
-// that a client who sees the run finished also sees the slot free.
-void compute(store& db, const std::string& id, simulation_setup& setup, json request,
-             std::shared_ptr<simulation_slot> slot, simulation_jobs::job& job) {
-  try {
-    const auto begin = clock::now();
-    const double duration = setup.options.duration;
-    const core::simulation_result result = core::simulate(
-        setup.dynamics, setup.initial, setup.options,
-        [&](const core::simulation_sample& s) {
-          job.progress = s.t / duration;
-          return !job.cancel;
-        },
-        [&](double t, long) {
-          job.progress = t / duration;
-          return !job.cancel;
-        });
-    json summary = summary_json(result.summary);
-    summary["wall_time_ms"] =
-        std::chrono::duration<double, std::milli>(clock::now() - begin).count();
-    slot.reset();
-    store_finished_run(db, id, result, std::move(summary), std::move(request), duration);
-  } catch (const std::exception& e) {
-    slot.reset();
-    db.replace("simulations", id,
-               {{"status", "failed"}, {"detail", e.what()}, {"request", std::move(request)}});
+// The run: simulate under the runner's budget. DELETE sets job.cancel: the
+// callbacks then stop the run at its next sample, keeping what was computed.
+simulation_runner::output simulate_posted(const simulation_setup& setup,
+                                          simulation_runner::context& ctx) {
+  core::simulation_options options = setup.options;
+  options.stop = ctx.stop;
+  const double duration = options.duration;
+  simulation_jobs::job& job = ctx.job;
+  simulation_runner::output out;
+  out.result = core::simulate(
+      setup.dynamics, setup.initial, options,
+      [&](const core::simulation_sample& s) {
+        ctx.started();
+        job.progress = (s.t - options.start_time) / duration;
+        return !job.cancel;
+      },
+      [&](double t, long) {
+        job.progress = (t - options.start_time) / duration;
+        return !job.cancel;
+      });
+  return out;
+}
+
+// Waits up to the sync budget for the run, in slices, so that a client that
+// disconnects meanwhile cancels it (req.abandoned).
+bool wait_for_run(const simulation_jobs::job& job, const limits& bounds, const request& req) {
+  const auto until = clock::now() + std::chrono::milliseconds(bounds.sync_budget_ms);
+  constexpr auto slice = std::chrono::milliseconds(20);
+  while (true) {
+    const auto now = clock::now();
+    const auto wait = std::min<clock::duration>(slice, std::max<clock::duration>(until - now, {}));
+    if (job.finished.wait_for(wait) == std::future_status::ready) return true;
+    if (req.abandoned && req.abandoned->load()) return false;
+    if (clock::now() >= until) return false;
   }
 }
 
 response start_simulation(store& db, const limits& bounds, metrics& stats, simulation_jobs& jobs,
                           const request& req) {
   const json body = parse_object(req.body);
+  simulation_runner runner(db, bounds, stats, jobs);
   // Everything is checked before anything is stored: bad input is a 422 now.
   auto setup = std::make_shared<simulation_setup>(simulation_from_request(body, db, bounds));
-  auto slot = std::make_shared<simulation_slot>(stats, bounds.max_concurrent_simulations);
-  const json request = setup->description;
-  const std::string id =
-      db.create("simulations", {{"status", "running"}, {"progress", 0.0}, {"request", request}});
-  const auto job = jobs.start(id, [&db, id, setup, slot, request](simulation_jobs::job& j) mutable {
-    compute(db, id, *setup, request, std::move(slot), j);
-  });
-  if (job->finished.wait_for(std::chrono::milliseconds(bounds.sync_budget_ms)) ==
-      std::future_status::ready) {
-    return created("/api/v1/simulations", id, load(db, "simulations", id));
+  runner.apply_limits(*setup);
+  const simulation_runner::started_run run = runner.start(
+      run_kind::posted, *setup, json::object(),
+      [setup](simulation_runner::context& ctx) { return simulate_posted(*setup, ctx); });
+  if (wait_for_run(*run.job, bounds, req)) {
+    return created("/api/v1/simulations", run.id, run.job->document);
   }
-  response out =
-      json_response(202, {{"id", id}, {"status", "running"}, {"progress", job->progress.load()}});
-  out.headers.emplace_back("Location", "/api/v1/simulations/" + id);
+  if (req.abandoned && req.abandoned->load()) {
+    run.job->request_cancel();  // nobody will come back for it
+    run.job->finished.wait();
+    return problem_response(api_error(499, "client-disconnected", "Client disconnected",
+                                      "the client disconnected: the simulation was cancelled"));
+  }
+  response out = json_response(
+      202, {{"id", run.id}, {"status", "running"}, {"progress", run.job->progress.load()}});
+  out.headers.emplace_back("Location", "/api/v1/simulations/" + run.id);
   return out;
 }
 
@@ -94,7 +106,7 @@ void add_simulation_routes(router& r, store& db, const limits& bounds, metrics& 
     if (const auto job = jobs.find(id)) {
       job->request_cancel();
       job->finished.wait();
-      return json_response(200, load(db, "simulations", id));
+      return json_response(200, job->document);
     }
     db.remove("simulations", id);
     response out;

@@ -1,5 +1,6 @@
 // POST /api/v1/stabilizers, GET /api/v1/stabilizers/{id} and
 // POST /api/v1/stabilizers/verify.
+#include "formation/api/compute_budget.hpp"
 #include "formation/core/double_integrator.hpp"
 #include "formation/core/spectrum.hpp"
 #include "formation/core/stabilizer.hpp"
@@ -63,16 +64,11 @@ core::stabilizer_options stabilizer_options_of(const json& body) {
   return options;
 }
 
-response create_stabilizer(store& db, const limits& bounds, const request& req) {
-  const json body = parse_object(req.body);
-  const resolved_transform t = resolve_transform(body, db, bounds);
-  const core::stabilizer_options options = stabilizer_options_of(body);
-  json doc = {{"transform", t.spec}};
-  if (!t.id.empty()) doc["transform_id"] = t.id;
-  if (!wants_double(body)) {
-    if (body.contains("gamma"))
-      throw invalid_field("/gamma", "gamma needs \"dynamics\": \"double\"");
-    const auto result = core::stabilize_single(t.transform, options);
+// The stabilizer's fields of the stored document (single or double integrator).
+void describe_stabilizer(const json& body, const core::transform& t,
+                         const core::stabilizer_options& options, bool second_order, json& doc) {
+  if (!second_order) {
+    const auto result = core::stabilize_single(t, options);
     if (const auto* failure = std::get_if<core::no_stabilizer>(&result))
       throw no_stabilizer_error(*failure);
     const auto& s = std::get<core::single_stabilizer>(result);
@@ -85,7 +81,7 @@ response create_stabilizer(store& db, const limits& bounds, const request& req) 
     core::double_options options2;
     options2.single = options;
     options2.gamma = field<std::optional<double>>(body, "gamma");
-    const auto result = core::stabilize_double(t.transform, options2);
+    const auto result = core::stabilize_double(t, options2);
     if (const auto* failure = std::get_if<core::no_stabilizer>(&result))
       throw no_stabilizer_error(*failure);
     const auto& s = std::get<core::double_stabilizer>(result);
@@ -98,6 +94,39 @@ response create_stabilizer(store& db, const limits& bounds, const request& req) 
     doc["ordering"] = s.d1.ordering;
     doc["real"] = s.d1.real;
   }
+}
+
+// Admits the stabilizer's first attempt and its check from the cost model,
+// and arms its search with the budget: the greedy search is admitted (or
+// refused) when the search comes to it.
+core::stabilizer_options budgeted(core::stabilizer_options options, const compute_budget& budget,
+                                  const core::transform& t, bool second_order) {
+  const int n = t.size();
+  const bool real = t.is_real() && options.requested_field != core::field::complex_numbers;
+  budget.admit(cost::stabilizer_first_try(n, real) + cost::verification(n, second_order),
+               "a stabilizer at n = " + std::to_string(n));
+  options.stop = budget.interrupt();
+  options.before_search = [&budget](int agents, bool real_search) {
+    budget.admit(cost::greedy_search(agents, real_search),
+                 "the greedy stabilizer search at n = " + std::to_string(agents) +
+                     " (the unit-step D did not stabilize)");
+  };
+  return options;
+}
+
+response create_stabilizer(store& db, const limits& bounds, const request& req) {
+  const json body = parse_object(req.body);
+  const resolved_transform t = resolve_transform(body, db, bounds);
+  const bool second_order = wants_double(body);
+  if (!second_order && body.contains("gamma")) {
+    throw invalid_field("/gamma", "gamma needs \"dynamics\": \"double\"");
+  }
+  const compute_budget budget(bounds, req.abandoned);
+  const core::stabilizer_options options =
+      budgeted(stabilizer_options_of(body), budget, t.transform, second_order);
+  json doc = {{"transform", t.spec}};
+  if (!t.id.empty()) doc["transform_id"] = t.id;
+  budget.run([&] { describe_stabilizer(body, t.transform, options, second_order, doc); });
   return created("/api/v1/stabilizers", db.create("stabilizers", doc), doc);
 }
 
@@ -110,12 +139,18 @@ response verify(store& db, const limits& bounds, const request& req) {
                                   std::to_string(t.transform.size()));
   }
   const core::cmatrix& inverse = t.transform.inverse();
-  if (!wants_double(body)) {
-    if (body.contains("gamma") || body.contains("d2")) {
-      throw invalid_field(body.contains("gamma") ? "/gamma" : "/d2",
-                          "gamma and d2 need \"dynamics\": \"double\"");
-    }
-    return json_response(200, single_json(core::verify_single(inverse, d)));
+  const bool second_order = wants_double(body);
+  if (!second_order && (body.contains("gamma") || body.contains("d2"))) {
+    throw invalid_field(body.contains("gamma") ? "/gamma" : "/d2",
+                        "gamma and d2 need \"dynamics\": \"double\"");
+  }
+  const compute_budget budget(bounds, req.abandoned);
+  budget.admit(cost::verification(t.transform.size(), second_order),
+               "the verification at n = " + std::to_string(t.transform.size()));
+  if (!second_order) {
+    return json_response(200, single_json(budget.run([&] {
+                           return core::verify_single(inverse, d, budget.interrupt());
+                         })));
   }
   const auto gamma = field<std::optional<double>>(body, "gamma");
   auto d2 = field<std::optional<core::cvector>>(body, "d2");
@@ -141,7 +176,8 @@ response verify(store& db, const limits& bounds, const request& req) {
     }
     d2 = core::cvector(g * d);
   }
-  json out = double_json(core::verify_double(inverse, d, *d2));
+  json out = double_json(
+      budget.run([&] { return core::verify_double(inverse, d, *d2, budget.interrupt()); }));
   out["d2"] = *d2;
   return json_response(200, out);
 }

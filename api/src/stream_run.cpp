@@ -26,11 +26,20 @@ void live_run::retarget(core::desired_formation next, json spec) {
   clock_.interrupt();
 }
 
-live_run::outcome live_run::run(const emit_fn& emit,
-                                const std::function<bool(double)>& keep_going) {
+live_run::outcome live_run::run(const emit_fn& emit, const std::function<bool(double)>& keep_going,
+                                compute_budget* budget, const core::interrupt& stop) {
   core::formation_dynamics dynamics = setup_.dynamics;
   core::initial_condition initial = setup_.initial;
   core::simulation_options options = setup_.options;
+  options.stop = stop;
+  // The pacer's verdict, its waiting not counted as computing time.
+  const auto paced = [&](double t, bool last) {
+    if (!budget) return clock_.next(t, last);
+    const auto begin = compute_budget::clock::now();
+    const pacer::verdict v = clock_.next(t, last);
+    budget->exclude(compute_budget::clock::now() - begin);
+    return v;
+  };
   const double begin = options.start_time;
   const double end = begin + options.duration;
   const auto progress = [&](double t) { return (t - begin) / setup_.options.duration; };
@@ -42,7 +51,7 @@ live_run::outcome live_run::run(const emit_fn& emit,
         dynamics, initial, options,
         [&](const core::simulation_sample& s) {
           if (!keep_going(progress(s.t))) return false;
-          switch (clock_.next(s.t, is_last(s.t, end))) {
+          switch (paced(s.t, is_last(s.t, end))) {
             case pacer::verdict::send:
               emit(s, dynamics.desired(), number);
               return true;
@@ -83,6 +92,8 @@ live_run::outcome live_run::run(const emit_fn& emit,
     options.duration = end - last.t;
     options.max_samples = std::max<long>(1, options.max_samples -
                                                 static_cast<long>(out.result.samples.size()));
+    options.max_steps = std::max<long>(
+        1, options.max_steps - out.result.summary.steps - out.result.summary.rejected_steps);
     dynamics = core::formation_dynamics(dynamics.phi(), dynamics.d(), std::move(next->first),
                                         dynamics.radii(), dynamics.d2());
     spec = std::move(next->second);

@@ -1,9 +1,9 @@
 #include "formation/api/stream_service.hpp"
 
 #include <atomic>
-#include <chrono>
 
 #include "formation/api/problem.hpp"
+#include "formation/api/simulation_runner.hpp"
 
 namespace formation::api::stream {
 namespace {
@@ -12,7 +12,7 @@ json error_message(const api_error& e) {
   return {{"type", "error"}, {"problem", json::parse(problem_response(e).body)}};
 }
 
-// The last message of a stream whose producer threw.
+// The last message of a stream whose producer threw (in a catch block).
 ending failure() {
   const api_error problem = current_problem();
   return {error_message(problem), problem.status() >= 500};
@@ -40,44 +40,37 @@ std::string replay_job_name(const std::string& id) {
 
 live_stream start_live(service& s, const start& message, std::shared_ptr<pacer> clock,
                        emit_fn emit, done_fn done) {
-  store& db = s.db();
-  auto run = std::make_shared<live_run>(
-      simulation_from_request(message.simulation, db, s.bounds()), *clock);
-  const json request = run->setup().description;
-  const std::string id = db.create(
-      "simulations",
-      {{"status", "running"}, {"progress", 0.0}, {"request", request}, {"source", "stream"}});
-  live_stream out{id, run, run->setup().dynamics.size()};
+  simulation_runner runner(s.db(), s.bounds(), s.metrics(), s.jobs());
+  simulation_setup setup = simulation_from_request(message.simulation, s.db(), s.bounds());
+  runner.apply_limits(setup);
+  auto run = std::make_shared<live_run>(std::move(setup), *clock);
   metrics& stats = s.metrics();
-  const auto job = s.jobs().start(id, [&db, &stats, id, run, clock, request,
-                                       emit = std::move(emit),
-                                       done = std::move(done)](simulation_jobs::job& j) {
-    const producer_count counted(stats);
-    try {
-      const auto begin = std::chrono::steady_clock::now();
-      live_run::outcome o = run->run(emit, [&j](double progress) {
-        j.progress = progress;
-        return !j.cancel;
+  const simulation_runner::started_run started = runner.start(
+      run_kind::live, run->setup(), {{"source", "stream"}},
+      [run, emit = std::move(emit), &stats](simulation_runner::context& ctx) {
+        const producer_count counted(stats);
+        live_run::outcome o = run->run(
+            emit,
+            [&ctx](double progress) {
+              ctx.started();
+              ctx.job.progress = progress;
+              return !ctx.job.cancel;
+            },
+            &ctx.budget, ctx.stop);
+        simulation_runner::output out{std::move(o.result), json::object()};
+        if (o.segments.size() > 1) out.extra["segments"] = std::move(o.segments);
+        return out;
+      },
+      [done = std::move(done)](const json& doc, const std::optional<api_error>& problem) {
+        if (problem) return done({error_message(*problem), problem->status() >= 500});
+        done({{{"type", "summary"},
+               {"simulation_id", doc.at("id")},
+               {"summary", doc.at("summary")}}});
       });
-      json summary = summary_json(o.result.summary);
-      summary["wall_time_ms"] =
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - begin)
-              .count();
-      json extra = {{"source", "stream"}};
-      if (o.segments.size() > 1) extra["segments"] = o.segments;
-      store_finished_run(db, id, o.result, summary, request, run->setup().options.duration,
-                         std::move(extra));
-      done({{{"type", "summary"}, {"simulation_id", id}, {"summary", std::move(summary)}}});
-    } catch (const std::exception& e) {
-      db.replace("simulations", id,
-                 {{"status", "failed"}, {"detail", e.what()}, {"request", request},
-                  {"source", "stream"}});
-      done(failure());
-    }
-  });
+  const auto& job = started.job;
   job->set_waker([clock] { clock->stop(); });
   if (job->cancel) clock->stop();  // cancelled before the waker was set
-  return out;
+  return {started.id, run, run->setup().dynamics.size()};
 }
 
 void start_replay(service& s, const std::string& id, std::shared_ptr<pacer> clock, emit_fn emit,

@@ -1,9 +1,30 @@
 // POST/GET/DELETE /api/v1/transforms and the paginated list.
+#include "formation/api/compute_budget.hpp"
 #include "formation/api/transform_json.hpp"
+#include "formation/core/transform_analysis.hpp"
 #include "responses.hpp"
 #include "routes.hpp"
 
 namespace formation::api::detail {
+namespace {
+
+// The analysis stored with a transform costs O(n³), or O(n⁴) past a
+// vanishing leading pivot: refused from the cost model when over budget.
+// The pivots are probed (one O(n³) elimination) only when the worst case
+// would not fit.
+void admit_analysis(const core::transform& t, const compute_budget& budget) {
+  const int n = t.size();
+  if (budget.affordable(cost::analysis(n, 0))) return;
+  const int pivots =
+      budget.run([&] { return core::nonzero_leading_pivots(t.inverse(), budget.interrupt()); });
+  budget.admit(cost::analysis(n, pivots),
+               "the analysis of this transform (n = " + std::to_string(n) +
+                   (pivots < n ? ", leading pivot " + std::to_string(pivots + 1) +
+                                     " of inverse(Phi) vanishes: one LU per leading block after it)"
+                               : ")"));
+}
+
+}  // namespace
 
 void add_transform_routes(router& r, store& db, const limits& bounds) {
   const std::string prefix = "/api/v1/transforms";
@@ -11,6 +32,7 @@ void add_transform_routes(router& r, store& db, const limits& bounds) {
     const json spec = parse_object(req.body);
     (void)field<std::optional<std::string>>(spec, "name");  // a string when given
     const core::transform t = transform_from_spec(spec, bounds);
+    admit_analysis(t, compute_budget(bounds, req.abandoned));
     const json doc = transform_document(spec, t);
     return created(prefix, db.create("transforms", doc), doc);
   });

@@ -92,6 +92,26 @@ void define(CLI::App& app, options& o) {
                  "simulations computed at once (more: 503)")
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
+  app.add_option("--max-live-runs", o.limits.max_live_runs,
+                 "simulations run live by streams at once (more: 503)")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  app.add_option("--max-compute-seconds", o.limits.max_compute_seconds,
+                 "computing time of one request, run or live stream (then: interrupted)")
+      ->check(CLI::Range(0.001, 86400.0))
+      ->capture_default_str();
+  app.add_option("--compute-speed", o.limits.compute_speed,
+                 "this machine's speed relative to the cost model's reference machine")
+      ->check(CLI::Range(0.001, 1000.0))
+      ->capture_default_str();
+  app.add_option("--max-agent-steps", o.limits.max_agent_steps,
+                 "agents x integrator steps of one simulation (then: stopped, partial)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--max-sample-agents", o.limits.max_sample_agents,
+                 "samples x agents of one simulation (more: 422)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
 }
 
 }  // namespace

@@ -332,6 +332,10 @@ TEST(SimulationsApi, DeleteCancelsARunningSimulation) {
   const api::response r = c.call("POST", "/api/v1/simulations", long_run());
   ASSERT_EQ(r.status, 202) << r.body;
   const std::string location = header(r, "Location");
+  // Once it integrates (a cancel before that leaves nothing to keep).
+  for (int i = 0; i < 2000 && body_of(c.call("GET", location)).value("progress", 0.0) == 0.0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
   const api::response cancelled = c.call("DELETE", location);
   ASSERT_EQ(cancelled.status, 200) << cancelled.body;
   const json doc = body_of(cancelled);

@@ -2,6 +2,8 @@
 // The API's own request and response: what the router needs of HTTP and no
 // more, so that it is a plain function testable without sockets. The Beast
 // transport (server/) converts to and from these.
+#include <atomic>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -16,6 +18,9 @@ struct request {
   std::string content_type;
   std::string body;
   std::string if_none_match = {};  // the If-None-Match header (static files' revalidation)
+  // Set by the transport when the client disconnects (null: never). Handlers
+  // doing long work stop when it becomes true (compute_budget.hpp).
+  std::shared_ptr<const std::atomic<bool>> abandoned = {};
 };
 
 struct response {

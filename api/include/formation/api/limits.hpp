@@ -9,7 +9,22 @@ struct limits {
   std::size_t max_body_bytes = 8 << 20;  // enforced by the transport
   long max_steps = 2'000'000;            // per simulation
   long max_samples = 200'000;            // per simulation
-  int max_concurrent_simulations = 4;
+  int max_concurrent_simulations = 4;    // POSTed runs computing at once
+  // Live streams running at once. Paced streams are mostly idle, waiting on
+  // their pacer, so this is far above max_concurrent_simulations.
+  int max_live_runs = 256;
+  // Computing time of one request: a synchronous handler, a 202 run or a
+  // live stream (whose paced waiting does not count). Reached: the
+  // computation is interrupted (docs/security.md, "Compute budgets").
+  double max_compute_seconds = 30.0;
+  // How many times faster than the reference machine of the cost model
+  // (compute_budget.hpp) this one is: estimates are divided by it.
+  double compute_speed = 1.0;
+  // agents × integrator steps (accepted and rejected) of one simulation.
+  long max_agent_steps = 200'000'000;
+  // samples × agents of one simulation: each costs about 48 bytes held and
+  // up to 144 bytes of trajectory text while it is stored.
+  long max_sample_agents = 2'000'000;
   // A simulation still running after this answers 202 and goes on in the
   // background (GET shows its progress, DELETE cancels it).
   long sync_budget_ms = 2000;

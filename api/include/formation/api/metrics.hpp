@@ -11,6 +11,10 @@
 
 namespace formation::api {
 
+// A simulation POSTed (counted against limits::max_concurrent_simulations)
+// or run live by a stream (against limits::max_live_runs).
+enum class run_kind { posted, live };
+
 class metrics {
  public:
   // route: the router's pattern ("" for none: reported as "unmatched").
@@ -20,6 +24,10 @@ class metrics {
   bool try_start_simulation(int max);
   void finish_simulation();
   [[nodiscard]] int simulations_running() const noexcept { return simulations_.load(); }
+  // The same for the live runs of streams.
+  bool try_start_live_run(int max);
+  void finish_live_run();
+  [[nodiscard]] int live_runs_running() const noexcept { return live_runs_.load(); }
 
   // A WebSocket stream, or false when max are already open.
   bool try_open_stream(int max);
@@ -46,22 +54,25 @@ class metrics {
   std::map<std::pair<std::string, int>, long> requests_;
   std::map<std::string, histogram> latency_;
   std::atomic<int> simulations_{0};
+  std::atomic<int> live_runs_{0};
   std::atomic<int> streams_{0};
   std::atomic<int> producers_{0};
   std::atomic<long> frames_sent_{0};
   std::atomic<long> frames_dropped_{0};
 };
 
-// Holds a simulation slot for its lifetime.
+// Holds a simulation slot for its lifetime: a 503 with Retry-After when
+// `max` of that kind already run.
 class simulation_slot {
  public:
-  simulation_slot(metrics& m, int max);
+  simulation_slot(metrics& m, int max, run_kind kind = run_kind::posted);
   ~simulation_slot();
   simulation_slot(const simulation_slot&) = delete;
   simulation_slot& operator=(const simulation_slot&) = delete;
 
  private:
   metrics& metrics_;
+  run_kind kind_;
 };
 
 }  // namespace formation::api

@@ -11,6 +11,8 @@
 #include <string>
 #include <thread>
 
+#include "formation/api/json_codec.hpp"
+
 namespace formation::api {
 
 class simulation_jobs {
@@ -19,6 +21,9 @@ class simulation_jobs {
     std::atomic<double> progress{0.0};  // simulated time / duration
     std::atomic<bool> cancel{false};
     std::shared_future<void> finished;
+    // A simulation's stored document, set by the work before `finished` is
+    // ready (so that whoever waited on it need not read the store again).
+    json document;
 
     // Sets cancel and wakes the work if it is waiting (a paused stream).
     void request_cancel();

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "formation/api/compute_budget.hpp"
 #include "formation/api/json_codec.hpp"
 #include "formation/api/simulation_json.hpp"
 #include "formation/api/stream_pacer.hpp"
@@ -41,8 +42,13 @@ class live_run {
     json segments = json::array();  // [{"start_time", "formation", "summary"}]
   };
   // `keep_going` is asked at every sample and progress report (cancellation
-  // from outside the stream, e.g. DELETE or shutdown).
-  outcome run(const emit_fn& emit, const std::function<bool(double progress)>& keep_going);
+  // from outside the stream, e.g. DELETE or shutdown). `stop` goes to the
+  // core's options (it throws core::interrupted); the time spent waiting on
+  // the pacer is excluded from `budget` (when given), which then counts
+  // computing time only. The integrator's step limit holds for the whole run,
+  // over every segment.
+  outcome run(const emit_fn& emit, const std::function<bool(double progress)>& keep_going,
+              compute_budget* budget = nullptr, const core::interrupt& stop = {});
 
   [[nodiscard]] const simulation_setup& setup() const noexcept { return setup_; }
 

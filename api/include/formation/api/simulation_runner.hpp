@@ -1,0 +1,74 @@
+#pragma once
+// The one runner of simulations, for POST /api/v1/simulations and live
+// streams alike: it takes the run's slot (POSTed runs against
+// limits::max_concurrent_simulations, live streams against
+// limits::max_live_runs), applies the per-run limits (agent-steps,
+// samples × agents), stores the "running" document, runs the body on a job
+// thread under a compute budget, times it, stores the outcome or the
+// failure, and hands the stored document back (job::document, and the
+// `finished` callback) without reading it again.
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "formation/api/compute_budget.hpp"
+#include "formation/api/json_codec.hpp"
+#include "formation/api/limits.hpp"
+#include "formation/api/metrics.hpp"
+#include "formation/api/simulation_jobs.hpp"
+#include "formation/api/simulation_json.hpp"
+#include "formation/api/store.hpp"
+
+namespace formation::api {
+
+class simulation_runner {
+ public:
+  // What a run's body produced: the result to store, and fields the stored
+  // document gets beside the usual ones (a stream's "segments").
+  struct output {
+    core::simulation_result result;
+    json extra = json::object();
+  };
+  // The body runs on the job's thread. `budget` is the run's: its
+  // interrupt() for the core's options (fires on the deadline, and on a
+  // cancel before the first sample); `job.cancel` asks a running
+  // integration to stop at its next sample, keeping what was computed.
+  struct context {
+    simulation_jobs::job& job;
+    compute_budget& budget;
+    core::interrupt stop;   // for core::simulation_options::stop
+    bool sampling = false;  // set by started()
+    // Call at every sample the body sees: from then on a cancel stops the
+    // run through the callbacks (partial result) instead of the interrupt.
+    void started() { sampling = true; }
+  };
+  using body_fn = std::function<output(context&)>;
+  // The stored document, and the problem when the run failed.
+  using finished_fn = std::function<void(const json& document, const std::optional<api_error>&)>;
+
+  simulation_runner(store& db, const limits& bounds, metrics& stats, simulation_jobs& jobs);
+
+  // Checks a setup against the per-run limits: a 422 when samples × agents
+  // exceed limits::max_sample_agents; the integrator's step limit lowered to
+  // limits::max_agent_steps / n. Call before anything is built from it.
+  void apply_limits(simulation_setup& setup) const;
+
+  struct started_run {
+    std::string id;
+    std::shared_ptr<simulation_jobs::job> job;
+  };
+  // Takes the slot (503 with Retry-After when all are taken), stores the
+  // "running" document (request: setup.description, plus `extra`) and starts
+  // body. `setup` must have been through apply_limits.
+  started_run start(run_kind kind, const simulation_setup& setup, json extra, body_fn body,
+                    finished_fn finished = {});
+
+ private:
+  store& db_;
+  const limits& bounds_;
+  metrics& stats_;
+  simulation_jobs& jobs_;
+};
+
+}  // namespace formation::api

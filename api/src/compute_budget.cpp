@@ -1,0 +1,131 @@
+#include "formation/api/compute_budget.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "formation/core/stabilizer.hpp"
+
+namespace formation::api {
+namespace {
+
+std::string seconds_text(double s) {
+  std::ostringstream out;
+  out.precision(3);
+  out << s << " s";
+  return out.str();
+}
+
+}  // namespace
+
+compute_budget::compute_budget(const limits& bounds,
+                               std::shared_ptr<const std::atomic<bool>> abandoned,
+                               const std::atomic<bool>* cancel)
+    : start_(clock::now()),
+      limit_seconds_(bounds.max_compute_seconds),
+      speed_(bounds.compute_speed > 0.0 ? bounds.compute_speed : 1.0),
+      abandoned_(std::move(abandoned)),
+      cancel_(cancel) {}
+
+double compute_budget::seconds_used() const {
+  const clock::duration used = clock::now() - start_ - clock::duration(excluded_.load());
+  return std::chrono::duration<double>(used).count();
+}
+
+void compute_budget::exclude(clock::duration waited) { excluded_ += waited.count(); }
+
+compute_budget::verdict compute_budget::check() const {
+  if (cancel_ && cancel_->load()) return verdict::cancelled;
+  if (abandoned_ && abandoned_->load()) return verdict::abandoned;
+  if (seconds_used() > limit_seconds_) return verdict::deadline;
+  return verdict::go_on;
+}
+
+core::interrupt compute_budget::interrupt() const {
+  return core::interrupt([this] { return check() != verdict::go_on; });
+}
+
+bool compute_budget::affordable(double reference_seconds) const {
+  return !(reference_seconds / speed_ > limit_seconds_ - seconds_used());
+}
+
+void compute_budget::admit(double reference_seconds, const std::string& what) const {
+  if (affordable(reference_seconds)) return;
+  const double estimate = reference_seconds / speed_;
+  const double left = limit_seconds_ - seconds_used();
+  throw api_error(422, "too-costly", "Too costly",
+                  what + " would take about " + seconds_text(estimate) +
+                      " of computing time, over the " + seconds_text(std::max(0.0, left)) +
+                      " left of this request's limit of " + seconds_text(limit_seconds_) +
+                      " (--max-compute-seconds)");
+}
+
+std::string compute_budget::stop_detail() const {
+  switch (check()) {
+    case verdict::cancelled:
+      return "cancelled while computing";
+    case verdict::abandoned:
+      return "the client disconnected while it was computing";
+    case verdict::deadline:
+    case verdict::go_on:
+      break;
+  }
+  return "stopped: the computation reached the limit of " + seconds_text(limit_seconds_) +
+         " of computing time (--max-compute-seconds)";
+}
+
+api_error compute_budget::interrupted_problem() const {
+  switch (check()) {
+    case verdict::cancelled:
+      return {409, "cancelled", "Cancelled", stop_detail()};
+    case verdict::abandoned:
+      // Nobody reads it: the status names the case in the access log.
+      return {499, "client-disconnected", "Client disconnected", stop_detail()};
+    case verdict::deadline:
+    case verdict::go_on:
+      break;
+  }
+  return {422, "deadline-exceeded", "Deadline exceeded", stop_detail()};
+}
+
+namespace cost {
+namespace {
+
+// Measured coefficients (docs/security.md, "Compute budgets"): seconds per
+// n³ or n⁴ on the reference machine, real arithmetic; the complex path
+// costs `complex_factor` times as much.
+constexpr double unit_step_per_n3 = 44e-9;  // pivots, 4 eigen-solves, verification
+constexpr double greedy_per_n4 = 1.3e-7;    // the search and its polish
+constexpr double verify_per_n3 = 25e-9;     // 2 eigen-solves and a certificate
+constexpr double analysis_per_n3 = 60e-9;   // complex: eliminations, spectrum, SVD
+constexpr double block_lu_per_n4 = 2.0e-9;  // complex: Σ_k LU of the k×k block, per n⁴/4
+constexpr double complex_factor = 3.0;
+
+double cube(int n) { return std::pow(static_cast<double>(n), 3.0); }
+double fourth(int n) { return std::pow(static_cast<double>(n), 4.0); }
+
+}  // namespace
+
+double greedy_search(int n, bool real) {
+  return greedy_per_n4 * fourth(n) * (real ? 1.0 : complex_factor);
+}
+
+double stabilizer_first_try(int n, bool real) {
+  if (n > core::unit_step_first_above) {
+    return unit_step_per_n3 * cube(n) * (real ? 1.0 : complex_factor);
+  }
+  return greedy_search(n, real);
+}
+
+double verification(int n, bool double_integrator) {
+  // The double integrator's 2n×2n closed loop is complex: 8× the n³, 3× complex.
+  return verify_per_n3 * cube(n) * (double_integrator ? 8.0 * complex_factor + 1.0 : 1.0);
+}
+
+double analysis(int n, int nonzero_pivots) {
+  const double tail = fourth(n) - fourth(std::clamp(nonzero_pivots, 0, n));
+  return analysis_per_n3 * cube(n) + block_lu_per_n4 * tail / 4.0;
+}
+
+}  // namespace cost
+}  // namespace formation::api

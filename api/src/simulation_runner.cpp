@@ -1,0 +1,127 @@
+#include "formation/api/simulation_runner.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "formation/core/error.hpp"
+
+namespace formation::api {
+namespace {
+
+using clock = std::chrono::steady_clock;
+
+// The finished run's document, as it is stored: the trajectory first, so
+// that a finished status always has one.
+json store_result(store& db, const std::string& id, const core::simulation_result& r, json summary,
+                  const json& request, double duration, const json& extra) {
+  db.put_blob(id, trajectory_text(r));
+  json doc = {{"status", std::string(core::to_string(r.summary.stop))},
+              {"progress", r.samples.empty() ? 0.0 : r.samples.back().t / duration},
+              {"summary", std::move(summary)},
+              {"samples", r.samples.size()},
+              {"request", request}};
+  doc.update(extra);
+  db.replace("simulations", id, doc);
+  return doc;
+}
+
+// A run stopped by the agent-steps cap says so beside the core's warning.
+void explain_step_limit(const core::simulation_summary& s, long agent_step_cap, int n,
+                        const limits& bounds, json& doc) {
+  if (s.stop != core::stop_reason::step_limit || agent_step_cap >= bounds.max_steps) return;
+  doc["detail"] = "stopped at the limit of " + std::to_string(bounds.max_agent_steps) +
+                  " agent-steps per simulation (--max-agent-steps): " + std::to_string(n) +
+                  " agents x " + std::to_string(agent_step_cap) +
+                  " integrator steps; the result is partial";
+}
+
+}  // namespace
+
+simulation_runner::simulation_runner(store& db, const limits& bounds, metrics& stats,
+                                     simulation_jobs& jobs)
+    : db_(db), bounds_(bounds), stats_(stats), jobs_(jobs) {}
+
+void simulation_runner::apply_limits(simulation_setup& setup) const {
+  core::simulation_options& o = setup.options;
+  const long n = std::max<long>(1, setup.dynamics.size());
+  const double samples = std::ceil(o.duration / o.sample_interval) + 1.0;
+  const double sample_agents = samples * static_cast<double>(n);
+  if (sample_agents > static_cast<double>(bounds_.max_sample_agents)) {
+    throw invalid_field(
+        "/sample_interval",
+        "duration / sample_interval gives " + std::to_string(long(samples)) + " samples of " +
+            std::to_string(n) + " agents, " + std::to_string(long(sample_agents)) +
+            " sample-agents over the limit of " + std::to_string(bounds_.max_sample_agents) +
+            " per simulation (--max-sample-agents): give a longer "
+            "sample_interval or a shorter duration");
+  }
+  o.max_samples = std::min(o.max_samples, std::max<long>(1, bounds_.max_sample_agents / n));
+  o.max_steps = std::min(o.max_steps, std::max<long>(1, bounds_.max_agent_steps / n));
+}
+
+simulation_runner::started_run simulation_runner::start(run_kind kind,
+                                                        const simulation_setup& setup, json extra,
+                                                        body_fn body, finished_fn finished) {
+  const int max =
+      kind == run_kind::live ? bounds_.max_live_runs : bounds_.max_concurrent_simulations;
+  auto slot = std::make_shared<simulation_slot>(stats_, max, kind);
+  const json request = setup.description;
+  json running = {{"status", "running"}, {"progress", 0.0}, {"request", request}};
+  running.update(extra);
+  const std::string id = db_.create("simulations", running);
+  const double duration = setup.options.duration;
+  const long step_cap = setup.options.max_steps;
+  const int n = setup.dynamics.size();
+  const limits& bounds = bounds_;
+  store& db = db_;
+  auto work = [&db, &bounds, id, request, extra, duration, step_cap, n, slot,
+               body = std::move(body),
+               finished = std::move(finished)](simulation_jobs::job& job) mutable {
+    compute_budget budget(bounds, nullptr, &job.cancel);
+    context ctx{job, budget, {}};
+    // A cancel before the first sample has nothing to keep: it interrupts.
+    ctx.stop = core::interrupt([&ctx, &budget] {
+      const compute_budget::verdict v = budget.check();
+      return v == compute_budget::verdict::deadline ||
+             (v == compute_budget::verdict::cancelled && !ctx.sampling);
+    });
+    std::optional<api_error> problem;
+    json doc;
+    try {
+      const auto begin = clock::now();
+      output out = body(ctx);
+      json summary = summary_json(out.result.summary);
+      summary["wall_time_ms"] =
+          std::chrono::duration<double, std::milli>(clock::now() - begin).count();
+      // The slot is free before the final state shows: a client who sees
+      // the run finished also sees the slot free.
+      slot.reset();
+      json fields = extra;
+      fields.update(out.extra);
+      explain_step_limit(out.result.summary, step_cap, n, bounds, fields);
+      doc = store_result(db, id, out.result, std::move(summary), request, duration, fields);
+    } catch (const std::exception& e) {
+      const bool stopped = dynamic_cast<const core::interrupted*>(&e) != nullptr;
+      problem = stopped ? budget.interrupted_problem() : current_problem();
+      const bool cancelled = stopped && budget.check() == compute_budget::verdict::cancelled;
+      slot.reset();
+      doc = {{"status", cancelled ? "cancelled" : "failed"},
+             {"progress", job.progress.load()},
+             {"detail", stopped ? budget.stop_detail() : std::string(e.what())},
+             {"request", request}};
+      doc.update(extra);
+      try {
+        db.replace("simulations", id, doc);
+      } catch (const std::exception&) {
+        // the store failed too: the document is still handed back
+      }
+    }
+    doc["id"] = id;
+    job.document = doc;
+    if (finished) finished(doc, problem);
+  };
+  return {id, jobs_.start(id, std::move(work))};
+}
+
+}  // namespace formation::api

@@ -1,0 +1,318 @@
+// Compute budgets: admission from the cost model (422 too-costly), the
+// deadline of max_compute_seconds for synchronous handlers, 202 runs and
+// live streams (422 deadline-exceeded, or a run stored as failed), a client
+// that disconnects, the caps on a simulation's work and samples, and the
+// runner's separate slots for POSTed and live runs.
+#include "formation/api/compute_budget.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <future>
+#include <memory>
+#include <thread>
+
+#include "api/api_test_support.hpp"
+#include "formation/api/stream_service.hpp"
+
+namespace {
+
+using namespace formation;
+using formation::test::body_of;
+using nlohmann::json;
+using clock_type = std::chrono::steady_clock;
+
+struct client {
+  explicit client(api::limits l) : service(db, l) {}
+  api::store db{":memory:"};
+  api::service service;
+
+  api::response post(const std::string& target, const json& body,
+                     std::shared_ptr<const std::atomic<bool>> abandoned = nullptr) {
+    api::request r{"POST", target, "application/json", body.dump()};
+    r.abandoned = std::move(abandoned);
+    return service.handle(r);
+  }
+  api::response call(const std::string& method, const std::string& target) {
+    return service.handle({method, target, "", ""});
+  }
+};
+
+api::limits with(double max_seconds, double speed = 1.0) {
+  api::limits l;
+  l.max_compute_seconds = max_seconds;
+  l.compute_speed = speed;
+  return l;
+}
+
+double seconds_since(clock_type::time_point start) {
+  return std::chrono::duration<double>(clock_type::now() - start).count();
+}
+
+std::string slug_of(const api::response& r) {
+  return body_of(r).at("type").get<std::string>().substr(
+      std::string("urn:formation:problem:").size());
+}
+
+json jacobi(int n) { return {{"transform", {{"kind", "jacobi"}, {"n", n}}}}; }
+
+json hexagon_run(double duration, double sample_interval) {
+  json z = json::array();
+  for (int i = 0; i < 6; ++i) z.push_back({1.5 * i - 3.0, -4.0});
+  return {{"transform", {{"kind", "paper_hexagon"}}},
+          {"formation", {{"shape", {{"kind", "paper_hexagon"}, {"side", 2}}}}},
+          {"avoidance", {{"detection_radius", 1}, {"avoidance_radius", 0.4}}},
+          {"initial", {{"positions", z}}},
+          {"duration", duration},
+          {"sample_interval", sample_interval}};
+}
+
+json wait_until_done(client& c, const std::string& location, double seconds) {
+  const auto start = clock_type::now();
+  json doc = body_of(c.call("GET", location));
+  while (doc.at("status") == "running" && seconds_since(start) < seconds) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    doc = body_of(c.call("GET", location));
+  }
+  return doc;
+}
+
+std::string location_of(const api::response& r) {
+  for (const auto& [key, value] : r.headers) {
+    if (key == "Location") return value;
+  }
+  return "";
+}
+
+TEST(ComputeBudget, AStabilizerOverTheCostModelIsRefusedBeforeItRuns) {
+  client c(with(0.2));
+  const auto start = clock_type::now();
+  const api::response r = c.post("/api/v1/stabilizers", jacobi(200));
+  EXPECT_LT(seconds_since(start), 0.5);
+  ASSERT_EQ(r.status, 422) << r.body;
+  EXPECT_EQ(slug_of(r), "too-costly");
+  const std::string detail = body_of(r).at("detail");
+  EXPECT_NE(detail.find("n = 200"), std::string::npos) << detail;
+  EXPECT_NE(detail.find("--max-compute-seconds"), std::string::npos) << detail;
+}
+
+// The paper's chain order: the unit-step D fails and the O(n⁴) greedy
+// search is refused when the search comes to it, not after the deadline.
+TEST(ComputeBudget, TheGreedySearchIsRefusedWhenTheUnitStepDFails) {
+  client c(with(2.0));
+  const auto start = clock_type::now();
+  const api::response r = c.post("/api/v1/stabilizers", jacobi(100));
+  EXPECT_LT(seconds_since(start), 1.5);
+  ASSERT_EQ(r.status, 422) << r.body;
+  EXPECT_EQ(slug_of(r), "too-costly");
+  EXPECT_NE(body_of(r).at("detail").get<std::string>().find("greedy"), std::string::npos);
+}
+
+// Admission fooled (a machine declared a million times faster): the
+// deadline stops the search.
+TEST(ComputeBudget, TheDeadlineStopsASynchronousStabilizer) {
+  client c(with(0.5, 1e6));
+  const auto start = clock_type::now();
+  const api::response r = c.post("/api/v1/stabilizers", jacobi(150));
+  const double took = seconds_since(start);
+  ASSERT_EQ(r.status, 422) << r.body;
+  EXPECT_EQ(slug_of(r), "deadline-exceeded");
+  EXPECT_NE(body_of(r).at("detail").get<std::string>().find("--max-compute-seconds"),
+            std::string::npos);
+  EXPECT_GE(took, 0.5);
+  EXPECT_LT(took, 2.0);
+  EXPECT_TRUE(c.db.list("stabilizers", 10).items.empty());
+}
+
+TEST(ComputeBudget, AClientThatDisconnectsStopsASynchronousStabilizer) {
+  client c(with(600, 1e6));
+  auto gone = std::make_shared<std::atomic<bool>>(false);
+  std::thread disconnect([gone] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    *gone = true;
+  });
+  const auto start = clock_type::now();
+  const api::response r = c.post("/api/v1/stabilizers", jacobi(150), gone);
+  const double took = seconds_since(start);
+  disconnect.join();
+  EXPECT_EQ(r.status, 499) << r.body;
+  EXPECT_EQ(slug_of(r), "client-disconnected");
+  EXPECT_GE(took, 0.3);
+  EXPECT_LT(took, 2.0);
+}
+
+TEST(ComputeBudget, ARunInTheBackgroundStopsAtTheDeadlineAndIsStoredAsFailed) {
+  api::limits l = with(0.3);
+  l.sync_budget_ms = 0;
+  client c(l);
+  const api::response r = c.post("/api/v1/simulations", hexagon_run(1e5, 10));
+  ASSERT_EQ(r.status, 202) << r.body;
+  const json doc = wait_until_done(c, location_of(r), 5.0);
+  EXPECT_EQ(doc.at("status"), "failed") << doc.dump();
+  EXPECT_NE(doc.at("detail").get<std::string>().find("--max-compute-seconds"), std::string::npos);
+}
+
+// The check of the desired formation before the run samples it 8 million
+// times here (seconds): a DELETE meanwhile answers at once.
+TEST(ComputeBudget, DeleteDuringThePreRunChecksAnswersPromptly) {
+  api::limits l;
+  l.sync_budget_ms = 0;
+  l.max_samples = 3'000'000;
+  l.max_sample_agents = 100'000'000;
+  client c(l);
+  const api::response r = c.post("/api/v1/simulations", hexagon_run(1e6, 0.5));
+  ASSERT_EQ(r.status, 202) << r.body;
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const auto start = clock_type::now();
+  const api::response cancelled = c.call("DELETE", location_of(r));
+  EXPECT_LT(seconds_since(start), 0.5);
+  ASSERT_EQ(cancelled.status, 200) << cancelled.body;
+  const json doc = body_of(cancelled);
+  EXPECT_EQ(doc.at("status"), "cancelled");
+  EXPECT_FALSE(doc.contains("summary")) << doc.dump();  // stopped before the integration
+  EXPECT_EQ(body_of(c.call("GET", location_of(r))), doc);
+}
+
+TEST(ComputeBudget, TheAgentStepCapStopsARunWithItsReason) {
+  api::limits l;
+  l.max_agent_steps = 6 * 200;
+  client c(l);
+  const api::response r = c.post("/api/v1/simulations", hexagon_run(20, 0.5));
+  ASSERT_EQ(r.status, 201) << r.body;
+  const json doc = body_of(r);
+  EXPECT_EQ(doc.at("status"), "step_limit");
+  EXPECT_EQ(doc.at("summary").at("steps").get<long>() +
+                doc.at("summary").at("rejected_steps").get<long>(),
+            200);
+  EXPECT_NE(doc.at("detail").get<std::string>().find("--max-agent-steps"), std::string::npos);
+  EXPECT_EQ(body_of(c.call("GET", "/api/v1/simulations/" + doc.at("id").get<std::string>())), doc);
+}
+
+TEST(ComputeBudget, SamplesTimesAgentsAreBoundedUpFront) {
+  api::limits l;
+  l.max_sample_agents = 600;
+  client c(l);
+  EXPECT_EQ(c.post("/api/v1/simulations", hexagon_run(20, 0.5)).status, 201);    // 41 × 6 = 246
+  const api::response r = c.post("/api/v1/simulations", hexagon_run(100, 0.5));  // 201 × 6
+  ASSERT_EQ(r.status, 422) << r.body;
+  const json problem = body_of(r);
+  EXPECT_EQ(problem.at("errors").at(0).at("pointer"), "/sample_interval");
+  const std::string detail = problem.at("detail");
+  EXPECT_NE(detail.find("1206 sample-agents"), std::string::npos) << detail;
+  EXPECT_NE(detail.find("--max-sample-agents"), std::string::npos) << detail;
+  EXPECT_EQ(c.db.list("simulations", 10).items.size(), 1U);  // nothing stored for the refused one
+}
+
+TEST(ComputeBudget, AClientThatDisconnectsDuringTheSyncWaitCancelsItsRun) {
+  api::limits l;
+  l.sync_budget_ms = 60'000;
+  client c(l);
+  auto gone = std::make_shared<std::atomic<bool>>(false);
+  std::thread disconnect([gone] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    *gone = true;
+  });
+  const auto start = clock_type::now();
+  const api::response r = c.post("/api/v1/simulations", hexagon_run(1e5, 10), gone);
+  const double took = seconds_since(start);
+  disconnect.join();
+  EXPECT_EQ(r.status, 499) << r.body;
+  EXPECT_LT(took, 1.5);
+  const auto page = c.db.list("simulations", 10);
+  ASSERT_EQ(page.items.size(), 1U);
+  EXPECT_EQ(page.items[0].second.at("status"), "cancelled");
+}
+
+// A matrix transform whose inverse has a zero (0,0) entry takes the O(n⁴)
+// path of the leading minors: the pivots are probed and the cost refused.
+TEST(ComputeBudget, ATransformOnTheSlowPathOfItsMinorsIsRefused) {
+  const int n = 120;
+  json identity = json::array();
+  for (int i = 0; i < n; ++i) {
+    json row = json::array();
+    for (int j = 0; j < n; ++j) row.push_back(i == j ? 1.0 : 0.0);
+    identity.push_back(row);
+  }
+  json swapped = identity;  // rows 0 and 1 exchanged: its own inverse, zero (0,0)
+  std::swap(swapped[0], swapped[1]);
+  client c(with((api::cost::analysis(n, n) + api::cost::analysis(n, 0)) / 2.0));
+  EXPECT_EQ(c.post("/api/v1/transforms", {{"kind", "matrix"}, {"matrix", identity}}).status, 201);
+  const api::response r = c.post("/api/v1/transforms", {{"kind", "matrix"}, {"matrix", swapped}});
+  ASSERT_EQ(r.status, 422) << r.body;
+  EXPECT_EQ(slug_of(r), "too-costly");
+  EXPECT_NE(body_of(r).at("detail").get<std::string>().find("leading pivot 1"), std::string::npos);
+}
+
+namespace st = api::stream;
+
+st::live_stream start_live(client& c, const json& run, st::pacer::settings pacing,
+                           std::promise<st::ending>* ended) {
+  auto clock = std::make_shared<st::pacer>(pacing);
+  return st::start_live(
+      c.service, st::start{run, std::nullopt, pacing.speed}, clock,
+      [clock](const core::simulation_sample&, const core::desired_formation&, int) {
+        clock->handed();
+        clock->done();
+      },
+      [ended](st::ending e) {
+        if (ended) ended->set_value(std::move(e));
+      });
+}
+
+TEST(ComputeBudget, LiveRunsCountAgainstTheirOwnLimit) {
+  api::limits l;
+  l.max_live_runs = 1;
+  l.max_concurrent_simulations = 1;
+  l.sync_budget_ms = 0;
+  client c(l);
+  const st::pacer::settings paced{1.0, 30.0, 4, 64};
+  (void)start_live(c, hexagon_run(600, 0.1), paced, nullptr);
+  try {
+    (void)start_live(c, hexagon_run(600, 0.1), paced, nullptr);
+    ADD_FAILURE() << "a second live run was started";
+  } catch (const api::api_error& e) {
+    EXPECT_EQ(e.status(), 503);
+  }
+  const api::response posted = c.post("/api/v1/simulations", hexagon_run(1e5, 10));
+  EXPECT_EQ(posted.status, 202) << posted.body;  // POSTed runs have their own slots
+  const std::string text = c.service.metrics().prometheus_text();
+  EXPECT_NE(text.find("formation_live_runs_running 1\n"), std::string::npos) << text;
+  EXPECT_NE(text.find("formation_simulations_running 1\n"), std::string::npos) << text;
+  c.service.jobs().cancel_all_and_join();
+  EXPECT_NE(c.service.metrics().prometheus_text().find("formation_live_runs_running 0\n"),
+            std::string::npos);
+}
+
+// Paced at real time, 1.5 s of simulated time takes 1.5 s of wall time but
+// milliseconds of computing: a 0.5 s budget does not stop it.
+TEST(ComputeBudget, ALiveStreamsBudgetCountsComputingTimeNotPacedWaiting) {
+  client c(with(0.5));
+  std::promise<st::ending> ended;
+  const auto start = clock_type::now();
+  const st::live_stream live = start_live(c, hexagon_run(1.5, 0.1), {1.0, 30.0, 4, 64}, &ended);
+  const st::ending e = ended.get_future().get();
+  EXPECT_GE(seconds_since(start), 1.4);
+  EXPECT_EQ(e.message.at("type"), "summary") << e.message.dump();
+  EXPECT_EQ(body_of(c.call("GET", "/api/v1/simulations/" + live.simulation_id)).at("status"),
+            "completed");
+}
+
+TEST(ComputeBudget, ALiveStreamThatComputesPastItsBudgetEndsWithTheProblem) {
+  client c(with(0.3));
+  std::promise<st::ending> ended;
+  const st::live_stream live =
+      start_live(c, hexagon_run(1e5, 10), {std::nullopt, std::nullopt, 4, 64}, &ended);
+  auto future = ended.get_future();
+  ASSERT_EQ(future.wait_for(std::chrono::seconds(5)), std::future_status::ready);
+  const st::ending e = future.get();
+  EXPECT_FALSE(e.internal_error);
+  EXPECT_EQ(e.message.at("problem").at("status"), 422) << e.message.dump();
+  EXPECT_EQ(e.message.at("problem").at("type"), "urn:formation:problem:deadline-exceeded");
+  c.service.jobs().cancel_all_and_join();
+  const json doc = body_of(c.call("GET", "/api/v1/simulations/" + live.simulation_id));
+  EXPECT_EQ(doc.at("status"), "failed");
+  EXPECT_EQ(doc.at("source"), "stream");
+}
+
+}  // namespace
