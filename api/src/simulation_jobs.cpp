@@ -54,6 +54,20 @@ std::shared_ptr<simulation_jobs::job> simulation_jobs::find(const std::string& i
   return found == running_.end() ? nullptr : found->second;
 }
 
+void simulation_jobs::cancel_all() {
+  const std::lock_guard lock(mutex_);
+  for (auto& [id, j] : running_) j->request_cancel();
+}
+
+void simulation_jobs::join_all() {
+  std::map<std::string, std::thread> threads;
+  {
+    const std::lock_guard lock(mutex_);
+    threads.swap(threads_);
+  }
+  for (auto& [id, t] : threads) t.join();
+}
+
 void simulation_jobs::cancel_all_and_join() {
   std::map<std::string, std::thread> threads;
   {

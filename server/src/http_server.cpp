@@ -206,9 +206,15 @@ http_server::http_server(api::service& service, server_config config,
   });
 }
 
-http_server::~http_server() {
+http_server::~http_server() { join(); }
+
+void http_server::join() {
   impl_->state.workers.join();
   impl_->state.readers.join();
+}
+
+void http_server::cancel_in_flight() {
+  for (const auto& session : impl_->state.live_sessions()) session->abandon();
 }
 
 unsigned short http_server::start() {

@@ -35,6 +35,11 @@ class http_server {
   void run();
   // Thread-safe; also what SIGTERM/SIGINT call.
   void stop();
+  // Thread-safe: every connection's computation in flight is told to stop
+  // and the connection closes (after the shutdown's grace).
+  void cancel_in_flight();
+  // Waits for the requests still computing on the worker pools (after run()).
+  void join();
   // Where failures that no client is told of go (a failed accept, a handler
   // that threw); set before start().
   void set_error_log(std::function<void(const std::string&)> log);

@@ -90,6 +90,28 @@ void http_session::stop() {
   });
 }
 
+void http_session::abandon() {
+  boost::asio::post(stream_.get_executor(), [self = shared_from_this()] {
+    if (self->abandoned_) self->abandoned_->store(true);
+    self->closing_ = true;
+    self->close();
+  });
+}
+
+// While a request computes, a readable socket means the client closed it
+// (or sent more, which is not a reason to stop: nothing is pipelined).
+void http_session::watch_for_disconnect() {
+  stream_.socket().async_wait(
+      tcp::socket::wait_read, [self = shared_from_this()](beast::error_code ec) {
+        if (ec || !self->abandoned_) return;  // the answer came first
+        char byte = 0;
+        beast::error_code peek_ec;
+        const std::size_t n = self->stream_.socket().receive(boost::asio::buffer(&byte, 1),
+                                                             tcp::socket::message_peek, peek_ec);
+        if (peek_ec || n == 0) self->abandoned_->store(true);
+      });
+}
+
 void http_session::read_header() {
   if (state_.stopping || closing_) return close();
   busy_ = false;
@@ -215,10 +237,12 @@ bool http_session::upgrade_stream(http::request<http::string_body>& request) {
       }
       pacing = {api::stream::speed_of(query), api::stream::fps_of(query)};
       desired = api::stream::desired_of(query);
-    } catch (const std::exception&) {
-      reject(400, "bad-request", "Bad Request",
-             "speed is a positive number or \"max\"; fps a number in (0, 10000] or \"max\"; "
-             "desired true or false");
+    } catch (const api::api_error& e) {  // the start message's wording, as a 400
+      reject(400, "malformed-request", "Bad Request", e.what());
+      return true;
+    } catch (const std::exception&) {  // not a number
+      reject(400, "malformed-request", "Bad Request",
+             "speed and fps are numbers or \"max\" (docs/streaming.md); desired true or false");
       return true;
     }
   }
@@ -357,6 +381,9 @@ void http_session::answer() {
   // Reads and computations run off the socket threads, each on a pool of
   // its own, so that reads never wait behind a long computation. The guard
   // keeps the socket threads running meanwhile.
+  abandoned_ = std::make_shared<std::atomic<bool>>(false);
+  call.abandoned = abandoned_;
+  watch_for_disconnect();
   auto guard = boost::asio::make_work_guard(stream_.get_executor());
   auto work = [self = shared_from_this(), call = std::move(call), version, keep_alive, head,
                pattern = route.pattern, cors, guard = std::move(guard),
@@ -411,6 +438,11 @@ void http_session::reject(int status, const std::string& slug, const std::string
 }
 
 void http_session::send(http::response<http::string_body> response, const std::string& route) {
+  if (abandoned_) {
+    abandoned_.reset();
+    beast::error_code ignored;
+    stream_.socket().cancel(ignored);  // the disconnect watch
+  }
   const double seconds = std::chrono::duration<double>(clock::now() - started_).count();
   const int status = static_cast<int>(response.result_int());
   state_.service.metrics().observe(route, status, seconds);

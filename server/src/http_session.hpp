@@ -4,6 +4,7 @@
 // queue is bounded by one response.
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <atomic>
 #include <chrono>
 #include <memory>
 #include <optional>
@@ -24,6 +25,9 @@ class http_session : public std::enable_shared_from_this<http_session>, public s
   void start();
   // From any thread: close now if idle, after the current response if busy.
   void stop() override;
+  // From any thread: the computation of the request in flight (if any) is
+  // told to stop, and the connection closes (the shutdown's grace is over).
+  void abandon() override;
 
  private:
   void read_header();
@@ -35,6 +39,7 @@ class http_session : public std::enable_shared_from_this<http_session>, public s
   [[nodiscard]] bool is_open_path(std::string_view path) const;
   void answer_preflight(const http::request<http::string_body>& request);
   [[nodiscard]] api::response handle_safely(const api::request& call) const noexcept;
+  void watch_for_disconnect();
   bool upgrade_stream(http::request<http::string_body>& request);
   std::shared_ptr<void> hand_over_to_stream();
   bool upgrade_foxglove(http::request<http::string_body>& request, const std::string& query);
@@ -61,6 +66,9 @@ class http_session : public std::enable_shared_from_this<http_session>, public s
   std::string peer_;        // the socket's peer address
   std::string client_;      // the peer, or whom a trusted proxy forwarded for
   std::shared_ptr<void> connection_slot_;
+  // Set when the client goes away while its request computes (the API's
+  // handlers stop at their next check); null while no computation runs.
+  std::shared_ptr<std::atomic<bool>> abandoned_;
 };
 
 }  // namespace formation::server

@@ -10,6 +10,7 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/address.hpp>
 #include <boost/asio/signal_set.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <csignal>
 #include <cctype>
 #include <cstdio>
@@ -40,6 +41,7 @@ struct options {
   long stream_idle_timeout = 30;
   std::string auth_token_file;
   bool insecure = false;
+  long shutdown_grace = 10;
 };
 
 // Access control and connection limits (docs/security.md).
@@ -55,6 +57,10 @@ void define_access(CLI::App& app, options& o) {
                  "WebSockets and get CORS headers (\"*\": any; repeatable)");
   app.add_option("--trusted-proxy", o.server.trusted_proxies,
                  "addresses of reverse proxies whose X-Forwarded-For is believed (repeatable)");
+  app.add_option("--shutdown-grace", o.shutdown_grace,
+                 "seconds in-flight work may go on after SIGTERM/SIGINT before it is cancelled")
+      ->check(CLI::Range(0L, 3600L))
+      ->capture_default_str();
   app.add_flag("--insecure", o.insecure,
                "allow listening on a non-loopback address without a token");
   app.add_option("--max-connections", o.server.max_connections,
@@ -199,6 +205,109 @@ void define(CLI::App& app, options& o) {
       ->capture_default_str();
 }
 
+// SIGTERM/SIGINT: the server stops taking connections and lets what is in
+// flight finish for --shutdown-grace; then whatever still runs is cancelled,
+// and 4 s later a process still not done exits anyway (docs/security.md).
+// Watched on a small io_context and thread of its own, alive until the
+// server and its work have been joined.
+class shutdown_watch {
+ public:
+  shutdown_watch(fs::http_server& server, fa::service& service, std::chrono::seconds grace,
+                 std::shared_ptr<spdlog::logger> log)
+      : server_(server), service_(service), grace_(grace), log_(std::move(log)) {
+    signals_.async_wait([this](const boost::system::error_code& ec, int signal) {
+      if (!ec) on_signal(signal);
+    });
+    thread_ = std::thread([this] { context_.run(); });
+  }
+  ~shutdown_watch() {
+    context_.stop();
+    thread_.join();
+  }
+  shutdown_watch(const shutdown_watch&) = delete;
+  shutdown_watch& operator=(const shutdown_watch&) = delete;
+
+ private:
+  void on_signal(int signal) {
+    log_->info("signal {}: stopping ({} s of grace)", signal, grace_.count());
+    server_.stop();
+    grace_timer_.expires_after(grace_);
+    grace_timer_.async_wait([this](const boost::system::error_code& ec) {
+      if (ec) return;
+      log_->warn("the grace period is over: cancelling what still runs");
+      server_.cancel_in_flight();
+      service_.jobs().cancel_all();
+      force_timer_.expires_after(std::chrono::seconds(4));
+      force_timer_.async_wait([this](const boost::system::error_code& e) {
+        if (e) return;
+        log_->error("still running 4 s after the grace period: exiting now");
+        spdlog::shutdown();
+        std::_Exit(0);
+      });
+    });
+  }
+
+  fs::http_server& server_;
+  fa::service& service_;
+  std::chrono::seconds grace_;
+  std::shared_ptr<spdlog::logger> log_;
+  boost::asio::io_context context_;
+  boost::asio::signal_set signals_{context_, SIGINT, SIGTERM};
+  boost::asio::steady_timer grace_timer_{context_};
+  boost::asio::steady_timer force_timer_{context_};
+  std::thread thread_;
+};
+
+std::shared_ptr<spdlog::logger> make_log() {
+  // stderr is unbuffered by default: a write(2) per access-log line. It is
+  // given a buffer, flushed every second, at warnings and at exit.
+  static char stderr_buffer[1 << 16];
+  std::setvbuf(stderr, stderr_buffer, _IOFBF, sizeof stderr_buffer);
+  // The access log is written by a thread of its own (queue of 8192 lines;
+  // a full queue blocks rather than drops), off the socket threads.
+  spdlog::init_thread_pool(8192, 1);
+  auto log = spdlog::create_async<fs::buffered_stderr_sink>("formation");
+  log->flush_on(spdlog::level::warn);
+  spdlog::flush_every(std::chrono::seconds(1));
+  log->set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %v");
+  return log;
+}
+
+void configure(fa::service& service, const options& o, const std::shared_ptr<spdlog::logger>& log) {
+  for (const std::string& w : service.startup_warnings()) log->warn("{}", w);
+  if (!o.web_root.empty()) {
+    try {
+      service.serve_files(o.web_root);
+    } catch (const std::invalid_argument& e) {  // not a directory
+      log->warn("{}: the viewer is not served", e.what());
+    }
+  }
+  service.routes().on_internal_error = [log](const std::string& what) {
+    log->error("internal error: {}", what);
+  };
+}
+
+// Serves until a signal has stopped the server and everything it started
+// has been joined.
+void serve(options& o, const std::shared_ptr<spdlog::logger>& log) {
+  o.server.auth_token = read_token(o.auth_token_file);
+  check_exposure(o);
+  std::filesystem::create_directories(o.data_dir);
+  fa::store db((std::filesystem::path(o.data_dir) / "formation.sqlite").string());
+  fa::service service(db, o.limits);
+  configure(service, o, log);
+  fs::http_server server(service, o.server, [log](const fs::request_record& r) {
+    log->info("{} {} {} {} {:.3f} ms", r.client, r.method, r.target, r.status, r.seconds * 1e3);
+  });
+  server.set_error_log([log](const std::string& what) { log->error("{}", what); });
+  const unsigned short port = server.start();
+  shutdown_watch watch(server, service, std::chrono::seconds(o.shutdown_grace), log);
+  std::cout << "listening on http://" << o.server.host << ":" << port << std::endl;
+  server.run();
+  server.join();               // the requests computing
+  service.jobs().join_all();   // the runs in the background (cancelled after the grace)
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -211,53 +320,9 @@ int main(int argc, char** argv) {
   o.server.idle_timeout = std::chrono::seconds(o.idle_timeout);
   o.server.stream_idle_timeout = std::chrono::seconds(o.stream_idle_timeout);
   o.limits.max_body_bytes = o.server.max_body_bytes;
-
-  // stderr is unbuffered by default: a write(2) per access-log line. It is
-  // given a buffer, flushed every second, at warnings and at exit.
-  static char stderr_buffer[1 << 16];
-  std::setvbuf(stderr, stderr_buffer, _IOFBF, sizeof stderr_buffer);
-  // The access log is written by a thread of its own (queue of 8192 lines;
-  // a full queue blocks rather than drops), off the socket threads.
-  spdlog::init_thread_pool(8192, 1);
-  auto log = spdlog::create_async<fs::buffered_stderr_sink>("formation");
-  log->flush_on(spdlog::level::warn);
-  spdlog::flush_every(std::chrono::seconds(1));
-  log->set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %v");
+  const auto log = make_log();
   try {
-    o.server.auth_token = read_token(o.auth_token_file);
-    check_exposure(o);
-    std::filesystem::create_directories(o.data_dir);
-    fa::store db((std::filesystem::path(o.data_dir) / "formation.sqlite").string());
-    fa::service service(db, o.limits);
-    for (const std::string& w : service.startup_warnings()) log->warn("{}", w);
-    if (!o.web_root.empty()) {
-      try {
-        service.serve_files(o.web_root);
-      } catch (const std::invalid_argument& e) {  // not a directory
-        log->warn("{}: the viewer is not served", e.what());
-      }
-    }
-    service.routes().on_internal_error = [log](const std::string& what) {
-      log->error("internal error: {}", what);
-    };
-    fs::http_server server(service, o.server, [log](const fs::request_record& r) {
-      log->info("{} {} {} {} {:.3f} ms", r.client, r.method, r.target, r.status, r.seconds * 1e3);
-    });
-    server.set_error_log([log](const std::string& what) { log->error("{}", what); });
-    const unsigned short port = server.start();
-    // The signals are watched on their own small io_context and thread.
-    boost::asio::io_context signal_context;
-    boost::asio::signal_set signals(signal_context, SIGINT, SIGTERM);
-    signals.async_wait([&](const boost::system::error_code& ec, int signal) {
-      if (ec) return;
-      log->info("signal {}: stopping", signal);
-      server.stop();
-    });
-    std::thread signal_thread([&] { signal_context.run(); });
-    std::cout << "listening on http://" << o.server.host << ":" << port << std::endl;
-    server.run();
-    signals.cancel();
-    signal_thread.join();
+    serve(o, log);
     log->info("stopped");
     spdlog::shutdown();  // flushes the queue
     return 0;

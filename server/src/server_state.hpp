@@ -20,6 +20,9 @@ class stoppable {
  public:
   virtual ~stoppable() = default;
   virtual void stop() = 0;  // from any thread
+  // From any thread, after the shutdown's grace: whatever still runs for
+  // this connection is cancelled.
+  virtual void abandon() {}
 };
 
 // Counts what a connection holds (a connection, streams from one client)

@@ -229,6 +229,44 @@ def rss_kib(server):
     return 0
 
 
+class Stopping(unittest.TestCase):
+    def test_sigterm_under_load_exits_within_the_grace_and_five_seconds(self):
+        data = tempfile.mkdtemp(prefix="formation-stop-")
+        try:
+            server = Server(SERVER, "--shutdown-grace", "2", "--sync-budget-ms", "60000",
+                            "--max-compute-seconds", "600", data_dir=data)
+            answers = []
+
+            def computing():  # a synchronous run far longer than the grace
+                try:
+                    answers.append(post(server.port, "/api/v1/simulations", slow_run(100000)))
+                except OSError as e:
+                    answers.append(e)
+
+            threads = [threading.Thread(target=computing) for _ in range(2)]
+            for t in threads:
+                t.start()
+            time.sleep(1.0)
+            started = time.monotonic()
+            code, log = server.stop()
+            elapsed = time.monotonic() - started
+            for t in threads:
+                t.join(timeout=30)
+            self.assertEqual(code, 0, log[-3000:])
+            self.assertLess(elapsed, 2 + 5, log[-3000:])
+            self.assertGreater(elapsed, 1.5, "the grace was not given")
+            self.assertIn("the grace period is over", log)
+            # no run is left "running" in the store
+            db = sqlite3.connect(os.path.join(data, "formation.sqlite"))
+            statuses = [r[0] for r in db.execute(
+                "SELECT json_extract(body, '$.status') FROM resources WHERE kind = 'simulations'")]
+            db.close()
+            self.assertTrue(statuses, log[-2000:])
+            self.assertNotIn("running", statuses)
+        finally:
+            shutil.rmtree(data, ignore_errors=True)
+
+
 class StoredDocuments(unittest.TestCase):
     def test_start_up_survives_documents_it_cannot_read(self):
         data = tempfile.mkdtemp(prefix="formation-restart-")

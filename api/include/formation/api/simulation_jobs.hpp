@@ -42,7 +42,11 @@ class simulation_jobs {
   // Runs work(job) on a new thread; the job is findable until it finishes.
   std::shared_ptr<job> start(const std::string& id, std::function<void(job&)> work);
   [[nodiscard]] std::shared_ptr<job> find(const std::string& id);
+  // Asks every running job to stop, without waiting for it.
+  void cancel_all();
   void cancel_all_and_join();
+  // Waits for every job (started before the call) to finish.
+  void join_all();
 
  private:
   std::mutex mutex_;
