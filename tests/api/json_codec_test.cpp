@@ -5,6 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdint>
+#include <limits>
+#include <vector>
 
 #include "formation/api/problem.hpp"
 #include "support/matrix_near.hpp"
@@ -117,6 +120,90 @@ TEST(ParseObject, MalformedTextAndNonObjectsAre400s) {
   EXPECT_STREQ(parse_error("{\"a\":", 64).what(), "the request body is not valid JSON");
   EXPECT_STREQ(parse_error("[1, 2]", 64).what(), "the request body must be a JSON object");
   EXPECT_STREQ(parse_error("{\"a\":\"\xff\"}", 64).what(), "the request body is not valid JSON");
+}
+
+// --- field<T>: nothing converted silently ---
+
+template <class T>
+std::string refusal(const std::string& value) {
+  try {
+    std::string text = R"({"v":)";  // appended: GCC 12 warns falsely on chained + here
+    text += value;
+    text += '}';
+    (void)api::field<T>(json::parse(text), "v", "/at");
+  } catch (const api::api_error& e) {
+    EXPECT_EQ(e.fields().at(0).pointer, "/at/v");
+    return e.what();
+  }
+  return "(accepted)";
+}
+
+TEST(StrictField, IntegersAreWholeNumbersWithinTheirType) {
+  EXPECT_EQ(api::field<int>(json::parse(R"({"n": 6.0})"), "n"), 6);
+  EXPECT_EQ(api::field<int>(json::parse(R"({"n": -2147483648})"), "n"), -2147483648);
+  EXPECT_EQ(api::field<int>(json::parse(R"({"n": 2147483647})"), "n"), 2147483647);
+  EXPECT_EQ(refusal<int>("2147483648"), "expected an integer in [-2147483648, 2147483647], got 2147483648");
+  EXPECT_EQ(refusal<int>("-2147483649"), "expected an integer in [-2147483648, 2147483647], got -2147483649");
+  EXPECT_EQ(refusal<int>("6.7"), "expected an integer, got 6.7");
+  EXPECT_EQ(refusal<int>("true"), "expected an integer, got a boolean");
+  EXPECT_EQ(refusal<int>("[6]"), "expected an integer, got an array");
+  EXPECT_EQ(refusal<int>("2147483648.0"), "expected an integer in [-2147483648, 2147483647], got 2147483648.0");
+  EXPECT_EQ(api::field<std::uint64_t>(json::parse(R"({"s": 18446744073709551615})"), "s"),
+            18446744073709551615u);
+  EXPECT_EQ(refusal<std::uint64_t>("-1"), "expected an integer in [0, 18446744073709551615], got -1");
+  EXPECT_EQ(refusal<std::uint64_t>("1.8446744073709552e19"),
+            "expected an integer in [0, 18446744073709551615], got 1.8446744073709552e+19");
+  EXPECT_EQ(api::field<std::int64_t>(json::parse(R"({"s": -9223372036854775808})"), "s"),
+            std::numeric_limits<std::int64_t>::min());
+  EXPECT_EQ(refusal<std::int64_t>("9223372036854775808"),
+            "expected an integer in [-9223372036854775808, 9223372036854775807], got 9223372036854775808");
+}
+
+TEST(StrictField, NumbersBooleansStringsAndVectorsOfThem) {
+  EXPECT_EQ(refusal<double>("true"), "expected a number, got a boolean");
+  EXPECT_EQ(refusal<double>("\"1\""), "expected a number, got a string");
+  EXPECT_EQ(api::field<double>(json::parse(R"({"x": 2})"), "x"), 2.0);
+  EXPECT_EQ(refusal<bool>("1"), "expected true or false, got 1");
+  EXPECT_EQ(refusal<bool>("\"true\""), "expected true or false, got a string");
+  EXPECT_EQ(refusal<std::string>("5"), "expected a string, got 5");
+  EXPECT_EQ(refusal<std::string>("{}"), "expected a string, got an object");
+  try {
+    (void)api::field<std::vector<int>>(json::parse(R"({"order": [0, 1, 2.5]})"), "order");
+    ADD_FAILURE() << "accepted";
+  } catch (const api::api_error& e) {
+    EXPECT_EQ(e.fields().at(0).pointer, "/order/2");
+  }
+}
+
+// --- allow_only ---
+
+TEST(AllowOnly, EveryUnknownKeyIsNamedWithAnEscapedPointer) {
+  EXPECT_NO_THROW(api::allow_only(json::parse(R"({"a": 1, "b": 2})"), {"a", "b", "c"}));
+  try {
+    api::allow_only(json::parse(R"({"a": 1, "x/y": 2, "~z": 3})"), {"a"}, "/shape");
+    ADD_FAILURE() << "accepted";
+  } catch (const api::api_error& e) {
+    EXPECT_EQ(e.status(), 422);
+    EXPECT_EQ(e.slug(), "unknown-field");
+    ASSERT_EQ(e.fields().size(), 2u);
+    EXPECT_EQ(e.fields()[0].pointer, "/shape/x~1y");
+    EXPECT_EQ(e.fields()[1].pointer, "/shape/~0z");
+    EXPECT_STREQ(e.what(), "unknown fields /shape/x~1y, /shape/~0z (known here: a)");
+  }
+  // a long list is summarised in the detail, every key still in errors[]
+  json many = json::object();
+  for (int i = 0; i < 8; ++i) {
+    std::string key = "k";
+    key += std::to_string(i);
+    many[key] = i;
+  }
+  try {
+    api::allow_only(many, {"kind"});
+    ADD_FAILURE() << "accepted";
+  } catch (const api::api_error& e) {
+    EXPECT_EQ(e.fields().size(), 8u);
+    EXPECT_NE(std::string(e.what()).find("and 3 more"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

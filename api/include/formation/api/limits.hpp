@@ -20,7 +20,8 @@ struct limits {
   // is refused while it is parsed (docs/security.md, "JSON input").
   int max_json_depth = 64;
   // The flag's ceiling: stored documents nest a request a few levels deeper,
-  // and SQLite's JSON functions refuse documents deeper than 1000.
+  // and SQLite's JSON functions refuse documents nested deeper than 2000
+  // levels (1000 from SQLite 3.45).
   static constexpr int max_json_depth_ceiling = 512;
 };
 
