@@ -46,9 +46,13 @@ void require_square(const cmatrix& m, std::string_view field) {
   }
 }
 
+// Singular values by divide and conquer (BDCSVD, which itself takes the
+// Jacobi SVD below 16 columns): O(n³) with a constant far below the
+// one-sided Jacobi SVD's at large n, where it was the bulk of building a
+// transform; a real matrix in real arithmetic, several times cheaper again.
 double condition_number(const cmatrix& m) {
-  const Eigen::JacobiSVD<cmatrix> svd(m);
-  const auto& s = svd.singularValues();
+  const Eigen::VectorXd s = is_real(m) ? Eigen::BDCSVD<rmatrix>(m.real()).singularValues()
+                                       : Eigen::BDCSVD<cmatrix>(m).singularValues();
   const double smallest = s(s.size() - 1);
   if (smallest == 0.0) return std::numeric_limits<double>::infinity();
   return s(0) / smallest;
