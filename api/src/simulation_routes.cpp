@@ -56,8 +56,10 @@ bool wait_for_run(const simulation_jobs::job& job, const limits& bounds, const r
 
 response start_simulation(store& db, const limits& bounds, metrics& stats, simulation_jobs& jobs,
                           const request& req) {
+  const compute_budget budget(bounds, req.abandoned);
   const json body = parse_object(req.body);
   simulation_runner runner(db, bounds, stats, jobs);
+  runner.admit_computed_stabilizer(body, budget);
   // Everything is checked before anything is stored: bad input is a 422 now.
   auto setup = std::make_shared<simulation_setup>(simulation_from_request(body, db, bounds));
   runner.apply_limits(*setup);

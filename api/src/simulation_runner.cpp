@@ -36,7 +36,44 @@ void explain_step_limit(const core::simulation_summary& s, long agent_step_cap, 
                   " integrator steps; the result is partial";
 }
 
+// n of the transform a simulation request names, when it can be read
+// without building it.
+std::optional<int> declared_agents(const json& body, store& db) {
+  const json* spec = nullptr;
+  std::optional<json> stored;
+  if (body.contains("transform_id") && body["transform_id"].is_string()) {
+    stored = db.get("transforms", body["transform_id"].get<std::string>());
+    if (stored && stored->contains("n") && (*stored)["n"].is_number_integer()) {
+      return (*stored)["n"].get<int>();
+    }
+    return std::nullopt;
+  }
+  if (body.contains("transform") && body["transform"].is_object()) spec = &body["transform"];
+  if (!spec) return std::nullopt;
+  const std::string kind = spec->value("kind", std::string());
+  if (kind == "paper_hexagon") return 6;
+  if (kind == "jacobi" && spec->contains("n") && (*spec)["n"].is_number_integer()) {
+    return (*spec)["n"].get<int>();
+  }
+  if (kind == "matrix" && spec->contains("matrix") && (*spec)["matrix"].is_array()) {
+    return static_cast<int>((*spec)["matrix"].size());
+  }
+  return std::nullopt;
+}
+
 }  // namespace
+
+void simulation_runner::admit_computed_stabilizer(const json& body,
+                                                  const compute_budget& budget) const {
+  if (!body.is_object() || body.contains("d") || body.contains("stabilizer_id")) return;
+  const std::optional<int> n = declared_agents(body, db_);
+  if (!n || *n < 1 || *n > bounds_.max_agents) return;
+  const bool second_order = body.value("dynamics", std::string()) == "double";
+  budget.admit(cost::greedy_search(*n, true) + cost::verification(*n, second_order),
+               "computing this simulation's stabilizer at n = " + std::to_string(*n) +
+                   " (at worst the greedy search; compute it with POST /api/v1/stabilizers, "
+                   "whose search is budgeted, and give its stabilizer_id)");
+}
 
 simulation_runner::simulation_runner(store& db, const limits& bounds, metrics& stats,
                                      simulation_jobs& jobs)

@@ -103,8 +103,11 @@ core::stabilizer_options budgeted(core::stabilizer_options options, const comput
                                   const core::transform& t, bool second_order) {
   const int n = t.size();
   const bool real = t.is_real() && options.requested_field != core::field::complex_numbers;
-  budget.admit(cost::stabilizer_first_try(n, real) + cost::verification(n, second_order),
-               "a stabilizer at n = " + std::to_string(n));
+  // The first try's figure includes its verification; a double integrator's
+  // 2n×2n one comes on top.
+  budget.admit(
+      cost::stabilizer_first_try(n, real) + (second_order ? cost::verification(n, true) : 0.0),
+      "a stabilizer at n = " + std::to_string(n));
   options.stop = budget.interrupt();
   options.before_search = [&budget](int agents, bool real_search) {
     budget.admit(cost::greedy_search(agents, real_search),
@@ -115,13 +118,13 @@ core::stabilizer_options budgeted(core::stabilizer_options options, const comput
 }
 
 response create_stabilizer(store& db, const limits& bounds, const request& req) {
+  const compute_budget budget(bounds, req.abandoned);  // reading the request counts too
   const json body = parse_object(req.body);
   const resolved_transform t = resolve_transform(body, db, bounds);
   const bool second_order = wants_double(body);
   if (!second_order && body.contains("gamma")) {
     throw invalid_field("/gamma", "gamma needs \"dynamics\": \"double\"");
   }
-  const compute_budget budget(bounds, req.abandoned);
   const core::stabilizer_options options =
       budgeted(stabilizer_options_of(body), budget, t.transform, second_order);
   json doc = {{"transform", t.spec}};
@@ -131,6 +134,7 @@ response create_stabilizer(store& db, const limits& bounds, const request& req) 
 }
 
 response verify(store& db, const limits& bounds, const request& req) {
+  const compute_budget budget(bounds, req.abandoned);  // reading the request counts too
   const json body = parse_object(req.body);
   const resolved_transform t = resolve_transform(body, db, bounds);
   const auto d = field<core::cvector>(body, "d");
@@ -144,7 +148,6 @@ response verify(store& db, const limits& bounds, const request& req) {
     throw invalid_field(body.contains("gamma") ? "/gamma" : "/d2",
                         "gamma and d2 need \"dynamics\": \"double\"");
   }
-  const compute_budget budget(bounds, req.abandoned);
   budget.admit(cost::verification(t.transform.size(), second_order),
                "the verification at n = " + std::to_string(t.transform.size()));
   if (!second_order) {

@@ -29,10 +29,11 @@ void admit_analysis(const core::transform& t, const compute_budget& budget) {
 void add_transform_routes(router& r, store& db, const limits& bounds) {
   const std::string prefix = "/api/v1/transforms";
   r.add("POST", prefix, [&db, &bounds, prefix](const request& req, const path_params&) {
+    const compute_budget budget(bounds, req.abandoned);  // reading the request counts too
     const json spec = parse_object(req.body);
     (void)field<std::optional<std::string>>(spec, "name");  // a string when given
     const core::transform t = transform_from_spec(spec, bounds);
-    admit_analysis(t, compute_budget(bounds, req.abandoned));
+    admit_analysis(t, budget);
     const json doc = transform_document(spec, t);
     return created(prefix, db.create("transforms", doc), doc);
   });

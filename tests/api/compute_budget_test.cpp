@@ -174,6 +174,36 @@ TEST(ComputeBudget, DeleteDuringThePreRunChecksAnswersPromptly) {
   EXPECT_EQ(body_of(c.call("GET", location_of(r))), doc);
 }
 
+// A simulation's own stabilizer is computed where no interrupt reaches it:
+// its worst case must fit. A stabilizer computed apart (budgeted) and given
+// by id runs.
+TEST(ComputeBudget, ASimulationsOwnStabilizerIsAdmittedAtItsWorstCase) {
+  client c(with(30));
+  const int n = 200;
+  json run = {{"transform", {{"kind", "jacobi"}, {"n", n}}},
+              {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", n}, {"side", 1.5}}}}},
+              {"duration", 0.2},
+              {"sample_interval", 0.1}};
+  const auto start = clock_type::now();
+  const api::response refused = c.post("/api/v1/simulations", run);
+  EXPECT_LT(seconds_since(start), 1.0);
+  ASSERT_EQ(refused.status, 422) << refused.body;
+  EXPECT_EQ(slug_of(refused), "too-costly");
+  EXPECT_NE(body_of(refused).at("detail").get<std::string>().find("stabilizer_id"),
+            std::string::npos);
+
+  json order = json::array({n - 1});
+  for (int i = 0; i < n - 1; ++i) order.push_back(i);
+  run["transform"]["order"] = order;
+  const api::response stabilizer = c.post("/api/v1/stabilizers", {{"transform", run["transform"]}});
+  ASSERT_EQ(stabilizer.status, 201) << stabilizer.body;
+  json by_id = run;
+  by_id.erase("transform");
+  by_id["stabilizer_id"] = body_of(stabilizer).at("id");
+  const api::response ran = c.post("/api/v1/simulations", by_id);
+  EXPECT_EQ(ran.status, 201) << ran.body;
+}
+
 TEST(ComputeBudget, TheAgentStepCapStopsARunWithItsReason) {
   api::limits l;
   l.max_agent_steps = 6 * 200;

@@ -585,7 +585,7 @@ class SlowReaderTest(unittest.TestCase):
                 async with websockets.connect(server.ws + "/api/v1/stream", sock=sock, max_queue=1,
                                               read_limit=4096, max_size=None) as ws:
                     # n = 100: frames of about 10 kB, 100 a second
-                    await ws.send(start(polygon_run(100, 600, 0.01), speed=1, fps=100))
+                    await ws.send(start(polygon_run(100, 60, 0.01), speed=1, fps=100))
                     await ws.recv()
                     rss = [server.rss_kib()]
                     for _ in range(int(stall / 0.5)):

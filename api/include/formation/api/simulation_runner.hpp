@@ -49,6 +49,14 @@ class simulation_runner {
 
   simulation_runner(store& db, const limits& bounds, metrics& stats, simulation_jobs& jobs);
 
+  // Admission of the stabilizer a simulation request has the server compute
+  // (no "d", no "stabilizer_id"): that computation, inside the request's
+  // setup, cannot be interrupted, so its worst case (the greedy search) must
+  // fit `budget`; a 422 too-costly otherwise, pointing at POST
+  // /api/v1/stabilizers, whose search is budgeted. A body this cannot read
+  // is left to the setup's own 422.
+  void admit_computed_stabilizer(const json& body, const compute_budget& budget) const;
+
   // Checks a setup against the per-run limits: a 422 when samples × agents
   // exceed limits::max_sample_agents; the integrator's step limit lowered to
   // limits::max_agent_steps / n. Call before anything is built from it.
