@@ -13,6 +13,7 @@ option(FORMATION_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 option(FORMATION_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FORMATION_BUILD_TESTS "Build the test suite" ON)
 option(FORMATION_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(FORMATION_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; implies instrumentation)" OFF)
 
 include(cmake/project_options.cmake)
 

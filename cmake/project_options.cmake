@@ -16,3 +16,14 @@ if(FORMATION_SANITIZE)
     -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   target_link_options(formation_project_options INTERFACE -fsanitize=address,undefined)
 endif()
+
+# libFuzzer (clang only): every target of the project gets coverage
+# instrumentation, so that the fuzzers under tests/fuzz/ are guided by the
+# libraries they call; the instrumentation's callbacks are satisfied by the
+# sanitizer runtime in the other executables of the tree.
+if(FORMATION_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "FORMATION_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  target_compile_options(formation_project_options INTERFACE -fsanitize=fuzzer-no-link)
+endif()

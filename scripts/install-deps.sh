@@ -16,6 +16,9 @@ packages=(
   python3 curl
   # WebSocket tests (issue #5)
   python3-websockets
+  # The sanitizer tree and the fuzzers: Debian's clang 14 with its ASan,
+  # UBSan and libFuzzer runtimes, and llvm-symbolizer for their stacks.
+  clang-14 libclang-rt-14-dev llvm-14
   # The browser viewer's test (issue #6): Debian's Chromium, driven headless
   # by playwright-core from npm.
   chromium
