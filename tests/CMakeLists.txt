@@ -92,3 +92,7 @@ set_tests_properties(integration.web_viewer PROPERTIES LABELS integration TIMEOU
 add_test(NAME integration.examples
   COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/examples/run_all.py $<TARGET_FILE:formation-server>)
 set_tests_properties(integration.examples PROPERTIES LABELS integration TIMEOUT 300)
+
+# The fuzz targets' replay drivers over their corpus and regression inputs
+# (and with FORMATION_FUZZ the libFuzzer binaries): tests/fuzz/.
+add_subdirectory(fuzz)
