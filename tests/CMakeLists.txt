@@ -70,10 +70,22 @@ set_tests_properties(integration.foxglove PROPERTIES LABELS integration TIMEOUT 
 # The WebSocket streams over real sockets. Debian's interpreter, which has
 # python3-websockets (scripts/install-deps.sh), whatever python3 is first
 # on PATH.
+# SlowReaderTest measures rates and the resident size, so it runs apart
+# (release_only, below); a new class of test_stream.py is named here.
 add_test(NAME integration.stream
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_stream.py
-          $<TARGET_FILE:formation-server>)
+          $<TARGET_FILE:formation-server> StreamTest CleanupTest)
 set_tests_properties(integration.stream PROPERTIES LABELS integration TIMEOUT 600)
+
+# Tests that measure memory (RSS), throughput or latency under load carry the
+# label release_only: their figures hold for the Release build, and the
+# sanitizer tree (several times slower, with ASan's own memory) skips them
+# (scripts/test.sh runs it with -LE release_only; docs/testing.md).
+add_test(NAME integration.stream_slow_reader
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_stream.py
+          $<TARGET_FILE:formation-server> SlowReaderTest)
+set_tests_properties(integration.stream_slow_reader PROPERTIES
+  LABELS "integration;release_only" TIMEOUT 300)
 
 # The Python client and its CLI (clients/python) against the real server.
 add_test(NAME integration.python_client
