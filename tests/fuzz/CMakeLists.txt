@@ -31,5 +31,5 @@ function(formation_fuzz_target name)
   endif()
 endfunction()
 
-formation_fuzz_target(fuzz_http Boost::headers)
+formation_fuzz_target(fuzz_http formation::server)
 formation_fuzz_target(fuzz_json)

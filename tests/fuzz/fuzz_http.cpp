@@ -1,7 +1,8 @@
 // libFuzzer target: bytes of an HTTP/1.1 connection -> the responses. The
 // bytes go through Beast's request parser synchronously (no socket), each
 // complete request becomes an api::request as the session builds it
-// (server/src/http_session.cpp, answer()) and is handled by a service over an
+// (server/src/http_session.cpp, answer()) after the session's gate
+// (request_gate.hpp), and is handled by a service over an
 // in-memory store with small limits, and every response is checked
 // (fuzz_check.hpp) and written out as the session would. Up to
 // max_requests requests are read from one input, so that a POST can be
@@ -22,9 +23,11 @@
 #include <string>
 #include <string_view>
 
+#include "formation/api/problem.hpp"
 #include "formation/api/service.hpp"
 #include "formation/api/store.hpp"
 #include "fuzz_check.hpp"
+#include "request_gate.hpp"
 
 namespace {
 
@@ -140,6 +143,16 @@ std::optional<http::request<http::string_body>> next_request(std::string_view& r
   return parser.release();
 }
 
+// The gate the session runs on every header (server/src/request_gate.hpp):
+// the loopback names, the route table's methods, no token.
+server::access_policy fuzz_policy(const api::service& service) {
+  server::access_policy p;
+  p.allowed_hosts = {"localhost", "127.0.0.1", "::1"};
+  for (const api::route& r : service.routes().routes()) p.implemented_methods.insert(r.method);
+  p.implemented_methods.insert("HEAD");
+  return p;
+}
+
 bool carries_body(http::verb method) {
   return method == http::verb::post || method == http::verb::put;
 }
@@ -155,6 +168,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   };
   // FUZZ_TRACE=1 prints each request and its status (to read an input).
   static const bool trace = std::getenv("FUZZ_TRACE") != nullptr;
+  const server::access_policy policy = fuzz_policy(service);
   std::string_view rest(reinterpret_cast<const char*>(data), size);
   std::string last_id;
   for (int k = 0; k < max_requests && !rest.empty(); ++k) {
@@ -164,9 +178,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (carries_body(request->method()) && !request->has_content_length() && !request->chunked()) {
       break;
     }
+    const auto verdict = server::admit(*request, policy, nullptr);
+    if (const auto* no = std::get_if<server::refusal>(&verdict)) {
+      // refused before routing: a problem, and the connection closes
+      fuzz::check_response(
+          api::problem_response(api::api_error(no->status, no->slug, no->title, no->detail)));
+      break;
+    }
     const bool head = request->method() == http::verb::head;
     api::request call{
-        head ? "GET" : std::string(request->method_string()), std::string(request->target()),
+        head ? "GET" : std::string(request->method_string()),
+        std::get<server::admitted>(verdict).target,
         std::string((*request)[http::field::content_type]), std::move(request->body()),
         std::string((*request)[http::field::if_none_match])};
     substitute_id(call.target, last_id);

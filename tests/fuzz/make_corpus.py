@@ -116,7 +116,7 @@ def http_seeds():
                {"transform": {"kind": "paper_hexagon"}, "positions": LINE_START,
                 "avoidance": {"detection_radius": 2, "avoidance_radius": 0.4}})
     body = compact({"kind": "jacobi", "n": 4}).encode()
-    yield (b"POST /api/v1/transforms HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+    yield (b"POST /api/v1/transforms HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
            b"Transfer-Encoding: chunked\r\n\r\n%x\r\n%s\r\n0\r\n\r\n" % (len(body), body))
 
 
