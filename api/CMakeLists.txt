@@ -43,6 +43,6 @@ target_include_directories(formation_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(formation_api
   PUBLIC formation::core nlohmann_json::nlohmann_json
-  PRIVATE formation::project_options SQLite::SQLite3)
+  PRIVATE formation::project_options formation_fuzz_coverage SQLite::SQLite3)
 # nlohmann/json.hpp is in every file of this library.
 target_precompile_headers(formation_api PRIVATE <nlohmann/json.hpp>)

@@ -17,13 +17,16 @@ if(FORMATION_SANITIZE)
   target_link_options(formation_project_options INTERFACE -fsanitize=address,undefined)
 endif()
 
-# libFuzzer (clang only): every target of the project gets coverage
-# instrumentation, so that the fuzzers under tests/fuzz/ are guided by the
-# libraries they call; the instrumentation's callbacks are satisfied by the
-# sanitizer runtime in the other executables of the tree.
+# libFuzzer (clang only): the libraries the fuzzers under tests/fuzz/ call
+# get coverage instrumentation through formation_fuzz_coverage (linked by
+# api/, server/ and the fuzz targets themselves), so that the fuzzers are
+# guided by them; core/ is left out: its numerical loops would run several
+# times slower in every test of the sanitizer tree. The instrumentation's
+# callbacks are satisfied by the sanitizer runtime in the other executables.
+add_library(formation_fuzz_coverage INTERFACE)
 if(FORMATION_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "FORMATION_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++-14")
   endif()
-  target_compile_options(formation_project_options INTERFACE -fsanitize=fuzzer-no-link)
+  target_compile_options(formation_fuzz_coverage INTERFACE -fsanitize=fuzzer-no-link)
 endif()

@@ -20,7 +20,7 @@ target_include_directories(formation_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/s
 target_compile_definitions(formation_server PUBLIC BOOST_BEAST_USE_STD_STRING_VIEW)
 target_link_libraries(formation_server
   PUBLIC formation::api Boost::headers Threads::Threads
-  PRIVATE formation::project_options)
+  PRIVATE formation::project_options formation_fuzz_coverage)
 target_precompile_headers(formation_server PRIVATE <boost/beast/core.hpp> <boost/beast/http.hpp>
                           <boost/beast/websocket.hpp>
                           <nlohmann/json.hpp>)

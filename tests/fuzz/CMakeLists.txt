@@ -14,7 +14,8 @@ target_link_libraries(formation_fuzz_replay_main PRIVATE formation::project_opti
 function(formation_fuzz_target name)
   add_library(${name}_input OBJECT ${name}.cpp)
   target_link_libraries(${name}_input
-    PUBLIC formation_fuzz_check formation::api PRIVATE formation::project_options ${ARGN})
+    PUBLIC formation_fuzz_check formation::api
+    PRIVATE formation::project_options formation_fuzz_coverage ${ARGN})
 
   add_executable(${name}_replay)
   target_link_libraries(${name}_replay
