@@ -59,7 +59,7 @@ response start_simulation(store& db, const limits& bounds, metrics& stats, simul
   const compute_budget budget(bounds, req.abandoned);
   const json body = parse_object(req.body);
   simulation_runner runner(db, bounds, stats, jobs);
-  runner.admit_computed_stabilizer(body, budget);
+  runner.admit(body, budget);
   // Everything is checked before anything is stored: bad input is a 422 now.
   auto setup = std::make_shared<simulation_setup>(simulation_from_request(body, db, bounds));
   runner.apply_limits(*setup);

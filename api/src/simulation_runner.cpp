@@ -63,11 +63,16 @@ std::optional<int> declared_agents(const json& body, store& db) {
 
 }  // namespace
 
-void simulation_runner::admit_computed_stabilizer(const json& body,
-                                                  const compute_budget& budget) const {
-  if (!body.is_object() || body.contains("d") || body.contains("stabilizer_id")) return;
+void simulation_runner::admit(const json& body, const compute_budget& budget) const {
+  if (!body.is_object()) return;
   const std::optional<int> n = declared_agents(body, db_);
   if (!n || *n < 1 || *n > bounds_.max_agents) return;
+  const json duration = body.value("duration", json(10.0));
+  const json interval = body.value("sample_interval", json(0.1));
+  if (duration.is_number() && interval.is_number() && interval.get<double>() > 0.0) {
+    check_sample_agents(duration.get<double>(), interval.get<double>(), *n);
+  }
+  if (body.contains("d") || body.contains("stabilizer_id")) return;
   const bool second_order = body.value("dynamics", std::string()) == "double";
   budget.admit(cost::greedy_search(*n, true) + cost::verification(*n, second_order),
                "computing this simulation's stabilizer at n = " + std::to_string(*n) +
@@ -79,20 +84,23 @@ simulation_runner::simulation_runner(store& db, const limits& bounds, metrics& s
                                      simulation_jobs& jobs)
     : db_(db), bounds_(bounds), stats_(stats), jobs_(jobs) {}
 
+void simulation_runner::check_sample_agents(double duration, double sample_interval, long n) const {
+  const double samples = std::ceil(duration / sample_interval) + 1.0;
+  const double sample_agents = samples * static_cast<double>(n);
+  if (!(sample_agents > static_cast<double>(bounds_.max_sample_agents))) return;
+  throw invalid_field(
+      "/sample_interval",
+      "duration / sample_interval gives " + std::to_string(long(samples)) + " samples of " +
+          std::to_string(n) + " agents, " + std::to_string(long(sample_agents)) +
+          " sample-agents over the limit of " + std::to_string(bounds_.max_sample_agents) +
+          " per simulation (--max-sample-agents): give a longer "
+          "sample_interval or a shorter duration");
+}
+
 void simulation_runner::apply_limits(simulation_setup& setup) const {
   core::simulation_options& o = setup.options;
   const long n = std::max<long>(1, setup.dynamics.size());
-  const double samples = std::ceil(o.duration / o.sample_interval) + 1.0;
-  const double sample_agents = samples * static_cast<double>(n);
-  if (sample_agents > static_cast<double>(bounds_.max_sample_agents)) {
-    throw invalid_field(
-        "/sample_interval",
-        "duration / sample_interval gives " + std::to_string(long(samples)) + " samples of " +
-            std::to_string(n) + " agents, " + std::to_string(long(sample_agents)) +
-            " sample-agents over the limit of " + std::to_string(bounds_.max_sample_agents) +
-            " per simulation (--max-sample-agents): give a longer "
-            "sample_interval or a shorter duration");
-  }
+  check_sample_agents(o.duration, o.sample_interval, n);
   o.max_samples = std::min(o.max_samples, std::max<long>(1, bounds_.max_sample_agents / n));
   o.max_steps = std::min(o.max_steps, std::max<long>(1, bounds_.max_agent_steps / n));
 }

@@ -41,7 +41,7 @@ std::string replay_job_name(const std::string& id) {
 live_stream start_live(service& s, const start& message, std::shared_ptr<pacer> clock,
                        emit_fn emit, done_fn done) {
   simulation_runner runner(s.db(), s.bounds(), s.metrics(), s.jobs());
-  runner.admit_computed_stabilizer(message.simulation, compute_budget(s.bounds()));
+  runner.admit(message.simulation, compute_budget(s.bounds()));
   simulation_setup setup = simulation_from_request(message.simulation, s.db(), s.bounds());
   runner.apply_limits(setup);
   auto run = std::make_shared<live_run>(std::move(setup), *clock);

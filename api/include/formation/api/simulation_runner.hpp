@@ -49,13 +49,14 @@ class simulation_runner {
 
   simulation_runner(store& db, const limits& bounds, metrics& stats, simulation_jobs& jobs);
 
-  // Admission of the stabilizer a simulation request has the server compute
-  // (no "d", no "stabilizer_id"): that computation, inside the request's
-  // setup, cannot be interrupted, so its worst case (the greedy search) must
-  // fit `budget`; a 422 too-costly otherwise, pointing at POST
-  // /api/v1/stabilizers, whose search is budgeted. A body this cannot read
-  // is left to the setup's own 422.
-  void admit_computed_stabilizer(const json& body, const compute_budget& budget) const;
+  // Admission of a simulation request before its setup is built (reading
+  // n from the body or the stored transform): samples × agents over
+  // limits::max_sample_agents is a 422; the stabilizer the server computes
+  // for it (no "d", no "stabilizer_id") is built inside the setup, where no
+  // interrupt reaches it, so its worst case (the greedy search) must fit
+  // `budget`, or a 422 too-costly points at POST /api/v1/stabilizers (whose
+  // search is budgeted). What this cannot read is left to the setup's 422s.
+  void admit(const json& body, const compute_budget& budget) const;
 
   // Checks a setup against the per-run limits: a 422 when samples × agents
   // exceed limits::max_sample_agents; the integrator's step limit lowered to
@@ -73,6 +74,8 @@ class simulation_runner {
                     finished_fn finished = {});
 
  private:
+  void check_sample_agents(double duration, double sample_interval, long n) const;
+
   store& db_;
   const limits& bounds_;
   metrics& stats_;
