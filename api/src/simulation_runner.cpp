@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "formation/core/error.hpp"
+#include "formation/core/stabilizer.hpp"
 
 namespace formation::api {
 namespace {
@@ -61,6 +62,22 @@ std::optional<int> declared_agents(const json& body, store& db) {
   return std::nullopt;
 }
 
+// An inline Jacobi chain in the order (n−1, 0, 1, …, n−2): its stabilizer is
+// the unit-step D, O(n³) (transform::last_agent_first, stabilizer.hpp), so
+// its cost is known without the greedy search's worst case.
+bool last_agent_first_chain(const json& body, int n) {
+  if (!body.contains("transform") || !body["transform"].is_object()) return false;
+  const json& spec = body["transform"];
+  if (spec.value("kind", std::string()) != "jacobi" || !spec.contains("order")) return false;
+  const json& order = spec["order"];
+  if (!order.is_array() || order.size() != static_cast<std::size_t>(n)) return false;
+  for (int k = 0; k < n; ++k) {
+    const json& agent = order[static_cast<std::size_t>(k)];
+    if (!agent.is_number_integer() || agent.get<int>() != (k == 0 ? n - 1 : k - 1)) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 void simulation_runner::admit(const json& body, const compute_budget& budget) const {
@@ -74,10 +91,15 @@ void simulation_runner::admit(const json& body, const compute_budget& budget) co
   }
   if (body.contains("d") || body.contains("stabilizer_id")) return;
   const bool second_order = body.value("dynamics", std::string()) == "double";
-  budget.admit(cost::greedy_search(*n, true) + cost::verification(*n, second_order),
+  const bool unit_step = *n > core::unit_step_first_above && last_agent_first_chain(body, *n);
+  const double first_try =
+      unit_step ? cost::stabilizer_first_try(*n, true) : cost::greedy_search(*n, true);
+  budget.admit(first_try + (second_order ? cost::verification(*n, true) : 0.0),
                "computing this simulation's stabilizer at n = " + std::to_string(*n) +
-                   " (at worst the greedy search; compute it with POST /api/v1/stabilizers, "
-                   "whose search is budgeted, and give its stabilizer_id)");
+                   (unit_step ? std::string(" (the unit-step D)")
+                              : " (at worst the greedy search; compute it with POST "
+                                "/api/v1/stabilizers, whose search is budgeted, and give its "
+                                "stabilizer_id)"));
 }
 
 simulation_runner::simulation_runner(store& db, const limits& bounds, metrics& stats,

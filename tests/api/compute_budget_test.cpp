@@ -175,8 +175,9 @@ TEST(ComputeBudget, DeleteDuringThePreRunChecksAnswersPromptly) {
 }
 
 // A simulation's own stabilizer is computed where no interrupt reaches it:
-// its worst case must fit. A stabilizer computed apart (budgeted) and given
-// by id runs.
+// its worst case must fit (the greedy search, unless the chain is the
+// last-agent-first one). A stabilizer computed apart (budgeted) and given by
+// id runs.
 TEST(ComputeBudget, ASimulationsOwnStabilizerIsAdmittedAtItsWorstCase) {
   client c(with(30));
   const int n = 200;
@@ -195,6 +196,8 @@ TEST(ComputeBudget, ASimulationsOwnStabilizerIsAdmittedAtItsWorstCase) {
   json order = json::array({n - 1});
   for (int i = 0; i < n - 1; ++i) order.push_back(i);
   run["transform"]["order"] = order;
+  // The last-agent-first chain takes the unit-step D: admitted at its cost.
+  EXPECT_EQ(c.post("/api/v1/simulations", run).status, 201);
   const api::response stabilizer = c.post("/api/v1/stabilizers", {{"transform", run["transform"]}});
   ASSERT_EQ(stabilizer.status, 201) << stabilizer.body;
   json by_id = run;
