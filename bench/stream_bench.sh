@@ -33,7 +33,7 @@ trap cleanup EXIT
 start_server() {
   rm -rf "$work/data"
   # shellcheck disable=SC2086  # SERVER_ARGS is a list of flags
-  "$server" --port 0 --data-dir "$work/data" ${SERVER_ARGS:-} >"$work/server.out" 2>"$work/server.log" &
+  "$server" --port 0 --data-dir "$work/data" ${SERVER_ARGS:-} "$@" >"$work/server.out" 2>"$work/server.log" &
   server_pid=$!
   for _ in $(seq 100); do grep -q listening "$work/server.out" 2>/dev/null && break; sleep 0.05; done
   port=$(sed -n '1s/^listening on http:\/\/127.0.0.1:\([0-9]*\)$/\1/p' "$work/server.out")
@@ -55,11 +55,13 @@ stop_server() {
 status=0
 for scenario in "${scenarios[@]}"; do
   case $scenario in
-    throughput) args=(--seconds "$seconds_throughput") ;;
-    fanout) args=(--clients "$clients") ;;
+    # one run of n = 100 and 100,001 samples: 1e7 samples x agents, over
+    # the default --max-sample-agents (docs/security.md)
+    throughput) args=(--seconds "$seconds_throughput"); server_args=(--max-sample-agents 10000000) ;;
+    fanout) args=(--clients "$clients"); server_args=() ;;
     *) echo "unknown scenario $scenario (throughput or fanout)" >&2; exit 2 ;;
   esac
-  start_server
+  start_server "${server_args[@]}"
   "$load" --port "$port" --server-pid "$server_pid" --scenario "$scenario" "${args[@]}" |
     tee -a "$work/results.txt" || status=1
   stop_server

@@ -229,6 +229,68 @@ def rss_kib(server):
     return 0
 
 
+class Proxies(unittest.TestCase):
+    def test_forwarded_for_is_believed_only_from_a_trusted_proxy(self):
+        with Server(SERVER, "--trusted-proxy", "127.0.0.1") as server:
+            get(server.port, "/healthz?via=proxy", {"X-Forwarded-For": "198.51.100.1, 203.0.113.7"})
+            time.sleep(1.5)  # the access log is flushed every second
+            self.assertIn("203.0.113.7 GET /healthz?via=proxy 200", server.log())
+        with Server(SERVER) as server:
+            get(server.port, "/healthz?via=direct", {"X-Forwarded-For": "203.0.113.7"})
+            time.sleep(1.5)
+            self.assertIn("127.0.0.1 GET /healthz?via=direct 200", server.log())
+
+    def test_cors_only_for_allowed_origins(self):
+        with Server(SERVER, "--allow-origin", "http://viewer.example") as server:
+            conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=10)
+            conn.request("OPTIONS", "/api/v1/transforms", headers={
+                "Origin": "http://viewer.example", "Access-Control-Request-Method": "POST"})
+            r = conn.getresponse()
+            r.read()
+            conn.close()
+            self.assertEqual(r.status, 204)
+            self.assertEqual(r.getheader("Access-Control-Allow-Origin"), "http://viewer.example")
+            self.assertIn("POST", r.getheader("Access-Control-Allow-Methods"))
+            self.assertIn("Authorization", r.getheader("Access-Control-Allow-Headers"))
+            _, headers, _ = get(server.port, "/api/v1/transforms", {"Origin": "http://viewer.example"})
+            self.assertEqual(headers.get("Access-Control-Allow-Origin"), "http://viewer.example")
+            _, headers, _ = get(server.port, "/api/v1/transforms", {"Origin": "http://evil.example"})
+            self.assertNotIn("Access-Control-Allow-Origin", headers)
+        with Server(SERVER) as server:  # not configured: no CORS, no OPTIONS
+            _, headers, _ = get(server.port, "/api/v1/transforms", {"Origin": "http://viewer.example"})
+            self.assertNotIn("Access-Control-Allow-Origin", headers)
+            conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=10)
+            conn.request("OPTIONS", "/api/v1/transforms", headers={"Origin": "http://viewer.example"})
+            r = conn.getresponse()
+            r.read()
+            conn.close()
+            self.assertEqual(r.status, 501)
+
+
+class Disconnects(unittest.TestCase):
+    def test_a_client_that_leaves_cancels_its_synchronous_run(self):
+        with Server(SERVER, "--sync-budget-ms", "60000", "--max-compute-seconds", "600",
+                    "--threads", "1", "--compute-queue", "0") as server:
+            s = socket.create_connection(("127.0.0.1", server.port), timeout=10)
+            body = json.dumps(slow_run(100000)).encode()
+            s.sendall(b"POST /api/v1/simulations HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+                      b"Content-Type: application/json\r\nContent-Length: %d\r\n\r\n" % len(body)
+                      + body)
+            time.sleep(1.0)
+            s.close()  # gone while it computes
+            # the only worker is free again soon: a new computation is admitted
+            deadline = time.monotonic() + 10
+            status = 503
+            while time.monotonic() < deadline and status == 503:
+                status, _, body = post(server.port, "/api/v1/stabilizers",
+                                       {"transform": {"kind": "jacobi", "n": 4}})
+                if status == 503:
+                    time.sleep(0.2)
+            self.assertEqual(status, 201, body)
+            time.sleep(1.5)
+            self.assertRegex(server.log(), r"POST /api/v1/simulations 499")
+
+
 class Stopping(unittest.TestCase):
     def test_sigterm_under_load_exits_within_the_grace_and_five_seconds(self):
         data = tempfile.mkdtemp(prefix="formation-stop-")
