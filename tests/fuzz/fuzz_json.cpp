@@ -38,14 +38,19 @@ api::store& empty_store() {
   return db;
 }
 
+// Every text is parsed as the server parses it, with the depth limit.
+json parsed(const std::string& text) {
+  return api::parse_object(text, fuzz_limits().max_json_depth);
+}
+
 void time_function(const std::string& text) {
-  const json spec = api::parse_object(text);
+  const json spec = parsed(text);
   const core::time_function f = api::time_function_from_json(spec, "");
   for (const double t : {0.0, 1.0, 1e6}) (void)f.evaluate(t);
 }
 
 void stream_message(const std::string& text, const api::limits& bounds) {
-  const api::stream::command c = api::stream::parse(text);
+  const api::stream::command c = api::stream::parse(text, bounds.max_json_depth);
   if (const auto* s = std::get_if<api::stream::start>(&c)) {
     (void)api::simulation_from_request(s->simulation, empty_store(), bounds).description.dump();
   } else if (const auto* r = std::get_if<api::stream::retarget>(&c)) {
@@ -57,15 +62,15 @@ void convert(std::uint8_t which, const std::string& text) {
   const api::limits bounds = fuzz_limits();
   switch (which % 6) {
     case 0:
-      (void)api::parse_object(text).dump();
+      (void)parsed(text).dump();
       break;
     case 1: {  // POST /api/v1/transforms
-      const json spec = api::parse_object(text);
+      const json spec = parsed(text);
       (void)api::transform_document(spec, api::transform_from_spec(spec, bounds)).dump();
       break;
     }
     case 2: {  // POST /api/v1/formations
-      const json spec = api::parse_object(text);
+      const json spec = parsed(text);
       (void)api::formation_document(spec, api::formation_from_spec(spec, bounds)).dump();
       break;
     }
@@ -73,7 +78,7 @@ void convert(std::uint8_t which, const std::string& text) {
       time_function(text);
       break;
     case 4:  // POST /api/v1/simulations, up to the run itself
-      (void)api::simulation_from_request(api::parse_object(text), empty_store(), bounds)
+      (void)api::simulation_from_request(parsed(text), empty_store(), bounds)
           .description.dump();
       break;
     default:  // a message on /api/v1/stream
