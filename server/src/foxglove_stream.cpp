@@ -43,12 +43,17 @@ json query_value(const std::string& text) {
   return text;
 }
 
+// Out of bounds is a 400, as for a replay's query on /api/v1/simulations/{id}/stream.
 api::stream::pacer::settings pacing_of(const std::string& query) {
   json fields = json::object();
   for (const char* name : {"speed", "fps"}) {
     if (const auto v = api::query_parameter(query, name)) fields[name] = query_value(*v);
   }
-  return {.speed = api::stream::speed_of(fields), .fps = api::stream::fps_of(fields)};
+  try {
+    return {.speed = api::stream::speed_of(fields), .fps = api::stream::fps_of(fields)};
+  } catch (const api::api_error& e) {
+    throw api::bad_request(e.what());
+  }
 }
 
 json start_body(const std::string& text, const api::limits& bounds) {

@@ -6,6 +6,7 @@ cannot read at start-up. Run: test_resilience.py PATH/TO/formation-server"""
 import http.client
 import json
 import os
+import select
 import shutil
 import socket
 import sqlite3
@@ -49,13 +50,14 @@ def answers_quickly(test, port):
 
 
 def slow_run(duration=300):
-    """A simulation that computes for a few seconds."""
+    """A simulation of 40 agents with avoidance that computes for about a
+    second per 300 s of duration (Release), with 1,000 samples at most."""
     n = 40
     return {"transform": {"kind": "jacobi", "n": n},
             "formation": {"shape": {"kind": "regular_polygon", "n": n, "side": 1.0}},
             "avoidance": {"detection_radius": 1, "avoidance_radius": 0.4},
             "initial": {"random": {"seed": 3, "radius": 10}},
-            "duration": duration, "sample_interval": 1}
+            "duration": duration, "sample_interval": max(1, duration / 1000)}
 
 
 def upgrade(port, path="/api/v1/stream", extra=""):
@@ -202,20 +204,24 @@ class Streams(unittest.TestCase):
                                               "simulation": slow_run(600)})))
             bad = masked_text('{"type": "speed", "speed": "%s"}' % ("x" * 300))
             rss_before = rss_kib(server)
-            sent = 0
-            cut = False
-            deadline = time.monotonic() + 30
-            try:
-                while time.monotonic() < deadline:
-                    s.sendall(bad)
-                    sent += 1
-            except (ConnectionResetError, BrokenPipeError):
-                cut = True  # the server closed the connection
-            except socket.timeout:
-                pass  # the server stopped reading but kept the connection: not cut
-            finally:
-                s.close()
-            self.assertTrue(cut, "still open after %d unread errors" % sent)
+
+            def send_many():  # 3,000 unread errors: ~1 MB, far over the limit
+                try:
+                    for _ in range(3000):
+                        s.sendall(bad)
+                except OSError:
+                    pass  # cut off while sending
+
+            sender = threading.Thread(target=send_many, daemon=True)
+            sender.start()
+            # never reading: the server must drop the connection (a reset)
+            watch = select.poll()
+            watch.register(s, select.POLLERR | select.POLLHUP)
+            events = watch.poll(30000)
+            cut = any(e & (select.POLLERR | select.POLLHUP) for _, e in events)
+            s.close()
+            sender.join(timeout=5)
+            self.assertTrue(cut, "the server kept a client that never reads")
             # the errors it could not send were dropped, not kept
             self.assertLess(rss_kib(server) - rss_before, 50 * 1024)
             answers_quickly(self, server.port)
