@@ -168,8 +168,8 @@ class FoxgloveTest(unittest.TestCase):
         body = urllib.parse.quote(json.dumps(RUN), safe="")
         for query, status in (("", 400), ("?speed=2", 400), ("?simulation=", 400),
                               ("?simulation=a&start=" + body, 400), ("?start=not%20json", 400),
-                              ("?simulation=a&speed=fast", 422), ("?start=%s&fps=0" % body, 422),
-                              ("?simulation=a&speed=1e-12", 422), ("?simulation=a&fps=20000", 422),
+                              ("?simulation=a&speed=fast", 400), ("?start=%s&fps=0" % body, 400),
+                              ("?simulation=a&speed=1e-12", 400), ("?simulation=a&fps=20000", 400),
                               ("?start=" + "%5B" * 100 + "%5D" * 100, 400)):
             line, text = upgrade_status(self.server.port, "/foxglove" + query)
             self.assertEqual(line.split(" ")[:2], ["HTTP/1.1", str(status)], (query, line))

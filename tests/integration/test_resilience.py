@@ -60,9 +60,15 @@ def slow_run(duration=300):
             "duration": duration, "sample_interval": max(1, duration / 1000)}
 
 
-def upgrade(port, path="/api/v1/stream", extra=""):
-    """A raw WebSocket upgrade; returns the socket and the response head."""
-    s = socket.create_connection(("127.0.0.1", port), timeout=10)
+def upgrade(port, path="/api/v1/stream", extra="", receive_buffer=None):
+    """A raw WebSocket upgrade; returns the socket and the response head.
+    receive_buffer, when given, is set before connecting (so that the
+    window the connection advertises is that small)."""
+    s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    if receive_buffer is not None:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, receive_buffer)
+    s.settimeout(10)
+    s.connect(("127.0.0.1", port))
     s.sendall(("GET %s HTTP/1.1\r\nHost: 127.0.0.1:%d\r\nUpgrade: websocket\r\n"
                "Connection: Upgrade\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n"
                "Sec-WebSocket-Version: 13\r\n%s\r\n" % (path, port, extra)).encode())
@@ -195,9 +201,8 @@ class Streams(unittest.TestCase):
     def test_a_client_that_sends_but_never_reads_is_cut_off(self):
         # --max-stream-replies 64 KiB: a few hundred unread errors
         with Server(SERVER, "--max-stream-replies", "65536") as server:
-            s, head = upgrade(server.port)
+            s, head = upgrade(server.port, receive_buffer=4096)
             self.assertTrue(head.startswith("HTTP/1.1 101"), head)
-            s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
             # a paced run goes on while every bad control message is answered
             # with an error that this client never reads
             s.sendall(masked_text(json.dumps({"type": "start", "speed": 1, "fps": 5,
@@ -205,9 +210,9 @@ class Streams(unittest.TestCase):
             bad = masked_text('{"type": "speed", "speed": "%s"}' % ("x" * 300))
             rss_before = rss_kib(server)
 
-            def send_many():  # 3,000 unread errors: ~1 MB, far over the limit
+            def send_many():  # 20,000 unread errors: ~8 MB, far over every buffer
                 try:
-                    for _ in range(3000):
+                    for _ in range(20000):
                         s.sendall(bad)
                 except OSError:
                     pass  # cut off while sending
