@@ -80,10 +80,18 @@ set_tests_properties(integration.hostile PROPERTIES LABELS integration TIMEOUT 3
 
 # Out of descriptors, over the connection, compute-queue and stream limits,
 # a stream client that never reads, unreadable stored documents.
+# The resident-size and descriptor-count checks run in the Release tree only
+# (docs/testing.md): under ASan both move on their own.
 add_test(NAME integration.resilience
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_resilience.py
-          $<TARGET_FILE:formation-server>)
+          $<TARGET_FILE:formation-server>
+          Connections ComputeQueue Proxies Disconnects Stopping StoredDocuments)
 set_tests_properties(integration.resilience PROPERTIES LABELS integration TIMEOUT 300)
+add_test(NAME integration.resilience_memory
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_resilience.py
+          $<TARGET_FILE:formation-server> FileDescriptors Streams)
+set_tests_properties(integration.resilience_memory PROPERTIES
+  LABELS "integration;release_only" TIMEOUT 300)
 
 # /foxglove watched by @foxglove/ws-protocol's own client (Node; the test
 # installs it from npm into a temporary directory).
