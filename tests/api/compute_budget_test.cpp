@@ -269,7 +269,11 @@ TEST(ComputeBudget, ATransformOnTheSlowPathOfItsMinorsIsRefused) {
   }
   json swapped = identity;  // rows 0 and 1 exchanged: its own inverse, zero (0,0)
   std::swap(swapped[0], swapped[1]);
-  client c(with((api::cost::analysis(n, n) + api::cost::analysis(n, 0)) / 2.0));
+  // On a machine taken as 100 times slower than the reference, the two
+  // estimates are seconds apart, far more than reading the body takes (which
+  // counts against the budget too, and is slow under a sanitizer).
+  const double speed = 0.01;
+  client c(with((api::cost::analysis(n, n) + api::cost::analysis(n, 0)) / 2.0 / speed, speed));
   EXPECT_EQ(c.post("/api/v1/transforms", {{"kind", "matrix"}, {"matrix", identity}}).status, 201);
   const api::response r = c.post("/api/v1/transforms", {{"kind", "matrix"}, {"matrix", swapped}});
   ASSERT_EQ(r.status, 422) << r.body;
