@@ -423,9 +423,11 @@ class RestartTest(unittest.TestCase):
     def test_sigterm_lets_an_in_flight_request_finish(self):
         data = tempfile.mkdtemp(prefix="formation-drain-")
         try:
-            # the budget is raised so a slow (sanitizer) build still answers
-            # synchronously: the test is about draining, not about the budget
-            server = Server(SERVER, "--sync-budget-ms", "60000", data_dir=data)
+            # the budget and the grace are raised so a slow (sanitizer) build
+            # still answers synchronously: the test is about draining, not
+            # about either limit
+            server = Server(SERVER, "--sync-budget-ms", "60000", "--shutdown-grace", "300",
+                            data_dir=data)
             conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=90)
             # a request that takes a while: n = 300 (the stabilizer alone takes
             # about a second in Release), then a short simulation with avoidance
