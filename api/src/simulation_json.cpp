@@ -285,18 +285,6 @@ std::string trajectory_text(const core::simulation_result& r) {
   return out;
 }
 
-void store_finished_run(store& db, const std::string& id, const core::simulation_result& r,
-                        json summary, json request, double duration, json extra) {
-  db.put_blob(id, trajectory_text(r));
-  json doc = {{"status", std::string(core::to_string(r.summary.stop))},
-              {"progress", r.samples.empty() ? 0.0 : r.samples.back().t / duration},
-              {"summary", std::move(summary)},
-              {"samples", r.samples.size()},
-              {"request", std::move(request)}};
-  doc.update(extra);
-  db.replace("simulations", id, doc);
-}
-
 std::string trajectory_csv(const json& trajectory) {
   std::ostringstream out;
   out.precision(17);

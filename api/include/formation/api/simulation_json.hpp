@@ -30,12 +30,6 @@ struct simulation_setup {
 // written as text (json_text.hpp), since a DOM of it would be ten times its
 // size.
 [[nodiscard]] std::string trajectory_text(const core::simulation_result& r);
-// Stores a finished run: its trajectory, then its document (status from the
-// stop reason, progress, summary, sample count, request), so that a
-// finished status always has a trajectory. `extra` fields join the document.
-void store_finished_run(store& db, const std::string& id, const core::simulation_result& r,
-                        json summary, json request, double duration,
-                        json extra = json::object());
 // One line per sample and agent: t,agent,x,y,xi_re,xi_im[,vx,vy].
 [[nodiscard]] std::string trajectory_csv(const json& trajectory);
 
