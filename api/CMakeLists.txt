@@ -32,6 +32,7 @@ add_library(formation_api
   src/stream_pacer.cpp
   src/stream_protocol.cpp
   src/stream_run.cpp
+  src/trajectory_store.cpp
   src/stream_service.cpp
   src/simulation_jobs.cpp
   src/compute_budget.cpp

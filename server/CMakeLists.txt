@@ -11,6 +11,7 @@ add_library(formation_server
   src/request_gate.cpp
   src/http_server.cpp
   src/http_session.cpp
+  src/pieces_writer.cpp
   src/stream_connection.cpp
   src/json_stream.cpp
   src/foxglove_stream.cpp)

@@ -43,6 +43,7 @@ add_executable(formation_api_tests
   api/stream_protocol_test.cpp
   api/stream_pacer_test.cpp
   api/json_text_test.cpp
+  api/trajectory_store_test.cpp
   api/foxglove_protocol_test.cpp
   api/stream_run_test.cpp
   api/plot_svg_test.cpp
@@ -51,8 +52,9 @@ add_executable(formation_api_tests
   api/compute_budget_test.cpp
   support/test_support.cpp)
 target_include_directories(formation_api_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+find_package(SQLite3 REQUIRED)  # trajectory_store_test writes an old schema by hand
 target_link_libraries(formation_api_tests
-  PRIVATE formation::api formation::project_options GTest::gtest_main)
+  PRIVATE formation::api formation::project_options GTest::gtest_main SQLite::SQLite3)
 target_precompile_headers(formation_api_tests PRIVATE <gtest/gtest.h> <nlohmann/json.hpp>
                           <Eigen/Dense>)
 gtest_discover_tests(formation_api_tests DISCOVERY_TIMEOUT 60)

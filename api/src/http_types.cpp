@@ -52,4 +52,12 @@ std::optional<std::string> query_parameter(const std::string& query, const std::
   return std::nullopt;
 }
 
+std::string whole_body(response& r) {
+  if (!r.body_pieces) return r.body;
+  std::string out;
+  while (std::optional<std::string> piece = r.body_pieces()) out += *piece;
+  r.body_pieces = nullptr;
+  return out;
+}
+
 }  // namespace formation::api

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "formation/api/stream_run.hpp"
+#include "formation/api/trajectory_store.hpp"
 
 namespace formation::api {
 namespace {
@@ -309,15 +310,6 @@ void distance_panel(std::string& out, const trajectory_plot& p) {
   out += "</g>\n";
 }
 
-std::vector<double> numbers(const json& column) {
-  std::vector<double> out;
-  out.reserve(column.size());
-  for (const json& v : column) {
-    out.push_back(v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN());
-  }
-  return out;
-}
-
 }  // namespace
 
 std::string svg_of(const trajectory_plot& p) {
@@ -342,23 +334,17 @@ std::string svg_of(const trajectory_plot& p) {
 
 trajectory_plot plot_of(const stream::stored_run& run, const limits& bounds) {
   trajectory_plot p;
-  const json& tr = run.trajectory;
-  p.t = numbers(tr.at("t"));
-  p.error = numbers(tr.at("error"));
-  p.min_distance = numbers(tr.at("min_distance"));
-  const json& z = tr.at("z");
-  p.z.reserve(z.size());
-  for (const json& sample : z) {
-    core::cvector v(static_cast<Eigen::Index>(sample.size()));
-    for (std::size_t i = 0; i < sample.size(); ++i) {
-      const json& c = sample[i];
-      const bool finite = c.is_array() && c.size() == 2 && c[0].is_number() && c[1].is_number();
-      v[static_cast<Eigen::Index>(i)] =
-          finite ? std::complex<double>(c[0].get<double>(), c[1].get<double>())
-                 : std::complex<double>(std::numeric_limits<double>::quiet_NaN(), 0.0);
+  for_each_chunk(*run.db, run.id, [&p](const std::vector<core::simulation_sample>& samples) {
+    for (const core::simulation_sample& s : samples) {
+      p.t.push_back(s.t);
+      p.error.push_back(s.error);
+      p.min_distance.push_back(std::isfinite(s.min_distance)
+                                   ? s.min_distance
+                                   : std::numeric_limits<double>::quiet_NaN());
+      p.z.push_back(s.z);
     }
-    p.z.push_back(std::move(v));
-  }
+    return true;
+  });
   if (!p.t.empty()) {
     const stream::formation_schedule schedule(run.document, bounds);
     p.desired_final = schedule.at(p.t.back()).desired(p.t.back()).position;

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 #include <utility>
 
+#include "formation/api/store.hpp"
 #include "formation/api/utf8.hpp"
 #include "formation/core/error.hpp"
 
@@ -82,6 +83,8 @@ api_error current_problem() {
     throw;
   } catch (const api_error& e) {
     return e;
+  } catch (const store_full& e) {
+    return api_error(507, "storage-full", "Insufficient Storage", e.what());
   } catch (const core::precondition_error& e) {
     // The core names the culprit with a path that mirrors the request body.
     return invalid_field(json_pointer(e.field()), e.what());

@@ -1,5 +1,6 @@
 #include "formation/api/service.hpp"
 
+#include "formation/api/transform_json.hpp"
 #include "openapi_document.hpp"
 #include "responses.hpp"
 #include "routes.hpp"
@@ -8,6 +9,7 @@ namespace formation::api {
 
 service::service(store& db, limits bounds) : db_(db), bounds_(bounds) {
   mark_interrupted_runs();
+  summarize_transforms();
   router_.add(
       "GET", "/healthz",
       [](const request&, const path_params&) {
@@ -70,6 +72,14 @@ void service::mark_interrupted_runs() {
                            "the server stopped while this simulation was running");
   for (const std::string& id : changed.unreadable) {
     startup_warnings_.push_back("simulation " + id + " cannot be read; it is left as it is");
+  }
+}
+
+// Transforms stored before listings had summaries get theirs.
+void service::summarize_transforms() {
+  for (const std::string& id : db_.fill_summaries("transforms", transform_summary)) {
+    startup_warnings_.push_back("transform " + id +
+                                " cannot be read; it is left out of listings");
   }
 }
 

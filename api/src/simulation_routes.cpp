@@ -9,6 +9,7 @@
 #include "formation/api/simulation_json.hpp"
 #include "formation/api/simulation_runner.hpp"
 #include "formation/api/stream_run.hpp"
+#include "formation/api/trajectory_store.hpp"
 #include "responses.hpp"
 #include "routes.hpp"
 
@@ -118,20 +119,20 @@ void add_simulation_routes(router& r, store& db, const limits& bounds, metrics& 
   });
   r.add("GET", "/api/v1/simulations/{id}/trajectory",
         [&db](const request& req, const path_params& p) {
-          const json doc = load(db, "simulations", p.at("id"));  // 404 for an unknown id
-          const std::optional<std::string> stored = db.get_blob(p.at("id"));
-          if (!stored) {
+          const std::string& id = p.at("id");
+          const json doc = load(db, "simulations", id);  // 404 for an unknown id
+          if (doc.value("status", std::string()) == "running" || !db.trajectory_chunk_at(id, 0)) {
             throw api_error(409, "not-ready", "Not Ready",
-                            "the simulation is " + doc.at("status").get<std::string>() +
+                            "the simulation is " + doc.value("status", std::string("unreadable")) +
                                 " and has no trajectory yet");
           }
           const auto format = query_parameter(split(req.target).query, "format").value_or("json");
           response out;
           if (format == "csv") {
             out.content_type = "text/csv";
-            out.body = trajectory_csv(json::parse(*stored));
+            out.body_pieces = trajectory_csv_pieces(db, id);
           } else if (format == "json") {
-            out.body = *stored;
+            out.body_pieces = trajectory_json_pieces(db, id);
           } else {
             throw bad_request("format must be json or csv");
           }

@@ -1,5 +1,7 @@
 #include "formation/api/simulation_runner.hpp"
 
+#include "formation/api/trajectory_store.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,7 +18,7 @@ using clock = std::chrono::steady_clock;
 // that a finished status always has one.
 json store_result(store& db, const std::string& id, const core::simulation_result& r, json summary,
                   const json& request, double duration, const json& extra) {
-  db.put_blob(id, trajectory_text(r));
+  store_trajectory(db, id, r.samples);
   json doc = {{"status", std::string(core::to_string(r.summary.stop))},
               {"progress", r.samples.empty() ? 0.0 : r.samples.back().t / duration},
               {"summary", std::move(summary)},

@@ -2,6 +2,8 @@
 
 #include <sqlite3.h>
 
+#include <algorithm>
+#include <iterator>
 #include <random>
 #include <stdexcept>
 
@@ -28,8 +30,8 @@ class statement {
   // Without SQLite's copy, for big texts (trajectories): `text` must outlive
   // the statement's step.
   statement& bind_unowned(int index, const std::string& text) {
-    check(sqlite3_bind_text(stmt_, index, text.data(), static_cast<int>(text.size()),
-                            SQLITE_STATIC));
+    check(
+        sqlite3_bind_text(stmt_, index, text.data(), static_cast<int>(text.size()), SQLITE_STATIC));
     return *this;
   }
   statement& bind(int index, const std::optional<std::string>& text) {
@@ -73,6 +75,12 @@ std::optional<std::string> status_of(const nlohmann::json& body) {
   return found->get<std::string>();
 }
 
+// The inner text of a JSON array: "[1,2]" → "1,2".
+std::string inner_text(const nlohmann::json& array) {
+  const std::string text = array.dump();
+  return text.size() >= 2 ? text.substr(1, text.size() - 2) : std::string();
+}
+
 std::string prefix_of(const std::string& kind) {
   // "transforms" → "tr", "stabilizers" → "st", …: ids say what they name
   return kind.substr(0, 2);
@@ -92,9 +100,11 @@ store::store(const std::string& path) : id_state_(std::random_device{}()) {
   sqlite3_busy_timeout(db_, 5000);
   execute("PRAGMA journal_mode=WAL");
   execute("PRAGMA synchronous=FULL");
-  statement version(db_, "PRAGMA user_version");
-  version.step();
-  const std::int64_t found = version.integer(0);
+  const std::int64_t found = [this] {
+    statement version(db_, "PRAGMA user_version");
+    version.step();
+    return version.integer(0);
+  }();  // finalized: an open statement would lock the tables that migrations drop
   if (found > schema_version) {
     throw std::runtime_error("the database has schema version " + std::to_string(found) +
                              ", newer than this server's " + std::to_string(schema_version));
@@ -111,6 +121,7 @@ store::store(const std::string& path) : id_state_(std::random_device{}()) {
         "COMMIT;");
   }
   if (found < 2) migrate_to_status_column();
+  if (found < 3) migrate_to_trajectory_chunks();
 }
 
 // Schema 2: resources.status mirrors a document's "status". Filled from the
@@ -143,6 +154,47 @@ void store::migrate_to_status_column() {
   }
 }
 
+// Schema 3: listings read a summary column; trajectories move from one
+// text each (blobs) to chunks, each old one becoming a single chunk. One
+// that cannot be read is dropped with the blobs table: nothing could read it.
+void store::migrate_to_trajectory_chunks() {
+  execute(
+      "BEGIN;"
+      "ALTER TABLE resources ADD COLUMN summary TEXT;"
+      "CREATE TABLE trajectory_chunks ("
+      "  id TEXT NOT NULL, seq INTEGER NOT NULL,"
+      "  t TEXT NOT NULL, z TEXT NOT NULL, xi TEXT NOT NULL, velocity TEXT NOT NULL,"
+      "  error TEXT NOT NULL, min_distance TEXT NOT NULL,"
+      "  UNIQUE (id, seq));");
+  try {
+    std::vector<std::string> ids;
+    {
+      statement select(db_, "SELECT id FROM blobs");
+      while (select.step()) ids.push_back(select.text(0));
+    }
+    for (const std::string& id : ids) {
+      statement select(db_, "SELECT data FROM blobs WHERE id = ?");
+      select.bind(1, id);
+      if (!select.step()) continue;
+      const nlohmann::json old = nlohmann::json::parse(select.text(0), nullptr, false);
+      const char* columns[] = {"t", "z", "xi", "error", "min_distance"};
+      if (!old.is_object() || !std::all_of(std::begin(columns), std::end(columns),
+                                           [&](const char* c) { return old.contains(c); })) {
+        continue;
+      }
+      const trajectory_chunk chunk{
+          inner_text(old["t"]),     inner_text(old["z"]),
+          inner_text(old["xi"]),    inner_text(old.value("velocity", nlohmann::json::array())),
+          inner_text(old["error"]), inner_text(old["min_distance"])};
+      insert_chunk(id, 0, chunk);
+    }
+    execute("DROP TABLE blobs; PRAGMA user_version = 3; COMMIT;");
+  } catch (...) {
+    execute("ROLLBACK;");
+    throw;
+  }
+}
+
 store::~store() { sqlite3_close(db_); }
 
 void store::execute(const char* sql) {
@@ -167,11 +219,18 @@ std::string store::new_id(const std::string& kind) {
   return id;
 }
 
-std::string store::create(const std::string& kind, const nlohmann::json& body) {
+std::string store::create(const std::string& kind, const nlohmann::json& body,
+                          const std::optional<nlohmann::json>& summary) {
+  const std::string text = body.dump();
+  const std::optional<std::string> summary_text =
+      summary ? std::optional<std::string>(summary->dump()) : std::nullopt;
   const std::lock_guard lock(mutex_);
+  reserve_locked(text.size() + (summary_text ? summary_text->size() : 0));
   const std::string id = new_id(kind);
-  statement insert(db_, "INSERT INTO resources(kind, id, body, status) VALUES(?, ?, ?, ?)");
-  insert.bind(1, kind).bind(2, id).bind(3, body.dump()).bind(4, status_of(body));
+  statement insert(db_,
+                   "INSERT INTO resources(kind, id, body, status, summary) VALUES(?, ?, ?, ?, ?)");
+  insert.bind(1, kind).bind(2, id).bind_unowned(3, text).bind(4, status_of(body));
+  insert.bind(5, summary_text);
   insert.step();
   return id;
 }
@@ -197,9 +256,9 @@ bool store::remove(const std::string& kind, const std::string& id) {
   erase.bind(1, kind).bind(2, id);
   erase.step();
   const bool removed = sqlite3_changes(db_) > 0;
-  statement blob(db_, "DELETE FROM blobs WHERE id = ?");
-  blob.bind(1, id);
-  blob.step();
+  statement chunks(db_, "DELETE FROM trajectory_chunks WHERE id = ?");
+  chunks.bind(1, id);
+  chunks.step();
   return removed;
 }
 
@@ -248,9 +307,11 @@ store::page store::list(const std::string& kind, int limit, const std::string& a
     cursor.bind(1, kind).bind(2, after);
     if (cursor.step()) from = cursor.integer(0);
   }
-  statement select(db_,
-                   "SELECT id, body FROM resources WHERE kind = ? AND seq > ? ORDER BY seq "
-                   "LIMIT ?");
+  statement select(
+      db_,
+      "SELECT id, summary FROM resources WHERE kind = ? AND seq > ? AND summary IS NOT NULL "
+      "ORDER BY seq "
+      "LIMIT ?");
   select.bind(1, kind).bind(2, from).bind(3, static_cast<std::int64_t>(limit) + 1);
   page out;
   while (select.step()) {
@@ -258,9 +319,9 @@ store::page store::list(const std::string& kind, int limit, const std::string& a
       out.next = out.items.back().first;
       break;
     }
-    nlohmann::json body = nlohmann::json::parse(select.text(1), nullptr, false);
-    if (body.is_discarded()) continue;  // unreadable: left out of listings
-    out.items.emplace_back(select.text(0), std::move(body));
+    nlohmann::json summary = nlohmann::json::parse(select.text(1), nullptr, false);
+    if (summary.is_discarded()) continue;  // none, or unreadable: left out of listings
+    out.items.emplace_back(select.text(0), std::move(summary));
   }
   return out;
 }
@@ -277,19 +338,126 @@ std::optional<std::string> store::probe_write() {
   }
 }
 
-void store::put_blob(const std::string& id, const std::string& data) {
+std::vector<std::string> store::ids(const std::string& kind, int limit) {
   const std::lock_guard lock(mutex_);
-  statement insert(db_, "INSERT OR REPLACE INTO blobs(id, data) VALUES(?, ?)");
-  insert.bind(1, id).bind_unowned(2, data);
+  statement select(db_, "SELECT id FROM resources WHERE kind = ? ORDER BY seq LIMIT ?");
+  select.bind(1, kind).bind(2, static_cast<std::int64_t>(limit));
+  std::vector<std::string> out;
+  while (select.step()) out.push_back(select.text(0));
+  return out;
+}
+
+std::vector<std::string> store::fill_summaries(
+    const std::string& kind,
+    const std::function<std::optional<nlohmann::json>(const nlohmann::json&)>& summarize) {
+  const std::lock_guard lock(mutex_);
+  std::vector<std::string> ids;
+  {
+    statement select(db_, "SELECT id FROM resources WHERE kind = ? AND summary IS NULL");
+    select.bind(1, kind);
+    while (select.step()) ids.push_back(select.text(0));
+  }
+  std::vector<std::string> unreadable;
+  for (const std::string& id : ids) {  // one document held at a time
+    statement select(db_, "SELECT body FROM resources WHERE id = ?");
+    select.bind(1, id);
+    if (!select.step()) continue;
+    const nlohmann::json body = nlohmann::json::parse(select.text(0), nullptr, false);
+    const std::optional<nlohmann::json> summary = body.is_object() ? summarize(body) : std::nullopt;
+    if (!summary) {
+      unreadable.push_back(id);
+      continue;
+    }
+    statement update(db_, "UPDATE resources SET summary = ? WHERE id = ?");
+    update.bind(1, summary->dump()).bind(2, id);
+    update.step();
+  }
+  return unreadable;
+}
+
+void store::insert_chunk(const std::string& id, std::int64_t index, const trajectory_chunk& chunk) {
+  statement insert(db_,
+                   "INSERT OR REPLACE INTO trajectory_chunks(id, seq, t, z, xi, velocity, error, "
+                   "min_distance) VALUES(?, ?, ?, ?, ?, ?, ?, ?)");
+  insert.bind(1, id).bind(2, index);
+  insert.bind_unowned(3, chunk.t).bind_unowned(4, chunk.z).bind_unowned(5, chunk.xi);
+  insert.bind_unowned(6, chunk.velocity).bind_unowned(7, chunk.error);
+  insert.bind_unowned(8, chunk.min_distance);
   insert.step();
 }
 
-std::optional<std::string> store::get_blob(const std::string& id) {
+void store::put_trajectory_chunk(const std::string& id, std::int64_t index,
+                                 const trajectory_chunk& chunk) {
   const std::lock_guard lock(mutex_);
-  statement select(db_, "SELECT data FROM blobs WHERE id = ?");
-  select.bind(1, id);
+  reserve_locked(chunk.bytes());
+  insert_chunk(id, index, chunk);
+}
+
+std::optional<trajectory_chunk> store::trajectory_chunk_at(const std::string& id,
+                                                           std::int64_t index) {
+  const std::lock_guard lock(mutex_);
+  statement select(db_,
+                   "SELECT t, z, xi, velocity, error, min_distance FROM trajectory_chunks "
+                   "WHERE id = ? AND seq = ?");
+  select.bind(1, id).bind(2, index);
+  if (!select.step()) return std::nullopt;
+  return trajectory_chunk{select.text(0), select.text(1), select.text(2),
+                          select.text(3), select.text(4), select.text(5)};
+}
+
+std::optional<std::string> store::trajectory_column_at(const std::string& id, std::int64_t index,
+                                                       const std::string& column) {
+  static const char* const selects[][2] = {
+      {"t", "SELECT t FROM trajectory_chunks WHERE id = ? AND seq = ?"},
+      {"z", "SELECT z FROM trajectory_chunks WHERE id = ? AND seq = ?"},
+      {"xi", "SELECT xi FROM trajectory_chunks WHERE id = ? AND seq = ?"},
+      {"velocity", "SELECT velocity FROM trajectory_chunks WHERE id = ? AND seq = ?"},
+      {"error", "SELECT error FROM trajectory_chunks WHERE id = ? AND seq = ?"},
+      {"min_distance", "SELECT min_distance FROM trajectory_chunks WHERE id = ? AND seq = ?"}};
+  const auto found = std::find_if(std::begin(selects), std::end(selects),
+                                  [&](const auto& entry) { return column == entry[0]; });
+  if (found == std::end(selects)) throw std::invalid_argument("no trajectory column " + column);
+  const std::lock_guard lock(mutex_);
+  statement select(db_, (*found)[1]);
+  select.bind(1, id).bind(2, index);
   if (!select.step()) return std::nullopt;
   return select.text(0);
+}
+
+void store::remove_trajectory(const std::string& id) {
+  const std::lock_guard lock(mutex_);
+  statement erase(db_, "DELETE FROM trajectory_chunks WHERE id = ?");
+  erase.bind(1, id);
+  erase.step();
+}
+
+void store::set_max_bytes(std::int64_t max_bytes) noexcept { max_bytes_ = max_bytes; }
+
+std::int64_t store::used_bytes() {
+  const std::lock_guard lock(mutex_);
+  return used_bytes_locked();
+}
+
+// The pages in use (WAL included), documents and indexes alike: what the
+// file holds once checkpointed, less its free pages.
+std::int64_t store::used_bytes_locked() {
+  const auto pragma = [this](const char* sql) {
+    statement s(db_, sql);
+    s.step();
+    return s.integer(0);
+  };
+  return (pragma("PRAGMA page_count") - pragma("PRAGMA freelist_count")) *
+         pragma("PRAGMA page_size");
+}
+
+void store::reserve_locked(std::size_t bytes) {
+  const std::int64_t max = max_bytes_;
+  if (max <= 0) return;
+  const std::int64_t used = used_bytes_locked();
+  if (used + static_cast<std::int64_t>(bytes) <= max) return;
+  throw store_full("the store holds " + std::to_string(used) + " bytes; " + std::to_string(bytes) +
+                   " more would pass its limit of " + std::to_string(max) +
+                   " bytes (--max-stored-bytes)");
 }
 
 }  // namespace formation::api

@@ -5,6 +5,7 @@
 
 #include "formation/api/formation_json.hpp"
 #include "formation/api/store.hpp"
+#include "formation/api/trajectory_store.hpp"
 
 namespace formation::api::stream {
 namespace {
@@ -103,9 +104,10 @@ live_run::outcome live_run::run(const emit_fn& emit, const std::function<bool(do
 
 std::optional<stored_run> load_stored_run(store& db, const std::string& id) {
   std::optional<json> doc = db.get("simulations", id);
-  std::optional<std::string> blob = db.get_blob(id);
-  if (!doc || !blob) return std::nullopt;
-  return stored_run{id, std::move(*doc), json::parse(*blob)};
+  // A run's chunks are written before its document says it finished.
+  if (!doc || doc->value("status", std::string()) == "running") return std::nullopt;
+  if (!db.trajectory_chunk_at(id, 0)) return std::nullopt;
+  return stored_run{id, std::move(*doc), &db};
 }
 
 formation_schedule::formation_schedule(const json& document, const limits& bounds) {
@@ -143,32 +145,35 @@ const core::desired_formation& formation_schedule::at(double t) const {
 
 bool replay(const stored_run& run, const limits& bounds, pacer& clock, const emit_fn& emit) {
   const formation_schedule goals(run.document, bounds);
-  const json& trajectory = run.trajectory;
-  const json& t = trajectory.at("t");
-  const bool has_velocity = trajectory.contains("velocity");
-  const double end = t.empty() ? 0.0 : t.back().get<double>();
-  for (std::size_t k = 0; k < t.size(); ++k) {
-    core::simulation_sample s;
-    s.t = t[k].get<double>();
-    switch (clock.next(s.t, is_last(s.t, end))) {
+  // Each sample goes out once the next one is read, so that the last one is
+  // known to be last (the fps cap never skips it).
+  std::optional<core::simulation_sample> held;
+  const auto pass = [&](bool last) {
+    switch (clock.next(held->t, last)) {
       case pacer::verdict::send:
-        break;
+        emit(*held, goals.at(held->t), goals.segment_at(held->t));
+        return true;
       case pacer::verdict::skip:
       case pacer::verdict::interrupted:
-        continue;
+        return true;
       case pacer::verdict::stopped:
         return false;
     }
-    s.z = trajectory.at("z").at(k).get<core::cvector>();
-    s.xi = trajectory.at("xi").at(k).get<core::cvector>();
-    if (has_velocity) s.velocity = trajectory.at("velocity").at(k).get<core::cvector>();
-    s.error = trajectory.at("error").at(k).get<double>();
-    const json& d = trajectory.at("min_distance").at(k);
-    s.min_distance = d.is_null() ? std::numeric_limits<double>::infinity() : d.get<double>();
-    const int segment = goals.segment_at(s.t);
-    emit(s, goals.at(s.t), segment);
-  }
-  return true;
+    return false;
+  };
+  bool stopped = false;
+  for_each_chunk(*run.db, run.id, [&](const std::vector<core::simulation_sample>& samples) {
+    for (const core::simulation_sample& s : samples) {
+      if (held && !pass(false)) {
+        stopped = true;
+        return false;
+      }
+      held = s;
+    }
+    return true;
+  });
+  if (stopped) return false;
+  return !held || pass(true);
 }
 
 }  // namespace formation::api::stream

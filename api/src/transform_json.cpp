@@ -104,4 +104,11 @@ json transform_document(const json& spec, const core::transform& t) {
   return doc;
 }
 
+std::optional<json> transform_summary(const json& document) {
+  if (!document.contains("kind") || !document.contains("n")) return std::nullopt;
+  json out = {{"kind", document["kind"]}, {"n", document["n"]}};
+  if (document.contains("name")) out["name"] = document["name"];
+  return out;
+}
+
 }  // namespace formation::api

@@ -34,7 +34,7 @@ void add_transform_routes(router& r, store& db, const limits& bounds) {
     const core::transform t = transform_from_spec(spec, bounds);
     admit_analysis(t, budget);
     const json doc = transform_document(spec, t);
-    return created(prefix, db.create("transforms", doc), doc);
+    return created(prefix, db.create("transforms", doc, transform_summary(doc)), doc);
   });
   r.add("GET", prefix + "/{id}", [&db](const request&, const path_params& p) {
     return json_response(200, load(db, "transforms", p.at("id")));
@@ -68,10 +68,10 @@ void add_transform_routes(router& r, store& db, const limits& bounds) {
     const store::page page =
         db.list("transforms", limit, query_parameter(query, "after").value_or(""));
     json items = json::array();
-    for (const auto& [id, doc] : page.items) {
-      // the list is a summary; GET /transforms/{id} has the matrices
-      json item = {{"id", id}, {"kind", doc.at("kind")}, {"n", doc.at("n")}};
-      if (doc.contains("name")) item["name"] = doc["name"];
+    for (const auto& [id, summary] : page.items) {
+      // the list is of summaries; GET /transforms/{id} has the matrices
+      json item = {{"id", id}};
+      item.update(summary);
       items.push_back(std::move(item));
     }
     json body = {{"items", std::move(items)}};

@@ -11,19 +11,25 @@
 #include "formation/api/utf8.hpp"
 #include "foxglove_stream.hpp"
 #include "json_stream.hpp"
+#include "pieces_writer.hpp"
 
 namespace formation::server {
 namespace {
 
 using clock = std::chrono::steady_clock;
 
+template <class body>
+void set_header(http::response<body>& out, const api::response& r) {
+  out.set(http::field::server, "formation-server");
+  if (!r.content_type.empty()) out.set(http::field::content_type, r.content_type);
+  for (const auto& [name, value] : r.headers) out.set(name, value);
+}
+
 // A HEAD is answered as its GET would be, without the body (RFC 9110 §9.3.2).
 http::response<http::string_body> to_beast(api::response r, unsigned version, bool keep_alive,
                                            bool head = false) {
   http::response<http::string_body> out{static_cast<http::status>(r.status), version};
-  out.set(http::field::server, "formation-server");
-  if (!r.content_type.empty()) out.set(http::field::content_type, r.content_type);
-  for (const auto& [name, value] : r.headers) out.set(name, value);
+  set_header(out, r);
   out.body() = std::move(r.body);
   out.keep_alive(keep_alive);
   out.prepare_payload();
@@ -364,8 +370,7 @@ void http_session::answer() {
   if (route.cost == api::route_cost::instant) {  // health, metrics: answered right here
     api::response r = state_.service.handle(call);
     r.headers.insert(r.headers.end(), cors.begin(), cors.end());
-    return send(to_beast(std::move(r), version, keep_alive && !closing_ && !state_.stopping, head),
-                route.pattern);
+    return respond(std::move(r), route.pattern, version, keep_alive, head);
   }
   std::shared_ptr<void> compute_slot;
   if (route.cost == api::route_cost::compute) {
@@ -394,8 +399,7 @@ void http_session::answer() {
     boost::asio::post(self->stream_.get_executor(),
                       [self, result = std::move(result), pattern, version, keep_alive,
                        head]() mutable {
-                        const bool keep = keep_alive && !self->closing_ && !self->state_.stopping;
-                        self->send(to_beast(std::move(result), version, keep, head), pattern);
+                        self->respond(std::move(result), pattern, version, keep_alive, head);
                       });
     guard.reset();
   };
@@ -437,16 +441,38 @@ void http_session::reject(int status, const std::string& slug, const std::string
        "");
 }
 
-void http_session::send(http::response<http::string_body> response, const std::string& route) {
+void http_session::respond(api::response r, const std::string& route, unsigned version,
+                           bool keep_alive, bool head) {
+  const bool keep = keep_alive && !closing_ && !state_.stopping;
+  if (!r.body_pieces) return send(to_beast(std::move(r), version, keep, head), route);
+  http::response<http::empty_body> header{static_cast<http::status>(r.status), version};
+  set_header(header, r);
+  header.keep_alive(keep);
+  answered(r.status, route);
+  const pieces_writer::settings settings{
+      state_.readers, state_.config.read_timeout,
+      [&state = state_](const std::string& what) { state.log_error(what); }};
+  pieces_writer::start(stream_, settings, std::move(header), std::move(r.body_pieces), head,
+                       [self = shared_from_this()](beast::error_code ec, bool close_after) {
+                         self->on_write(close_after, ec);
+                       });
+}
+
+// The request is answered: the disconnect watch ends, the metrics and the
+// access log see it.
+void http_session::answered(int status, const std::string& route) {
   if (abandoned_) {
     abandoned_.reset();
     beast::error_code ignored;
     stream_.socket().cancel(ignored);  // the disconnect watch
   }
   const double seconds = std::chrono::duration<double>(clock::now() - started_).count();
-  const int status = static_cast<int>(response.result_int());
   state_.service.metrics().observe(route, status, seconds);
   if (state_.access_log) state_.access_log({client_, method_, target_, status, seconds});
+}
+
+void http_session::send(http::response<http::string_body> response, const std::string& route) {
+  answered(static_cast<int>(response.result_int()), route);
   response_ = std::make_shared<http::response<http::string_body>>(std::move(response));
   const bool close_after = response_->need_eof();
   stream_.expires_after(state_.config.read_timeout);

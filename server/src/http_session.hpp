@@ -47,7 +47,11 @@ class http_session : public std::enable_shared_from_this<http_session>, public s
               const std::string& detail,
               std::vector<std::pair<std::string, std::string>> extra = {},
               bool keep_alive = false);
+  // The API's response, its body held or in pieces (pieces_writer.hpp).
+  void respond(api::response r, const std::string& route, unsigned version, bool keep_alive,
+               bool head);
   void send(http::response<http::string_body> response, const std::string& route);
+  void answered(int status, const std::string& route);
   void on_write(bool close, beast::error_code ec);
   void close();
 

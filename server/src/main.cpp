@@ -13,11 +13,13 @@
 #include <boost/asio/steady_timer.hpp>
 #include <csignal>
 #include <cctype>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <stdexcept>
 #include <thread>
 
@@ -42,6 +44,7 @@ struct options {
   std::string auth_token_file;
   bool insecure = false;
   long shutdown_grace = 10;
+  std::int64_t max_stored_bytes = std::int64_t{8} << 30;
 };
 
 // Access control and connection limits (docs/security.md).
@@ -126,6 +129,11 @@ void define(CLI::App& app, options& o) {
   app.add_option("--host", o.server.host, "address to listen on")->capture_default_str();
   app.add_option("--port", o.server.port, "port (0: any free port)")->capture_default_str();
   app.add_option("--data-dir", o.data_dir, "directory of the SQLite database")
+      ->capture_default_str();
+  app.add_option("--max-stored-bytes", o.max_stored_bytes,
+                 "bytes the database may hold, documents and trajectories (a write past it: "
+                 "507; 0: no limit)")
+      ->check(CLI::Range(std::int64_t{0}, std::numeric_limits<std::int64_t>::max()))
       ->capture_default_str();
   app.add_option("--web-root", o.web_root,
                  "directory of the browser viewer served at / (\"\": serve none)")
@@ -294,6 +302,7 @@ void serve(options& o, const std::shared_ptr<spdlog::logger>& log) {
   check_exposure(o);
   std::filesystem::create_directories(o.data_dir);
   fa::store db((std::filesystem::path(o.data_dir) / "formation.sqlite").string());
+  db.set_max_bytes(o.max_stored_bytes);
   fa::service service(db, o.limits);
   configure(service, o, log);
   fs::http_server server(service, o.server, [log](const fs::request_record& r) {

@@ -16,7 +16,10 @@ struct api_client {
 
   api::response call(const std::string& method, const std::string& target,
                      const std::string& body = "", const std::string& type = "application/json") {
-    return service.handle({method, target, body.empty() && method != "POST" ? "" : type, body});
+    api::response r =
+        service.handle({method, target, body.empty() && method != "POST" ? "" : type, body});
+    r.body = api::whole_body(r);  // as the transport sends it
+    return r;
   }
   api::response post(const std::string& target, const api_json& body) {
     return call("POST", target, body.dump());

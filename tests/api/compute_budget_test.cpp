@@ -122,7 +122,7 @@ TEST(ComputeBudget, TheDeadlineStopsASynchronousStabilizer) {
             std::string::npos);
   EXPECT_GE(took, 0.5);
   EXPECT_LT(took, 2.0);
-  EXPECT_TRUE(c.db.list("stabilizers", 10).items.empty());
+  EXPECT_TRUE(c.db.ids("stabilizers", 10).empty());
 }
 
 TEST(ComputeBudget, AClientThatDisconnectsStopsASynchronousStabilizer) {
@@ -234,7 +234,7 @@ TEST(ComputeBudget, SamplesTimesAgentsAreBoundedUpFront) {
   const std::string detail = problem.at("detail");
   EXPECT_NE(detail.find("1206 sample-agents"), std::string::npos) << detail;
   EXPECT_NE(detail.find("--max-sample-agents"), std::string::npos) << detail;
-  EXPECT_EQ(c.db.list("simulations", 10).items.size(), 1U);  // nothing stored for the refused one
+  EXPECT_EQ(c.db.ids("simulations", 10).size(), 1U);  // nothing stored for the refused one
 }
 
 TEST(ComputeBudget, AClientThatDisconnectsDuringTheSyncWaitCancelsItsRun) {
@@ -252,9 +252,9 @@ TEST(ComputeBudget, AClientThatDisconnectsDuringTheSyncWaitCancelsItsRun) {
   disconnect.join();
   EXPECT_EQ(r.status, 499) << r.body;
   EXPECT_LT(took, 1.5);
-  const auto page = c.db.list("simulations", 10);
-  ASSERT_EQ(page.items.size(), 1U);
-  EXPECT_EQ(page.items[0].second.at("status"), "cancelled");
+  const auto ids = c.db.ids("simulations", 10);
+  ASSERT_EQ(ids.size(), 1U);
+  EXPECT_EQ(c.db.get("simulations", ids[0]).value().at("status"), "cancelled");
 }
 
 // A matrix transform whose inverse has a zero (0,0) entry takes the O(n⁴)

@@ -78,31 +78,4 @@ TEST(JsonText, ComplexVectorsAsTheDomWritesThem) {
   EXPECT_EQ(text, "[[null,1.0],[0.0,null]]");
 }
 
-TEST(JsonText, TrajectoryTextHasEveryColumn) {
-  core::simulation_result r;
-  for (int k = 0; k < 3; ++k) {
-    core::simulation_sample s;
-    s.t = 0.5 * k;
-    s.z = core::cvector::Constant(2, core::complex{1.0 * k, -1.0});
-    s.xi = core::cvector::Constant(2, core::complex{0.25, 2.0 * k});
-    s.velocity = core::cvector::Constant(2, core::complex{-3.0, 0.0});
-    s.error = 1.0 / (k + 1);
-    s.min_distance = k == 0 ? std::numeric_limits<double>::infinity() : 1.5;
-    r.samples.push_back(s);
-  }
-  const json t = json::parse(api::trajectory_text(r));
-  json expected = {{"t", {0.0, 0.5, 1.0}},
-                   {"error", {1.0, 0.5, 1.0 / 3.0}},
-                   {"min_distance", {nullptr, 1.5, 1.5}},
-                   {"z", json::array()},
-                   {"xi", json::array()},
-                   {"velocity", json::array()}};
-  for (const auto& s : r.samples) {
-    expected["z"].push_back(s.z);
-    expected["xi"].push_back(s.xi);
-    expected["velocity"].push_back(s.velocity);
-  }
-  EXPECT_EQ(t, expected);
-}
-
 }  // namespace

@@ -1,5 +1,5 @@
 // The SQLite store: documents survive reopening the file, ids are distinct,
-// lists are ordered and paginated.
+// lists are ordered, paginated and read from the summaries.
 #include "formation/api/store.hpp"
 
 #include <gtest/gtest.h>
@@ -27,15 +27,18 @@ TEST(Store, DocumentsSurviveReopening) {
   std::string id;
   {
     store db(path.string());
-    id = db.create("transforms", {{"n", 6}});
-    db.put_blob(id, "trajectory bytes");
+    id = db.create("simulations", {{"n", 6}});
+    db.put_trajectory_chunk(id, 0, {"0.0", "[[1.0,2.0]]", "[[0.0,0.0]]", "", "0.5", "null"});
   }
   store reopened(path.string());
-  EXPECT_EQ(reopened.get("transforms", id), json({{"n", 6}}));
-  EXPECT_EQ(reopened.get_blob(id), "trajectory bytes");
+  EXPECT_EQ(reopened.get("simulations", id), json({{"n", 6}}));
+  ASSERT_TRUE(reopened.trajectory_chunk_at(id, 0).has_value());
+  EXPECT_EQ(reopened.trajectory_chunk_at(id, 0)->z, "[[1.0,2.0]]");
+  EXPECT_EQ(reopened.trajectory_column_at(id, 0, "error"), "0.5");
+  EXPECT_THROW((void)reopened.trajectory_column_at(id, 0, "body"), std::invalid_argument);
   EXPECT_FALSE(reopened.get("stabilizers", id).has_value());  // kinds are separate
-  EXPECT_TRUE(reopened.remove("transforms", id));
-  EXPECT_FALSE(reopened.get_blob(id).has_value());
+  EXPECT_TRUE(reopened.remove("simulations", id));
+  EXPECT_FALSE(reopened.trajectory_chunk_at(id, 0).has_value());
   std::filesystem::remove_all(path.parent_path());
 }
 
@@ -50,8 +53,12 @@ TEST(Store, IdsAreDistinctAndSayTheirKind) {
 TEST(Store, ListPagesInCreationOrder) {
   store db(":memory:");
   std::vector<std::string> ids;
-  for (int i = 0; i < 5; ++i) ids.push_back(db.create("formations", {{"i", i}}));
-  (void)db.create("transforms", {{"other", true}});
+  for (int i = 0; i < 5; ++i) {
+    ids.push_back(db.create("formations", {{"i", i}, {"big", std::string(1000, 'x')}},
+                            json{{"i", i}}));
+  }
+  (void)db.create("formations", {{"unlisted", true}});  // no summary: not listed
+  (void)db.create("transforms", {{"other", true}}, json{{"other", true}});
   const store::page a = db.list("formations", 3);
   ASSERT_EQ(a.items.size(), 3u);
   EXPECT_EQ(a.items[2].first, ids[2]);

@@ -310,6 +310,124 @@ class PlotAndFilesTest(unittest.TestCase):
             self.assertNotIn("secret", text)
 
 
+def hexagon_run(duration, sample_interval):
+    return {"transform": {"kind": "paper_hexagon"},
+            "formation": {"shape": {"kind": "paper_hexagon", "side": 2}},
+            "initial": {"positions": [[1.5 * i - 3.0, -4.0] for i in range(6)]},
+            "duration": duration, "sample_interval": sample_interval}
+
+
+def read_until_close(port, request_bytes):
+    with socket.create_connection(("127.0.0.1", port), timeout=30) as s:
+        s.sendall(request_bytes)
+        chunks = []
+        while True:
+            chunk = s.recv(1 << 16)
+            if not chunk:
+                return b"".join(chunks)
+            chunks.append(chunk)
+
+
+class TrajectoryBodyTest(unittest.TestCase):
+    """Trajectories are read from the store a chunk at a time and sent in
+    pieces: chunked on HTTP/1.1, ended by the close on HTTP/1.0."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.server = Server(SERVER)
+        cls.base = cls.server.base
+        # 6 agents × 6,001 samples: three chunks of the store
+        status, headers, run = call(cls.base, "POST", "/api/v1/simulations",
+                                    hexagon_run(600, 0.1))
+        assert status == 201, run
+        cls.location = headers["Location"]
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.stop()
+
+    def test_json_is_chunked_and_whole(self):
+        conn = http.client.HTTPConnection("127.0.0.1", self.server.port, timeout=30)
+        conn.request("GET", self.location + "/trajectory")
+        r = conn.getresponse()
+        self.assertEqual(r.status, 200)
+        self.assertEqual(r.getheader("Transfer-Encoding"), "chunked")
+        self.assertIsNone(r.getheader("Content-Length"))
+        body = json.loads(r.read())
+        self.assertEqual(len(body["t"]), 6001)
+        self.assertEqual(sorted(body), ["error", "min_distance", "t", "xi", "z"])
+        for column in ("z", "xi", "error", "min_distance"):
+            self.assertEqual(len(body[column]), 6001, column)
+        times = body["t"]
+        self.assertTrue(all(b > a for a, b in zip(times, times[1:])))
+        self.assertAlmostEqual(times[-1], 600.0, places=9)
+        # the connection stays usable after a chunked body
+        conn.request("GET", "/healthz")
+        self.assertEqual(conn.getresponse().status, 200)
+        conn.close()
+
+    def test_csv_has_a_line_per_sample_and_agent(self):
+        status, headers, csv = call(self.base, "GET", self.location + "/trajectory?format=csv")
+        self.assertEqual(status, 200)
+        lines = csv.strip().split("\n")
+        self.assertEqual(lines[0], "t,agent,x,y,xi_re,xi_im")
+        self.assertEqual(len(lines), 1 + 6001 * 6)
+        self.assertEqual(lines[-1].split(",")[:2], ["600.0", "5"])
+
+    def test_head_has_the_header_alone(self):
+        conn = http.client.HTTPConnection("127.0.0.1", self.server.port, timeout=30)
+        conn.request("HEAD", self.location + "/trajectory")
+        r = conn.getresponse()
+        self.assertEqual(r.status, 200)
+        self.assertEqual(r.read(), b"")
+        conn.request("GET", "/healthz")  # nothing of a body came after the header
+        self.assertEqual(conn.getresponse().status, 200)
+        conn.close()
+
+    def test_http_1_0_gets_the_body_ended_by_the_close(self):
+        raw = read_until_close(self.server.port, (
+            "GET %s/trajectory HTTP/1.0\r\nHost: 127.0.0.1\r\n\r\n" % self.location).encode())
+        head, _, body = raw.partition(b"\r\n\r\n")
+        self.assertTrue(head.startswith(b"HTTP/1.0 200"), head)
+        self.assertNotIn(b"chunked", head.lower())
+        self.assertEqual(len(json.loads(body)["t"]), 6001)
+
+
+class StoreLimitTest(unittest.TestCase):
+    """--max-stored-bytes: a write past it is a 507; how a run ends is still
+    recorded; reads go on."""
+
+    def test_a_full_store_refuses_writes_with_507(self):
+        with Server(SERVER, "--max-stored-bytes", "400000") as server:
+            base = server.base
+            # a trajectory of about 1.5 MB does not fit: the run is stored
+            # failed, saying why, and has no trajectory (none of it is kept)
+            status, headers, run = call(base, "POST", "/api/v1/simulations",
+                                        hexagon_run(600, 0.1))
+            self.assertEqual(status, 201, run)
+            self.assertEqual(run["status"], "failed")
+            self.assertIn("--max-stored-bytes", run["detail"])
+            self.assertEqual(call(base, "GET", headers["Location"])[2], run)
+            status, _, body = call(base, "GET", headers["Location"] + "/trajectory")
+            self.assertEqual(status, 409, body)
+            status, _, page = call(base, "GET", "/api/v1/transforms")
+            self.assertEqual(status, 200, page)
+            # formations fill what is left, then 507
+            shape = {"points": [[i + 0.125, i - 0.375] for i in range(200)]}
+            created, refused = 0, None
+            for _ in range(400):
+                status, _, body = call(base, "POST", "/api/v1/formations", shape)
+                if status != 201:
+                    refused = (status, body)
+                    break
+                created += 1
+            self.assertGreater(created, 10)
+            self.assertIsNotNone(refused, "the store never filled")
+            self.assertEqual(refused[0], 507, refused[1])
+            self.assertEqual(refused[1]["type"], "urn:formation:problem:storage-full")
+            self.assertEqual(call(base, "GET", "/healthz")[0], 200)
+
+
 class BackgroundSimulationTest(unittest.TestCase):
     """--sync-budget-ms 0: runs answer 202; progress, completion, cancel."""
 

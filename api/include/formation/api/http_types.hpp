@@ -3,6 +3,7 @@
 // more, so that it is a plain function testable without sockets. The Beast
 // transport (server/) converts to and from these.
 #include <atomic>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -28,7 +29,14 @@ struct response {
   std::string content_type = "application/json";
   std::string body;
   std::vector<std::pair<std::string, std::string>> headers;  // e.g. Location, Allow
+  // A body too big to hold at once (a stored trajectory): the transport
+  // sends what each call returns, in order, until nullopt (chunked transfer
+  // coding), and `body` is unused. Calls may block on the store.
+  std::function<std::optional<std::string>()> body_pieces = {};
 };
+
+// The whole body: `body`, or all of body_pieces (which it consumes).
+[[nodiscard]] std::string whole_body(response& r);
 
 // "/a/b?x=1&y=2" → path "/a/b" and the raw query "x=1&y=2".
 struct split_target {

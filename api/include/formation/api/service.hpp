@@ -48,6 +48,7 @@ class service {
 
  private:
   void mark_interrupted_runs();
+  void summarize_transforms();
 
   store& db_;
   limits bounds_;

@@ -25,12 +25,4 @@ struct simulation_setup {
 
 [[nodiscard]] json summary_json(const core::simulation_summary& s);
 
-// {"t":[…],"z":[[…]],"xi":[[…]],"error":[…],"min_distance":[…]} (and
-// "velocity" for double integrators): per sample, as simulation_sample;
-// written as text (json_text.hpp), since a DOM of it would be ten times its
-// size.
-[[nodiscard]] std::string trajectory_text(const core::simulation_result& r);
-// One line per sample and agent: t,agent,x,y,xi_re,xi_im[,vx,vy].
-[[nodiscard]] std::string trajectory_csv(const json& trajectory);
-
 }  // namespace formation::api

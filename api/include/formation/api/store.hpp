@@ -1,19 +1,43 @@
 #pragma once
 // Persistence of the API's resources in SQLite (WAL, synchronous=FULL): each
 // resource is a JSON document under a kind ("transforms", "stabilizers", …)
-// and a server-made id. A write returns only after its commit. One
-// connection, serialized by a mutex: safe from any number of threads.
+// and a server-made id, with an optional small summary beside it that
+// listings read instead of the document. A simulation's trajectory is kept
+// apart, in chunks of consecutive samples, so that nothing ever holds a whole
+// trajectory's text. A write returns only after its commit. One connection,
+// serialized by a mutex: safe from any number of threads.
+#include <atomic>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 struct sqlite3;
 
 namespace formation::api {
+
+// A write refused because the database would grow past its limit
+// (store::set_max_bytes); the API answers it with 507.
+class store_full : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Consecutive samples of a stored trajectory: each member is the inner text
+// of that column's JSON array over those samples ("0,0.1,0.2" for t, "[[0,
+// 1],[2,3]],[[…]]" for z), so that the columns of every chunk joined by commas
+// are the whole trajectory's arrays. velocity is empty for single integrators.
+struct trajectory_chunk {
+  std::string t, z, xi, velocity, error, min_distance;
+  [[nodiscard]] std::size_t bytes() const noexcept {
+    return t.size() + z.size() + xi.size() + velocity.size() + error.size() + min_distance.size();
+  }
+};
 
 class store {
  public:
@@ -23,10 +47,14 @@ class store {
   store(const store&) = delete;
   store& operator=(const store&) = delete;
 
-  // Stores body under a new id, which is returned (and not inside body).
-  std::string create(const std::string& kind, const nlohmann::json& body);
+  // Stores body under a new id, which is returned (and not inside body),
+  // with the summary that list() gives for it. store_full when the limit is
+  // reached.
+  std::string create(const std::string& kind, const nlohmann::json& body,
+                     const std::optional<nlohmann::json>& summary = std::nullopt);
   void replace(const std::string& kind, const std::string& id, const nlohmann::json& body);
   [[nodiscard]] std::optional<nlohmann::json> get(const std::string& kind, const std::string& id);
+  // The document, its summary and its trajectory.
   bool remove(const std::string& kind, const std::string& id);
   // Every document of kind whose "status" is from gets status to and the
   // given "detail", in one transaction. A document that cannot be read is
@@ -39,31 +67,65 @@ class store {
                                  const std::string& to, const std::string& detail);
 
   struct page {
-    std::vector<std::pair<std::string, nlohmann::json>> items;  // (id, body), oldest first
+    std::vector<std::pair<std::string, nlohmann::json>> items;  // (id, summary), oldest first
     std::optional<std::string> next;                            // cursor of the next page
   };
-  // Up to limit items created after the cursor (a previous page's next).
+  // Up to limit items created after the cursor (a previous page's next),
+  // read from their summaries: documents are not read. An item without a
+  // readable summary is left out.
   [[nodiscard]] page list(const std::string& kind, int limit, const std::string& after = "");
+  // The ids of up to limit documents of kind, oldest first.
+  [[nodiscard]] std::vector<std::string> ids(const std::string& kind, int limit);
+  // Gives every document of kind that has no summary the one summarize
+  // returns for it (nullopt: none), for documents stored before summaries
+  // were kept. Unreadable documents are passed over; their ids are returned.
+  std::vector<std::string> fill_summaries(
+      const std::string& kind,
+      const std::function<std::optional<nlohmann::json>(const nlohmann::json&)>& summarize);
 
   // A committed write to a table of its own: nullopt when it worked, else
   // why not (disk full, read-only file, locked).
   [[nodiscard]] std::optional<std::string> probe_write();
 
-  // Large payloads (trajectories) kept apart from their resource.
-  void put_blob(const std::string& id, const std::string& data);
-  [[nodiscard]] std::optional<std::string> get_blob(const std::string& id);
+  // Chunk number `index` (0, 1, …) of id's trajectory, committed on its
+  // own: a trajectory is written a chunk at a time, so that only one is
+  // held. store_full when the limit is reached.
+  void put_trajectory_chunk(const std::string& id, std::int64_t index,
+                            const trajectory_chunk& chunk);
+  // nullopt past the last chunk, or when there is no trajectory.
+  [[nodiscard]] std::optional<trajectory_chunk> trajectory_chunk_at(const std::string& id,
+                                                                    std::int64_t index);
+  // One column of that chunk ("t", "z", "xi", "velocity", "error" or
+  // "min_distance"; std::invalid_argument for another name).
+  [[nodiscard]] std::optional<std::string> trajectory_column_at(const std::string& id,
+                                                                std::int64_t index,
+                                                                const std::string& column);
+  void remove_trajectory(const std::string& id);
+  [[nodiscard]] bool has_trajectory(const std::string& id);
 
-  static constexpr int schema_version = 2;
+  // Writes that would grow the database past max_bytes (its pages in use,
+  // documents and trajectories alike) throw store_full; 0: no limit. Status
+  // changes of existing documents are never refused, so that a run can
+  // always record how it ended.
+  void set_max_bytes(std::int64_t max_bytes) noexcept;
+  [[nodiscard]] std::int64_t used_bytes();
+
+  static constexpr int schema_version = 3;
 
  private:
   void execute(const char* sql);
   void migrate_to_status_column();
+  void migrate_to_trajectory_chunks();
   std::string new_id(const std::string& kind);
+  std::int64_t used_bytes_locked();
+  void insert_chunk(const std::string& id, std::int64_t index, const trajectory_chunk& chunk);
+  void reserve_locked(std::size_t bytes);  // store_full unless bytes more fit
 
   sqlite3* db_ = nullptr;
   std::mutex mutex_;
   std::uint64_t id_state_;
   std::int64_t probes_ = 0;
+  std::atomic<std::int64_t> max_bytes_ = 0;
 };
 
 }  // namespace formation::api

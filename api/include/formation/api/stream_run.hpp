@@ -59,12 +59,14 @@ class live_run {
   std::optional<std::pair<core::desired_formation, json>> pending_;
 };
 
-// A stored run: its document and its trajectory as stored.
+// A stored run: its document, and where its trajectory is (read a chunk at
+// a time, trajectory_store.hpp).
 struct stored_run {
   std::string id;
   json document;
-  json trajectory;
+  store* db = nullptr;
 };
+// nullopt unless the run is stored and has a trajectory.
 [[nodiscard]] std::optional<stored_run> load_stored_run(store& db, const std::string& id);
 
 // Streams the stored samples on the pacer's clock; false when stopped early.

@@ -3,6 +3,7 @@
 // "transform"): {"kind":"jacobi","n":6,"masses":[…],"order":[…]},
 // {"kind":"matrix","matrix":[[…]]} or {"kind":"paper_hexagon"}, each with
 // optional "weights" and "name".
+#include <optional>
 #include <string>
 
 #include "formation/api/json_codec.hpp"
@@ -18,5 +19,8 @@ namespace formation::api {
 // The stored and returned document (without "id"): the spec, n, the
 // matrix, its inverse and the analysis of Φ⁻¹.
 [[nodiscard]] json transform_document(const json& spec, const core::transform& t);
+// What the list of transforms shows of a stored document (its id aside):
+// kind, n and name when it has one; nullopt for a document without them.
+[[nodiscard]] std::optional<json> transform_summary(const json& document);
 
 }  // namespace formation::api
