@@ -79,19 +79,27 @@ add_test(NAME integration.hostile
 set_tests_properties(integration.hostile PROPERTIES LABELS integration TIMEOUT 300)
 
 # Out of descriptors, over the connection, compute-queue and stream limits,
-# a stream client that never reads, unreadable stored documents.
+# a stream client that never reads, unreadable stored documents, SIGTERM
+# (runs stopped by it stored interrupted) and kill -9 amid writes.
 # The resident-size and descriptor-count checks run in the Release tree only
 # (docs/testing.md): under ASan both move on their own.
 add_test(NAME integration.resilience
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_resilience.py
           $<TARGET_FILE:formation-server>
-          Connections ComputeQueue Proxies Disconnects Stopping StoredDocuments)
+          Connections ComputeQueue Proxies Disconnects Stopping KillNine StoredDocuments)
 set_tests_properties(integration.resilience PROPERTIES LABELS integration TIMEOUT 300)
 add_test(NAME integration.resilience_memory
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_resilience.py
           $<TARGET_FILE:formation-server> FileDescriptors Streams)
 set_tests_properties(integration.resilience_memory PROPERTIES
   LABELS "integration;release_only" TIMEOUT 300)
+
+# A restart after every kind of stored document: each reads back the same
+# (documents, trajectories, plots, replays).
+add_test(NAME integration.restart
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_restart.py
+          $<TARGET_FILE:formation-server>)
+set_tests_properties(integration.restart PROPERTIES LABELS integration TIMEOUT 300)
 
 # /foxglove watched by @foxglove/ws-protocol's own client (Node; the test
 # installs it from npm into a temporary directory).

@@ -1,5 +1,6 @@
 #include "formation/api/service.hpp"
 
+#include "formation/api/simulation_runner.hpp"
 #include "openapi_document.hpp"
 #include "responses.hpp"
 #include "routes.hpp"
@@ -67,7 +68,7 @@ void service::serve_files(const std::filesystem::path& root) {
 void service::mark_interrupted_runs() {
   const store::status_change changed =
       db_.set_status_where("simulations", "running", "interrupted",
-                           "the server stopped while this simulation was running");
+                           std::string(interrupted_run_detail));
   for (const std::string& id : changed.unreadable) {
     startup_warnings_.push_back("simulation " + id + " cannot be read; it is left as it is");
   }

@@ -4,9 +4,11 @@
 
 namespace formation::api {
 
-simulation_jobs::~simulation_jobs() { cancel_all_and_join(); }
+simulation_jobs::~simulation_jobs() { cancel_all_and_join(stop_cause::shutdown); }
 
-void simulation_jobs::job::request_cancel() {
+void simulation_jobs::job::request_cancel(stop_cause cause) {
+  stop_cause none = stop_cause::none;
+  cause_.compare_exchange_strong(none, cause);  // before cancel: whoever sees cancel sees why
   cancel = true;
   std::function<void()> wake;
   {
@@ -36,6 +38,8 @@ std::shared_ptr<simulation_jobs::job> simulation_jobs::start(const std::string& 
       ++it;
     }
   }
+  j->server_stopping_ = shutting_down_;
+  if (stopping_ == stop_cause::shutdown) j->request_cancel(stop_cause::shutdown);
   running_[id] = j;
   threads_[id] = std::thread([this, id, j, promise, work = std::move(work)] {
     work(*j);  // work catches its own failures
@@ -54,9 +58,16 @@ std::shared_ptr<simulation_jobs::job> simulation_jobs::find(const std::string& i
   return found == running_.end() ? nullptr : found->second;
 }
 
-void simulation_jobs::cancel_all() {
+void simulation_jobs::begin_shutdown() {
   const std::lock_guard lock(mutex_);
-  for (auto& [id, j] : running_) j->request_cancel();
+  shutting_down_ = true;
+  for (auto& [id, j] : running_) j->server_stopping_ = true;
+}
+
+void simulation_jobs::cancel_all(stop_cause cause) {
+  const std::lock_guard lock(mutex_);
+  if (cause == stop_cause::shutdown) stopping_ = cause;
+  for (auto& [id, j] : running_) j->request_cancel(cause);
 }
 
 void simulation_jobs::join_all() {
@@ -68,11 +79,12 @@ void simulation_jobs::join_all() {
   for (auto& [id, t] : threads) t.join();
 }
 
-void simulation_jobs::cancel_all_and_join() {
+void simulation_jobs::cancel_all_and_join(stop_cause cause) {
   std::map<std::string, std::thread> threads;
   {
     const std::lock_guard lock(mutex_);
-    for (auto& [id, j] : running_) j->request_cancel();
+    if (cause == stop_cause::shutdown) stopping_ = cause;
+    for (auto& [id, j] : running_) j->request_cancel(cause);
     threads.swap(threads_);
   }
   for (auto& [id, t] : threads) t.join();

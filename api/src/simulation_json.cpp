@@ -33,9 +33,9 @@ std::string one_of(const json& body, const char* key, std::initializer_list<cons
 
 // The caller's own d (and d2, or gamma: D₂ = γD₁), simulated as given,
 // stable or not, so that an unstable choice can be watched diverging; their
-// verification is recorded beside them.
+// verification (asking `stop`) is recorded beside them.
 gains callers_gains(const json& body, const core::transform& t, bool second_order,
-                    json& description) {
+                    const core::interrupt& stop, json& description) {
   for (const char* key : {"rate", "polish"}) {  // they shape a computed stabilizer only
     if (body.contains(key)) {
       throw invalid_field(std::string("/") + key,
@@ -53,7 +53,7 @@ gains callers_gains(const json& body, const core::transform& t, bool second_orde
   check_size(d, "/d");
   if (!second_order) {
     if (body.contains("d2")) throw invalid_field("/d2", "d2 is for double integrators");
-    const core::single_verification v = core::verify_single(t.inverse(), d);
+    const core::single_verification v = core::verify_single(t.inverse(), d, stop);
     description["stable"] = v.stable;
     return {d, std::nullopt, v.min_real_part};
   }
@@ -67,7 +67,7 @@ gains callers_gains(const json& body, const core::transform& t, bool second_orde
   } else {
     throw invalid_field("/d2", "a double integrator with d needs d2 or gamma");
   }
-  const core::double_verification v = core::verify_double(t.inverse(), d, d2);
+  const core::double_verification v = core::verify_double(t.inverse(), d, d2, stop);
   description["stable"] = v.stable;
   description["decay_rate"] = v.decay_rate;
   if (v.gamma_min) description["gamma_min"] = *v.gamma_min;
@@ -76,13 +76,15 @@ gains callers_gains(const json& body, const core::transform& t, bool second_orde
 
 // The caller's gains, a stored stabilizer, or one computed for this run.
 // Simulations compute theirs unpolished by default (README: the polish
-// clusters eigenvalues and slows the transient) at rate 1.
+// clusters eigenvalues and slows the transient) at rate 1. Their search
+// and checks ask `stop`.
 gains gains_for(const json& body, const core::transform& t, bool second_order,
-                const std::optional<json>& stored, json& description) {
+                const std::optional<json>& stored, const core::interrupt& stop,
+                json& description) {
   if (body.contains("d2") && !body.contains("d")) throw invalid_field("/d2", "d2 goes with d");
   if (body.contains("d")) {
     if (stored) throw invalid_field("/d", "give d or stabilizer_id, not both");
-    return callers_gains(body, t, second_order, description);
+    return callers_gains(body, t, second_order, stop, description);
   }
   if (stored) {
     if ((stored->at("dynamics") == "double") != second_order) {
@@ -97,6 +99,7 @@ gains gains_for(const json& body, const core::transform& t, bool second_order,
   core::stabilizer_options options;
   options.rate = field<std::optional<double>>(body, "rate").value_or(1.0);
   options.polish = field<std::optional<bool>>(body, "polish").value_or(false);
+  options.stop = stop;
   if (!second_order) {
     const auto result = core::stabilize_single(t, options);
     if (const auto* failure = std::get_if<core::no_stabilizer>(&result)) {
@@ -141,7 +144,8 @@ core::initial_condition initial_of(const json& body, int n, double min_separatio
 
 }  // namespace
 
-simulation_setup simulation_from_request(const json& body, store& db, const limits& bounds) {
+simulation_setup simulation_from_request(const json& body, store& db, const limits& bounds,
+                                         const core::interrupt& stop) {
   if (!body.is_object()) throw invalid_field("", "a simulation request is a JSON object");
   allow_only(body, {"transform", "transform_id", "formation", "formation_id", "stabilizer_id",
                     "dynamics", "avoidance", "d", "d2", "gamma", "rate", "polish", "domain",
@@ -192,7 +196,7 @@ simulation_setup simulation_from_request(const json& body, store& db, const limi
                   field<double>(a, "avoidance_radius", "/avoidance"));
     description["avoidance"] = a;
   }
-  const gains g = gains_for(body, t.transform, second_order, stored_stabilizer, description);
+  const gains g = gains_for(body, t.transform, second_order, stored_stabilizer, stop, description);
   description["d"] = g.d;
   if (g.d2) description["d2"] = *g.d2;
   description["min_real_part"] = g.min_real_part;

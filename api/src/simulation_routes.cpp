@@ -61,7 +61,8 @@ response start_simulation(store& db, const limits& bounds, metrics& stats, simul
   simulation_runner runner(db, bounds, stats, jobs);
   runner.admit(body, budget);
   // Everything is checked before anything is stored: bad input is a 422 now.
-  auto setup = std::make_shared<simulation_setup>(simulation_from_request(body, db, bounds));
+  auto setup = std::make_shared<simulation_setup>(
+      budget.run([&] { return simulation_from_request(body, db, bounds, budget.interrupt()); }));
   runner.apply_limits(*setup);
   const simulation_runner::started_run run = runner.start(
       run_kind::posted, *setup, json::object(),

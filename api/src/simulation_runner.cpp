@@ -78,6 +78,16 @@ bool last_agent_first_chain(const json& body, int n) {
   return true;
 }
 
+// A run the server stopped when it shut down is stored "interrupted" with
+// the detail start-up gives the runs an earlier process left running;
+// `fields` override the stored document's status (store_result).
+void explain_shutdown(const core::simulation_summary& s, const simulation_jobs::job& job,
+                      json& fields) {
+  if (s.stop != core::stop_reason::callback || !job.stopped_by_server()) return;
+  fields["status"] = "interrupted";
+  fields["detail"] = std::string(interrupted_run_detail);
+}
+
 }  // namespace
 
 void simulation_runner::admit(const json& body, const compute_budget& budget) const {
@@ -167,15 +177,23 @@ simulation_runner::started_run simulation_runner::start(run_kind kind,
       json fields = extra;
       fields.update(out.extra);
       explain_step_limit(out.result.summary, step_cap, n, bounds, fields);
+      explain_shutdown(out.result.summary, job, fields);
       doc = store_result(db, id, out.result, std::move(summary), request, duration, fields);
     } catch (const std::exception& e) {
       const bool stopped = dynamic_cast<const core::interrupted*>(&e) != nullptr;
       problem = stopped ? budget.interrupted_problem() : current_problem();
       const bool cancelled = stopped && budget.check() == compute_budget::verdict::cancelled;
+      const bool shutdown = cancelled && job.stopped_by_server();
+      if (shutdown) {
+        problem = api_error(503, "shutting-down", "Service Unavailable",
+                            std::string(interrupted_run_detail));
+      }
       slot.reset();
-      doc = {{"status", cancelled ? "cancelled" : "failed"},
+      doc = {{"status", shutdown ? "interrupted" : cancelled ? "cancelled" : "failed"},
              {"progress", job.progress.load()},
-             {"detail", stopped ? budget.stop_detail() : std::string(e.what())},
+             {"detail", shutdown  ? std::string(interrupted_run_detail)
+                        : stopped ? budget.stop_detail()
+                                  : std::string(e.what())},
              {"request", request}};
       doc.update(extra);
       try {

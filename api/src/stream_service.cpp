@@ -41,8 +41,12 @@ std::string replay_job_name(const std::string& id) {
 live_stream start_live(service& s, const start& message, std::shared_ptr<pacer> clock,
                        emit_fn emit, done_fn done) {
   simulation_runner runner(s.db(), s.bounds(), s.metrics(), s.jobs());
-  runner.admit(message.simulation, compute_budget(s.bounds()));
-  simulation_setup setup = simulation_from_request(message.simulation, s.db(), s.bounds());
+  const compute_budget setup_budget(s.bounds());
+  runner.admit(message.simulation, setup_budget);
+  simulation_setup setup = setup_budget.run([&] {
+    return simulation_from_request(message.simulation, s.db(), s.bounds(),
+                                   setup_budget.interrupt());
+  });
   runner.apply_limits(setup);
   auto run = std::make_shared<live_run>(std::move(setup), *clock);
   metrics& stats = s.metrics();

@@ -84,8 +84,8 @@ core::transform transform_from_spec(const json& spec, const limits& bounds,
       "kind must be \"jacobi\", \"matrix\" or \"paper_hexagon\", got \"" + kind + "\"");
 }
 
-json transform_document(const json& spec, const core::transform& t) {
-  const core::transform_analysis a = core::analyze(t);
+json transform_document(const json& spec, const core::transform& t, const core::interrupt& stop) {
+  const core::transform_analysis a = core::analyze(t, stop);
   json doc = {{"spec", spec},
               {"kind", kind_name(t.kind())},
               {"n", t.size()},

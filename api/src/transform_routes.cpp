@@ -33,7 +33,7 @@ void add_transform_routes(router& r, store& db, const limits& bounds) {
     const json spec = parse_object(req.body, bounds.max_json_depth);
     const core::transform t = transform_from_spec(spec, bounds);
     admit_analysis(t, budget);
-    const json doc = transform_document(spec, t);
+    const json doc = budget.run([&] { return transform_document(spec, t, budget.interrupt()); });
     return created(prefix, db.create("transforms", doc), doc);
   });
   r.add("GET", prefix + "/{id}", [&db](const request&, const path_params& p) {

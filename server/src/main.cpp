@@ -206,8 +206,8 @@ void define(CLI::App& app, options& o) {
 }
 
 // SIGTERM/SIGINT: the server stops taking connections and lets what is in
-// flight finish for --shutdown-grace; then whatever still runs is cancelled,
-// and 4 s later a process still not done exits anyway (docs/security.md).
+// flight finish for --shutdown-grace; then whatever still runs is cancelled
+// (a simulation is stored "interrupted"), and 4 s later a process still not done exits anyway (docs/security.md).
 // Watched on a small io_context and thread of its own, alive until the
 // server and its work have been joined.
 class shutdown_watch {
@@ -230,13 +230,16 @@ class shutdown_watch {
  private:
   void on_signal(int signal) {
     log_->info("signal {}: stopping ({} s of grace)", signal, grace_.count());
+    service_.jobs().begin_shutdown();  // the live streams the stop ends are "interrupted"
     server_.stop();
     grace_timer_.expires_after(grace_);
     grace_timer_.async_wait([this](const boost::system::error_code& ec) {
       if (ec) return;
       log_->warn("the grace period is over: cancelling what still runs");
+      // The runs first: a synchronous request's run, cancelled again as its
+      // connection is abandoned, is then stored "interrupted" too.
+      service_.jobs().cancel_all(fa::simulation_jobs::stop_cause::shutdown);
       server_.cancel_in_flight();
-      service_.jobs().cancel_all();
       force_timer_.expires_after(std::chrono::seconds(4));
       force_timer_.async_wait([this](const boost::system::error_code& e) {
         if (e) return;

@@ -174,10 +174,9 @@ TEST(ComputeBudget, DeleteDuringThePreRunChecksAnswersPromptly) {
   EXPECT_EQ(body_of(c.call("GET", location_of(r))), doc);
 }
 
-// A simulation's own stabilizer is computed where no interrupt reaches it:
-// its worst case must fit (the greedy search, unless the chain is the
-// last-agent-first one). A stabilizer computed apart (budgeted) and given by
-// id runs.
+// A simulation's own stabilizer has no admission step by step: its worst
+// case must fit (the greedy search, unless the chain is the last-agent-first
+// one). A stabilizer computed apart (budgeted) and given by id runs.
 TEST(ComputeBudget, ASimulationsOwnStabilizerIsAdmittedAtItsWorstCase) {
   client c(with(30));
   const int n = 200;
@@ -205,6 +204,96 @@ TEST(ComputeBudget, ASimulationsOwnStabilizerIsAdmittedAtItsWorstCase) {
   by_id["stabilizer_id"] = body_of(stabilizer).at("id");
   const api::response ran = c.post("/api/v1/simulations", by_id);
   EXPECT_EQ(ran.status, 201) << ran.body;
+}
+
+// Admission fooled (a machine declared a million times faster): the
+// deadline stops the greedy search of the stabilizer the simulation's setup
+// computes, before anything is stored.
+TEST(ComputeBudget, TheDeadlineStopsASimulationsOwnStabilizer) {
+  client c(with(0.5, 1e6));
+  const int n = 150;
+  const json run = {
+      {"transform", {{"kind", "jacobi"}, {"n", n}}},
+      {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", n}, {"side", 1.5}}}}},
+      {"duration", 0.2},
+      {"sample_interval", 0.1}};
+  const auto start = clock_type::now();
+  const api::response r = c.post("/api/v1/simulations", run);
+  const double took = seconds_since(start);
+  ASSERT_EQ(r.status, 422) << r.body;
+  EXPECT_EQ(slug_of(r), "deadline-exceeded");
+  EXPECT_GE(took, 0.5);
+  EXPECT_LT(took, 2.0);
+  EXPECT_TRUE(c.db.list("simulations", 10).items.empty());
+}
+
+// The caller's own d is verified (eigenvalues of the n×n DΦ⁻¹, seconds at
+// n = 600) with no admission: with the budget spent before the check
+// begins, the check stops at once.
+TEST(ComputeBudget, TheDeadlineStopsTheCheckOfTheCallersGains) {
+  client c(with(1e-4));
+  const int n = 600;
+  const json run = {
+      {"transform", {{"kind", "jacobi"}, {"n", n}}},
+      {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", n}, {"side", 1.5}}}}},
+      {"d", json(std::vector<double>(n, 1.0))},
+      {"duration", 0.2},
+      {"sample_interval", 0.1}};
+  const auto start = clock_type::now();
+  const api::response r = c.post("/api/v1/simulations", run);
+  EXPECT_LT(seconds_since(start), 1.0);
+  ASSERT_EQ(r.status, 422) << r.body;
+  EXPECT_EQ(slug_of(r), "deadline-exceeded");
+  EXPECT_TRUE(c.db.list("simulations", 10).items.empty());
+}
+
+// A live stream's setup is under the deadline too: its start is refused
+// with the problem, before anything is stored.
+TEST(ComputeBudget, TheDeadlineStopsALiveStreamsSetup) {
+  client c(with(0.5, 1e6));
+  const int n = 150;
+  const json run = {
+      {"transform", {{"kind", "jacobi"}, {"n", n}}},
+      {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", n}, {"side", 1.5}}}}},
+      {"duration", 0.2},
+      {"sample_interval", 0.1}};
+  const auto start = clock_type::now();
+  try {
+    (void)api::stream::start_live(
+        c.service, api::stream::start{run, std::nullopt, std::nullopt},
+        std::make_shared<api::stream::pacer>(api::stream::pacer::settings{std::nullopt, std::nullopt, 4, 64}),
+        [](const core::simulation_sample&, const core::desired_formation&, int) {},
+        [](api::stream::ending) {});
+    ADD_FAILURE() << "the stream started";
+  } catch (const api::api_error& e) {
+    EXPECT_EQ(e.status(), 422);
+    EXPECT_EQ(e.slug(), "deadline-exceeded");
+  }
+  EXPECT_LT(seconds_since(start), 2.0);
+  EXPECT_TRUE(c.db.list("simulations", 10).items.empty());
+}
+
+// The analysis stored with a transform whose inverse has a zero (0,0)
+// entry takes one LU per leading block (O(n⁴), seconds at n = 300): past
+// the admission, the deadline stops it.
+TEST(ComputeBudget, TheDeadlineStopsTheAnalysisOfATransform) {
+  const int n = 300;
+  json swapped = json::array();
+  for (int i = 0; i < n; ++i) {
+    json row = json::array();
+    for (int j = 0; j < n; ++j) row.push_back(i == j ? 1.0 : 0.0);
+    swapped.push_back(row);
+  }
+  std::swap(swapped[0], swapped[1]);  // its own inverse, zero (0,0)
+  client c(with(0.5, 1e6));
+  const auto start = clock_type::now();
+  const api::response r = c.post("/api/v1/transforms", {{"kind", "matrix"}, {"matrix", swapped}});
+  const double took = seconds_since(start);
+  ASSERT_EQ(r.status, 422) << r.body;
+  EXPECT_EQ(slug_of(r), "deadline-exceeded");
+  EXPECT_GE(took, 0.5);
+  EXPECT_LT(took, 2.0);
+  EXPECT_TRUE(c.db.list("transforms", 10).items.empty());
 }
 
 TEST(ComputeBudget, TheAgentStepCapStopsARunWithItsReason) {

@@ -363,6 +363,81 @@ TEST(SimulationsApi, ConcurrentRunsAreLimited) {
   // the service's destructor cancels and joins the first run
 }
 
+// What the server's shutdown does after its grace (server/src/main.cpp):
+// every job asked to stop with the shutdown's cause.
+void stop_for_shutdown(background_client& c) {
+  c.service.jobs().cancel_all_and_join(api::simulation_jobs::stop_cause::shutdown);
+}
+
+void wait_for_progress(background_client& c, const std::string& location) {
+  for (int i = 0; i < 2000 && body_of(c.call("GET", location)).value("progress", 0.0) == 0.0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+}
+
+// A run the shutdown stops while it integrates keeps what it computed, as a
+// DELETE's does, but is stored "interrupted", as start-up marks the runs an
+// earlier process left running.
+TEST(SimulationsApi, ARunStoppedByTheShutdownIsStoredInterruptedNotCancelled) {
+  background_client c;
+  const api::response r = c.call("POST", "/api/v1/simulations", long_run());
+  ASSERT_EQ(r.status, 202) << r.body;
+  const std::string location = header(r, "Location");
+  wait_for_progress(c, location);
+  stop_for_shutdown(c);
+  const json doc = body_of(c.call("GET", location));
+  EXPECT_EQ(doc.at("status"), "interrupted") << doc.dump();
+  EXPECT_NE(doc.at("detail").get<std::string>().find("server stopped"), std::string::npos);
+  EXPECT_GT(doc.at("progress").get<double>(), 0.0);
+  EXPECT_LT(doc.at("progress").get<double>(), 1.0);
+  EXPECT_EQ(c.call("GET", location + "/trajectory").status, 200);
+}
+
+// Stopped before its first sample (the pre-run checks of 8 million samples'
+// formation take seconds): no summary, and "interrupted" too.
+TEST(SimulationsApi, ARunStoppedByTheShutdownBeforeItSamplesIsStoredInterrupted) {
+  api::store db(":memory:");
+  api::limits l;
+  l.sync_budget_ms = 0;
+  l.max_samples = 3'000'000;
+  l.max_sample_agents = 100'000'000;
+  json body = paper_scenario("z");
+  body["duration"] = 1e6;
+  body["sample_interval"] = 0.5;
+  api::service service(db, l);
+  const api::response r =
+      service.handle({"POST", "/api/v1/simulations", "application/json", body.dump()});
+  ASSERT_EQ(r.status, 202) << r.body;
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  service.jobs().cancel_all_and_join(api::simulation_jobs::stop_cause::shutdown);
+  const json doc = body_of(service.handle({"GET", header(r, "Location"), "", ""}));
+  EXPECT_EQ(doc.at("status"), "interrupted") << doc.dump();
+  EXPECT_FALSE(doc.contains("summary")) << doc.dump();
+  EXPECT_NE(doc.at("detail").get<std::string>().find("server stopped"), std::string::npos);
+}
+
+// The first request to stop a run decides: a client's DELETE before the
+// shutdown stays "cancelled"; a run started once the shutdown has begun is
+// stopped at once, as "interrupted".
+TEST(SimulationsApi, TheFirstStopDecidesAndRunsStartedDuringTheShutdownStopAtOnce) {
+  background_client c;
+  const api::response first = c.call("POST", "/api/v1/simulations", long_run());
+  ASSERT_EQ(first.status, 202) << first.body;
+  const std::string location = header(first, "Location");
+  wait_for_progress(c, location);
+  const auto job = c.service.jobs().find(body_of(first).at("id"));
+  ASSERT_NE(job, nullptr);
+  job->request_cancel();  // a DELETE's cancel, not yet seen by the run
+  stop_for_shutdown(c);
+  EXPECT_EQ(body_of(c.call("GET", location)).at("status"), "cancelled");
+
+  const api::response late = c.call("POST", "/api/v1/simulations", long_run());
+  ASSERT_EQ(late.status, 202) << late.body;
+  c.service.jobs().join_all();
+  const json doc = body_of(c.call("GET", header(late, "Location")));
+  EXPECT_EQ(doc.at("status"), "interrupted") << doc.dump();
+}
+
 TEST(SimulationsApi, RunsLeftRunningByAnEarlierServerAreMarkedInterrupted) {
   api::store db(":memory:");
   const std::string id = db.create("simulations", {{"status", "running"}, {"progress", 0.3}});

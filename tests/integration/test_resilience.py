@@ -2,12 +2,14 @@
 """The server under pressure it must survive: out of file descriptors,
 more connections than allowed, a saturated compute queue, too many streams
 from one client, a stream client that never reads, and stored documents it
-cannot read at start-up. Run: test_resilience.py PATH/TO/formation-server"""
+cannot read at start-up, SIGTERM (runs stopped by it are stored interrupted)
+and kill -9 (no acknowledged write lost). Run: test_resilience.py PATH/TO/formation-server"""
 import http.client
 import json
 import os
 import select
 import shutil
+import signal
 import socket
 import sqlite3
 import sys
@@ -336,6 +338,123 @@ class Stopping(unittest.TestCase):
             db.close()
             self.assertTrue(statuses, log[-2000:])
             self.assertNotIn("running", statuses)
+        finally:
+            shutil.rmtree(data, ignore_errors=True)
+
+
+    def test_runs_stopped_by_the_shutdown_are_stored_interrupted_not_cancelled(self):
+        data = tempfile.mkdtemp(prefix="formation-stop-")
+        try:
+            server = Server(SERVER, "--shutdown-grace", "1", "--sync-budget-ms", "0",
+                            "--max-compute-seconds", "600", data_dir=data)
+            ids = []
+            for _ in range(2):  # both computing far longer than the grace
+                status, _, body = post(server.port, "/api/v1/simulations", slow_run(100000))
+                self.assertEqual(status, 202, body)
+                ids.append(json.loads(body)["id"])
+            cancelled, interrupted = ids
+            # both integrate (progress > 0) before the one is cancelled by its client
+            deadline = time.monotonic() + 30
+            while time.monotonic() < deadline and not all(
+                    json.loads(get(server.port, "/api/v1/simulations/" + i)[2])["progress"] > 0
+                    for i in ids):
+                time.sleep(0.1)
+            conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=30)
+            conn.request("DELETE", "/api/v1/simulations/" + cancelled)
+            r = conn.getresponse()
+            self.assertEqual((r.status, json.loads(r.read())["status"]), (200, "cancelled"))
+            conn.close()
+            # and a live stream, paced at real time: the stop ends it at once
+            live, head = upgrade(server.port)
+            self.assertTrue(head.startswith("HTTP/1.1 101"), head)
+            live.sendall(masked_text(json.dumps({"type": "start", "speed": 1, "fps": 5,
+                                                 "simulation": slow_run(600)})))
+            time.sleep(1.0)
+            code, log = server.stop()
+            live.close()
+            self.assertEqual(code, 0, log[-3000:])
+            self.assertIn("the grace period is over", log)
+            # stored so by the stopping server, not by the next start
+            db = sqlite3.connect(os.path.join(data, "formation.sqlite"))
+            stored = dict(db.execute(
+                "SELECT id, json_extract(body, '$.status') FROM resources "
+                "WHERE kind = 'simulations'").fetchall())
+            streamed = [r[0] for r in db.execute(
+                "SELECT id FROM resources WHERE kind = 'simulations' "
+                "AND json_extract(body, '$.source') = 'stream'")]
+            db.close()
+            self.assertEqual(len(streamed), 1, stored)
+            self.assertEqual(stored, {cancelled: "cancelled", interrupted: "interrupted",
+                                      streamed[0]: "interrupted"})
+            with Server(SERVER, data_dir=data) as again:
+                docs = {i: json.loads(get(again.port, "/api/v1/simulations/" + i)[2]) for i in ids}
+                self.assertEqual(docs[cancelled]["status"], "cancelled")
+                doc = docs[interrupted]
+                self.assertEqual(doc["status"], "interrupted", doc)
+                self.assertIn("server stopped", doc["detail"])
+                # stored by the stopping server itself, with what it computed
+                # (start-up's marking of a run left "running" has neither)
+                self.assertGreater(doc["progress"], 0)
+                self.assertEqual(get(again.port, "/api/v1/simulations/%s/trajectory"
+                                     % interrupted)[0], 200)
+        finally:
+            shutil.rmtree(data, ignore_errors=True)
+
+
+class KillNine(unittest.TestCase):
+    """kill -9 while writers create documents: every write acknowledged with
+    201 is there after a restart, byte for byte, and the SQLite file passes
+    its integrity check."""
+
+    def test_acknowledged_writes_survive_sigkill(self):
+        data = tempfile.mkdtemp(prefix="formation-kill-")
+        try:
+            server = Server(SERVER, data_dir=data)
+            acknowledged = {}  # id -> the document the 201 carried
+            lock = threading.Lock()
+            stop = threading.Event()
+
+            def writer(k):
+                side = 1.0 + k
+                while not stop.is_set():
+                    side += 0.001
+                    try:
+                        status, _, body = post(server.port, "/api/v1/formations",
+                                               {"shape": {"kind": "regular_polygon", "n": 5,
+                                                          "side": side}}, timeout=5)
+                    except (OSError, http.client.HTTPException):
+                        continue  # the server is gone: this write was not acknowledged
+                    if status == 201:
+                        doc = json.loads(body)
+                        with lock:
+                            acknowledged[doc["id"]] = doc
+
+            writers = [threading.Thread(target=writer, args=(k,)) for k in range(6)]
+            for t in writers:
+                t.start()
+            time.sleep(2.5)
+            code, _ = server.stop(signal.SIGKILL)  # mid-stream: the writers go on
+            time.sleep(0.3)
+            stop.set()
+            for t in writers:
+                t.join(timeout=30)
+            self.assertEqual(code, -signal.SIGKILL)
+            self.assertGreater(len(acknowledged), 50)
+            db = sqlite3.connect(os.path.join(data, "formation.sqlite"))
+            self.assertEqual(db.execute("PRAGMA integrity_check").fetchall(), [("ok",)])
+            db.close()
+            with Server(SERVER, data_dir=data) as again:
+                lost = []
+                for i, doc in acknowledged.items():
+                    status, _, body = get(again.port, "/api/v1/formations/" + i)
+                    if status != 200 or json.loads(body) != doc:
+                        lost.append((i, status))
+                self.assertEqual(lost, [], "%d of %d acknowledged writes" % (len(lost),
+                                                                           len(acknowledged)))
+                # and the store still takes writes
+                status, _, body = post(again.port, "/api/v1/formations",
+                                       {"shape": {"kind": "paper_hexagon", "side": 2}})
+                self.assertEqual(status, 201, body)
         finally:
             shutil.rmtree(data, ignore_errors=True)
 

@@ -17,6 +17,11 @@ namespace formation::api {
 
 class simulation_jobs {
  public:
+  // Who asked a job to stop: its client (DELETE, a disconnection), or the
+  // server, stopping (a run it stops is stored "interrupted", not
+  // "cancelled"). The first request to stop a job decides.
+  enum class stop_cause { none, client, shutdown };
+
   struct job {
     std::atomic<double> progress{0.0};  // simulated time / duration
     std::atomic<bool> cancel{false};
@@ -26,10 +31,21 @@ class simulation_jobs {
     json document;
 
     // Sets cancel and wakes the work if it is waiting (a paused stream).
-    void request_cancel();
+    void request_cancel(stop_cause cause = stop_cause::client);
     void set_waker(std::function<void()> wake);
+    [[nodiscard]] stop_cause cause() const noexcept { return cause_.load(); }
+    // Whether the server stopped this job: asked with stop_cause::shutdown,
+    // or ended by the transport (a live stream's connection closed by the
+    // stop) after begin_shutdown() with no one else having asked.
+    [[nodiscard]] bool stopped_by_server() const noexcept {
+      const stop_cause c = cause_.load();
+      return c == stop_cause::shutdown || (c == stop_cause::none && server_stopping_.load());
+    }
 
    private:
+    friend class simulation_jobs;
+    std::atomic<stop_cause> cause_{stop_cause::none};
+    std::atomic<bool> server_stopping_{false};
     std::mutex waker_mutex_;
     std::function<void()> waker_;
   };
@@ -42,9 +58,14 @@ class simulation_jobs {
   // Runs work(job) on a new thread; the job is findable until it finishes.
   std::shared_ptr<job> start(const std::string& id, std::function<void(job&)> work);
   [[nodiscard]] std::shared_ptr<job> find(const std::string& id);
-  // Asks every running job to stop, without waiting for it.
-  void cancel_all();
-  void cancel_all_and_join();
+  // The server has begun to stop (its grace): jobs running and started from
+  // now on are marked, not asked to stop (job::stopped_by_server).
+  void begin_shutdown();
+  // Asks every running job to stop, without waiting for it. With
+  // stop_cause::shutdown the jobs started afterwards are asked at once too.
+  void cancel_all(stop_cause cause = stop_cause::client);
+  // The same, and waits; the destructor's, with stop_cause::shutdown.
+  void cancel_all_and_join(stop_cause cause = stop_cause::client);
   // Waits for every job (started before the call) to finish.
   void join_all();
 
@@ -52,6 +73,8 @@ class simulation_jobs {
   std::mutex mutex_;
   std::map<std::string, std::shared_ptr<job>> running_;
   std::map<std::string, std::thread> threads_;
+  bool shutting_down_ = false;  // begin_shutdown() was called
+  stop_cause stopping_ = stop_cause::none;  // set by a shutdown
 };
 
 }  // namespace formation::api

@@ -20,8 +20,12 @@ struct simulation_setup {
   json description;  // what was run: the resolved specs, d (and d2), options
 };
 
+// The stabilizer computed for the run (no "d", no "stabilizer_id") and the
+// check of the caller's own d ask `stop`: when it fires they throw
+// core::interrupted.
 [[nodiscard]] simulation_setup simulation_from_request(const json& body, store& db,
-                                                       const limits& bounds);
+                                                       const limits& bounds,
+                                                       const core::interrupt& stop = {});
 
 [[nodiscard]] json summary_json(const core::simulation_summary& s);
 

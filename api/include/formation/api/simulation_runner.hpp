@@ -5,12 +5,14 @@
 // limits::max_live_runs), applies the per-run limits (agent-steps,
 // samples × agents), stores the "running" document, runs the body on a job
 // thread under a compute budget, times it, stores the outcome or the
-// failure, and hands the stored document back (job::document, and the
+// failure (a run the shutdown stops: "interrupted"; one its client cancels:
+// "cancelled"), and hands the stored document back (job::document, and the
 // `finished` callback) without reading it again.
 #include <functional>
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include "formation/api/compute_budget.hpp"
 #include "formation/api/json_codec.hpp"
@@ -21,6 +23,12 @@
 #include "formation/api/store.hpp"
 
 namespace formation::api {
+
+// The "detail" of a run stored "interrupted": stopped by the server's
+// shutdown (simulation_jobs::stop_cause::shutdown), or found "running" at
+// start-up (service::mark_interrupted_runs).
+inline constexpr std::string_view interrupted_run_detail =
+    "the server stopped while this simulation was running";
 
 class simulation_runner {
  public:
@@ -52,10 +60,11 @@ class simulation_runner {
   // Admission of a simulation request before its setup is built (reading
   // n from the body or the stored transform): samples × agents over
   // limits::max_sample_agents is a 422; the stabilizer the server computes
-  // for it (no "d", no "stabilizer_id") is built inside the setup, where no
-  // interrupt reaches it, so its worst case (the greedy search) must fit
-  // `budget`, or a 422 too-costly points at POST /api/v1/stabilizers (whose
-  // search is budgeted). What this cannot read is left to the setup's 422s.
+  // for it (no "d", no "stabilizer_id") is built inside the setup, under the
+  // request's interrupt but with no admission of its own, so its worst case
+  // (the greedy search) must fit `budget`, or a 422 too-costly points at
+  // POST /api/v1/stabilizers (whose search is admitted step by step). What
+  // this cannot read is left to the setup's 422s.
   void admit(const json& body, const compute_budget& budget) const;
 
   // Checks a setup against the per-run limits: a 422 when samples × agents

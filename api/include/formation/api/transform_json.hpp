@@ -7,6 +7,7 @@
 
 #include "formation/api/json_codec.hpp"
 #include "formation/api/limits.hpp"
+#include "formation/core/interrupt.hpp"
 #include "formation/core/transform.hpp"
 
 namespace formation::api {
@@ -16,7 +17,9 @@ namespace formation::api {
                                                   const std::string& base = "");
 
 // The stored and returned document (without "id"): the spec, n, the
-// matrix, its inverse and the analysis of Φ⁻¹.
-[[nodiscard]] json transform_document(const json& spec, const core::transform& t);
+// matrix, its inverse and the analysis of Φ⁻¹, which asks `stop` (when it
+// fires: core::interrupted).
+[[nodiscard]] json transform_document(const json& spec, const core::transform& t,
+                                      const core::interrupt& stop = {});
 
 }  // namespace formation::api
