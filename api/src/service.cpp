@@ -66,9 +66,8 @@ void service::serve_files(const std::filesystem::path& root) {
 
 // A run that was computing when the server last stopped cannot finish: say so.
 void service::mark_interrupted_runs() {
-  const store::status_change changed =
-      db_.set_status_where("simulations", "running", "interrupted",
-                           std::string(interrupted_run_detail));
+  const store::status_change changed = db_.set_status_where("simulations", "running", "interrupted",
+                                                            std::string(interrupted_run_detail));
   for (const std::string& id : changed.unreadable) {
     startup_warnings_.push_back("simulation " + id + " cannot be read; it is left as it is");
   }

@@ -79,8 +79,7 @@ gains callers_gains(const json& body, const core::transform& t, bool second_orde
 // clusters eigenvalues and slows the transient) at rate 1. Their search
 // and checks ask `stop`.
 gains gains_for(const json& body, const core::transform& t, bool second_order,
-                const std::optional<json>& stored, const core::interrupt& stop,
-                json& description) {
+                const std::optional<json>& stored, const core::interrupt& stop, json& description) {
   if (body.contains("d2") && !body.contains("d")) throw invalid_field("/d2", "d2 goes with d");
   if (body.contains("d")) {
     if (stored) throw invalid_field("/d", "give d or stabilizer_id, not both");

@@ -189,7 +189,9 @@ simulation_runner::started_run simulation_runner::start(run_kind kind,
                             std::string(interrupted_run_detail));
       }
       slot.reset();
-      doc = {{"status", shutdown ? "interrupted" : cancelled ? "cancelled" : "failed"},
+      doc = {{"status", shutdown    ? "interrupted"
+                        : cancelled ? "cancelled"
+                                    : "failed"},
              {"progress", job.progress.load()},
              {"detail", shutdown  ? std::string(interrupted_run_detail)
                         : stopped ? budget.stop_detail()

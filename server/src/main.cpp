@@ -207,9 +207,9 @@ void define(CLI::App& app, options& o) {
 
 // SIGTERM/SIGINT: the server stops taking connections and lets what is in
 // flight finish for --shutdown-grace; then whatever still runs is cancelled
-// (a simulation is stored "interrupted"), and 4 s later a process still not done exits anyway (docs/security.md).
-// Watched on a small io_context and thread of its own, alive until the
-// server and its work have been joined.
+// (a simulation is stored "interrupted"), and 4 s later a process still not
+// done exits anyway (docs/security.md). Watched on a small io_context and
+// thread of its own, alive until the server and its work have been joined.
 class shutdown_watch {
  public:
   shutdown_watch(fs::http_server& server, fa::service& service, std::chrono::seconds grace,

@@ -60,24 +60,20 @@ def slow_run(duration=100000):
             "duration": duration, "sample_interval": max(1, duration / 1000)}
 
 
-async def read_all(url, messages=(), after_t=None, timeout=60):
-    """Every message of a stream read to its close. `messages` are sent once
-    a frame with t >= after_t has arrived (at once when after_t is None)."""
+async def read_all(url, first=None, later=None, after_t=0.0, timeout=60):
+    """Every message of a stream read to its close: `first` is sent at once,
+    `later` once a frame with t >= after_t has arrived."""
     got = []
     async with websockets.connect(url, max_size=None) as ws:
-        pending = list(messages)
-        if after_t is None:
-            for m in pending:
-                await ws.send(json.dumps(m))
-            pending = []
+        if first is not None:
+            await ws.send(json.dumps(first))
         try:
             while True:
                 m = json.loads(await asyncio.wait_for(ws.recv(), timeout))
                 got.append(m)
-                if pending and m.get("type") == "frame" and m["t"] >= after_t:
-                    for p in pending:
-                        await ws.send(json.dumps(p))
-                    pending = []
+                if later is not None and m.get("type") == "frame" and m["t"] >= after_t:
+                    await ws.send(json.dumps(later))
+                    later = None
         except websockets.ConnectionClosed:
             pass
     return got
@@ -104,6 +100,12 @@ class Restart(unittest.TestCase):
             time.sleep(0.05)
         self.fail("simulation %s still running after %g s" % (sim_id, seconds))
 
+    def run_to_end(self, port, body):
+        """A simulation answered 201, or 202 and then waited for."""
+        status, text = call(port, "POST", "/api/v1/simulations", body)
+        self.assertIn(status, (201, 202), text)
+        return self.wait_done(port, json.loads(text)["id"])
+
     def background(self, port, body):
         status, text = call(port, "POST", "/api/v1/simulations", body)
         self.assertEqual(status, 202, text)
@@ -127,15 +129,15 @@ class Restart(unittest.TestCase):
         ids["formations"].append(formation["id"])
 
         statuses = {}
-        done = self.created(port, "/api/v1/simulations", hexagon_run())
+        done = self.run_to_end(port, hexagon_run())
         statuses[done["id"]] = "completed"
-        by_ids = self.created(port, "/api/v1/simulations", {
+        by_ids = self.run_to_end(port, {
             "stabilizer_id": double["id"], "formation_id": formation["id"],
             "dynamics": "double", "initial": {"positions": line_start()},
             "duration": 3, "sample_interval": 0.1})
         statuses[by_ids["id"]] = "completed"
         # the caller's own unstable gains: the run diverges
-        diverged = self.created(port, "/api/v1/simulations", {
+        diverged = self.run_to_end(port, {
             "transform_id": jacobi_id, "formation_id": formation["id"],
             "d": [-1] * 6, "initial": {"positions": line_start()},
             "duration": 200, "sample_interval": 1})
@@ -156,9 +158,9 @@ class Restart(unittest.TestCase):
         # a live stream with a formation switch: a run of two segments
         messages = asyncio.run(read_all(
             "ws://127.0.0.1:%d/api/v1/stream" % port,
-            [{"type": "start", "speed": 8, "fps": 30, "simulation": hexagon_run(duration=4)},
-             {"type": "retarget",
-              "formation": {"shape": {"kind": "regular_polygon", "n": 6, "side": 3}}}],
+            {"type": "start", "speed": 8, "fps": 30, "simulation": hexagon_run(duration=4)},
+            {"type": "retarget",
+             "formation": {"shape": {"kind": "regular_polygon", "n": 6, "side": 3}}},
             after_t=1.0))
         self.assertEqual(messages[-1]["type"], "summary", messages[-1])
         streamed = messages[-1]["simulation_id"]
@@ -189,7 +191,7 @@ class Restart(unittest.TestCase):
         return out
 
     def test_every_stored_document_reads_back_the_same_after_a_restart(self):
-        with Server(SERVER, "--max-compute-seconds", "3", "--sync-budget-ms", "10000",
+        with Server(SERVER, "--max-compute-seconds", "3", "--sync-budget-ms", "1000",
                     data_dir=self.data) as server:
             ids, statuses, streamed = self.store_every_kind(server.port)
             before = self.read_everything(server.port, ids)

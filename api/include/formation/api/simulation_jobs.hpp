@@ -73,7 +73,7 @@ class simulation_jobs {
   std::mutex mutex_;
   std::map<std::string, std::shared_ptr<job>> running_;
   std::map<std::string, std::thread> threads_;
-  bool shutting_down_ = false;  // begin_shutdown() was called
+  bool shutting_down_ = false;              // begin_shutdown() was called
   stop_cause stopping_ = stop_cause::none;  // set by a shutdown
 };
 
