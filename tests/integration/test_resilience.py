@@ -331,13 +331,15 @@ class Stopping(unittest.TestCase):
             self.assertLess(elapsed, 2 + 5, log[-3000:])
             self.assertGreater(elapsed, 1.5, "the grace was not given")
             self.assertIn("the grace period is over", log)
-            # no run is left "running" in the store
+            # no run is left "running" in the store: the stopping server
+            # stored what it stopped
             db = sqlite3.connect(os.path.join(data, "formation.sqlite"))
             statuses = [r[0] for r in db.execute(
                 "SELECT json_extract(body, '$.status') FROM resources WHERE kind = 'simulations'")]
             db.close()
             self.assertTrue(statuses, log[-2000:])
-            self.assertNotIn("running", statuses)
+            # the synchronous runs the shutdown stopped, as such
+            self.assertEqual(set(statuses), {"interrupted"}, log[-2000:])
         finally:
             shutil.rmtree(data, ignore_errors=True)
 
