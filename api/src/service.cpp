@@ -1,5 +1,6 @@
 #include "formation/api/service.hpp"
 
+#include "formation/api/simulation_runner.hpp"
 #include "formation/api/transform_json.hpp"
 #include "openapi_document.hpp"
 #include "responses.hpp"
@@ -67,9 +68,8 @@ void service::serve_files(const std::filesystem::path& root) {
 
 // A run that was computing when the server last stopped cannot finish: say so.
 void service::mark_interrupted_runs() {
-  const store::status_change changed =
-      db_.set_status_where("simulations", "running", "interrupted",
-                           "the server stopped while this simulation was running");
+  const store::status_change changed = db_.set_status_where("simulations", "running", "interrupted",
+                                                            std::string(interrupted_run_detail));
   for (const std::string& id : changed.unreadable) {
     startup_warnings_.push_back("simulation " + id + " cannot be read; it is left as it is");
   }

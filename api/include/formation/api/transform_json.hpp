@@ -8,6 +8,7 @@
 
 #include "formation/api/json_codec.hpp"
 #include "formation/api/limits.hpp"
+#include "formation/core/interrupt.hpp"
 #include "formation/core/transform.hpp"
 
 namespace formation::api {
@@ -17,8 +18,10 @@ namespace formation::api {
                                                   const std::string& base = "");
 
 // The stored and returned document (without "id"): the spec, n, the
-// matrix, its inverse and the analysis of Φ⁻¹.
-[[nodiscard]] json transform_document(const json& spec, const core::transform& t);
+// matrix, its inverse and the analysis of Φ⁻¹, which asks `stop` (when it
+// fires: core::interrupted).
+[[nodiscard]] json transform_document(const json& spec, const core::transform& t,
+                                      const core::interrupt& stop = {});
 // What the list of transforms shows of a stored document (its id aside):
 // kind, n and name when it has one; nullopt for a document without them.
 [[nodiscard]] std::optional<json> transform_summary(const json& document);
