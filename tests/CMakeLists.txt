@@ -110,6 +110,13 @@ add_test(NAME integration.stream
           $<TARGET_FILE:formation-server> StreamTest CleanupTest)
 set_tests_properties(integration.stream PROPERTIES LABELS integration TIMEOUT 600)
 
+# The streams' limits: the start timeout, frame windows in bytes, /foxglove's
+# ?start= checked before the upgrade.
+add_test(NAME integration.stream_limits
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_stream_limits.py
+          $<TARGET_FILE:formation-server>)
+set_tests_properties(integration.stream_limits PROPERTIES LABELS integration TIMEOUT 300)
+
 # Tests that measure memory (RSS), throughput or latency under load carry the
 # label release_only: their figures hold for the Release build, and the
 # sanitizer tree (several times slower, with ASan's own memory) skips them

@@ -1,5 +1,6 @@
 #include "formation/api/stream_pacer.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace formation::api::stream {
@@ -12,7 +13,7 @@ pacer::clock::duration seconds(double s) {
 }  // namespace
 
 pacer::pacer(settings s) : settings_(s) {
-  if (s.window < 1 || s.paced_window < 1) {
+  if (s.window < 1 || s.paced_window < 1 || s.window_bytes < 1 || s.paced_window_bytes < 1) {
     throw std::invalid_argument("a stream needs a window of at least one frame");
   }
 }
@@ -25,6 +26,13 @@ std::optional<pacer::clock::time_point> pacer::due(double t) const {
 void pacer::reanchor(clock::time_point now) {
   sim_anchor_ = last_t_;
   wall_anchor_ = now;
+}
+
+bool pacer::window_full() const {
+  const bool paced = settings_.speed.has_value();
+  if (outstanding_ >= (paced ? settings_.paced_window : settings_.window)) return true;
+  return outstanding_ > 0 &&
+         outstanding_bytes_ >= (paced ? settings_.paced_window_bytes : settings_.window_bytes);
 }
 
 pacer::verdict pacer::next(double t, bool last) {
@@ -40,7 +48,7 @@ pacer::verdict pacer::next(double t, bool last) {
       interrupted_ = false;
       return verdict::interrupted;
     }
-    if (paused_ || outstanding_ >= (settings_.speed ? settings_.paced_window : settings_.window)) {
+    if (paused_ || window_full()) {
       changed_.wait(lock);
       continue;
     }
@@ -68,15 +76,17 @@ pacer::verdict pacer::next(double t, bool last) {
   }
 }
 
-void pacer::handed() {
+void pacer::handed(std::size_t bytes) {
   const std::lock_guard lock(mutex_);
   ++outstanding_;
+  outstanding_bytes_ += bytes;
 }
 
-void pacer::done(long n) {
+void pacer::done(long n, std::size_t bytes) {
   {
     const std::lock_guard lock(mutex_);
     outstanding_ -= n;
+    outstanding_bytes_ -= std::min(bytes, outstanding_bytes_);
   }
   changed_.notify_all();
 }

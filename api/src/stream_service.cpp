@@ -74,6 +74,13 @@ live_stream start_live(service& s, const start& message, std::shared_ptr<pacer> 
   return {started.id, run, run->setup().dynamics.size()};
 }
 
+void check_live(service& s, const json& simulation) {
+  const simulation_runner runner(s.db(), s.bounds(), s.metrics(), s.jobs());
+  runner.admit(simulation, compute_budget(s.bounds()));
+  simulation_setup setup = simulation_from_request(simulation, s.db(), s.bounds());
+  runner.apply_limits(setup);
+}
+
 void start_replay(service& s, const std::string& id, std::shared_ptr<pacer> clock, emit_fn emit,
                   done_fn done) {
   auto stored = std::make_shared<stored_run>(

@@ -118,6 +118,7 @@ void foxglove_stream::open() {
                  {"sessionId", session_id()}}
                 .dump()});
   send_now({advertisement().dump()});
+  expect_start("subscribe");  // what starts the run
 }
 
 void foxglove_stream::on_text(const std::string& text) {
@@ -210,6 +211,7 @@ void foxglove_stream::unsubscribe(const json& request) {
 // channel, and every channel should see the run from its start.
 void foxglove_stream::schedule_start() {
   started_ = true;
+  clear_start_deadline();
   start_timer_.emplace(executor());
   start_timer_->expires_after(subscribe_grace);
   auto self = std::static_pointer_cast<foxglove_stream>(shared_from_this());
@@ -219,9 +221,8 @@ void foxglove_stream::schedule_start() {
 }
 
 void foxglove_stream::start_producer() {
-  auto clock = std::make_shared<api::stream::pacer>(source_.pacing);
   // Before the producer starts: its thread reads pacer_ in hand().
-  producing(clock);
+  auto clock = producing(source_.pacing);
   auto self = std::static_pointer_cast<foxglove_stream>(shared_from_this());
   off_strand([self, clock, emit = emitter(), done = finisher()]() mutable {
     try {

@@ -8,6 +8,7 @@
 
 #include "formation/api/problem.hpp"
 #include "formation/api/stream_protocol.hpp"
+#include "formation/api/stream_service.hpp"
 #include "formation/api/utf8.hpp"
 #include "foxglove_stream.hpp"
 #include "json_stream.hpp"
@@ -289,22 +290,73 @@ std::shared_ptr<void> http_session::hand_over_to_stream() {
 }
 
 // The Foxglove WebSocket protocol: what to show is in the query
-// (docs/streaming.md); a bad query is a 400 before the upgrade.
+// (docs/streaming.md); a bad query is a 4xx problem before the upgrade, and
+// so is a ?start= that the run's start would refuse.
 bool http_session::upgrade_foxglove(http::request<http::string_body>& request,
                                     const std::string& query) {
-  std::shared_ptr<stream_connection> stream;
+  foxglove_source source;
   try {
-    foxglove_source source = foxglove_source::from_query(query, state_.service.bounds());
-    std::shared_ptr<void> held = hand_over_to_stream();
-    if (!held) return true;
-    stream = std::make_shared<foxglove_stream>(std::move(stream_), state_, std::move(source));
-    stream->hold(std::move(held));
+    source = foxglove_source::from_query(query, state_.service.bounds());
   } catch (const api::api_error& e) {
     reject(e.status(), e.slug(), e.title(), e.what());
     return true;
   }
-  stream->accept(std::move(request), std::string(foxglove_stream::subprotocol));
+  if (source.simulation) {
+    check_foxglove_start(std::move(request), std::move(source));
+  } else {
+    open_foxglove(std::move(request), std::move(source));
+  }
   return true;
+}
+
+// ?start= is checked as a computation (a compute slot, the worker pool):
+// its setup may compute a stabilizer. The answer to a refused one is the
+// problem start_live would have thrown, errors[] and all.
+void http_session::check_foxglove_start(http::request<http::string_body> request,
+                                        foxglove_source source) {
+  std::shared_ptr<void> compute_slot =
+      state_.computations.try_take("", state_.compute_capacity());
+  if (!compute_slot) {
+    return reject(503, "busy", "Service Unavailable",
+                  "the server is computing or queueing " +
+                      std::to_string(state_.compute_capacity()) +
+                      " requests already; try again later",
+                  {{"Retry-After", "1"}});
+  }
+  auto guard = boost::asio::make_work_guard(stream_.get_executor());
+  boost::asio::post(state_.workers, [self = shared_from_this(), request = std::move(request),
+                                     source = std::move(source), guard = std::move(guard),
+                                     compute_slot = std::move(compute_slot)]() mutable {
+    std::optional<api::api_error> problem;
+    try {
+      api::stream::check_live(self->state_.service, *source.simulation);
+    } catch (const std::exception&) {
+      problem = api::current_problem();
+    }
+    compute_slot.reset();
+    boost::asio::post(self->stream_.get_executor(),
+                      [self, request = std::move(request), source = std::move(source),
+                       problem = std::move(problem)]() mutable {
+                        if (self->state_.stopping) {  // the streams have been told already
+                          return self->reject(503, "busy", "Service Unavailable",
+                                              "the server is stopping");
+                        }
+                        if (!problem) return self->open_foxglove(std::move(request),
+                                                                 std::move(source));
+                        if (self->started_ == clock::time_point{}) self->started_ = clock::now();
+                        self->send(to_beast(api::problem_response(*problem), 11, false), "");
+                      });
+    guard.reset();
+  });
+}
+
+void http_session::open_foxglove(http::request<http::string_body> request,
+                                 foxglove_source source) {
+  std::shared_ptr<void> held = hand_over_to_stream();
+  if (!held) return;
+  auto stream = std::make_shared<foxglove_stream>(std::move(stream_), state_, std::move(source));
+  stream->hold(std::move(held));
+  stream->accept(std::move(request), std::string(foxglove_stream::subprotocol));
 }
 
 // The header's checks in order (request_gate.hpp); false when refused.

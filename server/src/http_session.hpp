@@ -17,6 +17,8 @@ namespace beast = boost::beast;
 namespace http = beast::http;
 using tcp = boost::asio::ip::tcp;
 
+struct foxglove_source;
+
 class http_session : public std::enable_shared_from_this<http_session>, public stoppable {
  public:
   // `slot` counts the connection against --max-connections while it lives
@@ -43,6 +45,8 @@ class http_session : public std::enable_shared_from_this<http_session>, public s
   bool upgrade_stream(http::request<http::string_body>& request);
   std::shared_ptr<void> hand_over_to_stream();
   bool upgrade_foxglove(http::request<http::string_body>& request, const std::string& query);
+  void check_foxglove_start(http::request<http::string_body> request, foxglove_source source);
+  void open_foxglove(http::request<http::string_body> request, foxglove_source source);
   void reject(int status, const std::string& slug, const std::string& title,
               const std::string& detail,
               std::vector<std::pair<std::string, std::string>> extra = {},

@@ -32,9 +32,8 @@ std::string json_stream::error_text(const std::string& problem) {
 }
 
 void json_stream::open() {
-  if (!replay_id_) return;  // a live stream waits for its start message
-  auto clock = std::make_shared<api::stream::pacer>(replay_pacing_);
-  producing(clock);  // before the producer starts: it reads pacer_
+  if (!replay_id_) return expect_start("start message");  // a live stream waits for it
+  auto clock = producing(replay_pacing_);  // before the producer starts: it reads pacer_
   auto self = std::static_pointer_cast<json_stream>(shared_from_this());
   off_strand([self, clock, emit = emitter(replay_desired_), done = finisher()]() mutable {
     try {
@@ -107,9 +106,7 @@ void json_stream::on_text(const std::string& text) {
 // worker pool, as an HTTP request's would be, not on the socket thread that
 // every other stream's frames go through.
 void json_stream::start(const api::stream::start& request) {
-  auto clock = std::make_shared<api::stream::pacer>(
-      api::stream::pacer::settings{request.speed, request.fps});
-  producing(clock);  // before the producer starts: it reads pacer_
+  auto clock = producing({request.speed, request.fps});  // before the producer starts
   auto self = std::static_pointer_cast<json_stream>(shared_from_this());
   off_strand([self, request, clock, emit = emitter(request.desired),
               done = finisher()]() mutable {

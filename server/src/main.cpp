@@ -13,6 +13,7 @@
 #include <boost/asio/steady_timer.hpp>
 #include <csignal>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -42,6 +43,7 @@ struct options {
   std::string auth_token_file;
   bool insecure = false;
   long shutdown_grace = 10;
+  double stream_start_timeout = 10.0;
 };
 
 // Access control and connection limits (docs/security.md).
@@ -83,6 +85,16 @@ void define_access(CLI::App& app, options& o) {
   app.add_option("--max-streams-per-client", o.server.max_streams_per_client,
                  "streams open at once from one client address (more: 503)")
       ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  app.add_option("--stream-start-timeout", o.stream_start_timeout,
+                 "seconds a stream may stay open without starting a run (a start message, "
+                 "a Foxglove subscribe) before it is closed with 1008")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->capture_default_str();
+  app.add_option("--max-stream-frame-bytes", o.server.max_stream_frame_bytes,
+                 "bytes of frames one stream may have waiting to be written at a finite speed "
+                 "(a quarter at speed max; one frame always passes)")
+      ->check(CLI::Range(std::size_t{4096}, std::size_t{1} << 30))
       ->capture_default_str();
 }
 
@@ -319,6 +331,7 @@ int main(int argc, char** argv) {
   o.server.read_timeout = std::chrono::seconds(o.read_timeout);
   o.server.idle_timeout = std::chrono::seconds(o.idle_timeout);
   o.server.stream_idle_timeout = std::chrono::seconds(o.stream_idle_timeout);
+  o.server.stream_start_timeout = std::chrono::milliseconds(std::lround(o.stream_start_timeout * 1e3));
   o.limits.max_body_bytes = o.server.max_body_bytes;
   const auto log = make_log();
   try {

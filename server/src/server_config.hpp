@@ -27,6 +27,15 @@ struct server_config {
   // Replies (and errors) waiting to be written to one stream; more: close 1008.
   std::size_t max_stream_reply_bytes = 1 << 20;
   int max_streams_per_client = 32;                   // open at once from one address (more: 503)
+  // A stream that has not started a run this long after its upgrade (a
+  // start message at /api/v1/stream, a subscribe at /foxglove) is closed
+  // with 1008, and its slot freed.
+  std::chrono::milliseconds stream_start_timeout{10000};
+  // Frame bytes one stream may have outstanding (handed by its producer, not
+  // yet written or dropped) at a finite speed; a quarter of it at speed
+  // "max", half of it waiting in the connection's queue. One frame always
+  // passes, however large.
+  std::size_t max_stream_frame_bytes = std::size_t{2} << 20;
   // Connections (HTTP and streams) open at once; more are answered 503 and
   // closed as they are accepted.
   int max_connections = 1024;

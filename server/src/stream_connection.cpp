@@ -3,12 +3,22 @@
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/post.hpp>
 
+#include <algorithm>
+#include <chrono>
+
+#include "formation/api/json_codec.hpp"
 #include "formation/api/problem.hpp"
 
 namespace formation::server {
 
+// A frame waits in the queue while less than half the stream's frame
+// budget does, so that at a finite speed a slow reader's frames are dropped
+// there before the pacer's window holds the producer.
 stream_connection::stream_connection(beast::tcp_stream&& stream, server_state& state)
-    : state_(state), ws_(std::move(stream)) {}  // the caller has counted it (try_open_stream)
+    : state_(state),
+      ws_(std::move(stream)),
+      frames_(queue_capacity, std::max<std::size_t>(1, state.config.max_stream_frame_bytes / 2)) {
+}  // the caller has counted it (try_open_stream)
 
 stream_connection::~stream_connection() {
   if (pacer_) pacer_->stop();
@@ -73,6 +83,7 @@ void stream_connection::on_read(beast::error_code ec) {
     // limit (Beast has then sent close 1009 itself): the stream is over.
     if (pacer_) pacer_->stop();
     close_sent_ = true;
+    clear_start_deadline();  // nothing to wait for
     return;
   }
   std::string data = beast::buffers_to_string(buffer_.data());
@@ -134,33 +145,78 @@ void stream_connection::send_last(message m, websocket::close_code code) {
   write_next();
 }
 
-void stream_connection::fail(const std::string& problem_json, websocket::close_code code) {
+void stream_connection::fail(const std::string& problem_json, websocket::close_code code,
+                             std::string reason) {
   if (closing()) return;
   if (pacer_) pacer_->stop();
+  clear_start_deadline();
   std::string text = error_text(problem_json);
   now_bytes_ += text.size();
   now_.push_back({std::move(text)});
   close_code_ = code;
+  close_reason_ = std::move(reason);
   write_next();
 }
 
-void stream_connection::producing(std::shared_ptr<api::stream::pacer> clock) {
-  pacer_ = std::move(clock);
+// The frame windows of api::stream::pacer, in bytes, from
+// --max-stream-frame-bytes: all of it at a finite speed, a quarter at speed
+// "max" (below the queue's half, so that the reader's pace holds the
+// producer before anything is dropped).
+std::shared_ptr<api::stream::pacer> stream_connection::producing(
+    api::stream::pacer::settings pacing) {
+  const std::size_t budget = state_.config.max_stream_frame_bytes;
+  pacing.paced_window_bytes = std::max<std::size_t>(1, budget);
+  pacing.window_bytes = std::max<std::size_t>(1, budget / 4);
+  pacer_ = std::make_shared<api::stream::pacer>(pacing);
+  clear_start_deadline();
   if (shutting_down_) pacer_->stop();
+  return pacer_;
 }
 
+// The timer holds the connection weakly: a client that leaves before it
+// fires frees its slot at once.
+void stream_connection::expect_start(const std::string& what) {
+  start_deadline_.emplace(ws_.get_executor());
+  start_deadline_->expires_after(state_.config.stream_start_timeout);
+  std::weak_ptr<stream_connection> weak = shared_from_this();
+  start_deadline_->async_wait([weak, what](beast::error_code ec) {
+    const auto self = weak.lock();
+    if (ec || !self || !self->start_deadline_ || self->pacer_ || self->closing()) return;
+    const double seconds =
+        std::chrono::duration<double>(self->state_.config.stream_start_timeout).count();
+    std::string limit = api::json(seconds).dump() + " s";
+    self->fail(api::problem_response(
+                   api::api_error(408, "start-timeout", "Request Timeout",
+                                  "no " + what + " within " + limit +
+                                      " of the upgrade (--stream-start-timeout)"))
+                   .body,
+               websocket::close_code::policy_error, "no " + what + " within " + limit);
+  });
+}
+
+void stream_connection::clear_start_deadline() {
+  if (!start_deadline_) return;
+  start_deadline_->cancel();
+  start_deadline_.reset();
+}
+
+// A frame weighs the bytes of its messages in the pacer's windows and the
+// queue's bound.
 void stream_connection::hand(const std::weak_ptr<stream_connection>& to, frame f) {
   const std::shared_ptr<stream_connection> self = to.lock();
   if (!self || f.empty()) return;  // gone: the producer stops on its next turn
-  self->pacer_->handed();
-  boost::asio::post(self->ws_.get_executor(), [self, f = std::move(f)]() mutable {
+  std::size_t bytes = 0;
+  for (const message& m : f) bytes += m.data.size();
+  self->pacer_->handed(bytes);
+  boost::asio::post(self->ws_.get_executor(), [self, f = std::move(f), bytes]() mutable {
     if (self->closing() && !self->last_) {
-      self->pacer_->done();
+      self->pacer_->done(1, bytes);
       return;
     }
-    if (self->frames_.push(std::move(f))) {  // the oldest waiting frame made room
-      self->pacer_->done();
-      self->state_.service.metrics().frame_dropped();
+    const auto dropped = self->frames_.push(std::move(f), bytes);
+    if (dropped) {  // the oldest waiting frames made room
+      self->pacer_->done(dropped.frames, dropped.bytes);
+      for (long k = 0; k < dropped.frames; ++k) self->state_.service.metrics().frame_dropped();
     }
     self->write_next();
   });
@@ -179,13 +235,16 @@ void stream_connection::write_next() {
       auto taken = frames_.take();
       if (taken->dropped_before > 0) stamp_dropped(taken->frame, taken->dropped_before);
       writing_ = std::move(taken->frame);
+      writing_bytes_ = taken->bytes;
       writing_frame_ = true;
     } else if (last_) {
       writing_.push_back(std::move(*last_));
       last_.reset();
     } else if (close_code_) {
       close_sent_ = true;
-      ws_.async_close(websocket::close_reason(*close_code_),
+      websocket::close_reason reason(*close_code_);
+      reason.reason = close_reason_;
+      ws_.async_close(reason,
                       [self = shared_from_this()](beast::error_code) {});
       return;
     } else {
@@ -210,7 +269,7 @@ void stream_connection::on_write(beast::error_code ec) {
   }
   if (writing_frame_ && ++writing_index_ == writing_.size()) {
     writing_frame_ = false;
-    pacer_->done();
+    pacer_->done(1, writing_bytes_);
     state_.service.metrics().frame_sent();
   } else if (!writing_frame_) {
     writing_.clear();

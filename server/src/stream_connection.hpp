@@ -6,12 +6,14 @@
 //
 // A producer (a simulation or a replay on a thread of its own) hands frames
 // from its thread; they queue on the strand, newest kept, at most
-// `queue_capacity` (api::frame_queue), and the pacer counts them until they
+// `queue_capacity` frames and half of --max-stream-frame-bytes
+// (api::frame_queue), and the pacer counts them, and their bytes, until they
 // are written or dropped, so a slow reader holds at most that many. Replies
 // and errors go before frames; the producer's last message goes after all
 // of them, then the close. The producer holds only a weak reference: when
 // the client goes, the connection dies at once and the producer stops.
 #include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
@@ -72,9 +74,18 @@ class stream_connection : public std::enable_shared_from_this<stream_connection>
   // On the strand.
   void send_now(message m);  // before any frame
   void send_last(message m, websocket::close_code code);
-  void fail(const std::string& problem_json, websocket::close_code code);
-  // A producer was started: stop() waits for its last message.
-  void producing(std::shared_ptr<api::stream::pacer> clock);
+  // `reason` goes in the close frame (at most 123 bytes).
+  void fail(const std::string& problem_json, websocket::close_code code,
+            std::string reason = {});
+  // A producer is starting, paced by `pacing` within this stream's frame
+  // windows (--max-stream-frame-bytes): stop() waits for its last message.
+  std::shared_ptr<api::stream::pacer> producing(api::stream::pacer::settings pacing);
+  // A stream that must start a run: unless producing() (or
+  // clear_start_deadline()) is called within --stream-start-timeout, it
+  // fails with an error (the protocol's form) and close 1008. `what` says
+  // what starts it ("start message").
+  void expect_start(const std::string& what);
+  void clear_start_deadline();
   [[nodiscard]] bool closing() const noexcept { return close_code_.has_value(); }
 
   // How a producer's ending closes: a summary normally, an error with 1008
@@ -112,15 +123,18 @@ class stream_connection : public std::enable_shared_from_this<stream_connection>
 
   std::deque<message> now_;
   std::size_t now_bytes_ = 0;  // of the messages in now_
-  api::frame_queue<frame> frames_{queue_capacity};
+  api::frame_queue<frame> frames_;
+  std::optional<boost::asio::steady_timer> start_deadline_;  // while expect_start() waits
   std::optional<message> last_;
   // the write in flight: a reply, the messages of one frame, or the last
   frame writing_;
   std::size_t writing_index_ = 0;
+  std::size_t writing_bytes_ = 0;  // of the frame being written
   bool writing_frame_ = false;
   bool write_in_flight_ = false;
   bool shutting_down_ = false;
   std::optional<websocket::close_code> close_code_;  // close once the writes are done
+  std::string close_reason_;
   bool close_sent_ = false;
   std::shared_ptr<void> held_;
 };

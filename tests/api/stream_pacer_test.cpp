@@ -113,6 +113,77 @@ TEST(StreamPacer, AtMaxSpeedTheFpsCapIsWaitedFor) {
 
 TEST(StreamPacer, RejectsAnEmptyWindow) {
   EXPECT_THROW(st::pacer({1.0, 30.0, 0, 64}), std::invalid_argument);
+  EXPECT_THROW(st::pacer({1.0, 30.0, 4, 64, 0, 1000}), std::invalid_argument);
+  EXPECT_THROW(st::pacer({1.0, 30.0, 4, 64, 1000, 0}), std::invalid_argument);
+}
+
+// Whether next() returns within 100 ms (it is left to finish on `pending`).
+bool returns_soon(st::pacer& p, double t, std::future<verdict>& pending) {
+  pending = std::async(std::launch::async, [&p, t] { return p.next(t, false); });
+  return pending.wait_for(100ms) == std::future_status::ready;
+}
+
+// The verdict of a pending next() once it should have been released: a
+// producer still held 2 s later is stopped (verdict::stopped), so that a
+// failing test fails rather than hangs.
+verdict released(st::pacer& p, std::future<verdict>& pending) {
+  if (pending.wait_for(2s) != std::future_status::ready) p.stop();
+  return pending.get();
+}
+
+TEST(StreamPacer, TheBytesOutstandingHoldTheProducerBeforeTheFrameWindowDoes) {
+  // Frames of 300 bytes against 1000 bytes at a finite speed: a frame is
+  // let through while fewer than 1000 bytes are outstanding, so four go (the
+  // fourth at 900) and the fifth waits at 1200, although the frame window
+  // (64) is far off, until the reader has taken one.
+  st::pacer p({1000.0, std::nullopt, 4, 64, 100, 1000});
+  std::future<verdict> pending;
+  for (int k = 0; k < 4; ++k) {
+    ASSERT_EQ(p.next(0.001 * k, false), verdict::send) << "frame " << k;
+    p.handed(300);
+  }
+  EXPECT_FALSE(returns_soon(p, 0.004, pending)) << "1200 bytes outstanding: the producer waits";
+  p.done(1, 300);  // 900 left
+  EXPECT_EQ(released(p, pending), verdict::send);
+}
+
+TEST(StreamPacer, AtMaxSpeedTheSmallerByteWindowHolds) {
+  st::pacer p({std::nullopt, std::nullopt, 4, 64, 500, 100000});
+  ASSERT_EQ(p.next(0.0, false), verdict::send);
+  p.handed(400);
+  ASSERT_EQ(p.next(0.1, false), verdict::send);  // 400 < 500
+  p.handed(400);
+  std::future<verdict> pending;
+  EXPECT_FALSE(returns_soon(p, 0.2, pending)) << "800 of 500 bytes: two frames are enough";
+  p.done(2, 800);
+  EXPECT_EQ(released(p, pending), verdict::send);
+}
+
+TEST(StreamPacer, AFrameLargerThanTheByteWindowStillStreamsOneAtATime) {
+  st::pacer p({std::nullopt, std::nullopt, 4, 64, 1000, 1000});
+  ASSERT_EQ(p.next(0.0, false), verdict::send);  // nothing outstanding: always one
+  p.handed(1 << 20);
+  std::future<verdict> pending;
+  EXPECT_FALSE(returns_soon(p, 0.1, pending)) << "a second frame waits for the first";
+  p.done(1, 1 << 20);
+  EXPECT_EQ(released(p, pending), verdict::send);  // and the next huge one goes too
+  p.handed(1 << 20);
+  p.done(1, 1 << 20);
+  EXPECT_EQ(p.next(0.2, false), verdict::send);
+}
+
+TEST(StreamPacer, SmallFramesAreHeldByTheFrameWindowAsBefore) {
+  // 64 frames of 10 bytes are 640 bytes, far under the default byte
+  // windows: the frame count is what holds the producer.
+  st::pacer p({1000.0, std::nullopt, 4, 64});
+  for (int k = 0; k < 64; ++k) {
+    ASSERT_EQ(p.next(0.001 * k, false), verdict::send);
+    p.handed(10);
+  }
+  std::future<verdict> pending;
+  EXPECT_FALSE(returns_soon(p, 0.064, pending));
+  p.done(1, 10);
+  EXPECT_EQ(released(p, pending), verdict::send);
 }
 
 }  // namespace

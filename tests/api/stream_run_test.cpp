@@ -7,10 +7,12 @@
 
 #include <future>
 #include <stdexcept>
+#include <tuple>
 #include <vector>
 
 #include "api/api_test_support.hpp"
 #include "formation/api/formation_json.hpp"
+#include "formation/api/problem.hpp"
 #include "formation/api/stream_service.hpp"
 #include "support/matrix_near.hpp"
 
@@ -232,6 +234,37 @@ TEST(StreamService, BadInputIsAnErrorBeforeAnythingIsStored) {
                    [](const core::simulation_sample&, const core::desired_formation&, int) {},
                    [](st::ending) {}),
                std::exception);
+  EXPECT_EQ(c.service.metrics().prometheus_text().find("formation_stream_producers_running 1"),
+            std::string::npos);
+}
+
+// check_live refuses what start_live would, with the same problem, and
+// stores and starts nothing either way.
+TEST(StreamService, CheckLiveRefusesWhatAStartWouldAndStoresNothing) {
+  api_client c;
+  json unknown = hexagon_run(3);
+  unknown["colour"] = "red";
+  json mismatched = hexagon_run(3);
+  mismatched["formation"] = {{"shape", {{"kind", "regular_polygon"}, {"n", 5}, {"side", 1}}}};
+  json missing_transform = hexagon_run(3);
+  missing_transform.erase("transform");
+  missing_transform["transform_id"] = "tr_missing";
+  for (const auto& [body, status, pointer] :
+       {std::tuple{unknown, 422, "/colour"}, std::tuple{mismatched, 422, ""},
+        std::tuple{missing_transform, 422, "/transform_id"}}) {
+    try {
+      st::check_live(c.service, body);
+      ADD_FAILURE() << "accepted: " << body.dump();
+    } catch (const api::api_error& e) {
+      EXPECT_EQ(e.status(), status) << e.what();
+      const json problem = json::parse(api::problem_response(e).body);
+      if (*pointer) {
+        EXPECT_NE(problem.dump().find(pointer), std::string::npos) << problem.dump();
+      }
+    }
+  }
+  EXPECT_NO_THROW(st::check_live(c.service, hexagon_run(3)));
+  EXPECT_EQ(body_of(c.get("/api/v1/simulations")).dump().find("\"id\""), std::string::npos);
   EXPECT_EQ(c.service.metrics().prometheus_text().find("formation_stream_producers_running 1"),
             std::string::npos);
 }

@@ -13,7 +13,13 @@
 // stream's; at a finite speed more than the connection's queue holds
 // (`paced_window`), so that a slow reader's frames are dropped there, newest
 // kept, while a stalled connection still cannot make the backlog grow.
+// Both windows are also counted in bytes (`window_bytes`,
+// `paced_window_bytes`): a frame may be handed only while the frames
+// outstanding hold fewer bytes than the window, so at most the window plus
+// one frame are outstanding, and one frame is always let through however
+// large (docs/security.md, "Memory of streams").
 #include <chrono>
+#include <cstddef>
 #include <condition_variable>
 #include <mutex>
 #include <optional>
@@ -29,6 +35,9 @@ class pacer {
     std::optional<double> fps = 30.0;   // frames per wall s at most; none: no cap
     long window = 4;                    // outstanding frames at most, speed "max"
     long paced_window = 64;             // outstanding frames at most, finite speed
+    // Bytes outstanding at most before another frame is handed.
+    std::size_t window_bytes = std::size_t{512} << 10;      // speed "max"
+    std::size_t paced_window_bytes = std::size_t{2} << 20;  // finite speed
   };
   explicit pacer(settings s);
 
@@ -42,10 +51,10 @@ class pacer {
   // Producer: before the sample at simulated time t (the first call
   // anchors the clock). A last sample is never skipped.
   [[nodiscard]] verdict next(double t, bool last);
-  // Producer: a frame was handed to the connection. Connection: n frames
-  // were written or dropped.
-  void handed();
-  void done(long n = 1);
+  // Producer: a frame of `bytes` was handed to the connection. Connection:
+  // n frames holding `bytes` in all were written or dropped.
+  void handed(std::size_t bytes = 0);
+  void done(long n = 1, std::size_t bytes = 0);
 
   // Control, from any thread.
   void pause();
@@ -60,6 +69,7 @@ class pacer {
 
  private:
   void reanchor(clock::time_point now);  // with mutex_ held
+  [[nodiscard]] bool window_full() const;  // with mutex_ held
   [[nodiscard]] std::optional<clock::time_point> due(double t) const;
 
   mutable std::mutex mutex_;
@@ -71,6 +81,7 @@ class pacer {
   double last_t_ = 0.0;
   std::optional<clock::time_point> last_sent_;
   long outstanding_ = 0;
+  std::size_t outstanding_bytes_ = 0;
   bool paused_ = false;
   bool stopped_ = false;
   bool interrupted_ = false;

@@ -31,6 +31,14 @@ struct live_stream {
 [[nodiscard]] live_stream start_live(service& s, const start& message,
                                      std::shared_ptr<pacer> clock, emit_fn emit, done_fn done);
 
+// What start_live would refuse of `simulation` (the body of
+// POST /api/v1/simulations) before it starts: throws that api_error, else
+// returns, having stored and started nothing. It builds the setup to know
+// (a stabilizer the server computes is computed, admitted as start_live
+// admits it) and drops it, so that a connection waiting to start holds no
+// setup; start_live builds it again.
+void check_live(service& s, const json& simulation);
+
 // Starts replaying stored simulation `id` (404 api_error if it has no
 // trajectory).
 void start_replay(service& s, const std::string& id, std::shared_ptr<pacer> clock, emit_fn emit,
