@@ -1,10 +1,10 @@
 #include "http_session.hpp"
 
 #include <algorithm>
-#include <limits>
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/post.hpp>
+#include <limits>
 
 #include "formation/api/problem.hpp"
 #include "formation/api/stream_protocol.hpp"
@@ -314,8 +314,7 @@ bool http_session::upgrade_foxglove(http::request<http::string_body>& request,
 // problem start_live would have thrown, errors[] and all.
 void http_session::check_foxglove_start(http::request<http::string_body> request,
                                         foxglove_source source) {
-  std::shared_ptr<void> compute_slot =
-      state_.computations.try_take("", state_.compute_capacity());
+  std::shared_ptr<void> compute_slot = state_.computations.try_take("", state_.compute_capacity());
   if (!compute_slot) {
     return reject(503, "busy", "Service Unavailable",
                   "the server is computing or queueing " +
@@ -334,24 +333,21 @@ void http_session::check_foxglove_start(http::request<http::string_body> request
       problem = api::current_problem();
     }
     compute_slot.reset();
-    boost::asio::post(self->stream_.get_executor(),
-                      [self, request = std::move(request), source = std::move(source),
-                       problem = std::move(problem)]() mutable {
-                        if (self->state_.stopping) {  // the streams have been told already
-                          return self->reject(503, "busy", "Service Unavailable",
-                                              "the server is stopping");
-                        }
-                        if (!problem) return self->open_foxglove(std::move(request),
-                                                                 std::move(source));
-                        if (self->started_ == clock::time_point{}) self->started_ = clock::now();
-                        self->send(to_beast(api::problem_response(*problem), 11, false), "");
-                      });
+    boost::asio::post(self->stream_.get_executor(), [self, request = std::move(request),
+                                                     source = std::move(source),
+                                                     problem = std::move(problem)]() mutable {
+      if (self->state_.stopping) {  // the streams have been told already
+        return self->reject(503, "busy", "Service Unavailable", "the server is stopping");
+      }
+      if (!problem) return self->open_foxglove(std::move(request), std::move(source));
+      if (self->started_ == clock::time_point{}) self->started_ = clock::now();
+      self->send(to_beast(api::problem_response(*problem), 11, false), "");
+    });
     guard.reset();
   });
 }
 
-void http_session::open_foxglove(http::request<http::string_body> request,
-                                 foxglove_source source) {
+void http_session::open_foxglove(http::request<http::string_body> request, foxglove_source source) {
   std::shared_ptr<void> held = hand_over_to_stream();
   if (!held) return;
   auto stream = std::make_shared<foxglove_stream>(std::move(stream_), state_, std::move(source));

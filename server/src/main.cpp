@@ -11,9 +11,9 @@
 #include <boost/asio/ip/address.hpp>
 #include <boost/asio/signal_set.hpp>
 #include <boost/asio/steady_timer.hpp>
-#include <csignal>
 #include <cctype>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -331,7 +331,8 @@ int main(int argc, char** argv) {
   o.server.read_timeout = std::chrono::seconds(o.read_timeout);
   o.server.idle_timeout = std::chrono::seconds(o.idle_timeout);
   o.server.stream_idle_timeout = std::chrono::seconds(o.stream_idle_timeout);
-  o.server.stream_start_timeout = std::chrono::milliseconds(std::lround(o.stream_start_timeout * 1e3));
+  o.server.stream_start_timeout =
+      std::chrono::milliseconds(std::lround(o.stream_start_timeout * 1e3));
   o.limits.max_body_bytes = o.server.max_body_bytes;
   const auto log = make_log();
   try {

@@ -1,9 +1,8 @@
 #include "stream_connection.hpp"
 
+#include <algorithm>
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/post.hpp>
-
-#include <algorithm>
 #include <chrono>
 
 #include "formation/api/json_codec.hpp"
@@ -184,13 +183,10 @@ void stream_connection::expect_start(const std::string& what) {
     if (ec || !self || !self->start_deadline_ || self->pacer_ || self->closing()) return;
     const double seconds =
         std::chrono::duration<double>(self->state_.config.stream_start_timeout).count();
-    std::string limit = api::json(seconds).dump() + " s";
-    self->fail(api::problem_response(
-                   api::api_error(408, "start-timeout", "Request Timeout",
-                                  "no " + what + " within " + limit +
-                                      " of the upgrade (--stream-start-timeout)"))
-                   .body,
-               websocket::close_code::policy_error, "no " + what + " within " + limit);
+    const std::string reason = "no " + what + " within " + api::json(seconds).dump() + " s";
+    const api::api_error problem(408, "start-timeout", "Request Timeout",
+                                 reason + " of the upgrade (--stream-start-timeout)");
+    self->fail(api::problem_response(problem).body, websocket::close_code::policy_error, reason);
   });
 }
 
@@ -244,8 +240,7 @@ void stream_connection::write_next() {
       close_sent_ = true;
       websocket::close_reason reason(*close_code_);
       reason.reason = close_reason_;
-      ws_.async_close(reason,
-                      [self = shared_from_this()](beast::error_code) {});
+      ws_.async_close(reason, [self = shared_from_this()](beast::error_code) {});
       return;
     } else {
       return;

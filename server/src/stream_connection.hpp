@@ -75,8 +75,7 @@ class stream_connection : public std::enable_shared_from_this<stream_connection>
   void send_now(message m);  // before any frame
   void send_last(message m, websocket::close_code code);
   // `reason` goes in the close frame (at most 123 bytes).
-  void fail(const std::string& problem_json, websocket::close_code code,
-            std::string reason = {});
+  void fail(const std::string& problem_json, websocket::close_code code, std::string reason = {});
   // A producer is starting, paced by `pacing` within this stream's frame
   // windows (--max-stream-frame-bytes): stop() waits for its last message.
   std::shared_ptr<api::stream::pacer> producing(api::stream::pacer::settings pacing);

@@ -19,8 +19,8 @@
 // one frame are outstanding, and one frame is always let through however
 // large (docs/security.md, "Memory of streams").
 #include <chrono>
-#include <cstddef>
 #include <condition_variable>
+#include <cstddef>
 #include <mutex>
 #include <optional>
 
