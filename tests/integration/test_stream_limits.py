@@ -255,6 +255,29 @@ class StartTimeoutTest(unittest.TestCase):
         self.assertGreater(binary[-1], TIMEOUT + MARGIN)
 
 
+class SilentClientTest(unittest.TestCase):
+    """A client that neither starts nor answers the close: Beast gives up the
+    closing handshake after --read-timeout, and the slot is freed then."""
+
+    def test_the_slot_is_freed_a_read_timeout_after_the_close(self):
+        server = Server(SERVER, "--stream-start-timeout", str(TIMEOUT), "--read-timeout", "2")
+        try:
+            reply, w = ws_open(server.port, "/api/v1/stream")
+            self.assertEqual(reply.status, 101, reply)
+            begin = time.monotonic()
+            try:
+                self.assertTrue(wait_until(
+                    lambda: metric(server, "formation_websocket_streams_open") == 0,
+                    TIMEOUT + 2 + MARGIN + 1))
+                freed = time.monotonic() - begin
+            finally:
+                w.close()
+            self.assertGreater(freed, TIMEOUT + 2 - 0.5)  # it waited for the close handshake
+            self.assertLess(freed, TIMEOUT + 2 + MARGIN)
+        finally:
+            server.stop()
+
+
 class FoxgloveStartTest(unittest.TestCase):
     """?start= is checked as the run's start would check it, before the
     upgrade: a problem instead of a 101."""
