@@ -1,10 +1,10 @@
 #include "http_session.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/post.hpp>
-#include <limits>
 
 #include "formation/api/problem.hpp"
 #include "formation/api/stream_protocol.hpp"

@@ -92,8 +92,8 @@ void define_access(CLI::App& app, options& o) {
       ->check(CLI::Range(0.1, 3600.0))
       ->capture_default_str();
   app.add_option("--max-stream-frame-bytes", o.server.max_stream_frame_bytes,
-                 "bytes of frames one stream may have waiting to be written at a finite speed "
-                 "(a quarter at speed max; one frame always passes)")
+                 "bytes of frames one stream may have outstanding (made, not yet written) at a "
+                 "finite speed (a quarter at speed max; one frame always passes)")
       ->check(CLI::Range(std::size_t{4096}, std::size_t{1} << 30))
       ->capture_default_str();
 }

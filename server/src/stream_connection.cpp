@@ -10,14 +10,14 @@
 
 namespace formation::server {
 
-// A frame waits in the queue while less than half the stream's frame
-// budget does, so that at a finite speed a slow reader's frames are dropped
-// there before the pacer's window holds the producer.
+// The caller has counted it (try_open_stream). A frame joins the queue
+// while less than half the stream's frame budget waits there, so that at a
+// finite speed a slow reader's frames are dropped there before the pacer's
+// window holds the producer.
 stream_connection::stream_connection(beast::tcp_stream&& stream, server_state& state)
     : state_(state),
       ws_(std::move(stream)),
-      frames_(queue_capacity, std::max<std::size_t>(1, state.config.max_stream_frame_bytes / 2)) {
-}  // the caller has counted it (try_open_stream)
+      frames_(queue_capacity, std::max<std::size_t>(1, state.config.max_stream_frame_bytes / 2)) {}
 
 stream_connection::~stream_connection() {
   if (pacer_) pacer_->stop();
