@@ -44,6 +44,14 @@ void metrics::finish_live_run() { --live_runs_; }
 
 bool metrics::try_open_stream(int max) { return try_increment(streams_, max); }
 
+bool metrics::try_hold_sample_agents(long count, long max) {
+  long held = held_sample_agents_.load();
+  do {
+    if (held + count > max) return false;
+  } while (!held_sample_agents_.compare_exchange_weak(held, held + count));
+  return true;
+}
+
 std::string metrics::prometheus_text() const {
   std::ostringstream out;
   const std::lock_guard lock(mutex_);
@@ -74,6 +82,11 @@ std::string metrics::prometheus_text() const {
          "# TYPE formation_simulations_running gauge\n"
          "formation_simulations_running "
       << simulations_.load() << '\n';
+  out << "# HELP formation_sample_agents_held Samples x agents the running simulations may "
+         "hold.\n"
+         "# TYPE formation_sample_agents_held gauge\n"
+         "formation_sample_agents_held "
+      << held_sample_agents_.load() << "\n";
   out << "# HELP formation_live_runs_running Simulations run live by streams now.\n"
          "# TYPE formation_live_runs_running gauge\n"
          "formation_live_runs_running "
@@ -97,7 +110,9 @@ std::string metrics::prometheus_text() const {
   return out.str();
 }
 
-simulation_slot::simulation_slot(metrics& m, int max, run_kind kind) : metrics_(m), kind_(kind) {
+simulation_slot::simulation_slot(metrics& m, int max, run_kind kind, long sample_agents,
+                                 long max_held)
+    : metrics_(m), kind_(kind) {
   const bool live = kind == run_kind::live;
   if (!(live ? m.try_start_live_run(max) : m.try_start_simulation(max))) {
     api_error busy(503, "busy", "Service Unavailable",
@@ -107,9 +122,21 @@ simulation_slot::simulation_slot(metrics& m, int max, run_kind kind) : metrics_(
     busy.headers.emplace_back("Retry-After", "1");
     throw busy;
   }
+  if (sample_agents > 0 && !m.try_hold_sample_agents(sample_agents, max_held)) {
+    live ? m.finish_live_run() : m.finish_simulation();
+    api_error busy(503, "busy", "Service Unavailable",
+                   "the simulations running hold " + std::to_string(m.sample_agents_held()) +
+                       " sample-agents; this one's " + std::to_string(sample_agents) +
+                       " more would pass the limit of " + std::to_string(max_held) +
+                       " (--max-held-sample-agents); retry shortly");
+    busy.headers.emplace_back("Retry-After", "1");
+    throw busy;
+  }
+  sample_agents_ = sample_agents;
 }
 
 simulation_slot::~simulation_slot() {
+  if (sample_agents_ > 0) metrics_.release_sample_agents(sample_agents_);
   if (kind_ == run_kind::live) {
     metrics_.finish_live_run();
   } else {

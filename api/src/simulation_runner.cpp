@@ -1,10 +1,11 @@
 #include "formation/api/simulation_runner.hpp"
 
-#include "formation/api/trajectory_store.hpp"
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <vector>
+
+#include "formation/api/trajectory_store.hpp"
 
 #include "formation/core/error.hpp"
 #include "formation/core/stabilizer.hpp"
@@ -14,15 +15,14 @@ namespace {
 
 using clock = std::chrono::steady_clock;
 
-// The finished run's document, as it is stored: the trajectory first, so
-// that a finished status always has one.
-json store_result(store& db, const std::string& id, const core::simulation_result& r, json summary,
-                  const json& request, double duration, const json& extra) {
-  store_trajectory(db, id, r.samples);
-  json doc = {{"status", std::string(core::to_string(r.summary.stop))},
-              {"progress", r.samples.empty() ? 0.0 : r.samples.back().t / duration},
+// The finished run's document, stored once its trajectory is
+// (store_trajectory), so that a finished status always has one.
+json store_result(store& db, const std::string& id, core::stop_reason stop, std::size_t samples,
+                  double progress, json summary, const json& request, const json& extra) {
+  json doc = {{"status", std::string(core::to_string(stop))},
+              {"progress", progress},
               {"summary", std::move(summary)},
-              {"samples", r.samples.size()},
+              {"samples", samples},
               {"request", request}};
   doc.update(extra);
   db.replace("simulations", id, doc);
@@ -131,6 +131,15 @@ void simulation_runner::check_sample_agents(double duration, double sample_inter
           "sample_interval or a shorter duration");
 }
 
+// What a run may hold: samples (those its duration gives, at most
+// max_samples) × agents.
+long simulation_runner::held_sample_agents(const simulation_setup& setup) {
+  const core::simulation_options& o = setup.options;
+  const double by_duration = std::ceil(o.duration / o.sample_interval) + 1.0;
+  const double samples = std::min(by_duration, static_cast<double>(o.max_samples));
+  return static_cast<long>(samples) * std::max<long>(1, setup.dynamics.size());
+}
+
 void simulation_runner::apply_limits(simulation_setup& setup) const {
   core::simulation_options& o = setup.options;
   const long n = std::max<long>(1, setup.dynamics.size());
@@ -144,7 +153,8 @@ simulation_runner::started_run simulation_runner::start(run_kind kind,
                                                         body_fn body, finished_fn finished) {
   const int max =
       kind == run_kind::live ? bounds_.max_live_runs : bounds_.max_concurrent_simulations;
-  auto slot = std::make_shared<simulation_slot>(stats_, max, kind);
+  auto slot = std::make_shared<simulation_slot>(stats_, max, kind, held_sample_agents(setup),
+                                                bounds_.max_held_sample_agents);
   const json request = setup.description;
   json running = {{"status", "running"}, {"progress", 0.0}, {"request", request}};
   running.update(extra);
@@ -173,6 +183,11 @@ simulation_runner::started_run simulation_runner::start(run_kind kind,
       json summary = summary_json(out.result.summary);
       summary["wall_time_ms"] =
           std::chrono::duration<double, std::milli>(clock::now() - begin).count();
+      std::vector<core::simulation_sample>& samples = out.result.samples;
+      store_trajectory(db, id, samples);
+      const std::size_t count = samples.size();
+      const double progress = samples.empty() ? 0.0 : samples.back().t / duration;
+      std::vector<core::simulation_sample>().swap(samples);  // what the slot held is freed
       // The slot is free before the final state shows: a client who sees
       // the run finished also sees the slot free.
       slot.reset();
@@ -180,7 +195,8 @@ simulation_runner::started_run simulation_runner::start(run_kind kind,
       fields.update(out.extra);
       explain_step_limit(out.result.summary, step_cap, n, bounds, fields);
       explain_shutdown(out.result.summary, job, fields);
-      doc = store_result(db, id, out.result, std::move(summary), request, duration, fields);
+      doc = store_result(db, id, out.result.summary.stop, count, progress, std::move(summary),
+                         request, fields);
     } catch (const std::exception& e) {
       const bool stopped = dynamic_cast<const core::interrupted*>(&e) != nullptr;
       problem = stopped ? budget.interrupted_problem() : current_problem();

@@ -223,6 +223,11 @@ void define(CLI::App& app, options& o) {
                  "samples x agents of one simulation (more: 422)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_option("--max-held-sample-agents", o.limits.max_held_sample_agents,
+                 "samples x agents all running simulations may hold at once (a run that "
+                 "would pass it: 503)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
 }
 
 // SIGTERM/SIGINT: the server stops taking connections and lets what is in

@@ -20,6 +20,7 @@ namespace {
 
 using namespace formation;
 using formation::test::body_of;
+using formation::test::header;
 using nlohmann::json;
 using clock_type = std::chrono::steady_clock;
 
@@ -408,6 +409,38 @@ TEST(ComputeBudget, LiveRunsCountAgainstTheirOwnLimit) {
   c.service.jobs().cancel_all_and_join();
   EXPECT_NE(c.service.metrics().prometheus_text().find("formation_live_runs_running 0\n"),
             std::string::npos);
+}
+
+// Every running run reserves the samples × agents its duration gives; one
+// that would take them all past the limit is a 503, whatever its kind.
+TEST(ComputeBudget, RunsHoldSampleAgentsWithinOneLimitForAll) {
+  api::limits l;
+  l.sync_budget_ms = 0;
+  l.max_held_sample_agents = 10'000;
+  client c(l);
+  const api::response first = c.post("/api/v1/simulations", hexagon_run(1e5, 100));  // 1001 × 6
+  ASSERT_EQ(first.status, 202) << first.body;
+  const std::string text = c.service.metrics().prometheus_text();
+  EXPECT_NE(text.find("formation_sample_agents_held 6006\n"), std::string::npos) << text;
+  const api::response second = c.post("/api/v1/simulations", hexagon_run(1000, 1));  // 1001 × 6
+  ASSERT_EQ(second.status, 503) << second.body;
+  EXPECT_EQ(slug_of(second), "busy");
+  EXPECT_EQ(header(second, "Retry-After"), "1");
+  EXPECT_NE(body_of(second).at("detail").get<std::string>().find("--max-held-sample-agents"),
+            std::string::npos);
+  EXPECT_EQ(c.db.ids("simulations", 10).size(), 1U);  // nothing stored for the refused one
+  try {
+    (void)start_live(c, hexagon_run(1000, 1), {1.0, 30.0, 4, 64}, nullptr);
+    ADD_FAILURE() << "a live run past the limit was started";
+  } catch (const api::api_error& e) {
+    EXPECT_EQ(e.status(), 503);
+  }
+  EXPECT_EQ(c.post("/api/v1/simulations", hexagon_run(100, 1)).status, 202);  // 101 × 6 fits
+  c.service.jobs().cancel_all_and_join();
+  EXPECT_NE(c.service.metrics().prometheus_text().find("formation_sample_agents_held 0\n"),
+            std::string::npos);
+  EXPECT_EQ(c.post("/api/v1/simulations", hexagon_run(1000, 1)).status, 202);
+  c.service.jobs().cancel_all_and_join();
 }
 
 // Paced at real time, 1.5 s of simulated time takes 1.5 s of wall time but

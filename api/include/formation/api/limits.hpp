@@ -25,6 +25,10 @@ struct limits {
   // samples × agents of one simulation: each costs about 48 bytes held and
   // up to 144 bytes of trajectory text while it is stored.
   long max_sample_agents = 2'000'000;
+  // samples × agents all running simulations (POSTed and live) may hold at
+  // once, each reserving what its duration gives when it starts: the bound
+  // on the memory of samples (about 64 bytes each, docs/security.md).
+  long max_held_sample_agents = 30'000'000;
   // A simulation still running after this answers 202 and goes on in the
   // background (GET shows its progress, DELETE cancels it).
   long sync_budget_ms = 2000;

@@ -29,6 +29,12 @@ class metrics {
   void finish_live_run();
   [[nodiscard]] int live_runs_running() const noexcept { return live_runs_.load(); }
 
+  // Sample-agents (samples × agents) that running simulations may hold,
+  // reserved up front: false when count more would pass max.
+  bool try_hold_sample_agents(long count, long max);
+  void release_sample_agents(long count) { held_sample_agents_ -= count; }
+  [[nodiscard]] long sample_agents_held() const noexcept { return held_sample_agents_.load(); }
+
   // A WebSocket stream, or false when max are already open.
   bool try_open_stream(int max);
   void stream_closed() { --streams_; }
@@ -55,17 +61,20 @@ class metrics {
   std::map<std::string, histogram> latency_;
   std::atomic<int> simulations_{0};
   std::atomic<int> live_runs_{0};
+  std::atomic<long> held_sample_agents_{0};
   std::atomic<int> streams_{0};
   std::atomic<int> producers_{0};
   std::atomic<long> frames_sent_{0};
   std::atomic<long> frames_dropped_{0};
 };
 
-// Holds a simulation slot for its lifetime: a 503 with Retry-After when
-// `max` of that kind already run.
+// Holds a simulation slot for its lifetime, and the sample-agents its run
+// may hold: a 503 with Retry-After when `max` of that kind already run, or
+// when `sample_agents` more would pass `max_held` over all runs.
 class simulation_slot {
  public:
-  simulation_slot(metrics& m, int max, run_kind kind = run_kind::posted);
+  simulation_slot(metrics& m, int max, run_kind kind = run_kind::posted, long sample_agents = 0,
+                  long max_held = 0);
   ~simulation_slot();
   simulation_slot(const simulation_slot&) = delete;
   simulation_slot& operator=(const simulation_slot&) = delete;
@@ -73,6 +82,7 @@ class simulation_slot {
  private:
   metrics& metrics_;
   run_kind kind_;
+  long sample_agents_ = 0;
 };
 
 }  // namespace formation::api

@@ -76,7 +76,9 @@ class simulation_runner {
     std::string id;
     std::shared_ptr<simulation_jobs::job> job;
   };
-  // Takes the slot (503 with Retry-After when all are taken), stores the
+  // Takes the slot (503 with Retry-After when all are taken, or when the
+  // samples × agents the run may hold would take all running runs past
+  // limits::max_held_sample_agents), stores the
   // "running" document (request: setup.description, plus `extra`) and starts
   // body. `setup` must have been through apply_limits.
   started_run start(run_kind kind, const simulation_setup& setup, json extra, body_fn body,
@@ -84,6 +86,7 @@ class simulation_runner {
 
  private:
   void check_sample_agents(double duration, double sample_interval, long n) const;
+  static long held_sample_agents(const simulation_setup& setup);
 
   store& db_;
   const limits& bounds_;
