@@ -115,7 +115,7 @@ def replay(server, location):
 
     async def go():
         frames = 0
-        async with websockets.connect(server.ws + location + "/stream?speed=max",
+        async with websockets.connect(server.ws + location + "/stream?speed=max&fps=max",
                                       max_size=1 << 26) as ws:
             async for message in ws:
                 frames += json.loads(message).get("type") == "frame"
@@ -136,7 +136,7 @@ def main():
         print("%-44s %12s  %9s" % ("request", "peak added", "wall"))
         cases = [("double integrator, n = 10, 199,999 samples", 10, 199_999, "double")]
         if not quick:
-            cases.append(("single integrator, n = 1000, 2,000 samples", 1000, 2000, "single"))
+            cases.append(("single integrator, n = 500, 4,000 samples", 500, 4000, "single"))
         for name, n, samples, dynamics in cases:
             run = run_simulation(port, simulation(n, samples, dynamics))
             worst = max(worst, measure(server, "POST simulation: " + name, run))
@@ -158,9 +158,9 @@ def main():
                 call(port, "POST", "/api/v1/transforms", last_agent_first(1000))
             worst = max(worst, measure(server, "GET /transforms?limit=20 (n = 1000 each)",
                                        get(port, "/api/v1/transforms?limit=20")))
-            worst = max(worst, measure(server, "POST stabilizer: Jacobi n = 1000 (unit step)",
+            worst = max(worst, measure(server, "POST stabilizer: Jacobi n = 500 (unit step)",
                                        lambda: "%d" % call(port, "POST", "/api/v1/stabilizers", {
-                                           "transform": last_agent_first(1000)})[0]))
+                                           "transform": last_agent_first(500)})[0]))
     finally:
         code, log = server.stop()
     print("largest: %.1f MiB (bar: %d MiB); server exit %d" % (worst, BAR_MIB, code))

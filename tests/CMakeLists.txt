@@ -88,7 +88,7 @@ set_tests_properties(integration.hostile PROPERTIES LABELS integration TIMEOUT 3
 add_test(NAME integration.resilience
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_resilience.py
           $<TARGET_FILE:formation-server>
-          Connections ComputeQueue Proxies Disconnects Stopping KillNine StoredDocuments)
+          Connections ComputeQueue Proxies Disconnects Stopping KillNine StoredDocuments Buffered)
 set_tests_properties(integration.resilience PROPERTIES LABELS integration TIMEOUT 300)
 add_test(NAME integration.resilience_memory
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_resilience.py

@@ -6,7 +6,6 @@
 #include <vector>
 
 #include "formation/api/trajectory_store.hpp"
-
 #include "formation/core/error.hpp"
 #include "formation/core/stabilizer.hpp"
 

@@ -41,7 +41,7 @@ access_policy policy_of(const api::service& service, const server_config& c) {
   p.allowed_hosts = allowed_hosts(c);
   for (const std::string& o : c.allow_origins) p.allowed_origins.push_back(lower(o));
   for (const api::route& r : service.routes().routes()) p.implemented_methods.insert(r.method);
-  p.implemented_methods.insert("HEAD");  // wherever GET is
+  p.implemented_methods.insert("HEAD");                                     // wherever GET is
   if (!p.allowed_origins.empty()) p.implemented_methods.insert("OPTIONS");  // CORS preflight
   return p;
 }
@@ -53,12 +53,22 @@ server_state::server_state(api::service& s, server_config c,
     : service(s),
       config(std::move(c)),
       policy(policy_of(s, config)),
+      buffered(config.max_buffered_bytes),
       access_log(std::move(log)),
       workers(static_cast<std::size_t>(config.worker_threads)),
       readers(static_cast<std::size_t>(config.reader_threads)) {}
 
 int server_state::compute_capacity() const noexcept {
   return config.worker_threads + config.compute_queue;
+}
+
+std::shared_ptr<void> byte_budget::try_take(std::size_t bytes) {
+  std::size_t held = held_.load();
+  do {
+    if (bytes > max_ || held > max_ - bytes) return nullptr;
+  } while (!held_.compare_exchange_weak(held, held + bytes));
+  // points to the budget, not owned: the deleter only gives the bytes back
+  return std::shared_ptr<void>(static_cast<void*>(this), [this, bytes](void*) { held_ -= bytes; });
 }
 
 // What a handle points to: giving it back when the last copy goes.
@@ -131,21 +141,21 @@ struct http_server::impl {
 
   void accept() {
     boost::asio::io_context& next = *contexts[next_context++ % contexts.size()];
-    acceptor->async_accept(
-        boost::asio::make_strand(next), [this](beast::error_code ec, tcp::socket socket) {
-          if (state.stopping) return;  // closed by stop()
-          if (ec) return accept_later(ec);
-          accept_backoff = std::chrono::milliseconds(0);
-          std::shared_ptr<void> slot = state.connections.try_take("", state.config.max_connections);
-          if (!slot) {
-            refuse(std::move(socket));
-          } else {
-            auto session = std::make_shared<http_session>(std::move(socket), state, std::move(slot));
-            state.add_session(session);
-            session->start();
-          }
-          accept();
-        });
+    acceptor->async_accept(boost::asio::make_strand(next), [this](beast::error_code ec,
+                                                                  tcp::socket socket) {
+      if (state.stopping) return;  // closed by stop()
+      if (ec) return accept_later(ec);
+      accept_backoff = std::chrono::milliseconds(0);
+      std::shared_ptr<void> slot = state.connections.try_take("", state.config.max_connections);
+      if (!slot) {
+        refuse(std::move(socket));
+      } else {
+        auto session = std::make_shared<http_session>(std::move(socket), state, std::move(slot));
+        state.add_session(session);
+        session->start();
+      }
+      accept();
+    });
   }
 
   // An accept that failed (out of file descriptors, say) is tried again
@@ -171,10 +181,9 @@ struct http_server::impl {
                             " connections open; try again later");
     const api::response r = api::problem_response(busy);
     auto out = std::make_shared<std::pair<tcp::socket, std::string>>(
-        std::move(socket),
-        "HTTP/1.1 503 Service Unavailable\r\nContent-Type: " + r.content_type +
-            "\r\nRetry-After: 1\r\nConnection: close\r\nContent-Length: " +
-            std::to_string(r.body.size()) + "\r\n\r\n" + r.body);
+        std::move(socket), "HTTP/1.1 503 Service Unavailable\r\nContent-Type: " + r.content_type +
+                               "\r\nRetry-After: 1\r\nConnection: close\r\nContent-Length: " +
+                               std::to_string(r.body.size()) + "\r\n\r\n" + r.body);
     boost::asio::async_write(out->first, boost::asio::buffer(out->second),
                              [out](beast::error_code, std::size_t) {
                                beast::error_code ignored;

@@ -1,10 +1,10 @@
 #include "http_session.hpp"
 
 #include <algorithm>
-#include <limits>
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/post.hpp>
+#include <limits>
 
 #include "formation/api/problem.hpp"
 #include "formation/api/stream_protocol.hpp"
@@ -171,6 +171,7 @@ void http_session::on_header(beast::error_code ec) {
         "the request body exceeds " + std::to_string(state_.config.max_body_bytes) + " bytes");
   }
   parser_->body_limit(state_.config.max_body_bytes);
+  if (!hold_body()) return;
   if (beast::iequals(header[http::field::expect], "100-continue")) {
     continue_ = std::make_shared<http::response<http::empty_body>>(http::status::continue_,
                                                                    header.version());
@@ -182,6 +183,28 @@ void http_session::on_header(beast::error_code ec) {
                              });
   }
   read_body();
+}
+
+// The body about to be read counts against --max-buffered-bytes until its
+// response is written: the Content-Length, or the whole --max-body when
+// chunked. Over the limit: 503, and the body is not read.
+bool http_session::hold_body() {
+  const std::size_t bytes = parser_->chunked() ? state_.config.max_body_bytes
+                            : parser_->content_length()
+                                ? static_cast<std::size_t>(*parser_->content_length())
+                                : 0;
+  if (bytes == 0) return true;
+  body_hold_ = state_.buffered.try_take(bytes);
+  if (body_hold_) return true;
+  reject(503, "busy", "Service Unavailable", over_buffered(bytes), {{"Retry-After", "1"}});
+  return false;
+}
+
+std::string http_session::over_buffered(std::size_t bytes) const {
+  return "connections hold " + std::to_string(state_.buffered.held()) +
+         " bytes of requests and responses; " + std::to_string(bytes) +
+         " more would pass the limit of " + std::to_string(state_.buffered.max()) +
+         " (--max-buffered-bytes); retry shortly";
 }
 
 void http_session::read_body() {
@@ -216,8 +239,8 @@ bool http_session::upgrade_stream(http::request<http::string_body>& request) {
   std::optional<std::string> replay_id;
   if (target.path.starts_with(prefix) && target.path.ends_with(suffix) &&
       target.path.size() > prefix.size() + suffix.size()) {
-    replay_id = target.path.substr(prefix.size(),
-                                   target.path.size() - prefix.size() - suffix.size());
+    replay_id =
+        target.path.substr(prefix.size(), target.path.size() - prefix.size() - suffix.size());
   } else if (target.path != "/api/v1/stream" && target.path != "/foxglove") {
     return false;
   }
@@ -239,8 +262,9 @@ bool http_session::upgrade_stream(http::request<http::string_body>& request) {
         }
       }
       if (const auto v = api::query_parameter(target.query, "desired")) {
-        query["desired"] = *v == "true" ? api::json(true) : *v == "false" ? api::json(false)
-                                                                          : api::json(*v);
+        query["desired"] = *v == "true"    ? api::json(true)
+                           : *v == "false" ? api::json(false)
+                                           : api::json(*v);
       }
       pacing = {api::stream::speed_of(query), api::stream::fps_of(query)};
       desired = api::stream::desired_of(query);
@@ -409,8 +433,8 @@ void http_session::answer() {
   // HEAD is GET without the body, for every GET route (RFC 9110 §9.3.2).
   const bool head = request.method() == http::verb::head;
   api::request call{head ? "GET" : method_, route_target_,
-                    std::string(request[http::field::content_type]),
-                    std::move(request.body()), std::string(request[http::field::if_none_match])};
+                    std::string(request[http::field::content_type]), std::move(request.body()),
+                    std::string(request[http::field::if_none_match])};
   const unsigned version = request.version();
   const bool keep_alive = request.keep_alive();
   auto cors = cors_headers(request[http::field::origin], state_.policy);
@@ -444,11 +468,10 @@ void http_session::answer() {
     api::response result = self->handle_safely(call);
     compute_slot.reset();
     result.headers.insert(result.headers.end(), cors.begin(), cors.end());
-    boost::asio::post(self->stream_.get_executor(),
-                      [self, result = std::move(result), pattern, version, keep_alive,
-                       head]() mutable {
-                        self->respond(std::move(result), pattern, version, keep_alive, head);
-                      });
+    boost::asio::post(self->stream_.get_executor(), [self, result = std::move(result), pattern,
+                                                     version, keep_alive, head]() mutable {
+      self->respond(std::move(result), pattern, version, keep_alive, head);
+    });
     guard.reset();
   };
   if (route.cost == api::route_cost::compute) {
@@ -472,7 +495,8 @@ api::response http_session::handle_safely(const api::request& call) const noexce
   api::response r;
   r.status = 500;
   r.content_type = "application/problem+json";
-  r.body = R"({"type":"urn:formation:problem:internal","title":"Internal Server Error","status":500})";
+  r.body =
+      R"({"type":"urn:formation:problem:internal","title":"Internal Server Error","status":500})";
   return r;
 }
 
@@ -480,8 +504,7 @@ api::response http_session::handle_safely(const api::request& call) const noexce
 // header alone closes the connection (its body, if any, is unread).
 void http_session::reject(int status, const std::string& slug, const std::string& title,
                           const std::string& detail,
-                          std::vector<std::pair<std::string, std::string>> extra,
-                          bool keep_alive) {
+                          std::vector<std::pair<std::string, std::string>> extra, bool keep_alive) {
   if (started_ == clock::time_point{}) started_ = clock::now();
   api::api_error problem(status, slug, title, detail);
   problem.headers = std::move(extra);
@@ -493,6 +516,13 @@ void http_session::respond(api::response r, const std::string& route, unsigned v
                            bool keep_alive, bool head) {
   const bool keep = keep_alive && !closing_ && !state_.stopping;
   if (!r.body_pieces) return send(to_beast(std::move(r), version, keep, head), route);
+  body_hold_.reset();
+  response_hold_ = state_.buffered.try_take(max_piece_bytes);
+  if (!response_hold_) {
+    api::api_error busy(503, "busy", "Service Unavailable", over_buffered(max_piece_bytes));
+    busy.headers.emplace_back("Retry-After", "1");
+    return send(to_beast(api::problem_response(busy), version, keep), route);
+  }
   http::response<http::empty_body> header{static_cast<http::status>(r.status), version};
   set_header(header, r);
   header.keep_alive(keep);
@@ -520,6 +550,21 @@ void http_session::answered(int status, const std::string& route) {
 }
 
 void http_session::send(http::response<http::string_body> response, const std::string& route) {
+  body_hold_.reset();  // the request is answered
+  // A large response counts against --max-buffered-bytes while it is
+  // written; one that would pass it is dropped for a 503.
+  if (const std::size_t bytes = response.body().size(); bytes > unbuffered_response_bytes) {
+    response_hold_ = state_.buffered.try_take(bytes);
+    if (!response_hold_) {
+      // What was created stays (its Location is kept): only the answer is lost.
+      api::api_error busy(503, "busy", "Service Unavailable", over_buffered(bytes));
+      busy.headers.emplace_back("Retry-After", "1");
+      if (const auto location = response.find(http::field::location); location != response.end()) {
+        busy.headers.emplace_back("Location", std::string(location->value()));
+      }
+      response = to_beast(api::problem_response(busy), response.version(), response.keep_alive());
+    }
+  }
   answered(static_cast<int>(response.result_int()), route);
   response_ = std::make_shared<http::response<http::string_body>>(std::move(response));
   const bool close_after = response_->need_eof();
@@ -532,6 +577,8 @@ void http_session::send(http::response<http::string_body> response, const std::s
 
 void http_session::on_write(bool close_after, beast::error_code ec) {
   response_.reset();
+  response_hold_.reset();
+  body_hold_.reset();
   started_ = {};
   if (ec || close_after || closing_ || state_.stopping) return close();
   read_header();

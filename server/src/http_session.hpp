@@ -2,9 +2,9 @@
 // Internal: one HTTP connection. Every handler runs on the connection's
 // strand; at most one request is in flight (no pipelining), so the write
 // queue is bounded by one response.
+#include <atomic>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
-#include <atomic>
 #include <chrono>
 #include <memory>
 #include <optional>
@@ -49,13 +49,14 @@ class http_session : public std::enable_shared_from_this<http_session>, public s
   void open_foxglove(http::request<http::string_body> request, foxglove_source source);
   void reject(int status, const std::string& slug, const std::string& title,
               const std::string& detail,
-              std::vector<std::pair<std::string, std::string>> extra = {},
-              bool keep_alive = false);
+              std::vector<std::pair<std::string, std::string>> extra = {}, bool keep_alive = false);
   // The API's response, its body held or in pieces (pieces_writer.hpp).
   void respond(api::response r, const std::string& route, unsigned version, bool keep_alive,
                bool head);
   void send(http::response<http::string_body> response, const std::string& route);
   void answered(int status, const std::string& route);
+  bool hold_body();
+  [[nodiscard]] std::string over_buffered(std::size_t bytes) const;
   void on_write(bool close, beast::error_code ec);
   void close();
 
@@ -69,11 +70,20 @@ class http_session : public std::enable_shared_from_this<http_session>, public s
   std::shared_ptr<http::response<http::empty_body>> continue_;
   std::chrono::steady_clock::time_point started_;
   std::string method_;
-  std::string target_;      // as logged: token= redacted
+  std::string target_;        // as logged: token= redacted
   std::string route_target_;  // origin form, what the API routes
-  std::string peer_;        // the socket's peer address
-  std::string client_;      // the peer, or whom a trusted proxy forwarded for
+  std::string peer_;          // the socket's peer address
+  std::string client_;        // the peer, or whom a trusted proxy forwarded for
   std::shared_ptr<void> connection_slot_;
+  // What this connection holds of --max-buffered-bytes: the request body
+  // until it is answered, the response until it is written.
+  std::shared_ptr<void> body_hold_;
+  std::shared_ptr<void> response_hold_;
+  // Responses up to this size are not counted (at most this much a
+  // connection: --max-connections × 64 KiB); a trajectory sent in pieces
+  // counts as its largest piece (a chunk's column or CSV, trajectory_store.hpp).
+  static constexpr std::size_t unbuffered_response_bytes = 64 << 10;
+  static constexpr std::size_t max_piece_bytes = 4 << 20;
   // Set when the client goes away while its request computes (the API's
   // handlers stop at their next check); null while no computation runs.
   std::shared_ptr<std::atomic<bool>> abandoned_;

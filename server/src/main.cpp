@@ -72,6 +72,11 @@ void define_access(CLI::App& app, options& o) {
                  "connections open at once, HTTP and streams (more: 503 and closed)")
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
+  app.add_option("--max-buffered-bytes", o.server.max_buffered_bytes,
+                 "bytes of request bodies and responses all HTTP connections hold at once "
+                 "(more: 503)")
+      ->check(CLI::Range(std::size_t{1} << 20, std::size_t{1} << 40))
+      ->capture_default_str();
   app.add_option("--max-stream-replies", o.server.max_stream_reply_bytes,
                  "bytes of replies waiting for a stream client that does not read them "
                  "(more: closed with 1008)")

@@ -19,6 +19,11 @@ struct server_config {
   std::size_t max_header_bytes = 16 << 10;
   std::chrono::seconds read_timeout{30};  // to receive a request's body, or write a response
   std::chrono::seconds idle_timeout{60};  // between requests on a kept-alive connection
+  // Request bodies (from their Content-Length, or --max-body when chunked)
+  // and responses that HTTP connections hold at once, over all of them:
+  // past it a request is 503 before its body is read, a response is
+  // replaced by a 503 (docs/security.md, "Memory").
+  std::size_t max_buffered_bytes = std::size_t{1} << 30;
   // WebSocket streams
   int max_streams = 512;                          // open at once (more: 503)
   std::size_t max_stream_message_bytes = 64 << 10;  // from the client (more: close 1009)

@@ -43,14 +43,29 @@ class slot_counter {
   int total_ = 0;
 };
 
+// Bytes held against one limit, for as long as the returned handle lives.
+class byte_budget {
+ public:
+  explicit byte_budget(std::size_t max) : max_(max) {}
+  // A handle, or null when bytes more would pass the limit.
+  std::shared_ptr<void> try_take(std::size_t bytes);
+  [[nodiscard]] std::size_t held() const noexcept { return held_.load(); }
+  [[nodiscard]] std::size_t max() const noexcept { return max_; }
+
+ private:
+  std::size_t max_;
+  std::atomic<std::size_t> held_{0};
+};
+
 struct server_state {
   server_state(api::service& s, server_config c, std::function<void(const request_record&)> log);
 
   api::service& service;
   server_config config;
-  access_policy policy;  // from config and the route table
+  access_policy policy;         // from config and the route table
   slot_counter connections;     // one key: every connection
   slot_counter client_streams;  // by client address
+  byte_budget buffered;         // config.max_buffered_bytes
   std::function<void(const request_record&)> access_log;
   std::function<void(const std::string&)> error_log;
   void log_error(const std::string& what) const;

@@ -461,6 +461,58 @@ class KillNine(unittest.TestCase):
             shutil.rmtree(data, ignore_errors=True)
 
 
+class Buffered(unittest.TestCase):
+    """--max-buffered-bytes: request bodies (from their Content-Length) and
+    large responses held by all connections at once."""
+
+    def test_bodies_held_across_connections_count_against_one_limit(self):
+        with Server(SERVER, "--max-buffered-bytes", str(1 << 20)) as server:
+            # one connection announces 700 kB and sends nothing of it yet
+            stalled = socket.create_connection(("127.0.0.1", server.port), timeout=10)
+            stalled.sendall(b"POST /api/v1/formations HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+                            b"Content-Type: application/json\r\n"
+                            b"Content-Length: 700000\r\n\r\n")
+            time.sleep(0.3)
+            # a second 700 kB body would pass 1 MiB: 503 before it is read
+            big = {"points": [[0.5, 0.25]] * 60000}
+            status, headers, body = post(server.port, "/api/v1/formations", big)
+            self.assertEqual(status, 503, body)
+            self.assertEqual(headers["Retry-After"], "1")
+            self.assertIn("--max-buffered-bytes", json.loads(body)["detail"])
+            small = {"points": [[0.5, 0.25], [1.5, 0.25]]}
+            self.assertEqual(post(server.port, "/api/v1/formations", small)[0], 201)
+            stalled.close()  # its hold goes with it
+            time.sleep(0.3)
+            status, _, body = post(server.port, "/api/v1/formations", big)
+            self.assertNotEqual(status, 503, body)
+            answers_quickly(self, server.port)
+
+    def test_a_response_that_would_pass_it_is_a_503(self):
+        with Server(SERVER, "--max-buffered-bytes", str(1 << 20)) as server:
+            # the Jacobi transform of n = 200: matrix and inverse, over 1 MiB
+            status, headers, body = post(server.port, "/api/v1/transforms",
+                                         {"kind": "jacobi", "n": 200})
+            self.assertEqual(status, 503, body[:300])
+            self.assertIn("--max-buffered-bytes", json.loads(body)["detail"])
+            # it was stored, and the answer says where
+            self.assertTrue(headers["Location"].startswith("/api/v1/transforms/tr_"), headers)
+            status, _, listed = get(server.port, "/api/v1/transforms")
+            self.assertEqual([t["id"] for t in json.loads(listed)["items"]],
+                             [headers["Location"].rsplit("/", 1)[1]])
+            status, _, body = post(server.port, "/api/v1/transforms", {"kind": "jacobi", "n": 20})
+            self.assertEqual(status, 201, body[:300])
+            # a trajectory sent in pieces holds its largest piece (4 MiB)
+            status, headers, body = post(server.port, "/api/v1/simulations", {
+                "transform": {"kind": "paper_hexagon"},
+                "formation": {"shape": {"kind": "paper_hexagon", "side": 2}},
+                "initial": {"positions": [[1.5 * i - 3.0, -4.0] for i in range(6)]},
+                "duration": 2, "sample_interval": 0.5})
+            self.assertEqual(status, 201, body)
+            status, _, body = get(server.port, headers["Location"] + "/trajectory")
+            self.assertEqual(status, 503, body)
+            answers_quickly(self, server.port)
+
+
 class StoredDocuments(unittest.TestCase):
     def test_start_up_survives_documents_it_cannot_read(self):
         data = tempfile.mkdtemp(prefix="formation-restart-")
