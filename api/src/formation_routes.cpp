@@ -12,7 +12,7 @@ void add_formation_routes(router& r, store& db, const limits& bounds) {
     return created("/api/v1/formations", db.create("formations", doc), doc);
   });
   r.add("GET", "/api/v1/formations/{id}", [&db](const request&, const path_params& p) {
-    return json_response(200, load(db, "formations", p.at("id")));
+    return stored_document(db, "formations", p.at("id"));
   });
 }
 

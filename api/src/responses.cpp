@@ -39,6 +39,19 @@ json load(store& db, const std::string& kind, const std::string& id) {
   return *doc;
 }
 
+response stored_document(store& db, const std::string& kind, const std::string& id) {
+  std::optional<std::string> text = db.get_text(kind, id);
+  if (!text) throw not_found("no " + kind.substr(0, kind.size() - 1) + " with id \"" + id + "\"");
+  const bool object = text->size() >= 2 && text->front() == '{' && json::accept(*text);
+  if (!object) throw std::runtime_error("the stored " + kind + " " + id + " cannot be read");
+  response out;
+  const std::string head = "{\"id\":" + json(id).dump() + (text->size() > 2 ? "," : "");
+  out.body.reserve(head.size() + text->size() - 1);
+  out.body = head;
+  out.body.append(*text, 1);
+  return out;
+}
+
 resolved_transform resolve_transform(const json& body, store& db, const limits& bounds) {
   const auto id = field<std::optional<std::string>>(body, "transform_id");
   const bool inline_given = body.contains("transform") && !body["transform"].is_null();

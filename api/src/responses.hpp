@@ -18,6 +18,11 @@ namespace formation::api::detail {
 
 // A stored document with its id, or a 404 naming the kind.
 [[nodiscard]] json load(store& db, const std::string& kind, const std::string& id);
+// GET of a stored document: its text as stored, with its "id" added, and no
+// DOM of it built (a transform of n = 1000 is ~50 MB of text and ten times
+// that as a DOM). 404 for an unknown id; a 500 for text that is not an
+// object.
+[[nodiscard]] response stored_document(store& db, const std::string& kind, const std::string& id);
 
 // 422 with the reason: type proved-impossible, stabilizer-not-found or gamma-too-small.
 [[nodiscard]] api_error no_stabilizer_error(const core::no_stabilizer& failure);

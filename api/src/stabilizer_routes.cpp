@@ -196,7 +196,7 @@ void add_stabilizer_routes(router& r, store& db, const limits& bounds) {
   r.add("POST", "/api/v1/stabilizers/verify",
         [&db, &bounds](const request& req, const path_params&) { return verify(db, bounds, req); });
   r.add("GET", "/api/v1/stabilizers/{id}", [&db](const request&, const path_params& p) {
-    return json_response(200, load(db, "stabilizers", p.at("id")));
+    return stored_document(db, "stabilizers", p.at("id"));
   });
 }
 

@@ -250,6 +250,14 @@ std::optional<nlohmann::json> store::get(const std::string& kind, const std::str
   return nlohmann::json::parse(select.text(0));
 }
 
+std::optional<std::string> store::get_text(const std::string& kind, const std::string& id) {
+  const std::lock_guard lock(mutex_);
+  statement select(db_, "SELECT body FROM resources WHERE kind = ? AND id = ?");
+  select.bind(1, kind).bind(2, id);
+  if (!select.step()) return std::nullopt;
+  return select.text(0);
+}
+
 bool store::remove(const std::string& kind, const std::string& id) {
   const std::lock_guard lock(mutex_);
   statement erase(db_, "DELETE FROM resources WHERE kind = ? AND id = ?");

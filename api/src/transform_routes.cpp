@@ -37,7 +37,7 @@ void add_transform_routes(router& r, store& db, const limits& bounds) {
     return created(prefix, db.create("transforms", doc, transform_summary(doc)), doc);
   });
   r.add("GET", prefix + "/{id}", [&db](const request&, const path_params& p) {
-    return json_response(200, load(db, "transforms", p.at("id")));
+    return stored_document(db, "transforms", p.at("id"));
   });
   r.add("DELETE", prefix + "/{id}", [&db](const request&, const path_params& p) {
     if (!db.remove("transforms", p.at("id"))) {

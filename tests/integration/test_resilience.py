@@ -472,19 +472,28 @@ class Buffered(unittest.TestCase):
             stalled.sendall(b"POST /api/v1/formations HTTP/1.1\r\nHost: 127.0.0.1\r\n"
                             b"Content-Type: application/json\r\n"
                             b"Content-Length: 700000\r\n\r\n")
-            time.sleep(0.3)
             # a second 700 kB body would pass 1 MiB: 503 before it is read
+            # (once the server has read the first one's header)
             big = {"points": [[0.5, 0.25]] * 60000}
-            status, headers, body = post(server.port, "/api/v1/formations", big)
+            deadline = time.monotonic() + 10
+            while True:
+                status, headers, body = post(server.port, "/api/v1/formations", big)
+                if status == 503 or time.monotonic() > deadline:
+                    break
+                time.sleep(0.1)
             self.assertEqual(status, 503, body)
             self.assertEqual(headers["Retry-After"], "1")
             self.assertIn("--max-buffered-bytes", json.loads(body)["detail"])
             small = {"points": [[0.5, 0.25], [1.5, 0.25]]}
             self.assertEqual(post(server.port, "/api/v1/formations", small)[0], 201)
             stalled.close()  # its hold goes with it
-            time.sleep(0.3)
-            status, _, body = post(server.port, "/api/v1/formations", big)
-            self.assertNotEqual(status, 503, body)
+            deadline = time.monotonic() + 10
+            while True:
+                status, _, body = post(server.port, "/api/v1/formations", big)
+                if status != 503 or time.monotonic() > deadline:
+                    break
+                time.sleep(0.1)
+            self.assertEqual(status, 201, body[:300])
             answers_quickly(self, server.port)
 
     def test_a_response_that_would_pass_it_is_a_503(self):
