@@ -461,6 +461,24 @@ class KillNine(unittest.TestCase):
             shutil.rmtree(data, ignore_errors=True)
 
 
+def header_only_answer(port, length):
+    """The answer to a POST header announcing `length` bytes, none sent."""
+    with socket.create_connection(("127.0.0.1", port), timeout=10) as s:
+        s.sendall(b"POST /api/v1/formations HTTP/1.1\r\nHost: 127.0.0.1\r\n"
+                  b"Content-Type: application/json\r\nContent-Length: %d\r\n\r\n" % length)
+        s.settimeout(1.0)
+        answer = b""
+        try:
+            while b"}" not in answer:
+                chunk = s.recv(65536)
+                if not chunk:
+                    break
+                answer += chunk
+        except socket.timeout:
+            pass  # held: the server waits for the body
+        return answer.decode(errors="replace")
+
+
 class Buffered(unittest.TestCase):
     """--max-buffered-bytes: request bodies (from their Content-Length) and
     large responses held by all connections at once."""
@@ -472,18 +490,18 @@ class Buffered(unittest.TestCase):
             stalled.sendall(b"POST /api/v1/formations HTTP/1.1\r\nHost: 127.0.0.1\r\n"
                             b"Content-Type: application/json\r\n"
                             b"Content-Length: 700000\r\n\r\n")
-            # a second 700 kB body would pass 1 MiB: 503 before it is read
+            # a second 700 kB body would pass 1 MiB: 503 on its header alone
             # (once the server has read the first one's header)
-            big = {"points": [[0.5, 0.25]] * 60000}
             deadline = time.monotonic() + 10
             while True:
-                status, headers, body = post(server.port, "/api/v1/formations", big)
-                if status == 503 or time.monotonic() > deadline:
+                answer = header_only_answer(server.port, 700000)
+                if answer.startswith("HTTP/1.1 503") or time.monotonic() > deadline:
                     break
                 time.sleep(0.1)
-            self.assertEqual(status, 503, body)
-            self.assertEqual(headers["Retry-After"], "1")
-            self.assertIn("--max-buffered-bytes", json.loads(body)["detail"])
+            self.assertTrue(answer.startswith("HTTP/1.1 503"), answer)
+            self.assertIn("Retry-After: 1", answer)
+            self.assertIn("--max-buffered-bytes", answer)
+            big = {"points": [[0.5, 0.25]] * 60000}
             small = {"points": [[0.5, 0.25], [1.5, 0.25]]}
             self.assertEqual(post(server.port, "/api/v1/formations", small)[0], 201)
             stalled.close()  # its hold goes with it
@@ -493,7 +511,9 @@ class Buffered(unittest.TestCase):
                 if status != 503 or time.monotonic() > deadline:
                     break
                 time.sleep(0.1)
-            self.assertEqual(status, 201, body[:300])
+            # read whole and judged: too many points, not too many bytes
+            self.assertEqual(status, 422, body[:300])
+            self.assertIn("/points", body)
             answers_quickly(self, server.port)
 
     def test_a_response_that_would_pass_it_is_a_503(self):
