@@ -195,6 +195,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     substitute_id(call.body, last_id);
     if (is_stream_endpoint(call.target)) break;
     api::response r = service.handle(call);
+    try {  // a body in pieces (a trajectory) is read as the session reads it
+      r.body = api::whole_body(r);
+    } catch (const std::exception& e) {
+      fuzz::finding(std::string("reading a body in pieces threw: ") + e.what());
+    }
     if (trace)
       std::fprintf(stderr, "%s %s -> %d\n", call.method.c_str(), call.target.c_str(), r.status);
     fuzz::check_response(r);
