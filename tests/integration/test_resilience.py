@@ -149,6 +149,44 @@ class Connections(unittest.TestCase):
             answers_quickly(self, server.port)
 
 
+    def test_slow_headers_do_not_hold_up_other_clients(self):
+        # 300 connections that send their header a byte at a time (slowloris),
+        # then give up; --idle-timeout 3 s bounds how long each may take
+        with Server(SERVER, "--idle-timeout", "3") as server:
+            slow = [socket.create_connection(("127.0.0.1", server.port), timeout=5)
+                    for _ in range(300)]
+            try:
+                latencies = []
+                for k, piece in enumerate(b"GET /healthz HTTP/1.1\r\nHost: 1"):
+                    for s in slow:
+                        try:
+                            s.send(bytes([piece]))
+                        except OSError:
+                            pass
+                    if k % 4 == 0:
+                        started = time.monotonic()
+                        status, _, _ = get(server.port, "/healthz", timeout=5)
+                        latencies.append(time.monotonic() - started)
+                        self.assertEqual(status, 200)
+                    time.sleep(0.05)
+                latencies.sort()
+                self.assertLess(latencies[-1], 1.0, latencies)
+                # past the idle timeout the server has closed every one
+                time.sleep(3.5)
+                closed = 0
+                for s in slow:
+                    s.settimeout(2)
+                    try:
+                        closed += s.recv(4096) == b""
+                    except OSError:
+                        closed += 1
+                self.assertEqual(closed, len(slow))
+            finally:
+                for s in slow:
+                    s.close()
+            answers_quickly(self, server.port)
+
+
 class ComputeQueue(unittest.TestCase):
     def test_full_queue_is_503_and_reads_do_not_wait(self):
         with Server(SERVER, "--threads", "1", "--compute-queue", "0",
