@@ -98,6 +98,14 @@ set_tests_properties(integration.resilience_memory PROPERTIES
 
 # A restart after every kind of stored document: each reads back the same
 # (documents, trajectories, plots, replays).
+# One worst-case run and the reads of its trajectory against the 512 MB bar
+# on one request's peak resident size (bench/peak_rss.py --quick; the whole
+# benchmark is docs/performance.md's).
+add_test(NAME integration.peak_rss
+  COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/bench/peak_rss.py $<TARGET_FILE:formation-server>
+          --quick)
+set_tests_properties(integration.peak_rss PROPERTIES
+  LABELS "integration;release_only" TIMEOUT 300)
 add_test(NAME integration.restart
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_restart.py
           $<TARGET_FILE:formation-server>)
