@@ -37,8 +37,11 @@ summary() {
   printf '  %-28s %8s\n' "total" "$(duration "$SECONDS")"
 }
 
+all_steps_done=false
 on_exit() {
   local rc=$?
+  # a run stopped from outside (a signal) may reach here with status 0
+  if [[ $rc -eq 0 && $all_steps_done != true ]]; then rc=1; fi
   summary
   if [[ $rc -eq 0 ]]; then
     echo
@@ -47,8 +50,11 @@ on_exit() {
     echo
     echo "test.sh: FAILED (exit code $rc) during: ${current_step:-setup}" >&2
   fi
+  exit "$rc"
 }
 trap on_exit EXIT
+trap 'exit 143' TERM
+trap 'exit 130' INT
 
 # run_step NAME COMMAND...: runs the command as one timed step.
 run_step() {
@@ -156,3 +162,4 @@ run_step "benchmark smoke run" benchmark_smoke_run
 run_step "sanitizer build" sanitizer_build
 run_step "sanitizer tests" sanitizer_tests
 run_step "fuzzing" fuzzing
+all_steps_done=true
