@@ -24,6 +24,7 @@ simulation_runner::output simulate_posted(const simulation_setup& setup,
                                           simulation_runner::context& ctx) {
   core::simulation_options options = setup.options;
   options.stop = ctx.stop;
+  options.sample_sink = ctx.sink;
   const double duration = options.duration;
   simulation_jobs::job& job = ctx.job;
   simulation_runner::output out;

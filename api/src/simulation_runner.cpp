@@ -14,8 +14,8 @@ namespace {
 
 using clock = std::chrono::steady_clock;
 
-// The finished run's document, stored once its trajectory is
-// (store_trajectory), so that a finished status always has one.
+// The finished run's document, stored once its trajectory is whole, so
+// that a finished status always has one.
 json store_result(store& db, const std::string& id, core::stop_reason stop, std::size_t samples,
                   double progress, json summary, const json& request, const json& extra) {
   json doc = {{"status", std::string(core::to_string(stop))},
@@ -167,7 +167,9 @@ simulation_runner::started_run simulation_runner::start(run_kind kind,
                body = std::move(body),
                finished = std::move(finished)](simulation_jobs::job& job) mutable {
     compute_budget budget(bounds, nullptr, &job.cancel);
+    trajectory_writer trajectory(db, id);
     context ctx{job, budget, {}};
+    ctx.sink = [&trajectory](const core::simulation_sample& s) { trajectory.append(s); };
     // A cancel before the first sample has nothing to keep: it interrupts.
     ctx.stop = core::interrupt([&ctx, &budget] {
       const compute_budget::verdict v = budget.check();
@@ -183,7 +185,7 @@ simulation_runner::started_run simulation_runner::start(run_kind kind,
       summary["wall_time_ms"] =
           std::chrono::duration<double, std::milli>(clock::now() - begin).count();
       std::vector<core::simulation_sample>& samples = out.result.samples;
-      store_trajectory(db, id, samples);
+      trajectory.finish();
       const std::size_t count = samples.size();
       const double progress = samples.empty() ? 0.0 : samples.back().t / duration;
       std::vector<core::simulation_sample>().swap(samples);  // what the slot held is freed
@@ -197,6 +199,7 @@ simulation_runner::started_run simulation_runner::start(run_kind kind,
       doc = store_result(db, id, out.result.summary.stop, count, progress, std::move(summary),
                          request, fields);
     } catch (const std::exception& e) {
+      trajectory.abandon();
       const bool stopped = dynamic_cast<const core::interrupted*>(&e) != nullptr;
       problem = stopped ? budget.interrupted_problem() : current_problem();
       const bool cancelled = stopped && budget.check() == compute_budget::verdict::cancelled;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "formation/api/formation_json.hpp"
 #include "formation/api/store.hpp"
@@ -11,13 +12,12 @@ namespace formation::api::stream {
 namespace {
 
 // The sample at the end of a run is never skipped by the fps cap.
-bool is_last(double t, double end) {
-  return t >= end - 1e-9 * std::max(1.0, std::abs(end));
-}
+bool is_last(double t, double end) { return t >= end - 1e-9 * std::max(1.0, std::abs(end)); }
 
 }  // namespace
 
-live_run::live_run(simulation_setup setup, pacer& clock) : setup_(std::move(setup)), clock_(clock) {}
+live_run::live_run(simulation_setup setup, pacer& clock)
+    : setup_(std::move(setup)), clock_(clock) {}
 
 void live_run::retarget(core::desired_formation next, json spec) {
   {
@@ -28,7 +28,8 @@ void live_run::retarget(core::desired_formation next, json spec) {
 }
 
 live_run::outcome live_run::run(const emit_fn& emit, const std::function<bool(double)>& keep_going,
-                                compute_budget* budget, const core::interrupt& stop) {
+                                compute_budget* budget, const core::interrupt& stop,
+                                const std::function<void(const core::simulation_sample&)>& sink) {
   core::formation_dynamics dynamics = setup_.dynamics;
   core::initial_condition initial = setup_.initial;
   core::simulation_options options = setup_.options;
@@ -46,8 +47,18 @@ live_run::outcome live_run::run(const emit_fn& emit, const std::function<bool(do
   const auto progress = [&](double t) { return (t - begin) / setup_.options.duration; };
   json spec = setup_.description.value("formation", json(nullptr));
   outcome out;
+  // The sink sees what the outcome keeps: not a later segment's first
+  // sample, which repeats the state the previous one ended in.
+  bool skip_first = false;
+  if (sink) {
+    options.sample_sink = [&sink, &skip_first](const core::simulation_sample& s) {
+      if (std::exchange(skip_first, false)) return;
+      sink(s);
+    };
+  }
   for (int number = 0;; ++number) {  // one segment per formation
     const bool continuing = !out.result.samples.empty();
+    skip_first = continuing;
     core::simulation_result segment = core::simulate(
         dynamics, initial, options,
         [&](const core::simulation_sample& s) {
@@ -91,8 +102,8 @@ live_run::outcome live_run::run(const emit_fn& emit, const std::function<bool(do
                dynamics.is_double() ? std::optional<core::cvector>(last.velocity) : std::nullopt};
     options.start_time = last.t;
     options.duration = end - last.t;
-    options.max_samples = std::max<long>(1, options.max_samples -
-                                                static_cast<long>(out.result.samples.size()));
+    options.max_samples =
+        std::max<long>(1, options.max_samples - static_cast<long>(out.result.samples.size()));
     options.max_steps = std::max<long>(
         1, options.max_steps - out.result.summary.steps - out.result.summary.rejected_steps);
     dynamics = core::formation_dynamics(dynamics.phi(), dynamics.d(), std::move(next->first),

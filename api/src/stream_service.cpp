@@ -61,7 +61,7 @@ live_stream start_live(service& s, const start& message, std::shared_ptr<pacer> 
               ctx.job.progress = progress;
               return !ctx.job.cancel;
             },
-            &ctx.budget, ctx.stop);
+            &ctx.budget, ctx.stop, ctx.sink);
         simulation_runner::output out{std::move(o.result), json::object()};
         if (o.segments.size() > 1) out.extra["segments"] = std::move(o.segments);
         return out;

@@ -12,18 +12,6 @@ namespace {
 
 using sample = core::simulation_sample;
 
-// The inner text of one column over samples [begin, end).
-template <class write_one>
-std::string column_text(const std::vector<sample>& samples, std::size_t begin, std::size_t end,
-                        write_one&& write) {
-  std::string out;
-  for (std::size_t k = begin; k < end; ++k) {
-    if (k > begin) out += ',';
-    write(out, samples[k]);
-  }
-  return out;
-}
-
 using json = nlohmann::json;
 
 json array_of(const std::string& inner) { return json::parse("[" + inner + "]"); }
@@ -119,6 +107,28 @@ class json_pieces {
   bool closed_ = false;
 };
 
+// Appends one sample to each column of the chunk.
+void append_to(trajectory_chunk& c, const sample& s) {
+  const bool first = c.t.empty();
+  const auto separate = [first](std::string& column) {
+    if (!first) column += ',';
+  };
+  separate(c.t);
+  text::append_number(c.t, s.t);
+  separate(c.z);
+  text::append_complex_vector(c.z, s.z);
+  separate(c.xi);
+  text::append_complex_vector(c.xi, s.xi);
+  if (s.velocity.size() > 0) {
+    separate(c.velocity);
+    text::append_complex_vector(c.velocity, s.velocity);
+  }
+  separate(c.error);
+  text::append_number(c.error, s.error);
+  separate(c.min_distance);
+  text::append_number(c.min_distance, s.min_distance);
+}
+
 }  // namespace
 
 long samples_per_chunk(long n) noexcept {
@@ -126,27 +136,8 @@ long samples_per_chunk(long n) noexcept {
 }
 
 trajectory_chunk chunk_of(const std::vector<sample>& samples, std::size_t begin, std::size_t end) {
-  const bool velocities = begin < end && samples[begin].velocity.size() > 0;
   trajectory_chunk c;
-  c.t = column_text(samples, begin, end,
-                    [](std::string& out, const sample& s) { text::append_number(out, s.t); });
-  c.z = column_text(samples, begin, end, [](std::string& out, const sample& s) {
-    text::append_complex_vector(out, s.z);
-  });
-  c.xi = column_text(samples, begin, end, [](std::string& out, const sample& s) {
-    text::append_complex_vector(out, s.xi);
-  });
-  if (velocities) {
-    c.velocity = column_text(samples, begin, end, [](std::string& out, const sample& s) {
-      text::append_complex_vector(out, s.velocity);
-    });
-  }
-  c.error = column_text(samples, begin, end, [](std::string& out, const sample& s) {
-    text::append_number(out, s.error);
-  });
-  c.min_distance = column_text(samples, begin, end, [](std::string& out, const sample& s) {
-    text::append_number(out, s.min_distance);
-  });
+  for (std::size_t k = begin; k < end; ++k) append_to(c, samples[k]);
   return c;
 }
 
@@ -170,20 +161,44 @@ std::vector<sample> samples_of(const trajectory_chunk& chunk) {
   return out;
 }
 
-void store_trajectory(store& db, const std::string& id, const std::vector<sample>& samples) {
-  db.remove_trajectory(id);
-  const std::size_t n = samples.empty() ? 1 : static_cast<std::size_t>(samples.front().z.size());
-  const std::size_t per_chunk = static_cast<std::size_t>(samples_per_chunk(static_cast<long>(n)));
+trajectory_writer::trajectory_writer(store& db, std::string id) : db_(db), id_(std::move(id)) {}
+
+void trajectory_writer::append(const sample& s) {
+  if (per_chunk_ == 0) {
+    db_.remove_trajectory(id_);  // a trajectory begins
+    per_chunk_ = static_cast<std::size_t>(samples_per_chunk(static_cast<long>(s.z.size())));
+  }
+  append_to(pending_, s);
+  if (++pending_samples_ >= per_chunk_) flush();
+}
+
+void trajectory_writer::finish() {
+  if (per_chunk_ == 0) db_.remove_trajectory(id_);
+  if (pending_samples_ > 0 || next_index_ == 0) flush();
+}
+
+void trajectory_writer::abandon() noexcept {
   try {
-    std::int64_t index = 0;
-    std::size_t begin = 0;
-    do {
-      const std::size_t end = std::min(samples.size(), begin + per_chunk);
-      db.put_trajectory_chunk(id, index++, chunk_of(samples, begin, end));
-      begin = end;
-    } while (begin < samples.size());
+    db_.remove_trajectory(id_);
+  } catch (const std::exception&) {
+    // the store fails: what stays is a partial trajectory of a failed run
+  }
+}
+
+void trajectory_writer::flush() {
+  db_.put_trajectory_chunk(id_, next_index_, pending_);
+  ++next_index_;
+  pending_ = {};
+  pending_samples_ = 0;
+}
+
+void store_trajectory(store& db, const std::string& id, const std::vector<sample>& samples) {
+  trajectory_writer writer(db, id);
+  try {
+    for (const sample& s : samples) writer.append(s);
+    writer.finish();
   } catch (...) {
-    db.remove_trajectory(id);
+    writer.abandon();
     throw;
   }
 }

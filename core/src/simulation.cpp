@@ -276,6 +276,7 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
     }
     const bool go_on = summary.stop == stop_reason::completed && (!on_sample || on_sample(sample));
     if (!go_on && summary.stop == stop_reason::completed) summary.stop = stop_reason::callback;
+    if (options.sample_sink) options.sample_sink(sample);
     result.samples.push_back(std::move(sample));
     return go_on;
   };

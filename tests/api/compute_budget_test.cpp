@@ -154,6 +154,35 @@ TEST(ComputeBudget, ARunInTheBackgroundStopsAtTheDeadlineAndIsStoredAsFailed) {
   EXPECT_NE(doc.at("detail").get<std::string>().find("--max-compute-seconds"), std::string::npos);
 }
 
+// The trajectory is stored a chunk at a time while the run goes; it is
+// served once the run has ended (here: cancelled, with what it computed).
+TEST(ComputeBudget, ARunStoresItsTrajectoryAsItGoes) {
+  api::limits l;
+  l.sync_budget_ms = 0;
+  client c(l);
+  const api::response r = c.post("/api/v1/simulations", hexagon_run(1e5, 1));  // 2,730 a chunk
+  ASSERT_EQ(r.status, 202) << r.body;
+  const std::string id = body_of(r).at("id");
+  const auto start = clock_type::now();
+  while (!c.db.trajectory_chunk_at(id, 0) && seconds_since(start) < 60) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_TRUE(c.db.trajectory_chunk_at(id, 0).has_value()) << "no chunk while running";
+  EXPECT_EQ(c.call("GET", location_of(r) + "/trajectory").status, 409);  // still running
+  const api::response cancelled = c.call("DELETE", location_of(r));
+  ASSERT_EQ(cancelled.status, 200) << cancelled.body;
+  const json doc = body_of(cancelled);
+  EXPECT_EQ(doc.at("status"), "cancelled");
+  api::response trajectory = c.call("GET", location_of(r) + "/trajectory");
+  ASSERT_EQ(trajectory.status, 200);
+  const json t = json::parse(api::whole_body(trajectory)).at("t");
+  EXPECT_EQ(t.size(), doc.at("samples").get<std::size_t>());
+  EXPECT_GE(t.size(), 2730U);
+  for (std::size_t k = 1; k < t.size(); ++k) {
+    ASSERT_EQ(t[k].get<double>(), static_cast<double>(k)) << "sample " << k;
+  }
+}
+
 // The check of the desired formation before the run samples it 8 million
 // times here (seconds): a DELETE meanwhile answers at once.
 TEST(ComputeBudget, DeleteDuringThePreRunChecksAnswersPromptly) {

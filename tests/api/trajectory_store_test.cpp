@@ -181,6 +181,22 @@ TEST(TrajectoryStore, AFullStoreRefusesAndLeavesNoPartialTrajectory) {
   EXPECT_NO_THROW(api::store_trajectory(db, "si_7", in));
 }
 
+TEST(TrajectoryStore, AWriterStoresEachChunkOnceItIsFull) {
+  api::store db(":memory:");
+  const auto in = samples(10, 5000, false);  // 3 samples a chunk
+  api::trajectory_writer writer(db, "si_8");
+  for (std::size_t k = 0; k < 3; ++k) writer.append(in[k]);
+  EXPECT_TRUE(db.trajectory_chunk_at("si_8", 0).has_value());  // before finish()
+  EXPECT_FALSE(db.trajectory_chunk_at("si_8", 1).has_value());
+  for (std::size_t k = 3; k < in.size(); ++k) writer.append(in[k]);
+  EXPECT_TRUE(db.trajectory_chunk_at("si_8", 2).has_value());
+  EXPECT_FALSE(db.trajectory_chunk_at("si_8", 3).has_value());  // one sample waits
+  writer.finish();
+  EXPECT_EQ(json::parse(body_of(api::trajectory_json_pieces(db, "si_8"))), expected_body(in));
+  writer.abandon();
+  EXPECT_FALSE(db.trajectory_chunk_at("si_8", 0).has_value());
+}
+
 // A database as schema 2 left it: documents, and one trajectory text each.
 void write_schema_2(const std::string& path, const std::string& trajectory) {
   sqlite3* db = nullptr;

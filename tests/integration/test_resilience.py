@@ -446,6 +446,40 @@ class KillNine(unittest.TestCase):
     201 is there after a restart, byte for byte, and the SQLite file passes
     its integrity check."""
 
+    def test_a_run_killed_midway_keeps_the_trajectory_it_had_stored(self):
+        data = tempfile.mkdtemp(prefix="formation-kill-run-")
+        try:
+            server = Server(SERVER, "--sync-budget-ms", "0", data_dir=data)
+            status, headers, body = post(server.port, "/api/v1/simulations", {
+                "transform": {"kind": "paper_hexagon"},
+                "formation": {"shape": {"kind": "paper_hexagon", "side": 2}},
+                "initial": {"positions": [[1.5 * i - 3.0, -4.0] for i in range(6)]},
+                "duration": 100000, "sample_interval": 1})  # 2,730 samples a chunk
+            self.assertEqual(status, 202, body)
+            run_id = json.loads(body)["id"]
+            db = sqlite3.connect("file:%s?mode=ro" % os.path.join(data, "formation.sqlite"),
+                                 uri=True, timeout=10)
+            deadline = time.monotonic() + 60
+            chunks = 0
+            while chunks < 2 and time.monotonic() < deadline:
+                chunks = db.execute("SELECT count(*) FROM trajectory_chunks WHERE id = ?",
+                                    (run_id,)).fetchone()[0]
+                time.sleep(0.05)
+            db.close()
+            self.assertGreaterEqual(chunks, 2, "no chunks stored while the run went")
+            server.stop(signal.SIGKILL)
+            with Server(SERVER, data_dir=data) as again:
+                status, _, body = get(again.port, "/api/v1/simulations/" + run_id)
+                self.assertEqual(status, 200, body)
+                self.assertEqual(json.loads(body)["status"], "interrupted")
+                status, _, body = get(again.port, "/api/v1/simulations/%s/trajectory" % run_id)
+                self.assertEqual(status, 200, body[:300])
+                t = json.loads(body)["t"]
+                self.assertGreaterEqual(len(t), 2 * 2730)
+                self.assertEqual(t, [float(k) for k in range(len(t))])
+        finally:
+            shutil.rmtree(data, ignore_errors=True)
+
     def test_acknowledged_writes_survive_sigkill(self):
         data = tempfile.mkdtemp(prefix="formation-kill-")
         try:

@@ -50,6 +50,9 @@ class simulation_runner {
     // Call at every sample the body sees: from then on a cancel stops the
     // run through the callbacks (partial result) instead of the interrupt.
     void started() { sampling = true; }
+    // For core::simulation_options::sample_sink: the run's trajectory is
+    // stored as it goes, a chunk at a time (trajectory_store.hpp).
+    std::function<void(const core::simulation_sample&)> sink = {};
   };
   using body_fn = std::function<output(context&)>;
   // The stored document, and the problem when the run failed.

@@ -47,8 +47,10 @@ class live_run {
   // the pacer is excluded from `budget` (when given), which then counts
   // computing time only. The integrator's step limit holds for the whole run,
   // over every segment.
+  // `sink` is given the samples of `outcome::result` as they are taken.
   outcome run(const emit_fn& emit, const std::function<bool(double progress)>& keep_going,
-              compute_budget* budget = nullptr, const core::interrupt& stop = {});
+              compute_budget* budget = nullptr, const core::interrupt& stop = {},
+              const std::function<void(const core::simulation_sample&)>& sink = {});
 
   [[nodiscard]] const simulation_setup& setup() const noexcept { return setup_; }
 

@@ -1,6 +1,6 @@
 #pragma once
 // A simulation's trajectory in the store, a chunk of consecutive samples at
-// a time (store::trajectory_chunk): written from the run's samples, read
+// a time (store::trajectory_chunk): written as the run takes them, read
 // back as samples (replays, plots) or as the bodies of GET …/trajectory,
 // never whole. Chunks hold about chunk_sample_agents samples × agents each,
 // so that what one read holds is bounded whatever the run's length
@@ -27,6 +27,31 @@ inline constexpr long chunk_sample_agents = 16'384;
 // The samples a chunk holds (an infinite min_distance is stored as null).
 // Throws nlohmann::json's errors on text that is not a trajectory chunk.
 [[nodiscard]] std::vector<core::simulation_sample> samples_of(const trajectory_chunk& chunk);
+
+// Writes a run's trajectory as it goes (core::simulation_options::
+// sample_sink): each chunk is stored once it is full, so that only one
+// chunk's text waits here, and a run that is interrupted (the process
+// killed) keeps what it had stored. store_full from append() when the limit
+// is reached.
+class trajectory_writer {
+ public:
+  trajectory_writer(store& db, std::string id);
+  void append(const core::simulation_sample& s);
+  // The last chunk (an empty one for a run without samples).
+  void finish();
+  // What was stored is removed (a failed run has no trajectory).
+  void abandon() noexcept;
+
+ private:
+  void flush();
+
+  store& db_;
+  std::string id_;
+  trajectory_chunk pending_;  // the text of the samples not stored yet
+  std::size_t pending_samples_ = 0;
+  std::size_t per_chunk_ = 0;
+  std::int64_t next_index_ = 0;
+};
 
 // Writes samples as id's trajectory, a chunk at a time, after removing any
 // trajectory id had. A run without samples gets one empty chunk: it has a

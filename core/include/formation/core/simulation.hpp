@@ -17,6 +17,8 @@ namespace formation::core {
 enum class simulation_domain { z, xi };
 enum class integration_method { dormand_prince, rk4 };
 
+struct simulation_sample;
+
 struct simulation_options {
   simulation_domain domain = simulation_domain::z;
   integration_method method = integration_method::dormand_prince;
@@ -41,6 +43,11 @@ struct simulation_options {
   // when it fires simulate() throws core::interrupted (unlike a callback's
   // stop, which ends the run with its partial result).
   interrupt stop;
+  // Given every sample as it joins the result, the last one of a diverging
+  // or stopped run included (unlike the sample callback, which may stop a
+  // run): a caller that keeps the trajectory elsewhere as it goes. What it
+  // throws ends simulate() with that exception.
+  std::function<void(const simulation_sample&)> sample_sink;
 };
 
 struct initial_condition {
