@@ -334,7 +334,8 @@ class TrajectoryBodyTest(unittest.TestCase):
 
     @classmethod
     def setUpClass(cls):
-        cls.server = Server(SERVER)
+        # synchronous however slow the build (ASan): the runs answer 201
+        cls.server = Server(SERVER, "--sync-budget-ms", "120000")
         cls.base = cls.server.base
         # 6 agents × 6,001 samples: three chunks of the store
         status, headers, run = call(cls.base, "POST", "/api/v1/simulations",
@@ -398,7 +399,7 @@ class StoreLimitTest(unittest.TestCase):
     recorded; reads go on."""
 
     def test_a_full_store_refuses_writes_with_507(self):
-        with Server(SERVER, "--max-stored-bytes", "400000") as server:
+        with Server(SERVER, "--max-stored-bytes", "400000", "--sync-budget-ms", "120000") as server:
             base = server.base
             # a trajectory of about 1.5 MB does not fit: the run is stored
             # failed, saying why, and has no trajectory (none of it is kept)
