@@ -80,8 +80,8 @@ def stabilize(c, v, t, a):
     print("  D = diag(" + ", ".join(fc(x) for x in d) + ")")
     print("  eig(DΦ⁻¹) = " + ", ".join(fc(x) for x in sorted(lam, key=lambda z: (z.real, z.imag))))
     cert = s.get("certificate", {})
-    print("  min Re λ = %s, margin ρ = min Re λ / max |λ| = %s, Lyapunov certificate: %s "
-          "(residual %s)" % (fn(s["min_real_part"], 6), fn(s["margin"]), cert.get("certified"),
+    print("  min Re λ = %s, eigenvalue ratio ρ = min Re λ / max |λ| = %s, Lyapunov certificate: %s "
+          "(residual %s)" % (fn(s["min_real_part"], 6), fn(s["eigenvalue_ratio"]), cert.get("certified"),
                              fn(cert.get("residual"))))
     min_re = min(z.real for z in lam)
     v.check("stabilizer", s["stable"] and min_re > 0 and abs(min_re - s["min_real_part"]) < 1e-9,

@@ -89,9 +89,17 @@ gains gains_for(const json& body, const core::transform& t, bool second_order,
     if ((stored->at("dynamics") == "double") != second_order) {
       throw invalid_field("/stabilizer_id", "the stabilizer is for the other dynamics");
     }
+    for (const char* key : {"rate", "polish", "gamma"}) {  // the stored D is run as it is
+      if (body.contains(key)) {
+        throw invalid_field(std::string("/") + key,
+                            std::string(key) +
+                                " shapes a stabilizer the server computes; the stored one is run "
+                                "as it was computed");
+      }
+    }
     description["stabilizer_id"] = stored->at("id");
     gains g{stored->at("d").get<core::cvector>(), std::nullopt,
-            stored->at("min_real_part").get<double>()};
+            stored->at(second_order ? "sigma_min_real_part" : "min_real_part").get<double>()};
     if (second_order) g.d2 = stored->at("d2").get<core::cvector>();
     return g;
   }
@@ -198,7 +206,7 @@ simulation_setup simulation_from_request(const json& body, store& db, const limi
   const gains g = gains_for(body, t.transform, second_order, stored_stabilizer, stop, description);
   description["d"] = g.d;
   if (g.d2) description["d2"] = *g.d2;
-  description["min_real_part"] = g.min_real_part;
+  description[second_order ? "sigma_min_real_part" : "min_real_part"] = g.min_real_part;
   description["dynamics"] = dynamics;
 
   core::simulation_options options;

@@ -15,23 +15,29 @@ json certificate_json(const core::lyapunov_certificate& c) {
   return {{"certified", c.certified},
           {"residual", c.residual},
           {"rounding", c.rounding},
-          {"p_norm", c.p_norm}};
+          {"p_norm", c.p_norm},
+          {"definiteness_shift", c.definiteness_shift}};
 }
 
+// Single integrator: the loop's eigenvalues are those of DΦ⁻¹, so its decay
+// rate is their min Re λ.
 json single_json(const core::single_verification& v) {
   return {{"stable", v.stable},
           {"eigenvalues", v.eigenvalues},
           {"min_real_part", v.min_real_part},
-          {"margin", v.margin},
+          {"decay_rate", v.min_real_part},
+          {"eigenvalue_ratio", v.margin},
           {"closed_loop_eigenvalues", v.closed_loop_eigenvalues},
           {"certificate", certificate_json(v.certificate)}};
 }
 
+// Double integrator: `eigenvalues` are σ = eig(D₁Φ⁻¹), which shape the loop
+// but are not its eigenvalues; the loop's are closed_loop_eigenvalues.
 json double_json(const core::double_verification& v) {
   json out = {{"stable", v.stable},
               {"eigenvalues", v.eigenvalues},
-              {"min_real_part", v.min_real_part},
-              {"margin", core::margin(v.eigenvalues)},
+              {"sigma_min_real_part", v.min_real_part},
+              {"sigma_eigenvalue_ratio", core::margin(v.eigenvalues)},
               {"closed_loop_eigenvalues", v.closed_loop_eigenvalues},
               {"decay_rate", v.decay_rate},
               {"certificate", certificate_json(v.certificate)}};

@@ -383,6 +383,36 @@ std::vector<std::string> store::fill_summaries(
   return unreadable;
 }
 
+std::vector<std::string> store::upgrade_documents(
+    const std::string& kind,
+    const std::function<std::optional<nlohmann::json>(const nlohmann::json&)>& upgrade) {
+  std::vector<std::string> ids;
+  {
+    const std::lock_guard lock(mutex_);
+    statement select(db_, "SELECT id FROM resources WHERE kind = ? ORDER BY seq");
+    select.bind(1, kind);
+    while (select.step()) ids.push_back(select.text(0));
+  }
+  std::vector<std::string> unreadable;
+  for (const std::string& id : ids) {
+    const std::lock_guard lock(mutex_);
+    statement select(db_, "SELECT body FROM resources WHERE id = ?");
+    select.bind(1, id);
+    if (!select.step()) continue;
+    const nlohmann::json body = nlohmann::json::parse(select.text(0), nullptr, false);
+    if (!body.is_object()) {
+      unreadable.push_back(id);
+      continue;
+    }
+    const std::optional<nlohmann::json> upgraded = upgrade(body);
+    if (!upgraded) continue;
+    statement update(db_, "UPDATE resources SET body = ? WHERE id = ?");
+    update.bind(1, upgraded->dump()).bind(2, id);
+    update.step();
+  }
+  return unreadable;
+}
+
 void store::insert_chunk(const std::string& id, std::int64_t index, const trajectory_chunk& chunk) {
   statement insert(db_,
                    "INSERT OR REPLACE INTO trajectory_chunks(id, seq, t, z, xi, velocity, error, "

@@ -144,7 +144,8 @@ cli_definition define_options(CLI::App& app, cli_options& o) {
                    ->type_name("D1,D2,...");
 
   app.add_flag("--no-polish", o.no_polish,
-               "skip the margin polish (it maximises ρ by clustering eigenvalues, which "
+               "skip the polish of the eigenvalue ratio (it maximises ρ by clustering "
+               "eigenvalues, which "
                "slows the transient; see README)");
   auto* chain = app.add_flag("--last-agent-first", o.last_agent_first,
                              "Jacobi chain order n−1, 0, 1, …, n−2 (each Jacobi coordinate "
@@ -507,7 +508,7 @@ void print_certificate(std::ostream& out, const fc::lyapunov_certificate& c) {
 void print_single_verification(std::ostream& out, const fc::single_verification& v) {
   print_eigenvalues(out, "eigenvalues of DΦ⁻¹", v.eigenvalues);
   out << "  min Re λ: " << format_real(v.min_real_part) << '\n';
-  out << "  margin ρ = min Re λ / max |λ|: " << format_real(v.margin) << '\n';
+  out << "  eigenvalue ratio ρ = min Re λ / max |λ|: " << format_real(v.margin) << '\n';
   if (v.stable) print_certificate(out, v.certificate);
 }
 
@@ -533,7 +534,7 @@ void print_double_stabilizer(std::ostream& out, const fc::double_stabilizer& s) 
   out << "  field: " << (s.d1.real ? "real" : "complex") << '\n';
   print_diagonal(out, "D₁ = diag(d)", s.d1.d);
   out << "  ordering: " << format_indices(s.d1.ordering) << '\n';
-  out << "  margin ρ of D₁Φ⁻¹: " << format_real(s.d1.verified.margin) << '\n';
+  out << "  eigenvalue ratio ρ of D₁Φ⁻¹: " << format_real(s.d1.verified.margin) << '\n';
   out << "  gamma: " << format_real(s.gamma) << '\n';
   out << "  gamma_min: " << format_real(s.gamma_min) << '\n';
   print_diagonal(out, "D₂ = γD₁", s.d2);

@@ -72,8 +72,11 @@ export function showStabilizer(container, s) {
     ["id", s.id],
     ["dynamics", s.dynamics],
     ["field", s.real ? "real" : "complex"],
-    ["min Re λ", formatReal(s.min_real_part), "min-real-part"],
-    ["margin ρ = min Re λ / max |λ|", formatReal(s.margin)],
+    ...(s.dynamics === "double"
+      ? [["min Re σ, σ = eig(D₁Φ⁻¹)", formatReal(s.sigma_min_real_part), "min-real-part"],
+        ["eigenvalue ratio of σ", formatReal(s.sigma_eigenvalue_ratio)]]
+      : [["min Re λ", formatReal(s.min_real_part), "min-real-part"],
+        ["eigenvalue ratio ρ = min Re λ / max |λ|", formatReal(s.eigenvalue_ratio)]]),
     ["Lyapunov certificate", cert.certified ? `yes (‖E‖ = ${formatReal(cert.residual)})` : "no"],
     ["ordering", (s.ordering || []).join(" ")],
   ];

@@ -51,11 +51,21 @@ stabilization<double_stabilizer> stabilize_double(const cmatrix& inverse,
   double_stabilizer out;
   out.gamma_min = gamma_min(d1.verified.eigenvalues);
   if (options.gamma && *options.gamma <= out.gamma_min) {
-    std::ostringstream reason;
-    reason << "gamma = " << *options.gamma << " is not above gamma_min = " << out.gamma_min
-           << " for the D1 found: the closed loop lambda^2 + gamma*sigma*lambda + sigma has a"
-              " root with Re >= 0 for some eigenvalue sigma of D1*inverse(Phi)";
-    return no_stabilizer{failure_kind::gamma_too_small, reason.str()};
+    if (options.single.rate) {
+      std::ostringstream reason;
+      reason << "gamma = " << *options.gamma << " is not above gamma_min = " << out.gamma_min
+             << " for the D1 found at the requested rate: the closed loop lambda^2 + "
+                "gamma*sigma*lambda + sigma has a root with Re >= 0 for some eigenvalue sigma "
+                "of D1*inverse(Phi); without a rate D1 is scaled up until gamma is twice "
+                "gamma_min";
+      return no_stabilizer{failure_kind::gamma_too_small, reason.str()};
+    }
+    // γ_min(cσ) = γ_min(σ)/√c (MATH.md §3): scaling D₁ by c = (2γ_min/γ)²
+    // puts the caller's γ at twice the bound of the scaled D₁.
+    const double c = std::pow(2.0 * out.gamma_min / *options.gamma, 2.0);
+    d1.d *= c;
+    d1.verified = verify_single(inverse, d1.d, options.single.stop);
+    out.gamma_min = gamma_min(d1.verified.eigenvalues);
   }
   out.gamma = options.gamma ? *options.gamma : default_gamma(d1.verified.eigenvalues);
   out.d2 = out.gamma * d1.d;

@@ -58,8 +58,10 @@ class greedy_builder {
     const auto pos = static_cast<Eigen::Index>(
         std::find(state_.remaining.begin(), state_.remaining.end(), first) -
         state_.remaining.begin());
+    // The first pivot is an entry of A as stored, not the result of an
+    // elimination: any nonzero value is exact, however small.
     const Scalar s = state_.schur(pos, pos);
-    if (std::abs(s) <= tol_) {
+    if (s == Scalar(0.0)) {
       reason = "diagonal entry " + std::to_string(first) + " vanishes";
       return false;
     }

@@ -34,9 +34,27 @@ lyapunov_certificate certify_right_half_plane(const cmatrix& m) {
   out.residual = residual.norm();
   out.rounding =
       4.0 * static_cast<double>(n) * std::numeric_limits<double>::epsilon() * m.norm() * out.p_norm;
-  const Eigen::LLT<cmatrix> cholesky(p);
-  out.certified = cholesky.info() == Eigen::Success && out.residual + out.rounding < 1.0;
+  const std::optional<double> shift = prove_positive_definite(p);
+  out.definiteness_shift = shift.value_or(0.0);
+  out.certified = shift.has_value() && out.residual + out.rounding < 1.0;
   return out;
+}
+
+std::optional<double> prove_positive_definite(const cmatrix& p) {
+  const Eigen::Index n = p.rows();
+  const double u = 0.5 * std::numeric_limits<double>::epsilon();
+  const double ku = static_cast<double>(2 * n + 4) * u;
+  if (!(ku < 0.25)) return std::nullopt;
+  const double gamma = ku / (1.0 - ku);
+  const double trace = p.diagonal().real().sum();
+  if (!(trace > 0.0) || !std::isfinite(trace)) return std::nullopt;
+  // Rounded up a little: the shift itself is computed in floating point.
+  const double shift = gamma / (1.0 - 2.0 * gamma) * trace * (1.0 + 4.0 * u);
+  cmatrix shifted = p;
+  shifted.diagonal().array() -= shift;
+  const Eigen::LLT<cmatrix> cholesky(shifted);
+  if (cholesky.info() != Eigen::Success) return std::nullopt;
+  return shift;
 }
 
 }  // namespace formation::core

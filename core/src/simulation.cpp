@@ -68,10 +68,12 @@ void check_options(const simulation_options& o) {
   }
 }
 
-// MATH.md §5: a formation that shrinks below r (e.g. s = B sin ωt) makes
-// tracking and avoidance fight; it is a valid input, said in a warning.
+// MATH.md §4–5: the avoidance potential acts on every pair closer than the
+// detection radius R, so a desired formation with such a pair is not an
+// equilibrium of the avoiding loop (e.g. s = B sin ωt shrinking through 0):
+// tracking and avoidance fight there. It is a valid input, said in a warning.
 void warn_if_desired_distance_below(const formation_dynamics& dynamics,
-                                    const simulation_options& options, double r,
+                                    const simulation_options& options, double detection,
                                     simulation_summary& summary) {
   const double step = options.sample_interval / 4.0;
   neighbour_grid grid;
@@ -80,10 +82,12 @@ void warn_if_desired_distance_below(const formation_dynamics& dynamics,
     options.stop.check_every(checked++, 8, "the check of the desired formation");
     const cvector goal = dynamics.desired().desired(t).position;
     const double d = min_pair_distance(goal, typical_spacing(goal), grid);
-    if (d < r) {
+    if (d < detection) {
       std::ostringstream msg;
-      msg << "the desired formation brings two agents to distance " << d << " < avoidance radius "
-          << r << " at t = " << t << ": tracking and collision avoidance conflict there";
+      msg << "the desired formation brings two agents to distance " << d
+          << " < detection radius " << detection << " at t = " << t
+          << ": the avoidance potential acts there, so tracking and collision avoidance "
+             "conflict and the formation is not an equilibrium";
       summary.warnings.push_back(msg.str());
       return;
     }
@@ -162,7 +166,7 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
       radii ? std::optional<double>(radii->avoidance()) : std::nullopt;
   const std::optional<double> collision_radius =
       options.collision_radius ? options.collision_radius : barrier;
-  if (barrier) warn_if_desired_distance_below(dynamics, options, *barrier, summary);
+  if (radii) warn_if_desired_distance_below(dynamics, options, radii->detection(), summary);
 
   // The integrated state: positions (and velocities) in the chosen domain.
   cvector start(second_order ? 2 * n : n);

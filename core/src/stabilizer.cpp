@@ -1,6 +1,7 @@
 #include "formation/core/stabilizer.hpp"
 
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <sstream>
 
@@ -14,22 +15,81 @@
 namespace formation::core {
 namespace {
 
-// Proved impossibilities (MATH.md §3): a singular A, or trace(DA) ≡ 0.
-std::optional<std::string> impossibility(const cmatrix& a) {
-  const double cond = condition_number(a);
-  if (!std::isfinite(cond) || cond > transform::max_condition_number) {
-    std::ostringstream msg;
-    msg << "inverse(Phi) is singular to working precision (condition number " << cond
-        << "): 0 is an eigenvalue of D*inverse(Phi) for every diagonal D";
-    return msg.str();
+// Kuhn's augmenting paths over the nonzero entries: true when some
+// permutation σ has every a(σ(k), k) ≠ 0. Without one, every term of the
+// determinant's expansion vanishes: the matrix is singular exactly, as
+// stored, whatever the rounding of its entries.
+bool has_nonzero_transversal(const cmatrix& a) {
+  const Eigen::Index n = a.rows();
+  std::vector<Eigen::Index> row_of(static_cast<std::size_t>(n), -1);  // column → row
+  std::vector<char> seen;
+  const std::function<bool(Eigen::Index)> augment = [&](Eigen::Index row) {
+    for (Eigen::Index col = 0; col < n; ++col) {
+      if (a(row, col) == complex(0.0) || seen[static_cast<std::size_t>(col)]) continue;
+      seen[static_cast<std::size_t>(col)] = 1;
+      auto& owner = row_of[static_cast<std::size_t>(col)];
+      if (owner < 0 || augment(owner)) {
+        owner = row;
+        return true;
+      }
+    }
+    return false;
+  };
+  // The diagonal first: a matrix with no zero on it needs no search at all.
+  std::vector<char> matched(static_cast<std::size_t>(n), 0);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    if (a(k, k) != complex(0.0)) {
+      row_of[static_cast<std::size_t>(k)] = k;
+      matched[static_cast<std::size_t>(k)] = 1;
+    }
   }
-  const double tol = zero_pivot_tolerance(a.cwiseAbs().maxCoeff(), static_cast<int>(a.rows()));
-  if (a.diagonal().cwiseAbs().maxCoeff() <= tol) {
+  for (Eigen::Index row = 0; row < n; ++row) {
+    if (matched[static_cast<std::size_t>(row)]) continue;
+    seen.assign(static_cast<std::size_t>(n), 0);
+    if (!augment(row)) return false;
+  }
+  return true;
+}
+
+// Proved impossibilities (MATH.md §3), about the matrix A the controller
+// uses, exactly as stored: A singular by its zero pattern, or every
+// diagonal entry exactly zero, so that trace(DA) = 0 for every D.
+std::optional<std::string> impossibility(const cmatrix& a) {
+  if (!has_nonzero_transversal(a)) {
+    return "inverse(Phi) is singular by its zero pattern (no permutation avoids its zero "
+           "entries, so every term of its determinant vanishes): 0 is an eigenvalue of "
+           "D*inverse(Phi) for every diagonal D";
+  }
+  if (a.diagonal().cwiseAbs().maxCoeff() == 0.0) {
     return "every diagonal entry of inverse(Phi) is zero, so trace(D*inverse(Phi)) = "
            "sum d_i a_ii = 0 for every diagonal D: the eigenvalues sum to zero and cannot all "
            "have positive real parts";
   }
   return std::nullopt;
+}
+
+// A is singular to working precision: no D could be verified in double
+// precision, though one may exist for the exact matrix. Not a proof.
+std::optional<std::string> numerically_singular(const cmatrix& a) {
+  const double cond = condition_number(a);
+  if (std::isfinite(cond) && cond <= transform::max_condition_number) return std::nullopt;
+  std::ostringstream msg;
+  msg << "inverse(Phi) is singular to working precision (condition number " << cond
+      << "): no D can be verified in double precision";
+  return msg.str();
+}
+
+// A finding that explains a failed search without proving anything: only
+// diagonal entries at the level of rounding.
+std::string tiny_diagonal_finding(const cmatrix& a) {
+  const double largest = a.cwiseAbs().maxCoeff();
+  const double diagonal = a.diagonal().cwiseAbs().maxCoeff();
+  if (diagonal > zero_pivot_tolerance(largest, static_cast<int>(a.rows()))) return {};
+  std::ostringstream msg;
+  msg << "; the largest diagonal entry of inverse(Phi) is " << diagonal
+      << ", at the level of rounding beside entries up to " << largest
+      << ": a D, if one exists, must span many decades";
+  return msg.str();
 }
 
 }  // namespace
@@ -63,6 +123,9 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
   if (auto reason = impossibility(inverse)) {
     return no_stabilizer{failure_kind::proved_impossible, *reason};
   }
+  if (auto reason = numerically_singular(inverse)) {
+    return no_stabilizer{failure_kind::not_found, *reason};
+  }
   const bool complex_d = options.requested_field == field::complex_numbers || !real_inverse;
 
   // Past n = 64 the greedy search costs seconds and grows as n⁴; the
@@ -87,7 +150,7 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
             ? detail::build<double>(inverse, options.screened_candidates, options.stop, reason)
             : detail::build<complex>(inverse, options.screened_candidates, options.stop, reason);
   }
-  if (!built) return no_stabilizer{failure_kind::not_found, reason};
+  if (!built) return no_stabilizer{failure_kind::not_found, reason + tiny_diagonal_finding(inverse)};
 
   // The verified result for a diagonal: scaled to the requested rate, then
   // checked from scratch (eigenvalues and a Lyapunov certificate). The

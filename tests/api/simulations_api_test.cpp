@@ -109,6 +109,28 @@ TEST(SimulationsApi, ByIdsWithStoredStabilizerAndDoubleIntegrator) {
   EXPECT_TRUE(traj.contains("velocity"));
 }
 
+// rate, polish and gamma shape a stabilizer the server computes: beside a
+// stored one they would be ignored, so each is refused with its pointer.
+TEST(SimulationsApi, StabilizerOptionsBesideAStoredStabilizerAreRefused) {
+  api_client c;
+  const json s = body_of(c.post("/api/v1/stabilizers", {{"transform", {{"kind", "jacobi"}, {"n", 4}}},
+                                                        {"dynamics", "double"}}));
+  for (const auto& [key, value] : {std::pair<const char*, json>{"rate", 2.0},
+                                   {"polish", false},
+                                   {"gamma", 3.0}}) {
+    const api::response r = c.post(
+        "/api/v1/simulations",
+        {{"stabilizer_id", s.at("id")},
+         {"dynamics", "double"},
+         {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", 4}, {"side", 2}}}}},
+         {"duration", 1},
+         {key, value}});
+    EXPECT_EQ(r.status, 422) << key << ": " << r.body;
+    EXPECT_EQ(body_of(r).at("errors").at(0).at("pointer"), std::string("/") + key)
+        << r.body;
+  }
+}
+
 // The error's growth rate between two windows of a stored run, from the
 // envelope (the largest error in each 10 s window): the slow modes are
 // oscillating pairs, whose error at a single time depends on the phase.

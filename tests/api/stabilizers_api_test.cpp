@@ -61,11 +61,22 @@ TEST(StabilizersApi, ImpossibilityAndGammaTooSmallAre422WithTheReason) {
   EXPECT_NE(body_of(none).at("detail").get<std::string>().find("trace"), std::string::npos);
   const api::response small = c.post(
       "/api/v1/stabilizers",
-      {{"transform", {{"kind", "jacobi"}, {"n", 6}}}, {"dynamics", "double"}, {"gamma", 1e-4}});
+      {{"transform", {{"kind", "jacobi"}, {"n", 6}}},
+       {"dynamics", "double"},
+       {"gamma", 1e-4},
+       {"rate", 1}});  // the rate fixes D1's scale, so γ cannot be met by scaling it
   EXPECT_EQ(small.status, 422) << small.body;
   EXPECT_EQ(body_of(small).at("type"), "urn:formation:problem:gamma-too-small");
   EXPECT_EQ(body_of(small).at("errors").at(0).at("pointer"), "/gamma");  // the caller's γ
   EXPECT_FALSE(body_of(none).contains("errors"));  // no field is at fault there
+  // Without a rate D1 is scaled up until the caller's γ is twice γ_min.
+  const api::response scaled = c.post(
+      "/api/v1/stabilizers",
+      {{"transform", {{"kind", "jacobi"}, {"n", 6}}}, {"dynamics", "double"}, {"gamma", 1e-2}});
+  ASSERT_EQ(scaled.status, 201) << scaled.body;
+  EXPECT_DOUBLE_EQ(body_of(scaled).at("gamma").get<double>(), 1e-2);
+  EXPECT_LT(body_of(scaled).at("gamma_min").get<double>(), 1e-2);
+  EXPECT_TRUE(body_of(scaled).at("stable").get<bool>());
 }
 
 TEST(StabilizersApi, BadRequestsNameTheField) {

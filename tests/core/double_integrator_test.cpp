@@ -436,8 +436,35 @@ TEST(StabilizeDouble, AcceptsACallersGammaAboveGammaMin) {
   expect_independently_stable(t.inverse(), *found);
 }
 
-TEST(StabilizeDouble, RefusesAGammaBelowGammaMin) {
+TEST(StabilizeDouble, RefusesAGammaBelowGammaMinAtAFixedRate) {
   // Complex weights make Φ complex, so D₁ and its σ are complex and γ_min > 0.
+  Eigen::VectorXcd w(6);
+  w << cplx(1.0, 1.0), cplx(0.5, -1.0), cplx(2.0, 0.3), cplx(-1.0, 0.7), cplx(0.2, 1.5),
+      cplx(1.0, -0.4);
+  const transform t = transform::jacobi(6).with_weights(w);
+  double_options at_rate;
+  at_rate.single.rate = 1.0;
+  const auto first = stabilize_double(t, at_rate);
+  const auto* base = std::get_if<double_stabilizer>(&first);
+  ASSERT_NE(base, nullptr) << std::get<no_stabilizer>(first).reason;
+  expect_independently_stable(t.inverse(), *base);
+  ASSERT_GT(base->gamma_min, 0.0) << "test premise: σ not all real";
+
+  for (const double factor : {0.5, 1.0}) {  // below, and exactly at, γ_min
+    double_options options = at_rate;  // the scale of D₁ is fixed: γ is refused
+    options.gamma = factor * base->gamma_min;
+    const auto refused = stabilize_double(t, options);
+    const auto* none = std::get_if<no_stabilizer>(&refused);
+    ASSERT_NE(none, nullptr) << "gamma = " << *options.gamma;
+    EXPECT_EQ(none->kind, failure_kind::gamma_too_small);
+    EXPECT_TRUE(contains_any(none->reason, {"gamma_min", "γ_min"})) << none->reason;
+  }
+}
+
+// Without a rate, a γ at or below γ_min scales D₁ up instead: γ_min(cσ) =
+// γ_min(σ)/√c, so c = (2γ_min/γ)² leaves the caller's γ at twice the bound.
+// Checked against the unscaled search and an independent 2n×2n spectrum.
+TEST(StabilizeDouble, AGammaBelowTheBoundScalesD1WhenNoRateIsFixed) {
   Eigen::VectorXcd w(6);
   w << cplx(1.0, 1.0), cplx(0.5, -1.0), cplx(2.0, 0.3), cplx(-1.0, 0.7), cplx(0.2, 1.5),
       cplx(1.0, -0.4);
@@ -445,17 +472,17 @@ TEST(StabilizeDouble, RefusesAGammaBelowGammaMin) {
   const auto first = stabilize_double(t);
   const auto* base = std::get_if<double_stabilizer>(&first);
   ASSERT_NE(base, nullptr) << std::get<no_stabilizer>(first).reason;
-  expect_independently_stable(t.inverse(), *base);
-  ASSERT_GT(base->gamma_min, 0.0) << "test premise: σ not all real";
-
-  for (const double factor : {0.5, 1.0}) {  // below, and exactly at, γ_min
+  for (const double factor : {0.5, 1.0}) {
     double_options options;
     options.gamma = factor * base->gamma_min;
-    const auto refused = stabilize_double(t, options);
-    const auto* none = std::get_if<no_stabilizer>(&refused);
-    ASSERT_NE(none, nullptr) << "gamma = " << *options.gamma;
-    EXPECT_EQ(none->kind, failure_kind::gamma_too_small);
-    EXPECT_TRUE(contains_any(none->reason, {"gamma_min", "γ_min"})) << none->reason;
+    const auto result = stabilize_double(t, options);
+    const auto* scaled = std::get_if<double_stabilizer>(&result);
+    ASSERT_NE(scaled, nullptr) << std::get<no_stabilizer>(result).reason;
+    const double c = 4.0 / (factor * factor);
+    EXPECT_MATRIX_NEAR(scaled->d1.d, c * base->d1.d, 1e-9 * c * base->d1.d.cwiseAbs().maxCoeff());
+    EXPECT_DOUBLE_EQ(scaled->gamma, *options.gamma);
+    EXPECT_NEAR(scaled->gamma_min, 0.5 * *options.gamma, 1e-9 * *options.gamma);
+    expect_independently_stable(t.inverse(), *scaled);
   }
 }
 

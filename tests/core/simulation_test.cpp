@@ -248,6 +248,29 @@ TEST(Simulation, ShrinkingFormationIsAcceptedWithAWarning) {
   EXPECT_NE(r.summary.warnings.front().find("desired formation"), std::string::npos);
 }
 
+// The warning fires at the detection radius R, where the potential starts
+// to act: a hexagon of side 0.8 lies between r = 0.4 and R = 1 (warned),
+// one of side 1.5 beyond R (not warned).
+TEST(Simulation, DesiredPairsCloserThanTheDetectionRadiusAreWarned) {
+  const transform phi = transform::jacobi(6);
+  for (const auto& [side, warned] : {std::pair{0.8, true}, std::pair{1.5, false}}) {
+    const desired_formation want(desired_formation::regular_polygon(6, side).basis_points(),
+                                 time_function::constant(1.0), {}, time_function::linear(0.0, 1.0),
+                                 {});
+    const formation_dynamics dyn(phi, stabilizer_with_rate(phi, 1.0), want,
+                                 avoidance_radii(1.0, 0.4));
+    simulation_options options;
+    options.duration = 2.0;
+    options.sample_interval = 0.5;
+    const simulation_result r = simulate(dyn, {line_start(), std::nullopt}, options);
+    const bool found = std::any_of(r.summary.warnings.begin(), r.summary.warnings.end(),
+                                   [](const std::string& w) {
+                                     return w.find("detection radius 1") != std::string::npos;
+                                   });
+    EXPECT_EQ(found, warned) << "side " << side;
+  }
+}
+
 TEST(Simulation, RandomPositionsAreSeededSeparatedAndInTheDisc) {
   const cvector a = random_positions(30, 7, 5.0, 0.5, complex(1.0, -1.0));
   const cvector b = random_positions(30, 7, 5.0, 0.5, complex(1.0, -1.0));

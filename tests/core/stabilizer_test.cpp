@@ -200,14 +200,49 @@ TEST(StabilizeSingle, EveryZeroDiagonalMatrixIsProvedImpossible) {
   }
 }
 
-TEST(StabilizeSingle, SingularInverseIsProvedImpossible) {
+// A numerically singular A is not a proof: the exact matrix might have a
+// stabilizer. The answer is "not found", with the condition number.
+TEST(StabilizeSingle, NumericallySingularInverseIsNotFoundNotProved) {
   cmatrix a(3, 3);
   a << 1, 2, 3, 2, 4, 6, 1, 0, 1;  // row 2 = 2 × row 1
   const auto result = stabilize_single(a);
   const auto* failure = std::get_if<no_stabilizer>(&result);
   ASSERT_NE(failure, nullptr);
+  EXPECT_EQ(failure->kind, failure_kind::not_found);
+  EXPECT_NE(failure->reason.find("singular to working precision"), std::string::npos)
+      << failure->reason;
+}
+
+// Singular by its zero pattern: every permutation meets a zero entry, so
+// the determinant of the stored matrix is exactly 0 — a proof.
+TEST(StabilizeSingle, StructurallySingularInverseIsProvedImpossible) {
+  cmatrix a(3, 3);
+  a << 1, 2, 3, 0, 0, 5, 0, 0, 7;  // rows 2 and 3 live in column 3 only
+  const auto result = stabilize_single(a);
+  const auto* failure = std::get_if<no_stabilizer>(&result);
+  ASSERT_NE(failure, nullptr);
   EXPECT_EQ(failure->kind, failure_kind::proved_impossible);
-  EXPECT_NE(failure->reason.find("singular"), std::string::npos) << failure->reason;
+  EXPECT_NE(failure->reason.find("zero pattern"), std::string::npos) << failure->reason;
+}
+
+// Φ = [[0, 1], [1, −1e-14]] has condition number 1; its inverse is
+// [[1e-14, 1], [1, 0]] up to rounding. A tiny diagonal entry is not zero:
+// D = diag(1, −a₁₁²/8) gives trace a₁₁ and determinant a₁₁²/8, so both
+// eigenvalues a₁₁(1 ± 1/√2)/2 are real and positive. The search must find
+// a stabilizer, checked here from the 2×2 characteristic polynomial.
+TEST(StabilizeSingle, ATinyDiagonalIsNotAProofOfImpossibility) {
+  cmatrix phi(2, 2);
+  phi << 0.0, 1.0, 1.0, -1e-14;
+  const transform t = transform::from_matrix(phi);
+  const single_stabilizer s = expect_found(stabilize_single(t));
+  const cmatrix m = s.d.asDiagonal() * t.inverse();
+  const complex trace = m.trace();
+  const complex det = m.determinant();
+  const complex root = std::sqrt(trace * trace - 4.0 * det);
+  for (const complex lambda : {(trace + root) / 2.0, (trace - root) / 2.0}) {
+    EXPECT_GT(lambda.real(), 0.0) << lambda;
+  }
+  EXPECT_TRUE(s.verified.stable);
 }
 
 TEST(StabilizeSingle, RequestedRateScalesDWithoutChangingTheMargin) {

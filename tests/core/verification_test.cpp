@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <limits>
 #include <random>
 
 #include "formation/core/transform.hpp"
@@ -188,6 +189,38 @@ TEST(LyapunovCertificate, CertifiesWhatTheSpectrumSaysForRandomStableMatrices) {
     m += Eigen::MatrixXcd::Identity(n, n) * (0.5 - low);
     EXPECT_TRUE(certify_right_half_plane(m).certified) << "trial " << trial;
   }
+}
+
+// P = Q diag(1, …, 1, δ) Qᴴ, Q a random unitary, n = 24: its smallest
+// eigenvalue is δ by construction. Rump's shift for n = 24 is about
+// 52·u·tr P ≈ 1.4e-13, so δ = 1e-15 is not proved (although a plain
+// Cholesky of P usually succeeds) and δ = 1e-9 is.
+TEST(PositiveDefiniteness, IsProvedOnlyWhenTheSmallestEigenvalueExceedsRumpsShift) {
+  std::mt19937_64 rng(41);
+  const Eigen::Index n = 24;
+  for (int trial = 0; trial < 10; ++trial) {
+    const Eigen::MatrixXcd q =
+        formation::test::random_cmatrix(rng, n, n).householderQr().householderQ();
+    for (const auto& [delta, proved] : {std::pair{1e-15, false}, std::pair{1e-9, true}}) {
+      Eigen::VectorXcd diagonal = Eigen::VectorXcd::Ones(n);
+      diagonal(n - 1) = delta;
+      Eigen::MatrixXcd p = q * diagonal.asDiagonal() * q.adjoint();
+      p = (0.5 * (p + p.adjoint())).eval();
+      const auto shift = formation::core::prove_positive_definite(p);
+      EXPECT_EQ(shift.has_value(), proved) << "trial " << trial << ", delta " << delta;
+      if (shift) {
+        const double u = 0.5 * std::numeric_limits<double>::epsilon();
+        const double trace = static_cast<double>(n - 1) + delta;
+        EXPECT_GT(*shift, 52.0 * u * trace);  // at least γ·tr P
+        EXPECT_LT(*shift, 60.0 * u * trace);
+      }
+    }
+  }
+  // A negative definite or indefinite matrix is never proved.
+  EXPECT_FALSE(formation::core::prove_positive_definite(-Eigen::MatrixXcd::Identity(3, 3)));
+  Eigen::MatrixXcd indefinite = Eigen::MatrixXcd::Identity(3, 3);
+  indefinite(1, 1) = -1e-3;
+  EXPECT_FALSE(formation::core::prove_positive_definite(indefinite));
 }
 
 }  // namespace

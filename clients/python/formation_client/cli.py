@@ -342,7 +342,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gamma", type=float, help="double integrator: D2 = gamma D1")
     p.add_argument("--rate", type=float, help="scale D so that min Re eigenvalue = rate")
     p.add_argument("--field", choices=("real", "complex"), help="entries of D")
-    p.add_argument("--no-polish", action="store_true", help="skip the margin polishing")
+    p.add_argument("--no-polish", action="store_true", help="skip the polish of the eigenvalue ratio rho")
 
     p = command("verify", cmd_verify, "verify a D (POST /api/v1/stabilizers/verify)",
                 "JSON file of a VerifyRequest, or -; options below are merged into it")

@@ -61,8 +61,12 @@ def verification(doc: dict) -> list:
     certificate = doc.get("certificate") or {}
     return [
         ("stable", number(doc.get("stable"))),
-        ("min Re eigenvalue", number(doc.get("min_real_part"))),
-        ("margin", number(doc.get("margin"))),
+        ("min Re eigenvalue", number(doc["min_real_part"]) if "min_real_part" in doc else None),
+        ("eigenvalue ratio", number(doc["eigenvalue_ratio"]) if "eigenvalue_ratio" in doc else None),
+        ("min Re sigma", number(doc["sigma_min_real_part"])
+         if "sigma_min_real_part" in doc else None),
+        ("sigma eigenvalue ratio", number(doc["sigma_eigenvalue_ratio"])
+         if "sigma_eigenvalue_ratio" in doc else None),
         ("certified", number(certificate.get("certified")) if certificate else None),
         ("gamma", number(doc["gamma"]) if "gamma" in doc else None),
         ("gamma min", number(doc["gamma_min"]) if "gamma_min" in doc else None),

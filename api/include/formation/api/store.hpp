@@ -85,6 +85,13 @@ class store {
   std::vector<std::string> fill_summaries(
       const std::string& kind,
       const std::function<std::optional<nlohmann::json>(const nlohmann::json&)>& summarize);
+  // Replaces every document of kind for which upgrade returns a new body
+  // (nullopt: keep it), one document held at a time, each replacement
+  // committed on its own so that a crash midway leaves every document whole.
+  // Unreadable documents are passed over; their ids are returned.
+  std::vector<std::string> upgrade_documents(
+      const std::string& kind,
+      const std::function<std::optional<nlohmann::json>(const nlohmann::json&)>& upgrade);
 
   // A committed write to a table of its own: nullopt when it worked, else
   // why not (disk full, read-only file, locked).

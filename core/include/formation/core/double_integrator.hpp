@@ -21,7 +21,10 @@ namespace formation::core {
 
 struct double_options {
   stabilizer_options single;    // how D₁ is found
-  std::optional<double> gamma;  // refused (a value, not an exception) if ≤ γ_min
+  // At or below γ_min of the D₁ found, D₁ is scaled up by (2γ_min/γ)² so that
+  // γ is twice the bound; with single.rate fixed it is refused instead (a
+  // value, not an exception).
+  std::optional<double> gamma;
 };
 
 struct double_stabilizer {
