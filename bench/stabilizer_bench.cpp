@@ -13,6 +13,7 @@
 
 #include "formation/core/double_integrator.hpp"
 #include "formation/core/linalg.hpp"
+#include "formation/core/quality.hpp"
 #include "formation/core/stabilizer.hpp"
 #include "formation/core/transform.hpp"
 #include "formation/core/verification.hpp"
@@ -156,5 +157,38 @@ void BM_double_jacobi_6(benchmark::State& state) {
   });
 }
 BENCHMARK(BM_double_jacobi_6)->Unit(benchmark::kMillisecond);
+
+// The quality report (quality.hpp) of the stabilizer of the Jacobi transform
+// in the last-agent-first order; the stabilizer is found outside the timed
+// loop. Counters: the guaranteed transient peak and the stability radius.
+void run_quality_jacobi(benchmark::State& state, int n) {
+  const fc::transform t = fc::transform::jacobi(n, {}, fc::transform::last_agent_first(n));
+  const auto result = fc::stabilize_single(t);
+  const auto* found = std::get_if<fc::single_stabilizer>(&result);
+  if (found == nullptr) {
+    state.SkipWithError("no stabilizer found");
+    return;
+  }
+  fc::quality_report report;
+  for (auto _ : state) {
+    report = fc::assess_single(t.inverse(), found->d);
+    const double peak = report.peak.upper;
+    benchmark::DoNotOptimize(peak);
+  }
+  state.counters["n"] = n;
+  state.counters["peak"] = report.peak.upper;
+  state.counters["radius"] = report.stability_radius;
+  state.counters["decay"] = report.decay_rate;
+}
+
+void BM_quality_report_jacobi_20(benchmark::State& state) {
+  guarded(state, [&] { run_quality_jacobi(state, 20); });
+}
+BENCHMARK(BM_quality_report_jacobi_20)->Unit(benchmark::kMillisecond);
+
+void BM_quality_report_jacobi_100(benchmark::State& state) {
+  guarded(state, [&] { run_quality_jacobi(state, 100); });
+}
+BENCHMARK(BM_quality_report_jacobi_100)->Unit(benchmark::kMillisecond);
 
 }  // namespace
