@@ -38,10 +38,139 @@ double cheap_norm_bound(const M& e) {
   return std::min(e.norm(), std::sqrt(one * inf));
 }
 
+struct norm_bounds {
+  double lower = 0.0;  // ‖E v‖ for a unit v
+  double upper = 0.0;  // ≥ ‖E‖₂
+};
+
+// ‖E‖₂ bracketed by power iteration on B = EᴴE from the warm start v.
+// With θ = vᴴBv, ρ = ‖Bv − θv‖ and the rest of B, compressed to v⊥, at most
+// its trace ‖E‖_F² − θ =: β, λ_max(B) ≤ λ_max([[θ, ρ], [ρ, β]]): tight when
+// one singular value dominates. Otherwise the eigenvalues of B decide.
+template <class M>
+using column_of = Eigen::Matrix<typename M::Scalar, Eigen::Dynamic, 1>;
+
+template <class M>
+norm_bounds bracket_norm(const M& e, column_of<M>& v, double precision) {
+  using vector = column_of<M>;
+  const double frobenius2 = e.squaredNorm();
+  norm_bounds out;
+  for (int iteration = 0; iteration < 40; ++iteration) {
+    const vector w = e * v;
+    const vector z = e.adjoint() * w;
+    const double theta = w.squaredNorm();
+    const double rho = (z - theta * v).norm();
+    const double beta = std::max(0.0, frobenius2 - theta);
+    const double half_gap = 0.5 * (theta - beta);
+    const double upper2 = 0.5 * (theta + beta) + std::sqrt(half_gap * half_gap + rho * rho);
+    out.lower = std::max(out.lower, std::sqrt(theta));
+    out.upper = std::sqrt(upper2);
+    if (out.upper <= out.lower * (1.0 + precision)) return out;
+    const double z_norm = z.norm();
+    if (!(z_norm > 0.0)) break;
+    v = z / z_norm;
+  }
+  const double exact = two_norm(e);
+  return {exact, exact};
+}
+
 // The march of peak_of in the arithmetic of F (real when F is real).
-// Between t and t + h: ‖e^{F(t+s)}‖ ≤ ‖e^{Ft}‖·e^{sμ}, so the step is the
-// largest h₀2^j keeping that below 1.01·best; the march ends at the time T
-// where the a-priori bound β e^{−αT} falls to the best value found.
+template <class M>
+class peak_march {
+ public:
+  using vector = column_of<M>;
+
+  peak_march(const M& f, double mu, const decay_certificate& c)
+      : f_(f), mu_(mu), c_(c), n_(f.rows()),
+        slack_(1.0 + 64.0 * static_cast<double>(f.rows()) * eps),
+        h0_(std::log(growth_) / mu) {
+    steps_.push_back(exponential(M(f * h0_)));
+    v_ = vector::Ones(n_) / std::sqrt(static_cast<double>(n_));
+  }
+
+  // A coarse pass over [0, T] with about 128 steps: a good lower bound
+  // early, so that the guaranteed pass below takes long steps while ‖E‖ is
+  // well below the peak.
+  void estimate(const interrupt& stop) {
+    const double horizon = std::log(c_.tail_bound) / c_.tail_rate;
+    std::size_t j = 0;
+    while (j < 60 && std::ldexp(h0_, static_cast<int>(j) + 1) * 128.0 <= horizon) ++j;
+    const M& step = ladder(j);
+    M e = M::Identity(n_, n_);
+    double t = 0.0;
+    for (int k = 0; k < 128 && t < horizon; ++k) {
+      stop.check_every(k, 16, "the transient peak");
+      e = (e * step).eval();
+      t += std::ldexp(h0_, static_cast<int>(j));
+      record(bracket_norm(e, v_, 1e-10), t);
+    }
+  }
+
+  // Between t and t + h: ‖E(t+s)‖ ≤ ‖E(t)‖·e^{sμ}, and since
+  // d/ds E(t+s) = F E(t) e^{Fs}, also ‖E(t+s)‖ ≤ ‖E(t)‖ + ‖FE(t)‖(e^{sμ} − 1)/μ.
+  // The step is the largest h₀2^j keeping the smaller bound below 1.01·best;
+  // the march ends where the a-priori bound β e^{−αT} falls to best.
+  transient_peak run(const interrupt& stop) {
+    M e = M::Identity(n_, n_);
+    double t = 0.0;
+    double upper = 1.0;
+    for (long k = 0; t < std::log(c_.tail_bound / best_) / c_.tail_rate; ++k) {
+      stop.check_every(k, 16, "the transient peak");
+      const double target = 1.01 * best_ / slack_;
+      double bound = cheap_norm_bound(e) * slack_;
+      if (bound * growth_ > target) {
+        const norm_bounds b = bracket_norm(e, v_, 1e-10);
+        record(b, t);
+        bound = std::min(bound, b.upper * slack_);
+      }
+      const double speed = cheap_norm_bound(M(f_ * e)) * slack_;
+      auto reach = [&](double h) {
+        return std::min(bound * std::exp(mu_ * h), bound + speed * std::expm1(mu_ * h) / mu_);
+      };
+      std::size_t j = 0;
+      while (j < 60 && reach(std::ldexp(h0_, static_cast<int>(j) + 1)) <= target) ++j;
+      const double h = std::ldexp(h0_, static_cast<int>(j));
+      upper = std::max(upper, reach(h));
+      e = (e * ladder(j)).eval();
+      t += h;
+    }
+    transient_peak out;
+    out.lower = best_;
+    out.time = best_time_;
+    out.upper = std::max(upper, best_);
+    out.bound = c_.tail_bound;
+    out.bound_rate = c_.tail_rate;
+    return out;
+  }
+
+ private:
+  static constexpr double growth_ = 1.004;  // e^{h₀μ}
+
+  // e^{F h₀ 2^j}, by squaring.
+  const M& ladder(std::size_t j) {
+    while (steps_.size() <= j) steps_.push_back(steps_.back() * steps_.back());
+    return steps_[j];
+  }
+
+  void record(const norm_bounds& b, double t) {
+    if (b.lower > best_) {
+      best_ = b.lower;
+      best_time_ = t;
+    }
+  }
+
+  const M& f_;
+  double mu_;
+  decay_certificate c_;
+  Eigen::Index n_;
+  double slack_;
+  double h0_;
+  std::vector<M> steps_;
+  vector v_;
+  double best_ = 1.0;
+  double best_time_ = 0.0;
+};
+
 template <class M>
 transient_peak march(const M& f, double mu, const decay_certificate& c, const interrupt& stop) {
   transient_peak out;
@@ -52,38 +181,9 @@ transient_peak march(const M& f, double mu, const decay_certificate& c, const in
     out.upper = infinity;  // no horizon can be proved
     return out;
   }
-  const Eigen::Index n = f.rows();
-  const double growth = 1.004;
-  const double h0 = std::log(growth) / mu;
-  const double slack = 1.0 + 64.0 * static_cast<double>(n) * eps;
-  std::vector<M> steps{exponential(M(f * h0))};  // steps[j] = e^{F h₀ 2^j}
-  M e = M::Identity(n, n);
-  double t = 0.0;
-  double best = 1.0;
-  double upper = 1.0;
-  for (long k = 0; t < std::log(c.tail_bound / best) / c.tail_rate; ++k) {
-    stop.check_every(k, 16, "the transient peak");
-    const double target = 1.01 * best / slack;
-    double bound = cheap_norm_bound(e) * slack;
-    if (bound * growth > target) {
-      const double value = two_norm(e);
-      if (value > best) {
-        best = value;
-        out.time = t;
-      }
-      bound = std::min(bound, value * slack);
-    }
-    std::size_t j = 0;
-    while (j < 60 && bound * std::exp(mu * std::ldexp(h0, static_cast<int>(j) + 1)) <= target) ++j;
-    while (steps.size() <= j) steps.push_back(steps.back() * steps.back());
-    const double h = std::ldexp(h0, static_cast<int>(j));
-    upper = std::max(upper, bound * std::exp(mu * h));
-    e = (e * steps[j]).eval();
-    t += h;
-  }
-  out.lower = best;
-  out.upper = std::max(upper, best);
-  return out;
+  peak_march<M> m(f, mu, c);
+  m.estimate(stop);
+  return m.run(stop);
 }
 
 }  // namespace

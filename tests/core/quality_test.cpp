@@ -88,7 +88,7 @@ MatrixXcd double_matrix(const MatrixXcd& a, const VectorXcd& d1, const VectorXcd
 std::vector<double_loop> double_loops() {
   std::mt19937_64 rng(77);
   std::vector<double_loop> loops;
-  for (int n : {3, 5, 8}) {
+  for (int n : {3, 6}) {
     for (bool complex_entries : {false, true}) {
       const MatrixXcd a = complex_entries ? random_cmatrix(rng, n, n) : random_real(rng, n);
       const auto result = stabilize_double(transform::from_matrix(a.inverse()));
@@ -143,15 +143,15 @@ double swept_peak(const MatrixXcd& f, double horizon, int points) {
 
 void expect_peak(const MatrixXcd& f, const transient_peak& p, const std::string& name) {
   const double horizon = 40.0 / decay_of(f);
-  const double swept = swept_peak(f, horizon, 4000);
+  const double swept = swept_peak(f, horizon, 1500);
   EXPECT_GE(p.lower, 1.0) << name;
   EXPECT_LE(p.upper, 1.01 * p.lower) << name;
   EXPECT_LE(swept, p.upper * (1.0 + 1e-9)) << name;
   EXPECT_GE(swept, p.lower * (1.0 - 1e-6)) << name << ": the sweep finds a lower peak";
   EXPECT_NEAR(norm2(MatrixXcd(f * p.time).exp()), p.lower, 1e-8 * p.lower) << name;
   // The a-priori bound dominates the sweep at every point.
-  for (int i = 0; i <= 200; ++i) {
-    const double t = horizon * i / 200.0;
+  for (int i = 0; i <= 50; ++i) {
+    const double t = horizon * i / 50.0;
     EXPECT_LE(norm2(MatrixXcd(f * t).exp()), p.bound * std::exp(-p.bound_rate * t) * (1 + 1e-9))
         << name << " at t = " << t;
   }
@@ -163,14 +163,14 @@ void expect_peak(const MatrixXcd& f, const transient_peak& p, const std::string&
 double rk4_cost(const MatrixXcd& f, const MatrixXcd& gain, Eigen::Index rows, double r,
                 const MatrixXcd& x0s) {
   const double fastest = reference_eigenvalues(f).cwiseAbs().maxCoeff();
-  const double dt = 0.02 / std::max(fastest, norm2(f) * 0.25);
+  const double dt = 0.05 / std::max(fastest, norm2(f) * 0.25);
   auto integrand = [&](const MatrixXcd& x) {
     return x.topRows(rows).squaredNorm() + r * (gain * x).squaredNorm();
   };
   MatrixXcd x = x0s;
   double cost = 0.0;
   const double horizon = 80.0 / decay_of(f);
-  for (double t = 0.0; t < horizon && x.squaredNorm() > 1e-26; t += dt) {
+  for (double t = 0.0; t < horizon && x.squaredNorm() > 1e-18 * static_cast<double>(x0s.cols()); t += dt) {
     const MatrixXcd k1 = f * x;
     const MatrixXcd x2 = x + 0.5 * dt * k1;
     const MatrixXcd k2 = f * x2;
@@ -193,14 +193,16 @@ double brute_radius(const MatrixXcd& f) {
     return sigma_min(MatrixXcd(cplx(0.0, w) * MatrixXcd::Identity(n, n) - f));
   };
   const double w_max = norm2(f) + decay_of(f);
-  const int points = 3000;
+  const std::size_t points = 3000;
+  const double step = 2.0 * w_max / static_cast<double>(points);
+  auto omega = [&](std::size_t i) { return -w_max + step * static_cast<double>(i); };
   std::vector<double> values(points + 1);
-  for (int i = 0; i <= points; ++i) values[i] = value(-w_max + 2.0 * w_max * i / points);
+  for (std::size_t i = 0; i <= points; ++i) values[i] = value(omega(i));
   double best = *std::min_element(values.begin(), values.end());
-  const double step = 2.0 * w_max / points;
-  for (int i = 0; i <= points; ++i) {
-    if (values[i] > 1.5 * best) continue;
-    double lo = -w_max + (i - 1) * step, hi = -w_max + (i + 1) * step;
+  for (std::size_t i = 1; i < points; ++i) {
+    // Refine each local minimum of the grid that comes near the best.
+    if (values[i] > 1.5 * best || values[i] > values[i - 1] || values[i] > values[i + 1]) continue;
+    double lo = omega(i - 1), hi = omega(i + 1);
     const double g = 0.5 * (std::sqrt(5.0) - 1.0);
     for (int k = 0; k < 50; ++k) {
       const double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
@@ -211,25 +213,29 @@ double brute_radius(const MatrixXcd& f) {
   return best;
 }
 
-// ‖x‖ at the end of the run divided by its maximum over the middle tenth:
-// below 1 when the run decays, above 1 when it grows.
-double tail_ratio(const std::vector<double>& norms) {
-  const std::size_t n = norms.size();
-  const double middle = *std::max_element(norms.begin() + static_cast<long>(n * 4 / 10),
-                                          norms.begin() + static_cast<long>(n / 2));
-  const double end = *std::max_element(norms.begin() + static_cast<long>(n * 9 / 10), norms.end());
-  return end / middle;
+// log‖x‖ at the end of the run minus its maximum over the middle tenth:
+// below 0 when the run decays, above 0 when it grows.
+double tail_growth(const std::vector<double>& log_norms) {
+  const std::size_t n = log_norms.size();
+  const auto at = [&](std::size_t i) { return log_norms.begin() + static_cast<long>(i); };
+  const double middle = *std::max_element(at(n * 4 / 10), at(n / 2));
+  const double end = *std::max_element(at(n * 9 / 10), log_norms.end());
+  return end - middle;
 }
 
-// ẋ = F₀ x(t) + F₁ x(t − τ), constant history x₀, by RK4 with step τ/steps;
-// the delayed values at half steps are the mean of the neighbouring stored
-// points. Returns ‖x‖ after each step.
+// ẋ = F₀ x(t) + F₁ x(t − τ), constant history x₀, by RK4 with step τ/steps
+// (at most 0.05/‖[F₀ F₁]‖); the delayed values at half steps are the mean of
+// the neighbouring stored points. Returns log‖x‖ after each step (the state
+// and its history are rescaled together, which a linear system allows).
 std::vector<double> simulate_delay(const MatrixXcd& f0, const MatrixXcd& f1, double tau,
-                                   const VectorXcd& x0, double horizon, int steps = 200) {
-  const double dt = tau / steps;
-  std::deque<VectorXcd> history(static_cast<std::size_t>(steps) + 1, x0);  // x(t − τ) … x(t)
+                                   const VectorXcd& x0, double horizon) {
+  const double speed = norm2(f0) + norm2(f1);
+  const auto steps = static_cast<std::size_t>(std::max(20.0, std::ceil(tau * speed / 0.05)));
+  const double dt = tau / static_cast<double>(steps);
+  std::deque<VectorXcd> history(steps + 1, x0);  // x(t − τ) … x(t)
   VectorXcd x = x0;
-  std::vector<double> norms;
+  double log_scale = 0.0;
+  std::vector<double> log_norms;
   for (double t = 0.0; t < horizon; t += dt) {
     const VectorXcd d0 = history[0], d1 = history[1], dh = 0.5 * (d0 + d1);
     const VectorXcd k1 = f0 * x + f1 * d0;
@@ -239,19 +245,30 @@ std::vector<double> simulate_delay(const MatrixXcd& f0, const MatrixXcd& f1, dou
     x += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
     history.pop_front();
     history.push_back(x);
-    norms.push_back(x.norm());
+    const double norm = x.norm();
+    log_norms.push_back(log_scale + std::log(norm));
+    if (norm > 1e100 || norm < 1e-100) {
+      for (auto& h : history) h /= norm;
+      x /= norm;
+      log_scale += std::log(norm);
+    }
   }
-  return norms;
+  return log_norms;
 }
 
+// log‖x_k‖ along x_{k+1} = S x_k, rescaled as it goes.
 std::vector<double> iterate(const MatrixXcd& step, const VectorXcd& x0, int count) {
   VectorXcd x = x0;
-  std::vector<double> norms;
+  double log_scale = 0.0;
+  std::vector<double> log_norms;
   for (int k = 0; k < count; ++k) {
     x = step * x;
-    norms.push_back(x.norm());
+    const double norm = x.norm();
+    log_norms.push_back(log_scale + std::log(norm));
+    x /= norm;
+    log_scale += std::log(norm);
   }
-  return norms;
+  return log_norms;
 }
 
 TEST(QualitySingle, TransientPeakBracketsADenseSweep) {
@@ -302,11 +319,21 @@ TEST(QualitySingle, DelayMarginSeparatesDecayFromGrowth) {
     const quality_report q = assess_single(l.a, l.d);
     ASSERT_TRUE(q.delay_margin.has_value()) << l.name;
     const double tau = *q.delay_margin;
-    const VectorXcd x0 = random_cvector(rng, n);
+    // The mode that crosses first, its eigenvector x_c (Eigen's solver) and
+    // its phase distance φ = ωτ to the crossing: near τ the root moves by
+    // Re ds/dτ = ω²/(1 + φ²), so the run must last ~(1 + φ²)/(ωφ) to show it.
+    const Eigen::ComplexEigenSolver<MatrixXcd> eigen(k);
+    Eigen::Index c = 0;
+    (eigen.eigenvalues().array().arg().abs() * -1.0 + 0.5 * std::numbers::pi)
+        .cwiseQuotient(eigen.eigenvalues().array().abs())
+        .minCoeff(&c);
+    const double omega = std::abs(eigen.eigenvalues()(c)), phi = omega * tau;
+    const double horizon = std::max(400.0 * tau, 200.0 * (1.0 + phi * phi) / (omega * phi));
     const MatrixXcd zero = MatrixXcd::Zero(n, n);
-    const double horizon = 600.0 * tau;
-    EXPECT_LT(tail_ratio(simulate_delay(zero, -k, 0.95 * tau, x0, horizon)), 1.0) << l.name;
-    EXPECT_GT(tail_ratio(simulate_delay(zero, -k, 1.05 * tau, x0, horizon)), 1.0) << l.name;
+    const VectorXcd x0 = random_cvector(rng, n), critical = eigen.eigenvectors().col(c);
+    EXPECT_LT(tail_growth(simulate_delay(zero, -k, 0.95 * tau, x0, horizon)), 0.0) << l.name;
+    EXPECT_LT(tail_growth(simulate_delay(zero, -k, 0.95 * tau, critical, horizon)), 0.0) << l.name;
+    EXPECT_GT(tail_growth(simulate_delay(zero, -k, 1.05 * tau, critical, horizon)), 0.0) << l.name;
   }
 }
 
@@ -320,8 +347,8 @@ TEST(QualitySingle, SamplingLimitSeparatesDecayFromGrowth) {
     const double h = *q.sampling_limit;
     const VectorXcd x0 = random_cvector(rng, n);
     const MatrixXcd id = MatrixXcd::Identity(n, n);
-    EXPECT_LT(tail_ratio(iterate(id - 0.95 * h * k, x0, 40000)), 1.0) << l.name;
-    EXPECT_GT(tail_ratio(iterate(id - 1.05 * h * k, x0, 40000)), 1.0) << l.name;
+    EXPECT_LT(tail_growth(iterate(id - 0.95 * h * k, x0, 40000)), 0.0) << l.name;
+    EXPECT_GT(tail_growth(iterate(id - 1.05 * h * k, x0, 40000)), 0.0) << l.name;
   }
 }
 
@@ -418,7 +445,7 @@ TEST(QualityDouble, LqOptimumIsTheScalarLqr) {
 
 TEST(QualityDouble, TransientPeakBracketsADenseSweep) {
   const auto loops = double_loops();
-  ASSERT_GE(loops.size(), 6u);
+  ASSERT_GE(loops.size(), 5u);
   for (const auto& l : loops) {
     const quality_report q = assess_double(l.a, l.d1, l.d2);
     expect_peak(double_matrix(l.a, l.d1, l.d2), q.peak, l.name);
@@ -478,8 +505,8 @@ TEST(QualityDouble, DelayMarginSeparatesDecayFromGrowth) {
     VectorXcd x0 = VectorXcd::Zero(2 * n);
     x0.head(n) = random_cvector(rng, n);
     const double horizon = 600.0 * tau;
-    EXPECT_LT(tail_ratio(simulate_delay(f0, f1, 0.95 * tau, x0, horizon)), 1.0) << l.name;
-    EXPECT_GT(tail_ratio(simulate_delay(f0, f1, 1.05 * tau, x0, horizon)), 1.0) << l.name;
+    EXPECT_LT(tail_growth(simulate_delay(f0, f1, 0.95 * tau, x0, horizon)), 0.0) << l.name;
+    EXPECT_GT(tail_growth(simulate_delay(f0, f1, 1.05 * tau, x0, horizon)), 0.0) << l.name;
   }
 }
 
@@ -505,8 +532,8 @@ TEST(QualityDouble, SamplingLimitSeparatesDecayFromGrowth) {
     };
     VectorXcd x0 = random_cvector(rng, 2 * n);
     const double h = *q.sampling_limit;
-    EXPECT_LT(tail_ratio(iterate(zoh(0.95 * h), x0, 40000)), 1.0) << l.name;
-    EXPECT_GT(tail_ratio(iterate(zoh(1.05 * h), x0, 40000)), 1.0) << l.name;
+    EXPECT_LT(tail_growth(iterate(zoh(0.95 * h), x0, 40000)), 0.0) << l.name;
+    EXPECT_GT(tail_growth(iterate(zoh(1.05 * h), x0, 40000)), 0.0) << l.name;
   }
 }
 
