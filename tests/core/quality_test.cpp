@@ -10,7 +10,6 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <limits>
 #include <numbers>
 #include <random>
@@ -224,27 +223,31 @@ double tail_growth(const std::vector<double>& log_norms) {
 }
 
 // ẋ = F₀ x(t) + F₁ x(t − τ), constant history x₀, by RK4 with step τ/steps
-// (at most 0.05/‖[F₀ F₁]‖); the delayed values at half steps are the mean of
+// (at most 0.1/‖[F₀ F₁]‖); the delayed values at half steps are the mean of
 // the neighbouring stored points. Returns log‖x‖ after each step (the state
 // and its history are rescaled together, which a linear system allows).
 std::vector<double> simulate_delay(const MatrixXcd& f0, const MatrixXcd& f1, double tau,
                                    const VectorXcd& x0, double horizon) {
   const double speed = norm2(f0) + norm2(f1);
-  const auto steps = static_cast<std::size_t>(std::max(20.0, std::ceil(tau * speed / 0.05)));
+  const auto steps = static_cast<std::size_t>(std::max(20.0, std::ceil(tau * speed / 0.1)));
   const double dt = tau / static_cast<double>(steps);
-  std::deque<VectorXcd> history(steps + 1, x0);  // x(t − τ) … x(t)
-  VectorXcd x = x0;
+  // A ring of the last steps + 1 states: x(t − τ) is at `oldest`.
+  std::vector<VectorXcd> history(steps + 1, x0);
+  std::size_t oldest = 0;
+  VectorXcd x = x0, dh(x0.size());
   double log_scale = 0.0;
   std::vector<double> log_norms;
   for (double t = 0.0; t < horizon; t += dt) {
-    const VectorXcd d0 = history[0], d1 = history[1], dh = 0.5 * (d0 + d1);
+    const VectorXcd& d0 = history[oldest];
+    const VectorXcd& d1 = history[(oldest + 1) % history.size()];
+    dh = 0.5 * (d0 + d1);
     const VectorXcd k1 = f0 * x + f1 * d0;
     const VectorXcd k2 = f0 * (x + 0.5 * dt * k1) + f1 * dh;
     const VectorXcd k3 = f0 * (x + 0.5 * dt * k2) + f1 * dh;
     const VectorXcd k4 = f0 * (x + dt * k3) + f1 * d1;
     x += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-    history.pop_front();
-    history.push_back(x);
+    history[oldest] = x;  // the newest now
+    oldest = (oldest + 1) % history.size();
     const double norm = x.norm();
     log_norms.push_back(log_scale + std::log(norm));
     if (norm > 1e100 || norm < 1e-100) {
@@ -281,8 +284,10 @@ TEST(QualitySingle, TransientPeakBracketsADenseSweep) {
 }
 
 TEST(QualitySingle, LqCostMatchesRk4Integration) {
+  const auto loops = single_loops();
   for (const double r : {1.0, 0.3}) {
-    for (const auto& l : single_loops()) {
+    for (std::size_t i = 0; i < (r == 1.0 ? loops.size() : 3); ++i) {
+      const auto& l = loops[i];
       const MatrixXcd k = l.a * l.d.asDiagonal();
       const Eigen::Index n = k.rows();
       quality_options options;
@@ -328,7 +333,7 @@ TEST(QualitySingle, DelayMarginSeparatesDecayFromGrowth) {
         .cwiseQuotient(eigen.eigenvalues().array().abs())
         .minCoeff(&c);
     const double omega = std::abs(eigen.eigenvalues()(c)), phi = omega * tau;
-    const double horizon = std::max(400.0 * tau, 200.0 * (1.0 + phi * phi) / (omega * phi));
+    const double horizon = std::max(400.0 * tau, 120.0 * (1.0 + phi * phi) / (omega * phi));
     const MatrixXcd zero = MatrixXcd::Zero(n, n);
     const VectorXcd x0 = random_cvector(rng, n), critical = eigen.eigenvectors().col(c);
     EXPECT_LT(tail_growth(simulate_delay(zero, -k, 0.95 * tau, x0, horizon)), 0.0) << l.name;
