@@ -1,5 +1,6 @@
 // The quality report of a diagonal stabilizer (docs/stabilizers.md).
 #include "formation/core/quality.hpp"
+#include "formation/core/verification.hpp"
 
 #include <cmath>
 #include <limits>
@@ -37,22 +38,6 @@ void require_options(const quality_options& options) {
 double spread(const cvector& d) {
   const double smallest = d.cwiseAbs().minCoeff();
   return smallest == 0.0 ? infinity : d.cwiseAbs().maxCoeff() / smallest;
-}
-
-// γ with D₂ = γD₁ when it exists and is real (the test of verification.cpp).
-std::optional<double> proportionality(const cvector& d1, const cvector& d2) {
-  std::optional<complex> ratio;
-  for (Eigen::Index i = 0; i < d1.size(); ++i) {
-    if (d1(i) == complex(0.0)) {
-      if (d2(i) != complex(0.0)) return std::nullopt;
-      continue;
-    }
-    const complex r = d2(i) / d1(i);
-    if (!ratio) ratio = r;
-    if (std::abs(r - *ratio) > 1e-12 * std::abs(*ratio)) return std::nullopt;
-  }
-  if (!ratio || std::abs(ratio->imag()) > 1e-12 * std::abs(*ratio)) return std::nullopt;
-  return ratio->real();
 }
 
 // Single integrator ė = −K e(t − τ): det(sI + e^{−sτ}K) = Π_j (s + λ_j e^{−sτ})

@@ -8,6 +8,7 @@
 #include <limits>
 #include <utility>
 
+#include "formation/core/lyapunov.hpp"
 #include "quality_detail.hpp"
 
 namespace formation::core::detail {
@@ -109,7 +110,7 @@ std::optional<cmatrix> certify_rate(const loop_schur& s, double alpha) {
   const cmatrix residual = gp + gp.adjoint() - 2.0 * cmatrix::Identity(n, n);
   const double rounding = 4.0 * static_cast<double>(n) * eps * g.norm() * p_norm;
   if (!(residual.norm() + rounding < 1.0)) return std::nullopt;
-  if (Eigen::LLT<cmatrix>(p).info() != Eigen::Success) return std::nullopt;
+  if (!prove_positive_definite(p)) return std::nullopt;
   return p;
 }
 

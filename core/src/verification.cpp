@@ -20,7 +20,8 @@ void require_diagonal(const cmatrix& inverse, const cvector& d, const char* fiel
   require_finite(d, field);
 }
 
-// γ with D₂ = γ D₁ when it exists and is real.
+}  // namespace
+
 std::optional<double> proportionality(const cvector& d1, const cvector& d2) {
   std::optional<complex> ratio;
   for (Eigen::Index i = 0; i < d1.size(); ++i) {
@@ -35,8 +36,6 @@ std::optional<double> proportionality(const cvector& d1, const cvector& d2) {
   if (!ratio || std::abs(ratio->imag()) > 1e-12 * std::abs(*ratio)) return std::nullopt;
   return ratio->real();
 }
-
-}  // namespace
 
 single_verification verify_single(const cmatrix& inverse, const cvector& d, const interrupt& stop) {
   require_diagonal(inverse, d, "d");

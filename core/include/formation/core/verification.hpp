@@ -35,6 +35,9 @@ struct double_verification {
   std::optional<double> gamma_min;
 };
 
+// γ with D₂ = γD₁ when such a real γ exists (entries agree to 1e-12 relative).
+[[nodiscard]] std::optional<double> proportionality(const cvector& d1, const cvector& d2);
+
 // Double integrator z̈_e = −Φ⁻¹D₁ z_e − Φ⁻¹D₂ ż_e.
 [[nodiscard]] double_verification verify_double(const cmatrix& inverse, const cvector& d1,
                                                 const cvector& d2, const interrupt& stop = {});
