@@ -14,6 +14,7 @@ add_library(formation_core
   src/dynamics.cpp
   src/simulation.cpp
   src/simulation_report.cpp
+  src/pairing.cpp
   src/verification.cpp
   src/eigen_kernels_real.cpp
   src/eigen_kernels_complex.cpp
@@ -21,6 +22,7 @@ add_library(formation_core
   src/greedy_builder_complex.cpp
   src/unit_step_candidate.cpp
   src/stabilizer.cpp
+  src/pairing_search.cpp
   src/margin_polish.cpp
   src/double_integrator.cpp)
 add_library(formation::core ALIAS formation_core)

@@ -16,6 +16,7 @@ add_executable(formation_core_tests
   core/dynamics_test.cpp
   core/simulation_test.cpp
   core/swap_test.cpp
+  core/pairing_test.cpp
   core/interrupt_test.cpp
   support/test_support.cpp)
 target_include_directories(formation_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "formation/core/error.hpp"
+#include "formation/core/pairing.hpp"
 #include "formation/core/spectrum.hpp"
 
 namespace formation::core {
@@ -34,6 +35,16 @@ cmatrix double_integrator_closed_loop(const cmatrix& inverse, const cvector& d1,
   return m;
 }
 
+cmatrix double_integrator_closed_loop(const cmatrix& inverse, const cvector& d1, const cvector& d2,
+                                      const std::vector<int>& pairing) {
+  const Eigen::Index n = inverse.rows();
+  cmatrix m = cmatrix::Zero(2 * n, 2 * n);
+  m.topRightCorner(n, n).setIdentity();
+  m.bottomLeftCorner(n, n) = -paired_gain(inverse, d1, pairing);
+  m.bottomRightCorner(n, n) = -paired_gain(inverse, d2, pairing);
+  return m;
+}
+
 double default_gamma(const cvector& sigma) {
   const double slowest = sigma.cwiseAbs().minCoeff();
   return 2.0 * std::max(gamma_min(sigma), 1.0 / std::sqrt(slowest));
@@ -59,7 +70,7 @@ stabilization<double_stabilizer> stabilize_double(const cmatrix& inverse,
   }
   out.gamma = options.gamma ? *options.gamma : default_gamma(d1.verified.eigenvalues);
   out.d2 = out.gamma * d1.d;
-  out.verified = verify_double(inverse, d1.d, out.d2, options.single.stop);
+  out.verified = verify_double(inverse, d1.d, out.d2, d1.pairing, options.single.stop);
   out.d1 = std::move(d1);
   if (!out.verified.stable) {
     return no_stabilizer{failure_kind::not_found,

@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "formation/core/error.hpp"
+#include "formation/core/pairing.hpp"
 
 namespace formation::core {
 namespace {
@@ -20,13 +21,17 @@ void require_entries(const cvector& v, int n, const char* field) {
 
 formation_dynamics::formation_dynamics(transform phi, cvector d, desired_formation desired,
                                        std::optional<avoidance_radii> radii,
-                                       std::optional<cvector> d2)
+                                       std::optional<cvector> d2, std::vector<int> pairing)
     : phi_(std::move(phi)),
       d_(std::move(d)),
       d2_(std::move(d2)),
       desired_(std::move(desired)),
-      radii_(std::move(radii)) {
+      radii_(std::move(radii)),
+      pairing_(std::move(pairing)) {
   require_entries(d_, phi_.size(), "d");
+  if (pairing_.empty()) pairing_ = identity_pairing(phi_.size());
+  require_pairing(pairing_, phi_.size(), "pairing");
+  paired_ = !is_identity(pairing_);
   if (d2_) require_entries(*d2_, phi_.size(), "d2");
   if (desired_.size() != phi_.size()) {
     throw precondition_error("formation",
@@ -42,19 +47,23 @@ const cvector& formation_dynamics::gain_diagonal(bool velocity_gain) const {
 }
 
 cvector formation_dynamics::apply_gain_z(const cvector& e, bool velocity_gain) const {
-  return phi_.apply_inverse(gain_diagonal(velocity_gain).cwiseProduct(e));
+  const cvector& d = gain_diagonal(velocity_gain);
+  if (!paired_) return phi_.apply_inverse(d.cwiseProduct(e));
+  return phi_.apply_inverse(d.cwiseProduct(apply_pairing(pairing_, e)));
 }
 
 cvector formation_dynamics::apply_gain_xi(const cvector& e, bool velocity_gain) const {
-  return gain_diagonal(velocity_gain).cwiseProduct(phi_.apply_inverse(e));
+  const cvector& d = gain_diagonal(velocity_gain);
+  if (!paired_) return d.cwiseProduct(phi_.apply_inverse(e));
+  return d.cwiseProduct(apply_pairing(pairing_, phi_.apply_inverse(e)));
 }
 
 cmatrix formation_dynamics::gain_z(bool velocity_gain) const {
-  return phi_.inverse() * gain_diagonal(velocity_gain).asDiagonal();
+  return paired_gain(phi_.inverse(), gain_diagonal(velocity_gain), pairing_);
 }
 
 cmatrix formation_dynamics::gain_xi(bool velocity_gain) const {
-  return gain_diagonal(velocity_gain).asDiagonal() * phi_.inverse();
+  return gain_diagonal(velocity_gain).asDiagonal() * permuted_rows(phi_.inverse(), pairing_);
 }
 
 void formation_dynamics::add_avoidance(const cvector& z, neighbour_grid& grid,

@@ -5,10 +5,12 @@
 #include <sstream>
 
 #include "formation/core/error.hpp"
+#include "formation/core/pairing.hpp"
 #include "formation/core/spectrum.hpp"
 #include "formation/core/transform_analysis.hpp"
 #include "greedy_builder.hpp"
 #include "margin_polish.hpp"
+#include "pairing_search.hpp"
 #include "unit_step_candidate.hpp"
 
 namespace formation::core {
@@ -46,19 +48,35 @@ std::string_view to_string(failure_kind kind) noexcept {
   return "unknown";
 }
 
-stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
-                                                  const stabilizer_options& options) {
+namespace {
+
+void require_valid(const cmatrix& inverse, const stabilizer_options& options) {
   require_square(inverse, "inverse");
   require_finite(inverse, "inverse");
   if (options.rate && !(std::isfinite(*options.rate) && *options.rate > 0.0)) {
     throw precondition_error("rate", "rate must be a finite positive number");
   }
-  const bool real_inverse = is_real(inverse);
-  if (options.requested_field == field::real_numbers && !real_inverse) {
+  if (options.requested_field == field::real_numbers && !is_real(inverse)) {
     throw precondition_error("field",
                              "a real D is only constructed for a real transform "
                              "(the sign rule of MATH.md §3 needs real pivots)");
   }
+  if (options.max_pairing_swaps < 0) {
+    throw precondition_error("max_pairing_swaps", "max_pairing_swaps must be at least 0");
+  }
+  const int n = static_cast<int>(inverse.rows());
+  if (options.pairing == pairing_choice::explicit_sigma) {
+    require_pairing(options.explicit_pairing, n, "pairing");
+  } else if (!options.explicit_pairing.empty()) {
+    throw precondition_error(
+        "pairing", "an explicit pairing is only read with pairing_choice::explicit_sigma");
+  }
+}
+
+// The construction of MATH.md §3 on `inverse` as given (the identity pairing).
+stabilization<single_stabilizer> construct(const cmatrix& inverse,
+                                           const stabilizer_options& options) {
+  const bool real_inverse = is_real(inverse);
   options.stop.check("the stabilizer's impossibility check");
   if (auto reason = impossibility(inverse)) {
     return no_stabilizer{failure_kind::proved_impossible, *reason};
@@ -131,11 +149,32 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
   return out;
 }
 
+}  // namespace
+
+stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
+                                                  const stabilizer_options& options) {
+  require_valid(inverse, options);
+  switch (options.pairing) {
+    case pairing_choice::given:
+      return detail::stabilize_paired(inverse, identity_pairing(static_cast<int>(inverse.rows())),
+                                      options, construct);
+    case pairing_choice::explicit_sigma:
+      return detail::stabilize_paired(inverse, options.explicit_pairing, options, construct);
+    case pairing_choice::matched:
+      return detail::stabilize_matched(inverse, options, construct);
+  }
+  throw precondition_error("pairing", "unknown pairing choice");
+}
+
 stabilization<single_stabilizer> stabilize_single(const transform& t,
                                                   const stabilizer_options& options) {
   // Φ = W T with a real T: DΦ⁻¹ = D T⁻¹W⁻¹ is similar to (W⁻¹D) T⁻¹ (MATH.md §1),
   // so D = W D_T, with D_T the real stabilizer of T, has exactly the spectrum
   // of D_T T⁻¹ and is found on the (several times faster) real path.
+  // With a pairing P the same holds: DPΦ⁻¹ = W D_T P T⁻¹ W⁻¹ is similar to
+  // D_T P T⁻¹, and K_z = Φ⁻¹DP = T⁻¹ D_T P is the very gain of T; the
+  // products Π|Φ⁻¹_{σ(k),k}| = Π|T⁻¹_{σ(k),k}| / Π|w_k| have the same
+  // maximisers, so the matched pairing of T is that of Φ (docs/stabilizers.md).
   if (t.weights() && options.requested_field == field::automatic) {
     const cvector& w = *t.weights();
     const cmatrix unweighted_inverse = t.inverse() * w.asDiagonal();  // T⁻¹
@@ -147,7 +186,7 @@ stabilization<single_stabilizer> stabilize_single(const transform& t,
         found->d = w.cwiseProduct(found->d);
         found->real = is_real(found->d);
         // from scratch, on Φ itself
-        found->verified = verify_single(t.inverse(), found->d, options.stop);
+        found->verified = verify_single(t.inverse(), found->d, found->pairing, options.stop);
         if (!found->verified.stable) {
           return no_stabilizer{failure_kind::not_found,
                                "the re-weighted D failed the independent eigenvalue check"};

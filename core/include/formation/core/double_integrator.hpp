@@ -1,6 +1,7 @@
 #pragma once
 // Double-integrator stabilizers D₁, D₂ = γD₁ (MATH.md §2–3).
 #include <optional>
+#include <vector>
 
 #include "formation/core/stabilizer.hpp"
 
@@ -18,12 +19,17 @@ namespace formation::core {
 // [[0, I], [−Φ⁻¹D₁, −Φ⁻¹D₂]], the 2n×2n closed loop in z.
 [[nodiscard]] cmatrix double_integrator_closed_loop(const cmatrix& inverse, const cvector& d1,
                                                     const cvector& d2);
+// [[0, I], [−A·D₁·P, −A·D₂·P]] for a pairing σ (pairing.hpp).
+[[nodiscard]] cmatrix double_integrator_closed_loop(const cmatrix& inverse, const cvector& d1,
+                                                    const cvector& d2,
+                                                    const std::vector<int>& pairing);
 
 struct double_options {
   stabilizer_options single;    // how D₁ is found
   std::optional<double> gamma;  // refused (a value, not an exception) if ≤ γ_min
 };
 
+// d1.pairing is the pairing σ of both gains: K₁ = Φ⁻¹D₁P, K₂ = Φ⁻¹D₂P.
 struct double_stabilizer {
   single_stabilizer d1;
   double gamma = 0.0;

@@ -3,6 +3,7 @@
 // ξ = Φz (MATH.md §2, §4, §6). Their exact identity Φ f_z(t, z) = f_ξ(t, Φz)
 // is what makes simulating in either domain equivalent.
 #include <optional>
+#include <vector>
 
 #include "formation/core/formation.hpp"
 #include "formation/core/potential.hpp"
@@ -14,9 +15,11 @@ class formation_dynamics {
  public:
   // Single integrator with gain K_z = Φ⁻¹D; double integrator when d2 is
   // given (K_p = Φ⁻¹D₁, K_v = Φ⁻¹D₂). Avoidance when radii are given.
+  // With a pairing σ (pairing.hpp; the identity when empty) coordinate k is
+  // driven by agent σ[k]'s error: K_z = Φ⁻¹DP and K_ξ = DPΦ⁻¹, (Pe)_k = e_{σ(k)}.
   formation_dynamics(transform phi, cvector d, desired_formation desired,
                      std::optional<avoidance_radii> radii = std::nullopt,
-                     std::optional<cvector> d2 = std::nullopt);
+                     std::optional<cvector> d2 = std::nullopt, std::vector<int> pairing = {});
 
   [[nodiscard]] int size() const noexcept { return phi_.size(); }
   [[nodiscard]] bool is_double() const noexcept { return d2_.has_value(); }
@@ -24,13 +27,15 @@ class formation_dynamics {
   [[nodiscard]] const desired_formation& desired() const noexcept { return desired_; }
   [[nodiscard]] const cvector& d() const noexcept { return d_; }
   [[nodiscard]] const std::optional<cvector>& d2() const noexcept { return d2_; }
+  // σ: the agent whose error drives each coordinate (the identity unless given).
+  [[nodiscard]] const std::vector<int>& pairing() const noexcept { return pairing_; }
   // R and r when avoidance is on.
   [[nodiscard]] const std::optional<avoidance_radii>& radii() const noexcept { return radii_; }
 
-  // K_z e = Φ⁻¹(D e) and K_ξ e = D(Φ⁻¹ e): O(n) for a Jacobi transform.
+  // K_z e = Φ⁻¹(D P e) and K_ξ e = D P(Φ⁻¹ e): O(n) for a Jacobi transform.
   [[nodiscard]] cvector apply_gain_z(const cvector& e, bool velocity_gain = false) const;
   [[nodiscard]] cvector apply_gain_xi(const cvector& e, bool velocity_gain = false) const;
-  // The dense gains, for inspection: K_z = Φ⁻¹D and K_ξ = DΦ⁻¹ (K_v's with D₂).
+  // The dense gains, for inspection: K_z = Φ⁻¹DP and K_ξ = DPΦ⁻¹ (K_v's with D₂).
   [[nodiscard]] cmatrix gain_z(bool velocity_gain = false) const;
   [[nodiscard]] cmatrix gain_xi(bool velocity_gain = false) const;
 
@@ -57,6 +62,8 @@ class formation_dynamics {
   std::optional<cvector> d2_;
   desired_formation desired_;
   std::optional<avoidance_radii> radii_;
+  std::vector<int> pairing_;
+  bool paired_ = false;  // pairing_ is not the identity
 };
 
 }  // namespace formation::core

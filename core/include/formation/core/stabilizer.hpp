@@ -16,8 +16,30 @@ namespace formation::core {
 // (Enumerators are not named `real`/`complex` so as not to shadow core::complex.)
 enum class field { automatic, real_numbers, complex_numbers };
 
+// Which agent's error drives each transformed coordinate (pairing.hpp,
+// docs/stabilizers.md): ξ̇_k = −d_k e_{σ(k)}, K_z = Φ⁻¹DP, and the
+// construction runs on PΦ⁻¹.
+//  given: σ = identity, coordinate k by agent k (MATH.md §2).
+//  matched: the maximum-product matchings of |Φ⁻¹| (up to
+//    matched_pairing_ties of them) and the identity, each stabilized, the
+//    best kept by pairing_score (so never worse than given by it); then,
+//    for n ≤ swap_search_up_to, up to max_pairing_swaps swaps of two
+//    entries of σ, each kept when it lowers the score (each swap tried
+//    costs one construction).
+//  explicit_sigma: stabilizer_options::explicit_pairing.
+enum class pairing_choice { given, matched, explicit_sigma };
+
+inline constexpr int matched_pairing_ties = 8;
+inline constexpr int swap_search_up_to = 40;
+
 struct stabilizer_options {
   field requested_field = field::automatic;
+  pairing_choice pairing = pairing_choice::given;
+  // σ for pairing_choice::explicit_sigma (a permutation of 0..n−1); must be
+  // empty for the other choices.
+  std::vector<int> explicit_pairing;
+  // Swaps tried after the matched pairing (0: none).
+  int max_pairing_swaps = 8;
   // When set (> 0), D is scaled so that min Re λ(DΦ⁻¹) equals it.
   std::optional<double> rate;
   // How many candidate indices per step are searched with true eigenvalues
@@ -38,6 +60,7 @@ struct stabilizer_options {
 struct single_stabilizer {
   cvector d;                     // diagonal of D
   std::vector<int> ordering;     // indices in the order they were added
+  std::vector<int> pairing;      // σ: coordinate k driven by agent σ[k] (identity for given)
   bool real = true;              // every d_i is real
   single_verification verified;  // recomputed from d alone, after construction
 };
@@ -67,6 +90,15 @@ inline constexpr int unit_step_first_above = 64;
     const cmatrix& inverse, const stabilizer_options& options = {});
 [[nodiscard]] stabilization<single_stabilizer> stabilize_single(
     const transform& t, const stabilizer_options& options = {});
+
+// The figure by which the matched pairing picks among candidates (smaller
+// is better): ‖P‖_F · min Re λ for the Lyapunov P of K_z = Φ⁻¹DP
+// (K_zᴴP + PK_z = 2I), i.e. ‖P‖_F after scaling K_z to min Re λ = 1. It
+// is ≥ 1 (x*Px = 1/Re λ for each eigenvector) and grows with the
+// non-normality that makes ‖e^{−K_z t}‖ peak (docs/stabilizers.md).
+// +∞ when K_z is not stable.
+[[nodiscard]] double pairing_score(const cmatrix& inverse, const cvector& d,
+                                   const std::vector<int>& pairing);
 
 [[nodiscard]] std::string_view to_string(failure_kind kind) noexcept;
 

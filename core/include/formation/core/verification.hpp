@@ -1,6 +1,7 @@
 #pragma once
 // Independent checks of a diagonal stabilizer, from scratch (MATH.md §2–3).
 #include <optional>
+#include <vector>
 
 #include "formation/core/interrupt.hpp"
 #include "formation/core/linalg.hpp"
@@ -22,6 +23,11 @@ struct single_verification {
 // `stop` is asked between the eigen-solves and the certificate.
 [[nodiscard]] single_verification verify_single(const cmatrix& inverse, const cvector& d,
                                                 const interrupt& stop = {});
+// With a pairing σ (pairing.hpp), ż_e = −A·D·P z_e: eigenvalues = eig(D·PA),
+// closed_loop_eigenvalues = eig(−A·D·P), the certificate for D·PA.
+[[nodiscard]] single_verification verify_single(const cmatrix& inverse, const cvector& d,
+                                                const std::vector<int>& pairing,
+                                                const interrupt& stop = {});
 
 struct double_verification {
   bool stable = false;              // every closed-loop eigenvalue has Re < 0
@@ -38,5 +44,10 @@ struct double_verification {
 // Double integrator z̈_e = −Φ⁻¹D₁ z_e − Φ⁻¹D₂ ż_e.
 [[nodiscard]] double_verification verify_double(const cmatrix& inverse, const cvector& d1,
                                                 const cvector& d2, const interrupt& stop = {});
+// With a pairing σ: K₁ = A·D₁·P, K₂ = A·D₂·P, eigenvalues σ = eig(D₁·PA)
+// (the γ_min rule applies to them).
+[[nodiscard]] double_verification verify_double(const cmatrix& inverse, const cvector& d1,
+                                                const cvector& d2, const std::vector<int>& pairing,
+                                                const interrupt& stop = {});
 
 }  // namespace formation::core
