@@ -87,13 +87,14 @@ std::vector<std::pair<int, int>> ranked_swaps(const cmatrix& a, const std::vecto
 }
 
 // First-improvement local search: up to min(n, max_pairing_swaps) swaps
-// tried (n ≤ swap_search_up_to), the cheapest-looking first; a swap is kept when it
+// tried (n ≤ swap_search_up_to), the cheapest-looking first, none of the
+// pairings in `tried` again; a swap is kept when it
 // lowers the score, and the ranking restarts from the new σ.
 void improve_by_swaps(const cmatrix& inverse, const stabilizer_options& options,
-                      detail::construction build, candidate& best) {
+                      detail::construction build, std::set<std::vector<int>> tried,
+                      candidate& best) {
   const int n = static_cast<int>(inverse.rows());
   if (n > swap_search_up_to) return;
-  std::set<std::vector<int>> tried{best.found.pairing};
   int budget = std::min(n, options.max_pairing_swaps);
   bool improved = true;
   while (budget > 0 && improved) {
@@ -187,7 +188,7 @@ stabilization<single_stabilizer> stabilize_matched(const cmatrix& inverse,
                              describe(matches.optima.front()) +
                              ", its ties or the given pairing: " + first_reason};
   }
-  improve_by_swaps(inverse, options, build, *best);
+  improve_by_swaps(inverse, options, build, {candidates.begin(), candidates.end()}, *best);
   return std::move(best->found);
 }
 

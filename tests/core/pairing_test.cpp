@@ -246,6 +246,10 @@ TEST(Pairing, BadInputsArePreconditionErrors) {
   EXPECT_TRUE(formation::test::catch_precondition([&] {
                 (void)matched_pairing(cmatrix::Ones(2, 3));
               }).thrown);
+  stabilizer_options negative = with_pairing(pairing_choice::matched);
+  negative.max_pairing_swaps = -1;
+  EXPECT_EQ(formation::test::catch_precondition([&] { (void)stabilize_single(a, negative); }).field,
+            "max_pairing_swaps");
 }
 
 }  // namespace
@@ -288,8 +292,8 @@ TEST(PairedStabilizer, MatchedPairingStabilizesJacobiAndThePaperTransform) {
 }
 
 TEST(PairedStabilizer, MatchedPairingHasAFarSmallerTransientOnJacobi) {
-  // Measured with this sweep: n = 12: 13.3 (given) against 2.0 (matched);
-  // n = 24: 39 against 2.5. A factor 3 leaves room for other D.
+  // With this sweep the given pairing peaks at about 13 (n = 12) and 40
+  // (n = 24), the matched one below 2.5: a factor 3 leaves room for other D.
   for (const int n : {12, 24}) {
     SCOPED_TRACE("n = " + std::to_string(n));
     const transform t = transform::jacobi(n);
@@ -396,6 +400,44 @@ TEST(PairedStabilizer, ScoreIsAtLeastOneAndInfiniteWhenUnstable) {
   EXPECT_NEAR(pairing_score(a, d, identity_pairing(3)), std::sqrt(1.0 + 0.25 + 1.0 / 9.0), 1e-12);
   d(1) = -1.0;
   EXPECT_EQ(pairing_score(a, d, identity_pairing(3)), std::numeric_limits<double>::infinity());
+}
+
+// ‖P‖_F·min Re λ with P from the Kronecker form of KᴴP + PK = 2I,
+// (I⊗Kᴴ + Kᵀ⊗I) vec P = vec 2I: independent of the Schur solver.
+double kronecker_score(const cmatrix& k) {
+  const Eigen::Index n = k.rows();
+  const cmatrix id = cmatrix::Identity(n, n);
+  cmatrix big(n * n, n * n);
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Eigen::Index j = 0; j < n; ++j) {
+      cmatrix block = k(j, i) * id;
+      if (i == j) block += k.adjoint();
+      big.block(i * n, j * n, n, n) = block;
+    }
+  const cmatrix two = 2.0 * id;
+  const cvector p = big.fullPivLu().solve(cvector(two.reshaped()));
+  return p.norm() * reference_eigenvalues(k).real().minCoeff();
+}
+
+TEST(PairedStabilizer, MatchedIsNeverWorseThanGivenByTheScore) {
+  std::mt19937_64 rng(131);
+  std::normal_distribution<double> normal;
+  for (int trial = 0; trial < 6; ++trial) {
+    const int n = 6 + trial;
+    cmatrix phi(n, n);
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = 0; j < n; ++j) phi(i, j) = normal(rng);
+    const cmatrix a = phi.inverse();
+    const single_stabilizer given = expect_found(stabilize_single(a));
+    const single_stabilizer matched =
+        expect_found(stabilize_single(a, with_pairing(pairing_choice::matched)));
+    if (given.d.size() == 0 || matched.d.size() == 0) continue;
+    const double s_given = kronecker_score(k_z_of(a, given.d, given.pairing));
+    const double s_matched = kronecker_score(k_z_of(a, matched.d, matched.pairing));
+    EXPECT_NEAR(pairing_score(a, matched.d, matched.pairing), s_matched, 1e-6 * s_matched);
+    EXPECT_LE(s_matched, s_given * (1.0 + 1e-6)) << "n = " << n;
+    EXPECT_GE(s_matched, 1.0 - 1e-9);
+  }
 }
 
 TEST(PairedStabilizer, DoubleIntegratorCarriesThePairing) {

@@ -30,7 +30,10 @@ enum class field { automatic, real_numbers, complex_numbers };
 enum class pairing_choice { given, matched, explicit_sigma };
 
 inline constexpr int matched_pairing_ties = 8;
-inline constexpr int swap_search_up_to = 40;
+// A swap breaks the structure that made PA easy, so its construction costs
+// several times the matched one's (Jacobi n = 40: 0.1–0.8 s each): the
+// swaps stop at n = 24.
+inline constexpr int swap_search_up_to = 24;
 
 struct stabilizer_options {
   field requested_field = field::automatic;
