@@ -16,6 +16,9 @@ namespace formation::core {
 namespace {
 
 constexpr double infinity = std::numeric_limits<double>::infinity();
+// A swap is kept only when it lowers the score by this fraction: ties
+// within rounding do not move σ away from the matched optimum.
+constexpr double swap_gain = 0.01;
 
 std::string describe(const std::vector<int>& sigma) {
   std::string out = "(";
@@ -88,8 +91,8 @@ std::vector<std::pair<int, int>> ranked_swaps(const cmatrix& a, const std::vecto
 
 // First-improvement local search: up to min(n, max_pairing_swaps) swaps
 // tried (n ≤ swap_search_up_to), the cheapest-looking first, none of the
-// pairings in `tried` again; a swap is kept when it
-// lowers the score, and the ranking restarts from the new σ.
+// pairings in `tried` again; a swap is kept when it lowers the score by
+// swap_gain, and the ranking restarts from the new σ.
 void improve_by_swaps(const cmatrix& inverse, const stabilizer_options& options,
                       detail::construction build, std::set<std::vector<int>> tried,
                       candidate& best) {
@@ -106,7 +109,7 @@ void improve_by_swaps(const cmatrix& inverse, const stabilizer_options& options,
       if (!tried.insert(sigma).second) continue;
       --budget;
       auto next = try_pairing(inverse, sigma, options, build);
-      if (next && next->score < best.score) {
+      if (next && next->score < (1.0 - swap_gain) * best.score) {
         best = std::move(*next);
         improved = true;
         break;

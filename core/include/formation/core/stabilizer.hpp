@@ -24,7 +24,7 @@ enum class field { automatic, real_numbers, complex_numbers };
 //    matched_pairing_ties of them) and the identity, each stabilized, the
 //    best kept by pairing_score (so never worse than given by it); then,
 //    for n ≤ swap_search_up_to, up to max_pairing_swaps swaps of two
-//    entries of σ, each kept when it lowers the score (each swap tried
+//    entries of σ, each kept when it lowers the score by 1 % (each swap tried
 //    costs one construction).
 //  explicit_sigma: stabilizer_options::explicit_pairing.
 enum class pairing_choice { given, matched, explicit_sigma };
