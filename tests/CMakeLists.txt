@@ -16,6 +16,7 @@ add_executable(formation_core_tests
   core/dynamics_test.cpp
   core/simulation_test.cpp
   core/swap_test.cpp
+  core/pairing_test.cpp
   core/interrupt_test.cpp
   core/quality_test.cpp
   support/test_support.cpp)

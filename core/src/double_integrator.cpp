@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "formation/core/error.hpp"
+#include "formation/core/pairing.hpp"
 #include "formation/core/spectrum.hpp"
 
 namespace formation::core {
@@ -31,6 +32,16 @@ cmatrix double_integrator_closed_loop(const cmatrix& inverse, const cvector& d1,
   m.topRightCorner(n, n).setIdentity();
   m.bottomLeftCorner(n, n) = -(inverse * d1.asDiagonal());
   m.bottomRightCorner(n, n) = -(inverse * d2.asDiagonal());
+  return m;
+}
+
+cmatrix double_integrator_closed_loop(const cmatrix& inverse, const cvector& d1, const cvector& d2,
+                                      const std::vector<int>& pairing) {
+  const Eigen::Index n = inverse.rows();
+  cmatrix m = cmatrix::Zero(2 * n, 2 * n);
+  m.topRightCorner(n, n).setIdentity();
+  m.bottomLeftCorner(n, n) = -paired_gain(inverse, d1, pairing);
+  m.bottomRightCorner(n, n) = -paired_gain(inverse, d2, pairing);
   return m;
 }
 
@@ -69,7 +80,7 @@ stabilization<double_stabilizer> stabilize_double(const cmatrix& inverse,
   }
   out.gamma = options.gamma ? *options.gamma : default_gamma(d1.verified.eigenvalues);
   out.d2 = out.gamma * d1.d;
-  out.verified = verify_double(inverse, d1.d, out.d2, options.single.stop);
+  out.verified = verify_double(inverse, d1.d, out.d2, d1.pairing, options.single.stop);
   out.d1 = std::move(d1);
   if (!out.verified.stable) {
     return no_stabilizer{failure_kind::not_found,
