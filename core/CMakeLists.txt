@@ -25,7 +25,11 @@ add_library(formation_core
   src/double_integrator.cpp
   src/quality.cpp
   src/quality_lyapunov.cpp
-  src/quality_transient.cpp)
+  src/quality_transient.cpp
+  src/objective_values.cpp
+  src/objective_descent.cpp
+  src/objective_peak.cpp
+  src/objectives.cpp)
 add_library(formation::core ALIAS formation_core)
 target_include_directories(formation_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # Boost: only the header-only Odeint, inside simulation.cpp (nothing is linked).

@@ -1,0 +1,133 @@
+#pragma once
+// Design objectives for a diagonal stabilizer (docs/stabilizers.md): given a
+// stabilizing d₀, improve d by local optimisation of a smooth cost of the
+// closed loop.
+//
+// The loop is ė = −K e in the z domain, K = A·D·P with A = Φ⁻¹, D = diag(d)
+// and P the pairing: coordinate k is driven by agent σ(k), (D P)_{k,j} =
+// d_k·[σ(k) = j], so column σ(k) of K is d_k·A_{:,k}. An empty pairing is the
+// identity (K = A·D). eig(A·D) = eig(D·A), the spectrum stabilize_single
+// makes stable.
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "formation/core/interrupt.hpp"
+#include "formation/core/linalg.hpp"
+
+namespace formation::core {
+
+// What minimise_transient minimises (both are scale-free: unchanged by d → c·d).
+enum class transient_measure {
+  sampled_peak,    // sampled_peak below: a smooth maximum of ‖e^{−Kt}‖ over time
+  lyapunov_bound,  // transient_surrogate below: the bound e^{f_p/2} ≥ √cond(P)
+};
+
+struct objective_options {
+  // r > 0 of the LQ cost ∫‖e‖² + r‖u‖² dt, u = −K e (minimise_lq only).
+  double effort_weight = 1.0;
+  // When set (> 0), every returned d has decay_rate(K) = min Re λ(K) ≥ rate.
+  std::optional<double> rate;
+  // minimise_transient only: the measure, and p ≥ 1 of f_p for lyapunov_bound.
+  transient_measure measure = transient_measure::sampled_peak;
+  double transient_power = 8.0;
+  int max_iterations = 200;  // BFGS steps at most (≥ 0)
+  interrupt stop;            // asked every iteration; throws core::interrupted
+};
+
+struct optimised_gain {
+  cvector d;                      // the improved diagonal
+  double objective_start = 0.0;   // the objective at d₀ as given
+  // minimise_lq: min over admissible c > 0 of J(c·d₀) (c ≥ rate/decay_rate(K₀)
+  // with a rate), the point the descent starts from. minimise_transient: f(d₀).
+  double objective_scaled = 0.0;
+  double objective = 0.0;         // the objective at d (≤ objective_scaled)
+  int iterations = 0;             // accepted BFGS steps
+  std::string stopped_because;
+};
+
+// J(d) = tr P, Kᴴ P + P K = I + r·KᴴK: the LQ cost ∫₀^∞ ‖e‖² + r‖K e‖² dt summed
+// over the n unit initial errors e₀ = e_i. Unstructured optimum n√r at
+// K = I/√r. +∞ when K is not stable (or P is not numerically positive
+// definite). Preconditions: see minimise_lq.
+[[nodiscard]] double lq_cost(const cmatrix& inverse, const cvector& d,
+                             const std::vector<int>& pairing = {}, double effort_weight = 1.0);
+
+// f_p(d) = (log tr P^p + log tr P^{−p})/p, Kᴴ P + P K = 2I, p ≥ 1: a smooth,
+// scale-free (f_p(c·d) = f_p(d) for c > 0) surrogate of the transient peak,
+// since max_t ‖e^{−Kt}‖₂ ≤ √cond(P) ≤ e^{f_p/2}, and f_p decreases to
+// log cond(P) as p grows (p = 1: log tr P + log tr P⁻¹). +∞ when not stable.
+[[nodiscard]] double transient_surrogate(const cmatrix& inverse, const cvector& d,
+                                         const std::vector<int>& pairing = {},
+                                         double power = 8.0);
+
+// Φ(d) ≈ log max_t ‖e^{−Kt}‖₂, smooth and scale-free: with K̂ = K/s,
+// s = Re tr K / n, the soft maximum (1/16)·log Σ_i e^{16 ℓ_i} of
+// ℓ_i = log (tr (E_iᴴE_i)⁴)/8 ≥ log ‖E_i‖₂, E_i = e^{−K̂τ_i}, over 121 times
+// τ_i = 10^{−3}…10³ (geometric). e^{Φ} overestimates the sampled peak by at
+// most a factor n^{1/8}·121^{1/16}. +∞ when K is not stable.
+// The Lyapunov bound of transient_surrogate is a poor guide to the peak
+// itself (its minimiser can have a higher peak than the start; see the
+// tests), so minimise_transient uses Φ unless told otherwise.
+[[nodiscard]] double sampled_peak(const cmatrix& inverse, const cvector& d,
+                                  const std::vector<int>& pairing = {});
+
+// A value with its derivative in d: for every direction δd,
+// value(d + δd) = value(d) + 2 Re Σ_j slope_j δd_j + O(‖δd‖²).
+// value = +∞ and slope empty when K is not stable.
+struct objective_slope {
+  double value = 0.0;
+  cvector slope;
+};
+[[nodiscard]] objective_slope lq_cost_slope(const cmatrix& inverse, const cvector& d,
+                                            const std::vector<int>& pairing = {},
+                                            double effort_weight = 1.0);
+[[nodiscard]] objective_slope sampled_peak_slope(const cmatrix& inverse, const cvector& d,
+                                                 const std::vector<int>& pairing = {});
+[[nodiscard]] objective_slope transient_surrogate_slope(const cmatrix& inverse, const cvector& d,
+                                                        const std::vector<int>& pairing = {},
+                                                        double power = 8.0);
+
+// The best scaling of d for the LQ cost. J(c·d) = a/c + r·b·c with
+// a = tr X (Kᴴ X + X K = I) and b = tr Y (Kᴴ Y + Y K = KᴴK), so
+// c* = √(a/(r b)) and J(c*·d) = 2√(r a b). With a rate, c is at least
+// rate/decay_rate(K) (J is convex in c, so the constrained optimum is the
+// larger of the two). {1, +∞} when K is not stable.
+struct scaling {
+  double c = 1.0;
+  double cost = 0.0;
+};
+[[nodiscard]] scaling best_scaling(const cmatrix& inverse, const cvector& d,
+                                   const std::vector<int>& pairing = {}, double effort_weight = 1.0,
+                                   std::optional<double> rate = std::nullopt);
+
+// Minimises J(d) (lq_cost) by BFGS over u_j = log|d_j| (the signs of a real d
+// kept when A and d₀ are real) and, when A or d₀ is complex, the phases
+// φ_j = arg d_j too, from the best scaling of d₀. The line search rejects every
+// trial that is not stable (Lyapunov solve failed, P not positive definite or
+// min Re λ(K) ≤ 0) and halves the step. With a rate, a trial with
+// decay_rate(K) < rate is scaled up by rate/decay_rate(K) (scaling up keeps
+// it stable and meets the rate) and accepted only if J still decreased
+// enough, so every iterate is feasible. The result never costs more than the
+// start (objective ≤ objective_scaled ≤ objective_start, the last when d₀
+// meets the rate).
+//
+// Preconditions (precondition_error): inverse square, n ≥ 2, finite; d₀ of
+// size n, finite, stabilizing; pairing empty or a permutation of 0..n−1;
+// effort_weight finite and > 0; rate, when set, finite and > 0;
+// max_iterations ≥ 0.
+[[nodiscard]] optimised_gain minimise_lq(const cmatrix& inverse, const cvector& d0,
+                                         const std::vector<int>& pairing = {},
+                                         const objective_options& options = {});
+
+// Minimises the transient measure (options.measure) by the same descent, from d₀, then
+// scales the result (f is unchanged) so that decay_rate(K) equals the rate
+// when one is given, and the start's decay_rate(K₀) otherwise. Same
+// preconditions as minimise_lq, and transient_power finite and ≥ 1
+// (effort_weight is not used). Cost: sampled_peak takes 121 n×n and up to
+// 121 2n×2n matrix exponentials per evaluation.
+[[nodiscard]] optimised_gain minimise_transient(const cmatrix& inverse, const cvector& d0,
+                                                const std::vector<int>& pairing = {},
+                                                const objective_options& options = {});
+
+}  // namespace formation::core

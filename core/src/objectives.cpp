@@ -1,0 +1,269 @@
+// Design objectives for a diagonal stabilizer (objectives.hpp, docs/stabilizers.md):
+// preconditions, the parametrisation of d and the two minimisations.
+#include "formation/core/objectives.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <utility>
+
+#include "formation/core/error.hpp"
+#include "objectives_detail.hpp"
+
+namespace formation::core {
+namespace {
+
+constexpr double infinity = std::numeric_limits<double>::infinity();
+// Scaling up to a rate overshoots it by this much, so that rounding in the
+// eigenvalues of the scaled K cannot leave it just below.
+constexpr double rate_margin = 1e-10;
+constexpr int peak_samples = 121;  // of sampled_peak
+
+void require_pairing(const std::vector<int>& pairing, Eigen::Index n) {
+  if (pairing.empty()) return;
+  if (static_cast<Eigen::Index>(pairing.size()) != n) {
+    throw precondition_error("pairing", "pairing must have " + std::to_string(n) +
+                                            " entries, got " + std::to_string(pairing.size()));
+  }
+  std::vector<bool> seen(pairing.size(), false);
+  for (std::size_t k = 0; k < pairing.size(); ++k) {
+    const int j = pairing[k];
+    if (j < 0 || j >= static_cast<int>(n) || seen[static_cast<std::size_t>(j)]) {
+      throw precondition_error("pairing/" + std::to_string(k),
+                               "pairing must be a permutation of 0.." + std::to_string(n - 1) +
+                                   "; entry " + std::to_string(k) + " is " + std::to_string(j));
+    }
+    seen[static_cast<std::size_t>(j)] = true;
+  }
+}
+
+void require_loop(const cmatrix& inverse, const cvector& d, const std::vector<int>& pairing) {
+  require_square(inverse, "inverse");
+  require_finite(inverse, "inverse");
+  if (d.size() != inverse.rows()) {
+    throw precondition_error("d", "d must have " + std::to_string(inverse.rows()) +
+                                      " entries, got " + std::to_string(d.size()));
+  }
+  require_finite(d, "d");
+  require_pairing(pairing, inverse.rows());
+}
+
+void require_effort_weight(double r) {
+  if (!(std::isfinite(r) && r > 0.0)) {
+    throw precondition_error("effort_weight", "effort_weight must be finite and > 0");
+  }
+}
+
+void require_power(double p) {
+  if (!(std::isfinite(p) && p >= 1.0)) {
+    throw precondition_error("transient_power", "transient_power must be finite and ≥ 1");
+  }
+}
+
+void require_options(const objective_options& options) {
+  require_effort_weight(options.effort_weight);
+  require_power(options.transient_power);
+  if (options.rate && !(std::isfinite(*options.rate) && *options.rate > 0.0)) {
+    throw precondition_error("rate", "rate must be finite and > 0");
+  }
+  if (options.max_iterations < 0) {
+    throw precondition_error("max_iterations", "max_iterations must be ≥ 0");
+  }
+}
+
+[[noreturn]] void not_stabilizing() {
+  throw precondition_error("d", "d₀ does not stabilize K = Φ⁻¹·D·P (min Re λ(K) ≤ 0)");
+}
+
+// x = (u, φ): d_j = e^{u_j + iφ_j}, or d_j = sign_j·e^{u_j} when A and d₀ are
+// real (the signs are kept: a real d cannot change sign without passing 0).
+// With δd_j = d_j (δu_j + i δφ_j) and dJ = 2 Re Σ slope_j δd_j:
+//   ∂J/∂u_j = 2 Re(slope_j d_j),  ∂J/∂φ_j = −2 Im(slope_j d_j).
+class gain_parameters {
+ public:
+  gain_parameters(const cvector& d0, bool phases)
+      : n_(d0.size()), phases_(phases), sign_(d0.real().array().sign()) {}
+
+  [[nodiscard]] rvector of(const cvector& d) const {
+    rvector x(phases_ ? 2 * n_ : n_);
+    x.head(n_) = d.array().abs().log();
+    if (phases_) x.tail(n_) = d.array().arg();
+    return x;
+  }
+  [[nodiscard]] cvector gain(const rvector& x) const {
+    cvector d(n_);
+    for (Eigen::Index j = 0; j < n_; ++j) {
+      d(j) = phases_ ? std::polar(std::exp(x(j)), x(n_ + j)) : complex(sign_(j) * std::exp(x(j)));
+    }
+    return d;
+  }
+  [[nodiscard]] rvector gradient(const cvector& d, const cvector& slope) const {
+    rvector g(phases_ ? 2 * n_ : n_);
+    const cvector product = slope.cwiseProduct(d);
+    g.head(n_) = 2.0 * product.real();
+    if (phases_) g.tail(n_) = -2.0 * product.imag();
+    return g;
+  }
+  // Scaling d by c > 0 adds log c to every u_j.
+  static void scale(rvector& x, Eigen::Index n, double c) { x.head(n).array() += std::log(c); }
+  [[nodiscard]] Eigen::Index size() const noexcept { return n_; }
+
+ private:
+  Eigen::Index n_;
+  bool phases_;
+  rvector sign_;
+};
+
+bool needs_phases(const cmatrix& inverse, const cvector& d0) {
+  return !is_real(inverse) || !is_real(d0);
+}
+
+}  // namespace
+
+double lq_cost(const cmatrix& inverse, const cvector& d, const std::vector<int>& pairing,
+               double effort_weight) {
+  require_loop(inverse, d, pairing);
+  require_effort_weight(effort_weight);
+  return detail::lq_value(inverse, d, pairing, effort_weight, false).value;
+}
+
+double transient_surrogate(const cmatrix& inverse, const cvector& d,
+                           const std::vector<int>& pairing, double power) {
+  require_loop(inverse, d, pairing);
+  require_power(power);
+  return detail::transient_value(inverse, d, pairing, power, false).value;
+}
+
+objective_slope lq_cost_slope(const cmatrix& inverse, const cvector& d,
+                              const std::vector<int>& pairing, double effort_weight) {
+  require_loop(inverse, d, pairing);
+  require_effort_weight(effort_weight);
+  auto v = detail::lq_value(inverse, d, pairing, effort_weight, true);
+  return {v.value, std::move(v.slope)};
+}
+
+double sampled_peak(const cmatrix& inverse, const cvector& d, const std::vector<int>& pairing) {
+  require_loop(inverse, d, pairing);
+  return detail::sampled_peak_value(inverse, d, pairing, peak_samples, false).value;
+}
+
+objective_slope sampled_peak_slope(const cmatrix& inverse, const cvector& d,
+                                   const std::vector<int>& pairing) {
+  require_loop(inverse, d, pairing);
+  auto v = detail::sampled_peak_value(inverse, d, pairing, peak_samples, true);
+  return {v.value, std::move(v.slope)};
+}
+
+objective_slope transient_surrogate_slope(const cmatrix& inverse, const cvector& d,
+                                          const std::vector<int>& pairing, double power) {
+  require_loop(inverse, d, pairing);
+  require_power(power);
+  auto v = detail::transient_value(inverse, d, pairing, power, true);
+  return {v.value, std::move(v.slope)};
+}
+
+scaling best_scaling(const cmatrix& inverse, const cvector& d, const std::vector<int>& pairing,
+                     double effort_weight, std::optional<double> rate) {
+  require_loop(inverse, d, pairing);
+  require_effort_weight(effort_weight);
+  if (rate && !(std::isfinite(*rate) && *rate > 0.0)) {
+    throw precondition_error("rate", "rate must be finite and > 0");
+  }
+  const scaling none{1.0, infinity};
+  const detail::gain_schur s = detail::schur_of_gain(detail::paired_gain(inverse, d, pairing));
+  if (!(s.decay_rate > 0.0)) return none;
+  const Eigen::Index n = inverse.rows();
+  // a = tr X, Tᴴ X̃ + X̃ T = I; b = tr Y, Tᴴ Ỹ + Ỹ T = TᴴT (Uᴴ KᴴK U = TᴴT).
+  const auto x = detail::solve_schur_lyapunov(s, cmatrix::Identity(n, n));
+  const auto y = detail::solve_schur_lyapunov(s, s.t.adjoint() * s.t);
+  if (!x || !y) return none;
+  const double a = x->trace().real();
+  const double b = y->trace().real();
+  if (!(std::isfinite(a) && std::isfinite(b) && a > 0.0 && b > 0.0)) return none;
+  double c = std::sqrt(a / (effort_weight * b));
+  if (rate) c = std::max(c, *rate / s.decay_rate * (1.0 + rate_margin));
+  return {c, a / c + effort_weight * b * c};
+}
+
+optimised_gain minimise_lq(const cmatrix& inverse, const cvector& d0,
+                           const std::vector<int>& pairing, const objective_options& options) {
+  require_loop(inverse, d0, pairing);
+  require_options(options);
+  const double r = options.effort_weight;
+  const detail::loop_value start = detail::lq_value(inverse, d0, pairing, r, false);
+  if (!std::isfinite(start.value)) not_stabilizing();
+  const Eigen::Index n = d0.size();
+  const gain_parameters parameters(d0, needs_phases(inverse, d0));
+  const std::optional<double> rate = options.rate;
+  // Evaluates J at x; with a rate, first scales d up by rate/decay_rate(K)
+  // when K is too slow (J need not decrease: the line search decides).
+  const detail::objective_function f = [&](rvector& x) -> detail::evaluation {
+    cvector d = parameters.gain(x);
+    detail::loop_value v = detail::lq_value(inverse, d, pairing, r, true);
+    // Rounding in the eigenvalues of the scaled K may leave it a hair below
+    // the rate: scale again (a few times at most).
+    for (int k = 0; k < 3 && rate && std::isfinite(v.value) && v.decay_rate < *rate; ++k) {
+      gain_parameters::scale(x, n, *rate / v.decay_rate * (1.0 + rate_margin));
+      d = parameters.gain(x);
+      v = detail::lq_value(inverse, d, pairing, r, true);
+    }
+    if (!std::isfinite(v.value) || (rate && v.decay_rate < *rate)) return {infinity, rvector()};
+    return {v.value, parameters.gradient(d, v.slope)};
+  };
+  const scaling best = best_scaling(inverse, d0, pairing, r, rate);
+  rvector x = parameters.of(d0);
+  gain_parameters::scale(x, n, best.c);
+  detail::evaluation at = f(x);
+  if (!std::isfinite(at.value)) not_stabilizing();  // c·d₀ is as stable as d₀
+  const double scaled_value = at.value;
+  const detail::descent_result descent =
+      detail::minimise_bfgs(f, std::move(x), std::move(at), options.max_iterations, options.stop);
+  optimised_gain out{parameters.gain(descent.x), start.value, scaled_value,
+                     descent.value,               descent.iterations, descent.stopped_because};
+  // The descent only accepts decreases; this guards the promise against rounding.
+  if (!rate || start.decay_rate >= *rate) {
+    if (out.objective > out.objective_start) {
+      out.d = d0;
+      out.objective = out.objective_start;
+    }
+  }
+  return out;
+}
+
+optimised_gain minimise_transient(const cmatrix& inverse, const cvector& d0,
+                                  const std::vector<int>& pairing,
+                                  const objective_options& options) {
+  require_loop(inverse, d0, pairing);
+  require_options(options);
+  const double p = options.transient_power;
+  const bool sampled = options.measure == transient_measure::sampled_peak;
+  const auto measure = [&](const cvector& d, bool with_slope) {
+    return sampled ? detail::sampled_peak_value(inverse, d, pairing, peak_samples, with_slope)
+                   : detail::transient_value(inverse, d, pairing, p, with_slope);
+  };
+  const detail::loop_value start = measure(d0, false);
+  if (!std::isfinite(start.value)) not_stabilizing();
+  const gain_parameters parameters(d0, needs_phases(inverse, d0));
+  const detail::objective_function f = [&](rvector& x) -> detail::evaluation {
+    const cvector d = parameters.gain(x);
+    const detail::loop_value v = measure(d, true);
+    if (!std::isfinite(v.value)) return {infinity, rvector()};
+    return {v.value, parameters.gradient(d, v.slope)};
+  };
+  rvector x = parameters.of(d0);
+  detail::evaluation at = f(x);
+  if (!std::isfinite(at.value)) not_stabilizing();
+  const detail::descent_result descent =
+      detail::minimise_bfgs(f, std::move(x), std::move(at), options.max_iterations, options.stop);
+  // The measure is scale-free: scale to the rate, or back to the start's decay rate.
+  cvector d = parameters.gain(descent.x);
+  const double decay = detail::schur_of_gain(detail::paired_gain(inverse, d, pairing)).decay_rate;
+  const double c = options.rate ? *options.rate / decay * (1.0 + rate_margin)
+                                : start.decay_rate / decay;
+  d *= c;
+  return {std::move(d),     start.value,          start.value,
+          descent.value,    descent.iterations,   descent.stopped_because};
+}
+
+}  // namespace formation::core

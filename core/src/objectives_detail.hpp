@@ -1,0 +1,81 @@
+#pragma once
+// The pieces of the design objectives (objectives.hpp): the closed loop
+// K = A·D·P, its Lyapunov solves on one complex Schur form, and a BFGS descent
+// that keeps every iterate feasible.
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "formation/core/interrupt.hpp"
+#include "formation/core/linalg.hpp"
+
+namespace formation::core::detail {
+
+// K = A·D·P: column σ(k) of K is d_k·A_{:,k} (identity when pairing is empty).
+[[nodiscard]] cmatrix paired_gain(const cmatrix& a, const cvector& d,
+                                  const std::vector<int>& pairing);
+
+// K = U T Uᴴ (complex Schur form, T upper triangular), computed once and
+// reused by every Lyapunov solve of the same K.
+struct gain_schur {
+  cmatrix t;
+  cmatrix u;
+  double decay_rate = 0.0;  // min Re T_ii = min Re λ(K)
+};
+[[nodiscard]] gain_schur schur_of_gain(const cmatrix& k);
+
+// In Schur coordinates (X̃ = Uᴴ X U, C̃ = Uᴴ C U) by Bartels–Stewart:
+//   Kᴴ X + X K = C  ⇔  Tᴴ X̃ + X̃ T = C̃,
+//   K Y + Y Kᴴ = W  ⇔  T Ỹ + Ỹ Tᴴ = W̃, which is the first form for the upper
+//   triangular S = R Tᴴ R (R the reversal): Sᴴ (RỸR) + (RỸR) S = R W̃ R.
+// Results are symmetrised (the right-hand sides are Hermitian); nullopt when
+// some conj(λ_i) + λ_j = 0.
+[[nodiscard]] std::optional<cmatrix> solve_schur_lyapunov(const gain_schur& s, const cmatrix& c);
+[[nodiscard]] std::optional<cmatrix> solve_schur_dual_lyapunov(const gain_schur& s,
+                                                               const cmatrix& w);
+
+// The objective at one d, with its slope (objectives.hpp: objective_slope)
+// and the decay rate of K. value = +∞ (slope empty) when K is not stable.
+struct loop_value {
+  double value = 0.0;
+  cvector slope;
+  double decay_rate = 0.0;
+};
+[[nodiscard]] loop_value lq_value(const cmatrix& a, const cvector& d,
+                                  const std::vector<int>& pairing, double effort_weight,
+                                  bool with_slope);
+[[nodiscard]] loop_value transient_value(const cmatrix& a, const cvector& d,
+                                         const std::vector<int>& pairing, double power,
+                                         bool with_slope);
+
+// Φ of objective_peak.cpp over `samples` (≥ 2) times.
+[[nodiscard]] loop_value sampled_peak_value(const cmatrix& a, const cvector& d,
+                                            const std::vector<int>& pairing, int samples,
+                                            bool with_slope);
+
+// A point of the descent: value = +∞ marks an infeasible trial.
+struct evaluation {
+  double value = 0.0;
+  rvector gradient;
+};
+// Evaluates at x; may move x onto the feasible set (the rate's scaling).
+using objective_function = std::function<evaluation(rvector& x)>;
+
+struct descent_result {
+  rvector x;
+  double value = 0.0;
+  int iterations = 0;
+  std::string stopped_because;
+};
+
+// BFGS on the inverse Hessian with a backtracking (Armijo) line search: a
+// trial that is infeasible or does not decrease f by 1e-4·α·gᵀp halves α.
+// Steps are capped at 1 in the max-norm (a factor e on every |d_j|). Stops
+// when ‖g‖∞ ≤ 1e-8·max(1, |f|), when the relative decrease stays below 1e-12
+// for two steps, when no step decreases f, or after max_iterations.
+[[nodiscard]] descent_result minimise_bfgs(const objective_function& f, rvector x0,
+                                           evaluation start, int max_iterations,
+                                           const interrupt& stop);
+
+}  // namespace formation::core::detail

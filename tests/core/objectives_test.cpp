@@ -1,0 +1,524 @@
+// Design objectives (objectives.hpp): every figure against an independent
+// computation in this file: RK4 integration of the LQ cost, Lyapunov
+// equations solved as dense Kronecker systems, central finite differences,
+// a brute scan over the scale, closed forms for diagonal loops, and a dense
+// sweep of ‖e^{−Kt}‖₂ (Eigen's MatrixFunctions).
+#include "formation/core/objectives.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <random>
+#include <string>
+#include <unsupported/Eigen/MatrixFunctions>
+#include <variant>
+#include <vector>
+
+#include "formation/core/interrupt.hpp"
+#include "formation/core/stabilizer.hpp"
+#include "formation/core/transform.hpp"
+#include "support/test_support.hpp"
+
+namespace {
+
+using namespace formation::core;
+using namespace formation::test;
+using Eigen::MatrixXcd;
+using Eigen::VectorXcd;
+
+constexpr double inf = std::numeric_limits<double>::infinity();
+
+MatrixXcd random_real(std::mt19937_64& rng, Eigen::Index n) {
+  MatrixXcd a(n, n);
+  for (Eigen::Index j = 0; j < n; ++j)
+    for (Eigen::Index i = 0; i < n; ++i) a(i, j) = uniform(rng, -1.0, 1.0);
+  return a;
+}
+
+// K = A·(D P) with (D P)_{k,j} = d_k·[σ(k) = j], built as a dense product.
+MatrixXcd gain_matrix(const MatrixXcd& a, const VectorXcd& d, const std::vector<int>& pairing) {
+  const Eigen::Index n = a.rows();
+  MatrixXcd dp = MatrixXcd::Zero(n, n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Eigen::Index j = pairing.empty() ? k : pairing[static_cast<std::size_t>(k)];
+    dp(k, j) = d(k);
+  }
+  return a * dp;
+}
+
+// Kᴴ P + P K = C as the n²×n² system (I ⊗ Kᴴ + Kᵀ ⊗ I) vec P = vec C.
+MatrixXcd kronecker_lyapunov(const MatrixXcd& k, const MatrixXcd& c) {
+  const Eigen::Index n = k.rows();
+  MatrixXcd big = MatrixXcd::Zero(n * n, n * n);
+  const MatrixXcd kh = k.adjoint();
+  for (Eigen::Index j = 0; j < n; ++j) {
+    big.block(j * n, j * n, n, n) += kh;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      big.block(i * n, j * n, n, n).diagonal().array() += k(j, i);
+    }
+  }
+  const VectorXcd vec_c = Eigen::Map<const VectorXcd>(c.data(), n * n);
+  const VectorXcd vec_p = big.partialPivLu().solve(vec_c);
+  return Eigen::Map<const MatrixXcd>(vec_p.data(), n, n);
+}
+
+double kronecker_lq_cost(const MatrixXcd& k, double r) {
+  const Eigen::Index n = k.rows();
+  return kronecker_lyapunov(k, MatrixXcd::Identity(n, n) + r * k.adjoint() * k).trace().real();
+}
+
+// min_c J(c·K) = 2√(r a b) with a, b the traces for the right-hand sides I and KᴴK.
+double kronecker_best_scaled_cost(const MatrixXcd& k, double r) {
+  const Eigen::Index n = k.rows();
+  const double a = kronecker_lyapunov(k, MatrixXcd::Identity(n, n)).trace().real();
+  const double b = kronecker_lyapunov(k, k.adjoint() * k).trace().real();
+  return 2.0 * std::sqrt(r * a * b);
+}
+
+double kronecker_surrogate(const MatrixXcd& k) {
+  const Eigen::Index n = k.rows();
+  const MatrixXcd p = kronecker_lyapunov(k, 2.0 * MatrixXcd::Identity(n, n));
+  return std::log(p.trace().real()) + std::log(p.inverse().trace().real());
+}
+
+// Σ_i ∫₀^T ‖e‖² + r‖K e‖² dt along ė = −K e, e(0) = e_i, by classical RK4 on
+// the state augmented with the running cost; T where ‖e‖ has fallen by 1e-9.
+double rk4_lq_cost(const MatrixXcd& k, double r) {
+  const Eigen::Index n = k.rows();
+  const double decay = reference_eigenvalues(k).real().minCoeff();
+  const double norm = Eigen::JacobiSVD<MatrixXcd>(k).singularValues()(0);
+  const double h = 0.002 / norm;
+  const double horizon = 30.0 / decay;
+  double total = 0.0;
+  auto integrand = [&](const VectorXcd& e) { return e.squaredNorm() + r * (k * e).squaredNorm(); };
+  for (Eigen::Index i = 0; i < n; ++i) {
+    VectorXcd e = VectorXcd::Unit(n, i);
+    double cost = 0.0;
+    for (double t = 0.0; t < horizon; t += h) {
+      const VectorXcd k1 = -k * e;
+      const VectorXcd e2 = e + 0.5 * h * k1;
+      const VectorXcd k2 = -k * e2;
+      const VectorXcd e3 = e + 0.5 * h * k2;
+      const VectorXcd k3 = -k * e3;
+      const VectorXcd e4 = e + h * k3;
+      const VectorXcd k4 = -k * e4;
+      cost += h / 6.0 * (integrand(e) + 2.0 * integrand(e2) + 2.0 * integrand(e3) + integrand(e4));
+      e += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    }
+    total += cost;
+  }
+  return total;
+}
+
+double norm2(const MatrixXcd& m) { return Eigen::JacobiSVD<MatrixXcd>(m).singularValues()(0); }
+
+// max_t ‖e^{−Kt}‖₂ over a geometric grid from 1e-3/‖K‖ to 40/decay_rate(K)
+// (the peak of a stable loop lies between the two time scales), `points` points.
+double swept_peak(const MatrixXcd& k, int points) {
+  const double decay = reference_eigenvalues(k).real().minCoeff();
+  const double t0 = 1e-3 / norm2(k);
+  const double t1 = 40.0 / decay;
+  double peak = 1.0;
+  for (int i = 0; i <= points; ++i) {
+    const double t = t0 * std::pow(t1 / t0, static_cast<double>(i) / points);
+    peak = std::max(peak, norm2(MatrixXcd(-k * t).exp()));
+  }
+  return peak;
+}
+
+VectorXcd stabilizing_d(const transform& t) {
+  const auto result = stabilize_single(t);
+  const auto* s = std::get_if<single_stabilizer>(&result);
+  if (s == nullptr) ADD_FAILURE() << "stabilize_single failed";
+  return s != nullptr ? s->d : VectorXcd::Ones(t.size());
+}
+
+struct small_loop {
+  std::string name;
+  MatrixXcd a;
+  VectorXcd d;
+  std::vector<int> pairing;
+};
+
+// Random real and complex A with the stabilizer's d, with the identity pairing
+// and with d re-indexed for a pairing σ (K keeps its columns: d'_k = d_{σ(k)},
+// A'_{:,k} = A_{:,σ(k)}, so A'·D'·P = A·D).
+std::vector<small_loop> small_loops() {
+  std::mt19937_64 rng(20240612);
+  std::vector<small_loop> loops;
+  for (int n : {3, 5}) {
+    for (bool complex_entries : {false, true}) {
+      const MatrixXcd a = complex_entries ? random_cmatrix(rng, n, n) : random_real(rng, n);
+      const auto result = stabilize_single(a);
+      const auto* s = std::get_if<single_stabilizer>(&result);
+      if (s == nullptr) continue;
+      const std::string name = "n=" + std::to_string(n) + (complex_entries ? " complex" : " real");
+      loops.push_back({name, a, s->d, {}});
+      std::vector<int> sigma(static_cast<std::size_t>(n));
+      for (int k = 0; k < n; ++k) sigma[static_cast<std::size_t>(k)] = (k + 1) % n;
+      MatrixXcd a2(n, n);
+      VectorXcd d2(n);
+      for (int k = 0; k < n; ++k) {
+        a2.col(k) = a.col(sigma[static_cast<std::size_t>(k)]);
+        d2(k) = s->d(sigma[static_cast<std::size_t>(k)]);
+      }
+      loops.push_back({name + " paired", a2, d2, sigma});
+    }
+  }
+  return loops;
+}
+
+TEST(ObjectivesLq, CostMatchesRk4Integration) {
+  const auto loops = small_loops();
+  ASSERT_GE(loops.size(), 6u);
+  for (const double r : {1.0, 0.25}) {
+    for (const auto& l : loops) {
+      const MatrixXcd k = gain_matrix(l.a, l.d, l.pairing);
+      const double integrated = rk4_lq_cost(k, r);
+      EXPECT_NEAR(lq_cost(l.a, l.d, l.pairing, r), integrated, 1e-6 * integrated)
+          << l.name << " r = " << r;
+    }
+  }
+}
+
+TEST(ObjectivesLq, CostMatchesAKroneckerSolveOfThePairedLoop) {
+  for (const auto& l : small_loops()) {
+    const MatrixXcd k = gain_matrix(l.a, l.d, l.pairing);
+    const double expected = kronecker_lq_cost(k, 0.7);
+    EXPECT_NEAR(lq_cost(l.a, l.d, l.pairing, 0.7), expected, 1e-9 * expected) << l.name;
+    const double f = kronecker_surrogate(k);
+    EXPECT_NEAR(transient_surrogate(l.a, l.d, l.pairing), f, 1e-9 * std::abs(f)) << l.name;
+  }
+}
+
+TEST(ObjectivesLq, UnstructuredOptimumAtKEqualsIdentityOverRootR) {
+  for (const double r : {1.0, 4.0, 0.09}) {
+    for (const Eigen::Index n : {2, 5}) {
+      const MatrixXcd a = MatrixXcd::Identity(n, n);
+      // K = I/√r: P = (1 + r/r)/(2/√r)·I = √r·I, so J = n√r.
+      const VectorXcd d = VectorXcd::Constant(n, 1.0 / std::sqrt(r));
+      EXPECT_NEAR(lq_cost(a, d, {}, r), static_cast<double>(n) * std::sqrt(r), 1e-12 * static_cast<double>(n));
+    }
+  }
+}
+
+TEST(ObjectivesLq, DescentOnADiagonalLoopReachesTheClosedFormOptimum) {
+  // A = diag(a_i): J = Σ (1 + r a_i² d_i²)/(2 a_i d_i), minimal at d_i = 1/(a_i √r)
+  // with J = n√r.
+  std::mt19937_64 rng(3);
+  const int n = 6;
+  for (const double r : {1.0, 0.2}) {
+    MatrixXcd a = MatrixXcd::Zero(n, n);
+    VectorXcd d0(n);
+    for (int i = 0; i < n; ++i) {
+      a(i, i) = uniform(rng, 0.5, 3.0);
+      d0(i) = uniform(rng, 0.05, 5.0);
+    }
+    objective_options options;
+    options.effort_weight = r;
+    const optimised_gain g = minimise_lq(a, d0, {}, options);
+    EXPECT_NEAR(g.objective, n * std::sqrt(r), 1e-8 * n) << g.stopped_because;
+    for (int i = 0; i < n; ++i) {
+      EXPECT_NEAR(g.d(i).real(), 1.0 / (a(i, i).real() * std::sqrt(r)), 1e-4) << i;
+      EXPECT_EQ(g.d(i).imag(), 0.0);
+    }
+  }
+}
+
+// Central differences of value along random complex directions δd against
+// 2 Re Σ slope_j δd_j.
+template <class Value, class Slope>
+void expect_slope_matches_differences(const small_loop& l, Value value, Slope slope_of) {
+  std::mt19937_64 rng(11);
+  const objective_slope s = slope_of(l.a, l.d, l.pairing);
+  ASSERT_EQ(s.slope.size(), l.d.size()) << l.name;
+  const bool real = is_real(l.a) && is_real(l.d);
+  for (int trial = 0; trial < 4; ++trial) {
+    VectorXcd direction = random_cvector(rng, l.d.size());
+    if (real && trial % 2 == 0) direction = direction.real().cast<cplx>().eval();
+    direction = direction.cwiseProduct(l.d);  // relative perturbations
+    const double h = 1e-5;
+    const double difference =
+        (value(l.a, VectorXcd(l.d + h * direction), l.pairing) -
+         value(l.a, VectorXcd(l.d - h * direction), l.pairing)) /
+        (2.0 * h);
+    const double predicted = 2.0 * (s.slope.transpose() * direction)(0, 0).real();
+    EXPECT_NEAR(predicted, difference, 1e-5 * (std::abs(difference) + s.value))
+        << l.name << " trial " << trial;
+  }
+}
+
+TEST(ObjectivesLq, SlopeMatchesCentralDifferences) {
+  for (const auto& l : small_loops()) {
+    for (const double r : {1.0, 3.0}) {
+      expect_slope_matches_differences(
+          l,
+          [r](const MatrixXcd& a, const VectorXcd& d, const std::vector<int>& p) {
+            return kronecker_lq_cost(gain_matrix(a, d, p), r);
+          },
+          [r](const MatrixXcd& a, const VectorXcd& d, const std::vector<int>& p) {
+            return lq_cost_slope(a, d, p, r);
+          });
+    }
+  }
+}
+
+TEST(ObjectivesTransient, SlopeMatchesCentralDifferences) {
+  for (const auto& l : small_loops()) {
+    expect_slope_matches_differences(
+        l,
+        [](const MatrixXcd& a, const VectorXcd& d, const std::vector<int>& p) {
+          return kronecker_surrogate(gain_matrix(a, d, p));
+        },
+        [](const MatrixXcd& a, const VectorXcd& d, const std::vector<int>& p) {
+          return transient_surrogate_slope(a, d, p);
+        });
+  }
+}
+
+TEST(ObjectivesLq, BestScalingMatchesABruteScanOverC) {
+  for (const auto& l : small_loops()) {
+    for (const double r : {1.0, 0.1}) {
+      const MatrixXcd k = gain_matrix(l.a, l.d, l.pairing);
+      // Log grid over c ∈ [1e-4, 1e4], then golden section on log c.
+      double best_log = 0.0, best = inf;
+      for (int i = 0; i <= 800; ++i) {
+        const double lc = std::log(1e-4) + i * (std::log(1e8) / 800.0);
+        const double v = kronecker_lq_cost(std::exp(lc) * k, r);
+        if (v < best) best = v, best_log = lc;
+      }
+      double lo = best_log - std::log(1e8) / 800.0, hi = best_log + std::log(1e8) / 800.0;
+      const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+      for (int it = 0; it < 80; ++it) {
+        const double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
+        if (kronecker_lq_cost(std::exp(x1) * k, r) < kronecker_lq_cost(std::exp(x2) * k, r)) {
+          hi = x2;
+        } else {
+          lo = x1;
+        }
+      }
+      const double c_scan = std::exp(0.5 * (lo + hi));
+      const double cost_scan = kronecker_lq_cost(c_scan * k, r);
+      const scaling s = best_scaling(l.a, l.d, l.pairing, r);
+      EXPECT_NEAR(s.cost, cost_scan, 1e-9 * cost_scan) << l.name;
+      EXPECT_NEAR(s.c, c_scan, 1e-4 * c_scan) << l.name;
+      // With a rate above the optimum's, c is pushed up to meet it exactly.
+      const double decay = reference_eigenvalues(k).real().minCoeff();
+      const double rate = 2.0 * s.c * decay;
+      const scaling sr = best_scaling(l.a, l.d, l.pairing, r, rate);
+      EXPECT_NEAR(sr.c * decay, rate, 1e-9 * rate) << l.name;
+      EXPECT_NEAR(sr.cost, kronecker_lq_cost(sr.c * k, r), 1e-9 * sr.cost) << l.name;
+    }
+  }
+}
+
+TEST(ObjectivesLq, UnstableLoopsCostInfinity) {
+  MatrixXcd a = MatrixXcd::Identity(3, 3);
+  VectorXcd d = VectorXcd::Ones(3);
+  d(1) = -0.5;
+  EXPECT_EQ(lq_cost(a, d), inf);
+  EXPECT_EQ(transient_surrogate(a, d), inf);
+  EXPECT_EQ(best_scaling(a, d).cost, inf);
+  EXPECT_EQ(lq_cost_slope(a, d).value, inf);
+  d(1) = 0.0;  // an eigenvalue at 0
+  EXPECT_EQ(lq_cost(a, d), inf);
+}
+
+struct bar_case {
+  std::string name;
+  transform t;
+};
+
+std::vector<bar_case> bar_cases() {
+  return {{"jacobi(12)", transform::jacobi(12)},
+          {"jacobi(20)", transform::jacobi(20)},
+          {"paper_hexagon", transform::paper_hexagon()}};
+}
+
+TEST(ObjectivesLq, OptimisedCostIsAtLeastOneAndAHalfTimesBelowTheBestScaledStart) {
+  for (const auto& c : bar_cases()) {
+    const MatrixXcd& a = c.t.inverse();
+    const VectorXcd d0 = stabilizing_d(c.t);
+    const optimised_gain g = minimise_lq(a, d0);
+    const double scaled_start = kronecker_best_scaled_cost(gain_matrix(a, d0, {}), 1.0);
+    const double optimised = kronecker_lq_cost(gain_matrix(a, g.d, {}), 1.0);
+    std::printf("  lq %-14s J(d0) %.6g  min_c J(c d0) %.6g  J(opt) %.6g  ratio %.3f  "
+                "(n sqrt r = %d)  %d iterations, %s\n",
+                c.name.c_str(), kronecker_lq_cost(gain_matrix(a, d0, {}), 1.0), scaled_start,
+                optimised, scaled_start / optimised, c.t.size(), g.iterations,
+                g.stopped_because.c_str());
+    EXPECT_LE(optimised * 1.5, scaled_start) << c.name;
+    EXPECT_NEAR(g.objective, optimised, 1e-8 * optimised) << c.name;
+    EXPECT_LE(g.objective, g.objective_scaled) << c.name;
+    EXPECT_LE(g.objective_scaled, g.objective_start) << c.name;
+    EXPECT_GE(optimised, c.t.size() * (1.0 - 1e-9)) << c.name << ": below the unstructured optimum";
+  }
+}
+
+TEST(ObjectivesLq, Jacobi40IsOptimisedQuickly) {
+  const transform t = transform::jacobi(40);
+  const VectorXcd d0 = stabilizing_d(t);
+  double best_seconds = inf;
+  optimised_gain g;
+  for (int repeat = 0; repeat < 3; ++repeat) {
+    const auto begin = std::chrono::steady_clock::now();
+    g = minimise_lq(t.inverse(), d0);
+    const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - begin;
+    best_seconds = std::min(best_seconds, elapsed.count());
+  }
+  const double scaled_start = kronecker_best_scaled_cost(gain_matrix(t.inverse(), d0, {}), 1.0);
+  std::printf("  lq jacobi(40): min_c J(c d0) %.6g  J(opt) %.6g  ratio %.3f  %d iterations, %s, "
+              "best of 3: %.3f s\n",
+              scaled_start, g.objective, scaled_start / g.objective, g.iterations,
+              g.stopped_because.c_str(), best_seconds);
+  EXPECT_LT(g.objective, scaled_start);
+}
+
+TEST(ObjectivesLq, RateConstraintHoldsAtEveryResult) {
+  for (const auto& c : bar_cases()) {
+    const MatrixXcd& a = c.t.inverse();
+    const VectorXcd d0 = stabilizing_d(c.t);
+    const optimised_gain free = minimise_lq(a, d0);
+    const double free_rate = reference_eigenvalues(gain_matrix(a, free.d, {})).real().minCoeff();
+    objective_options options;
+    options.rate = 3.0 * free_rate;  // the unconstrained optimum is too slow for it
+    const optimised_gain g = minimise_lq(a, d0, {}, options);
+    const double rate = reference_eigenvalues(gain_matrix(a, g.d, {})).real().minCoeff();
+    EXPECT_GE(rate, *options.rate * (1.0 - 1e-9)) << c.name;
+    const double scaled = best_scaling(a, d0, {}, 1.0, options.rate).cost;
+    EXPECT_NEAR(g.objective_scaled, scaled, 1e-9 * scaled) << c.name;
+    EXPECT_LT(g.objective, scaled) << c.name;
+    EXPECT_GE(g.objective, free.objective * (1.0 - 1e-9)) << c.name << ": a constraint cannot help";
+    std::printf("  lq %-14s rate %.4g: min_c J %.6g  J(opt) %.6g (unconstrained %.6g)\n",
+                c.name.c_str(), *options.rate, scaled, g.objective, free.objective);
+  }
+}
+
+TEST(ObjectivesLq, NoIterationsReturnsTheBestScaling) {
+  const transform t = transform::jacobi(6);
+  const VectorXcd d0 = stabilizing_d(t);
+  objective_options options;
+  options.max_iterations = 0;
+  const optimised_gain g = minimise_lq(t.inverse(), d0, {}, options);
+  const scaling s = best_scaling(t.inverse(), d0);
+  EXPECT_EQ(g.iterations, 0);
+  EXPECT_EQ(g.stopped_because, "iteration cap");
+  EXPECT_NEAR((g.d - s.c * d0).norm(), 0.0, 1e-12 * d0.norm() * s.c);
+  EXPECT_LE(g.objective, g.objective_start);
+}
+
+TEST(ObjectivesLq, ComplexLoopsImproveWithPhasesFree) {
+  std::mt19937_64 rng(99);
+  int tried = 0;
+  for (int n : {4, 7}) {
+    const MatrixXcd a = random_cmatrix(rng, n, n);
+    const auto result = stabilize_single(a);
+    const auto* s = std::get_if<single_stabilizer>(&result);
+    if (s == nullptr) continue;
+    ++tried;
+    std::vector<int> sigma(static_cast<std::size_t>(n));
+    for (int k = 0; k < n; ++k) sigma[static_cast<std::size_t>(k)] = n - 1 - k;
+    // With the reversed pairing d₀ need not stabilize; use the identity then.
+    const bool paired = std::isfinite(lq_cost(a, s->d, sigma));
+    const std::vector<int> pairing = paired ? sigma : std::vector<int>{};
+    const optimised_gain g = minimise_lq(a, s->d, pairing);
+    const double expected = kronecker_lq_cost(gain_matrix(a, g.d, pairing), 1.0);
+    EXPECT_NEAR(g.objective, expected, 1e-8 * expected);
+    EXPECT_LT(g.objective, g.objective_scaled);
+    EXPECT_GE(g.objective, n * (1.0 - 1e-9));
+  }
+  EXPECT_GE(tried, 1);
+}
+
+TEST(ObjectivesTransient, PeakOfADenseSweepIsLowerAfterOptimisation) {
+  for (const auto& c : bar_cases()) {
+    const MatrixXcd& a = c.t.inverse();
+    const VectorXcd d0 = stabilizing_d(c.t);
+    const optimised_gain g = minimise_transient(a, d0);
+    const MatrixXcd k0 = gain_matrix(a, d0, {});
+    const MatrixXcd k1 = gain_matrix(a, g.d, {});
+    const double before = swept_peak(k0, 1500);
+    const double after = swept_peak(k1, 1500);
+    std::printf("  transient %-14s peak before %.6g  after %.6g  ratio %.3f  "
+                "e^(f/2) before %.6g after %.6g  %d iterations, %s\n",
+                c.name.c_str(), before, after, before / after, std::exp(0.5 * g.objective_start),
+                std::exp(0.5 * g.objective), g.iterations, g.stopped_because.c_str());
+    EXPECT_LT(after, before) << c.name;
+    // max_t ‖e^{−Kt}‖ ≤ √cond(P) ≤ √(tr P tr P⁻¹) = e^{f/2}.
+    EXPECT_LE(after, std::exp(0.5 * kronecker_surrogate(k1)) * (1.0 + 1e-9)) << c.name;
+    EXPECT_NEAR(g.objective, kronecker_surrogate(k1), 1e-8 * std::abs(g.objective)) << c.name;
+    EXPECT_LE(g.objective, g.objective_start) << c.name;
+    // Scaled back to the start's decay rate.
+    const double rate0 = reference_eigenvalues(k0).real().minCoeff();
+    const double rate1 = reference_eigenvalues(k1).real().minCoeff();
+    EXPECT_NEAR(rate1, rate0, 1e-8 * rate0) << c.name;
+  }
+}
+
+TEST(ObjectivesTransient, SurrogateIsScaleFreeAndRateIsMetByScaling) {
+  const transform t = transform::jacobi(8);
+  const VectorXcd d0 = stabilizing_d(t);
+  const MatrixXcd k0 = gain_matrix(t.inverse(), d0, {});
+  EXPECT_NEAR(kronecker_surrogate(3.7 * k0), kronecker_surrogate(k0), 1e-9);
+  objective_options options;
+  options.rate = 2.5;
+  const optimised_gain g = minimise_transient(t.inverse(), d0, {}, options);
+  const double rate = reference_eigenvalues(gain_matrix(t.inverse(), g.d, {})).real().minCoeff();
+  EXPECT_GE(rate, 2.5 * (1.0 - 1e-10));
+  EXPECT_NEAR(rate, 2.5, 1e-8);
+  EXPECT_LT(g.objective, g.objective_start);
+}
+
+TEST(Objectives, PreconditionsAreChecked) {
+  const transform t = transform::jacobi(4);
+  const MatrixXcd a = t.inverse();
+  const VectorXcd d = stabilizing_d(t);
+  EXPECT_EQ(catch_precondition([&] { (void)lq_cost(MatrixXcd::Ones(3, 2), d); }).field, "inverse");
+  EXPECT_EQ(catch_precondition([&] { (void)lq_cost(a, VectorXcd::Ones(3)); }).field, "d");
+  VectorXcd bad = d;
+  bad(2) = complex(std::nan(""), 0.0);
+  EXPECT_EQ(catch_precondition([&] { (void)minimise_lq(a, bad); }).field, "d/2");
+  MatrixXcd bad_a = a;
+  bad_a(1, 1) = inf;
+  EXPECT_EQ(catch_precondition([&] { (void)minimise_transient(bad_a, d); }).field, "inverse/1/1");
+  EXPECT_EQ(catch_precondition([&] { (void)lq_cost(a, d, {}, 0.0); }).field, "effort_weight");
+  EXPECT_EQ(catch_precondition([&] { (void)best_scaling(a, d, {}, -1.0); }).field,
+            "effort_weight");
+  EXPECT_EQ(catch_precondition([&] { (void)best_scaling(a, d, {}, 1.0, 0.0); }).field, "rate");
+  objective_options options;
+  options.rate = -1.0;
+  EXPECT_EQ(catch_precondition([&] { (void)minimise_lq(a, d, {}, options); }).field, "rate");
+  options.rate = std::nan("");
+  EXPECT_EQ(catch_precondition([&] { (void)minimise_transient(a, d, {}, options); }).field, "rate");
+  options = {};
+  options.effort_weight = inf;
+  EXPECT_EQ(catch_precondition([&] { (void)minimise_lq(a, d, {}, options); }).field,
+            "effort_weight");
+  options = {};
+  options.max_iterations = -1;
+  EXPECT_EQ(catch_precondition([&] { (void)minimise_lq(a, d, {}, options); }).field,
+            "max_iterations");
+  EXPECT_EQ(catch_precondition([&] { (void)lq_cost(a, d, {0, 1, 2}); }).field, "pairing");
+  EXPECT_EQ(catch_precondition([&] { (void)lq_cost(a, d, {0, 1, 1, 3}); }).field, "pairing/2");
+  EXPECT_EQ(catch_precondition([&] { (void)lq_cost(a, d, {0, 1, 4, 2}); }).field, "pairing/2");
+  const VectorXcd unstable = -d;
+  EXPECT_EQ(catch_precondition([&] { (void)minimise_lq(a, unstable); }).field, "d");
+  EXPECT_EQ(catch_precondition([&] { (void)minimise_transient(a, unstable); }).field, "d");
+}
+
+TEST(Objectives, InterruptStopsTheDescent) {
+  const transform t = transform::jacobi(10);
+  const VectorXcd d = stabilizing_d(t);
+  int asked = 0;
+  objective_options options;
+  options.stop = interrupt([&] { return ++asked > 3; });
+  EXPECT_THROW((void)minimise_lq(t.inverse(), d, {}, options), interrupted);
+  asked = 0;
+  EXPECT_THROW((void)minimise_transient(t.inverse(), d, {}, options), interrupted);
+}
+
+}  // namespace
