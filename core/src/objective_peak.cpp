@@ -23,7 +23,7 @@ cmatrix gram_power(const cmatrix& gram, int power) {
 }  // namespace
 
 // With K̂ = K/s, s = Re tr K / n (s > 0 for a stable K, so K̂ is unchanged by
-// K → cK), E_i = e^{−K̂τ_i} on τ_i = 10^{−3 + 6i/(N−1)}, N_i = tr (E_iᴴE_i)^m,
+// K → cK), E_i = e^{−K̂τ_i} on the geometric grid of the window, N_i = tr (E_iᴴE_i)^m,
 // ℓ_i = log N_i / 2m ≥ log ‖E_i‖₂:
 //   Φ = (1/p) log Σ_i e^{p ℓ_i}   (≥ max_i ℓ_i, within log N / p of it).
 // Slope: dℓ_i = Re tr(G_i dE_i)/N_i with G_i = (E_iᴴE_i)^{m−1}E_iᴴ, and
@@ -32,13 +32,34 @@ cmatrix gram_power(const cmatrix& gram, int power) {
 // dΦ = Re tr(B̂ dK̂), B̂ = −Σ_i ω_i X_i / N_i (ω the soft-max weights), and
 // dK̂ = dK/s − K̂ Re tr(dK)/(n s) gives dΦ = Re tr((B̂/s − γ I) dK),
 // γ = Re tr(B̂ K̂)/(n s).
+peak_window window_of(const cmatrix& a, const cvector& d, const std::vector<int>& pairing) {
+  const cmatrix k = paired_gain(a, d, pairing);
+  const gain_schur schur = schur_of_gain(k);
+  const double s = k.trace().real() / static_cast<double>(a.rows());
+  const double fast = schur.t.diagonal().cwiseAbs().maxCoeff() / s;
+  const double slow = schur.decay_rate / s;
+  peak_window w;
+  w.lo = 1e-2 / fast;
+  w.hi = 1e2 / slow;
+  w.samples = 2 + static_cast<int>(std::ceil(16.0 * std::log10(w.hi / w.lo)));
+  return w;
+}
+
 loop_value sampled_peak_value(const cmatrix& a, const cvector& d, const std::vector<int>& pairing,
-                              int samples, bool with_slope) {
+                              const peak_window& window, bool with_slope) {
   const cmatrix k = paired_gain(a, d, pairing);
   const gain_schur schur = schur_of_gain(k);
   const double n = static_cast<double>(a.rows());
   const double s = k.trace().real() / n;
   if (!(schur.decay_rate > 0.0) || !(s > 0.0)) return {infinity, cvector(), schur.decay_rate};
+  // Outside the window's reach (time scales of K̂ within a decade of its ends)
+  // the samples would miss the dynamics: not in the domain.
+  const double fast = schur.t.diagonal().cwiseAbs().maxCoeff() / s;
+  const double slow = schur.decay_rate / s;
+  if (!(fast * window.lo <= 0.1 && slow * window.hi >= 10.0)) {
+    return {infinity, cvector(), schur.decay_rate};
+  }
+  const int samples = window.samples;
   const cmatrix k_hat = k / s;
   const Eigen::Index size = a.rows();
   std::vector<double> ell(static_cast<std::size_t>(samples));
@@ -48,7 +69,7 @@ loop_value sampled_peak_value(const cmatrix& a, const cvector& d, const std::vec
   int used = samples;
   for (int i = 0; i < samples; ++i) {
     const auto ui = static_cast<std::size_t>(i);
-    tau[ui] = std::pow(10.0, -3.0 + 6.0 * i / (samples - 1));
+    tau[ui] = window.lo * std::pow(window.hi / window.lo, static_cast<double>(i) / (samples - 1));
     const cmatrix e = exponential(cmatrix(-k_hat * tau[ui]));
     const cmatrix gram = e.adjoint() * e;
     const cmatrix partial = gram_power(gram, schatten_half - 1);

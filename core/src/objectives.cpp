@@ -18,7 +18,6 @@ constexpr double infinity = std::numeric_limits<double>::infinity();
 // Scaling up to a rate overshoots it by this much, so that rounding in the
 // eigenvalues of the scaled K cannot leave it just below.
 constexpr double rate_margin = 1e-10;
-constexpr int peak_samples = 121;  // of sampled_peak
 
 void require_pairing(const std::vector<int>& pairing, Eigen::Index n) {
   if (pairing.empty()) return;
@@ -143,15 +142,24 @@ objective_slope lq_cost_slope(const cmatrix& inverse, const cvector& d,
   return {v.value, std::move(v.slope)};
 }
 
-double sampled_peak(const cmatrix& inverse, const cvector& d, const std::vector<int>& pairing) {
+detail::peak_window grid_for(const cmatrix& inverse, const cvector& d,
+                             const std::vector<int>& pairing, const cvector& grid_of) {
+  if (grid_of.size() == 0) return detail::window_of(inverse, d, pairing);
+  require_loop(inverse, grid_of, pairing);
+  return detail::window_of(inverse, grid_of, pairing);
+}
+
+double sampled_peak(const cmatrix& inverse, const cvector& d, const std::vector<int>& pairing,
+                    const cvector& grid_of) {
   require_loop(inverse, d, pairing);
-  return detail::sampled_peak_value(inverse, d, pairing, peak_samples, false).value;
+  return detail::sampled_peak_value(inverse, d, pairing, grid_for(inverse, d, pairing, grid_of), false).value;
 }
 
 objective_slope sampled_peak_slope(const cmatrix& inverse, const cvector& d,
-                                   const std::vector<int>& pairing) {
+                                   const std::vector<int>& pairing, const cvector& grid_of) {
   require_loop(inverse, d, pairing);
-  auto v = detail::sampled_peak_value(inverse, d, pairing, peak_samples, true);
+  auto v = detail::sampled_peak_value(inverse, d, pairing, grid_for(inverse, d, pairing, grid_of),
+                                      true);
   return {v.value, std::move(v.slope)};
 }
 
@@ -238,8 +246,9 @@ optimised_gain minimise_transient(const cmatrix& inverse, const cvector& d0,
   require_options(options);
   const double p = options.transient_power;
   const bool sampled = options.measure == transient_measure::sampled_peak;
+  const detail::peak_window window = detail::window_of(inverse, d0, pairing);
   const auto measure = [&](const cvector& d, bool with_slope) {
-    return sampled ? detail::sampled_peak_value(inverse, d, pairing, peak_samples, with_slope)
+    return sampled ? detail::sampled_peak_value(inverse, d, pairing, window, with_slope)
                    : detail::transient_value(inverse, d, pairing, p, with_slope);
   };
   const detail::loop_value start = measure(d0, false);
@@ -247,7 +256,7 @@ optimised_gain minimise_transient(const cmatrix& inverse, const cvector& d0,
   const gain_parameters parameters(d0, needs_phases(inverse, d0));
   const detail::objective_function f = [&](rvector& x) -> detail::evaluation {
     const cvector d = parameters.gain(x);
-    const detail::loop_value v = measure(d, true);
+    const detail::loop_value v = measure(d, true);  // unchanged by the scale of d
     if (!std::isfinite(v.value)) return {infinity, rvector()};
     return {v.value, parameters.gradient(d, v.slope)};
   };

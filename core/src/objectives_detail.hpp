@@ -49,10 +49,20 @@ struct loop_value {
                                          const std::vector<int>& pairing, double power,
                                          bool with_slope);
 
-// Φ of objective_peak.cpp over `samples` (≥ 2) times.
+// The times τ of the sampled peak, in units of 1/s (objective_peak.cpp):
+// from 10⁻²/max|λ(K̂)| to 10²/min Re λ(K̂) of the K it is made for, 16 per decade.
+struct peak_window {
+  double lo = 1e-3;
+  double hi = 1e3;
+  int samples = 2;
+};
+[[nodiscard]] peak_window window_of(const cmatrix& a, const cvector& d,
+                                    const std::vector<int>& pairing);
+// Φ of objective_peak.cpp on the window; +∞ also when a time scale of K̂
+// leaves the window by less than a decade (fast·lo > 0.1 or slow·hi < 10).
 [[nodiscard]] loop_value sampled_peak_value(const cmatrix& a, const cvector& d,
-                                            const std::vector<int>& pairing, int samples,
-                                            bool with_slope);
+                                            const std::vector<int>& pairing,
+                                            const peak_window& window, bool with_slope);
 
 // A point of the descent: value = +∞ marks an infeasible trial.
 struct evaluation {

@@ -191,7 +191,7 @@ TEST(ObjectivesLq, CostMatchesAKroneckerSolveOfThePairedLoop) {
     const double expected = kronecker_lq_cost(k, 0.7);
     EXPECT_NEAR(lq_cost(l.a, l.d, l.pairing, 0.7), expected, 1e-9 * expected) << l.name;
     const double f = kronecker_surrogate(k);
-    EXPECT_NEAR(transient_surrogate(l.a, l.d, l.pairing), f, 1e-9 * std::abs(f)) << l.name;
+    EXPECT_NEAR(transient_surrogate(l.a, l.d, l.pairing, 1.0), f, 1e-9 * std::abs(f)) << l.name;
   }
 }
 
@@ -275,7 +275,21 @@ TEST(ObjectivesTransient, SlopeMatchesCentralDifferences) {
           return kronecker_surrogate(gain_matrix(a, d, p));
         },
         [](const MatrixXcd& a, const VectorXcd& d, const std::vector<int>& p) {
-          return transient_surrogate_slope(a, d, p);
+          return transient_surrogate_slope(a, d, p, 1.0);
+        });
+  }
+}
+
+TEST(ObjectivesTransient, SampledPeakSlopeMatchesCentralDifferences) {
+  for (const auto& l : small_loops()) {
+    const VectorXcd grid = l.d;
+    expect_slope_matches_differences(
+        l,
+        [&](const MatrixXcd& a, const VectorXcd& d, const std::vector<int>& p) {
+          return sampled_peak(a, d, p, grid);
+        },
+        [&](const MatrixXcd& a, const VectorXcd& d, const std::vector<int>& p) {
+          return sampled_peak_slope(a, d, p, grid);
         });
   }
 }
@@ -443,14 +457,11 @@ TEST(ObjectivesTransient, PeakOfADenseSweepIsLowerAfterOptimisation) {
     const MatrixXcd k1 = gain_matrix(a, g.d, {});
     const double before = swept_peak(k0, 1500);
     const double after = swept_peak(k1, 1500);
-    std::printf("  transient %-14s peak before %.6g  after %.6g  ratio %.3f  "
-                "e^(f/2) before %.6g after %.6g  %d iterations, %s\n",
-                c.name.c_str(), before, after, before / after, std::exp(0.5 * g.objective_start),
-                std::exp(0.5 * g.objective), g.iterations, g.stopped_because.c_str());
+    std::printf("  transient %-14s swept peak before %.6g  after %.6g  ratio %.3f  "
+                "e^phi before %.6g after %.6g  %d iterations, %s\n",
+                c.name.c_str(), before, after, before / after, std::exp(g.objective_start),
+                std::exp(g.objective), g.iterations, g.stopped_because.c_str());
     EXPECT_LT(after, before) << c.name;
-    // max_t ‖e^{−Kt}‖ ≤ √cond(P) ≤ √(tr P tr P⁻¹) = e^{f/2}.
-    EXPECT_LE(after, std::exp(0.5 * kronecker_surrogate(k1)) * (1.0 + 1e-9)) << c.name;
-    EXPECT_NEAR(g.objective, kronecker_surrogate(k1), 1e-8 * std::abs(g.objective)) << c.name;
     EXPECT_LE(g.objective, g.objective_start) << c.name;
     // Scaled back to the start's decay rate.
     const double rate0 = reference_eigenvalues(k0).real().minCoeff();

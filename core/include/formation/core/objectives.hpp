@@ -63,14 +63,19 @@ struct optimised_gain {
 
 // Φ(d) ≈ log max_t ‖e^{−Kt}‖₂, smooth and scale-free: with K̂ = K/s,
 // s = Re tr K / n, the soft maximum (1/16)·log Σ_i e^{16 ℓ_i} of
-// ℓ_i = log (tr (E_iᴴE_i)⁴)/8 ≥ log ‖E_i‖₂, E_i = e^{−K̂τ_i}, over 121 times
-// τ_i = 10^{−3}…10³ (geometric). e^{Φ} overestimates the sampled peak by at
-// most a factor n^{1/8}·121^{1/16}. +∞ when K is not stable.
+// ℓ_i = log (tr (E_iᴴE_i)⁴)/8 ≥ log ‖E_i‖₂, E_i = e^{−K̂τ_i}, over a geometric
+// grid of N times τ_i, 16 per decade, from 10⁻²/max|λ(K̂)| to 10²/min Re λ(K̂)
+// (minimise_transient keeps the grid of d₀ and treats d whose time scales
+// come within a decade of its ends as outside the domain). e^{Φ}
+// overestimates the sampled peak by at most a factor n^{1/8}·N^{1/16}.
+// +∞ when K is not stable.
 // The Lyapunov bound of transient_surrogate is a poor guide to the peak
 // itself (its minimiser can have a higher peak than the start; see the
 // tests), so minimise_transient uses Φ unless told otherwise.
+// `grid_of`: the d whose grid is used (d itself when empty); fixed, Φ is smooth.
 [[nodiscard]] double sampled_peak(const cmatrix& inverse, const cvector& d,
-                                  const std::vector<int>& pairing = {});
+                                  const std::vector<int>& pairing = {},
+                                  const cvector& grid_of = {});
 
 // A value with its derivative in d: for every direction δd,
 // value(d + δd) = value(d) + 2 Re Σ_j slope_j δd_j + O(‖δd‖²).
@@ -83,7 +88,8 @@ struct objective_slope {
                                             const std::vector<int>& pairing = {},
                                             double effort_weight = 1.0);
 [[nodiscard]] objective_slope sampled_peak_slope(const cmatrix& inverse, const cvector& d,
-                                                 const std::vector<int>& pairing = {});
+                                                 const std::vector<int>& pairing = {},
+                                                 const cvector& grid_of = {});
 [[nodiscard]] objective_slope transient_surrogate_slope(const cmatrix& inverse, const cvector& d,
                                                         const std::vector<int>& pairing = {},
                                                         double power = 8.0);
