@@ -13,6 +13,7 @@
 
 #include "formation/core/double_integrator.hpp"
 #include "formation/core/linalg.hpp"
+#include "formation/core/objectives.hpp"
 #include "formation/core/quality.hpp"
 #include "formation/core/stabilizer.hpp"
 #include "formation/core/transform.hpp"
@@ -190,5 +191,31 @@ void BM_quality_report_jacobi_100(benchmark::State& state) {
   guarded(state, [&] { run_quality_jacobi(state, 100); });
 }
 BENCHMARK(BM_quality_report_jacobi_100)->Unit(benchmark::kMillisecond);
+
+// The "lq" objective (objectives.hpp) on Jacobi n = 12, 20, 40 from the
+// default stabilizer: the descent alone is timed. Counters: J at the best
+// scaling of the start, J after the descent, and their ratio.
+void BM_lq_objective_jacobi(benchmark::State& state) {
+  const auto n = static_cast<int>(state.range(0));
+  guarded(state, [&] {
+    const fc::transform t = fc::transform::jacobi(n);
+    const auto result = fc::stabilize_single(t);
+    const auto* found = std::get_if<fc::single_stabilizer>(&result);
+    if (found == nullptr) {
+      state.SkipWithError("no stabilizer found");
+      return;
+    }
+    fc::optimised_gain g;
+    for (auto _ : state) {
+      g = fc::minimise_lq(t.inverse(), found->d);
+      benchmark::DoNotOptimize(g.objective);
+    }
+    state.counters["n"] = n;
+    state.counters["J_scaled_start"] = g.objective_scaled;
+    state.counters["J"] = g.objective;
+    state.counters["ratio"] = g.objective_scaled / g.objective;
+  });
+}
+BENCHMARK(BM_lq_objective_jacobi)->Arg(12)->Arg(20)->Arg(40)->Unit(benchmark::kMillisecond);
 
 }  // namespace
