@@ -19,6 +19,7 @@ add_library(formation_api
   src/responses.cpp
   src/transform_routes.cpp
   src/stabilizer_routes.cpp
+  src/stabilizer_json.cpp
   src/formation_json.cpp
   src/formation_routes.cpp
   src/simulation_json.cpp

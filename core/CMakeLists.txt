@@ -31,7 +31,8 @@ add_library(formation_core
   src/objective_values.cpp
   src/objective_descent.cpp
   src/objective_peak.cpp
-  src/objectives.cpp)
+  src/objectives.cpp
+  src/stabilizer_design.cpp)
 add_library(formation::core ALIAS formation_core)
 target_include_directories(formation_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # Boost: only the header-only Odeint, inside simulation.cpp (nothing is linked).

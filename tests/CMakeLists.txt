@@ -19,6 +19,7 @@ add_executable(formation_core_tests
   core/pairing_test.cpp
   core/interrupt_test.cpp
   core/quality_test.cpp
+  core/stabilizer_design_test.cpp
   core/objectives_test.cpp
   support/test_support.cpp)
 target_include_directories(formation_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -17,7 +17,8 @@ namespace {
 struct gains {
   core::cvector d;
   std::optional<core::cvector> d2;
-  double min_real_part = 0.0;  // of eig(DΦ⁻¹), as the stabilizer verified it
+  double min_real_part = 0.0;  // of eig(DPΦ⁻¹), as the stabilizer verified it
+  std::vector<int> pairing;    // σ: coordinate k driven by agent σ[k]; empty for the identity
 };
 
 std::string one_of(const json& body, const char* key, std::initializer_list<const char*> allowed) {
@@ -51,11 +52,15 @@ gains callers_gains(const json& body, const core::transform& t, bool second_orde
     }
   };
   check_size(d, "/d");
+  const std::vector<int> pairing = explicit_pairing_of(body, t.size());
+  if (!pairing.empty()) description["pairing"] = pairing;
   if (!second_order) {
     if (body.contains("d2")) throw invalid_field("/d2", "d2 is for double integrators");
-    const core::single_verification v = core::verify_single(t.inverse(), d, stop);
+    const core::single_verification v =
+        pairing.empty() ? core::verify_single(t.inverse(), d, stop)
+                        : core::verify_single(t.inverse(), d, pairing, stop);
     description["stable"] = v.stable;
-    return {d, std::nullopt, v.min_real_part};
+    return {d, std::nullopt, v.min_real_part, pairing};
   }
   core::cvector d2;
   if (body.contains("d2")) {
@@ -67,11 +72,13 @@ gains callers_gains(const json& body, const core::transform& t, bool second_orde
   } else {
     throw invalid_field("/d2", "a double integrator with d needs d2 or gamma");
   }
-  const core::double_verification v = core::verify_double(t.inverse(), d, d2, stop);
+  const core::double_verification v = pairing.empty()
+                                          ? core::verify_double(t.inverse(), d, d2, stop)
+                                          : core::verify_double(t.inverse(), d, d2, pairing, stop);
   description["stable"] = v.stable;
   description["decay_rate"] = v.decay_rate;
   if (v.gamma_min) description["gamma_min"] = *v.gamma_min;
-  return {d, d2, v.min_real_part};
+  return {d, d2, v.min_real_part, pairing};
 }
 
 // The caller's gains, a stored stabilizer, or one computed for this run.
@@ -99,7 +106,8 @@ gains gains_for(const json& body, const core::transform& t, bool second_order,
     }
     description["stabilizer_id"] = stored->at("id");
     gains g{stored->at("d").get<core::cvector>(), std::nullopt,
-            stored->at(second_order ? "sigma_min_real_part" : "min_real_part").get<double>()};
+            stored->at(second_order ? "sigma_min_real_part" : "min_real_part").get<double>(),
+            stored->value("pairing", std::vector<int>{})};
     if (second_order) g.d2 = stored->at("d2").get<core::cvector>();
     return g;
   }
@@ -113,7 +121,7 @@ gains gains_for(const json& body, const core::transform& t, bool second_order,
       throw detail::no_stabilizer_error(*failure);
     }
     const auto& s = std::get<core::single_stabilizer>(result);
-    return {s.d, std::nullopt, s.verified.min_real_part};
+    return {s.d, std::nullopt, s.verified.min_real_part, s.pairing};
   }
   core::double_options d_options;
   d_options.single = options;
@@ -123,7 +131,7 @@ gains gains_for(const json& body, const core::transform& t, bool second_order,
     throw detail::no_stabilizer_error(*failure);
   }
   const auto& s = std::get<core::double_stabilizer>(result);
-  return {s.d1.d, s.d2, s.verified.min_real_part};
+  return {s.d1.d, s.d2, s.verified.min_real_part, s.d1.pairing};
 }
 
 core::initial_condition initial_of(const json& body, int n, double min_separation) {
@@ -205,6 +213,7 @@ simulation_setup simulation_from_request(const json& body, store& db, const limi
   }
   const gains g = gains_for(body, t.transform, second_order, stored_stabilizer, stop, description);
   description["d"] = g.d;
+  if (!g.pairing.empty() && !description.contains("pairing")) description["pairing"] = g.pairing;
   if (g.d2) description["d2"] = *g.d2;
   description[second_order ? "sigma_min_real_part" : "min_real_part"] = g.min_real_part;
   description["dynamics"] = dynamics;
@@ -230,7 +239,7 @@ simulation_setup simulation_from_request(const json& body, store& db, const limi
   core::initial_condition initial = initial_of(body, t.transform.size(), separation);
   try {
     simulation_setup setup{
-        core::formation_dynamics(t.transform, g.d, std::move(desired), radii, g.d2),
+        core::formation_dynamics(t.transform, g.d, std::move(desired), radii, g.d2, g.pairing),
         std::move(initial), options, std::move(description)};
     core::validate_simulation(setup.dynamics, setup.initial, setup.options);
     return setup;

@@ -107,7 +107,7 @@ live_run::outcome live_run::run(const emit_fn& emit, const std::function<bool(do
     options.max_steps = std::max<long>(
         1, options.max_steps - out.result.summary.steps - out.result.summary.rejected_steps);
     dynamics = core::formation_dynamics(dynamics.phi(), dynamics.d(), std::move(next->first),
-                                        dynamics.radii(), dynamics.d2());
+                                        dynamics.radii(), dynamics.d2(), dynamics.pairing());
     spec = std::move(next->second);
   }
   return out;

@@ -20,6 +20,7 @@
 #include "formation/core/interrupt.hpp"
 #include "formation/core/stabilizer.hpp"
 #include "formation/core/transform.hpp"
+#include "support/lyapunov_reference.hpp"
 #include "support/test_support.hpp"
 
 namespace {
@@ -36,46 +37,6 @@ MatrixXcd random_real(std::mt19937_64& rng, Eigen::Index n) {
   for (Eigen::Index j = 0; j < n; ++j)
     for (Eigen::Index i = 0; i < n; ++i) a(i, j) = uniform(rng, -1.0, 1.0);
   return a;
-}
-
-// K = A·(D P) with (D P)_{k,j} = d_k·[σ(k) = j], built as a dense product.
-MatrixXcd gain_matrix(const MatrixXcd& a, const VectorXcd& d, const std::vector<int>& pairing) {
-  const Eigen::Index n = a.rows();
-  MatrixXcd dp = MatrixXcd::Zero(n, n);
-  for (Eigen::Index k = 0; k < n; ++k) {
-    const Eigen::Index j = pairing.empty() ? k : pairing[static_cast<std::size_t>(k)];
-    dp(k, j) = d(k);
-  }
-  return a * dp;
-}
-
-// Kᴴ P + P K = C as the n²×n² system (I ⊗ Kᴴ + Kᵀ ⊗ I) vec P = vec C.
-MatrixXcd kronecker_lyapunov(const MatrixXcd& k, const MatrixXcd& c) {
-  const Eigen::Index n = k.rows();
-  MatrixXcd big = MatrixXcd::Zero(n * n, n * n);
-  const MatrixXcd kh = k.adjoint();
-  for (Eigen::Index j = 0; j < n; ++j) {
-    big.block(j * n, j * n, n, n) += kh;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      big.block(i * n, j * n, n, n).diagonal().array() += k(j, i);
-    }
-  }
-  const VectorXcd vec_c = Eigen::Map<const VectorXcd>(c.data(), n * n);
-  const VectorXcd vec_p = big.partialPivLu().solve(vec_c);
-  return Eigen::Map<const MatrixXcd>(vec_p.data(), n, n);
-}
-
-double kronecker_lq_cost(const MatrixXcd& k, double r) {
-  const Eigen::Index n = k.rows();
-  return kronecker_lyapunov(k, MatrixXcd::Identity(n, n) + r * k.adjoint() * k).trace().real();
-}
-
-// min_c J(c·K) = 2√(r a b) with a, b the traces for the right-hand sides I and KᴴK.
-double kronecker_best_scaled_cost(const MatrixXcd& k, double r) {
-  const Eigen::Index n = k.rows();
-  const double a = kronecker_lyapunov(k, MatrixXcd::Identity(n, n)).trace().real();
-  const double b = kronecker_lyapunov(k, k.adjoint() * k).trace().real();
-  return 2.0 * std::sqrt(r * a * b);
 }
 
 double kronecker_surrogate(const MatrixXcd& k) {

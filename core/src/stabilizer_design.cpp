@@ -1,0 +1,124 @@
+#include "formation/core/stabilizer_design.hpp"
+
+#include <cmath>
+#include <utility>
+
+#include "formation/core/error.hpp"
+#include "formation/core/pairing.hpp"
+#include "formation/core/verification.hpp"
+
+namespace formation::core {
+namespace {
+
+// K = A·D·P = (A·P)·diag(d′): column σ(k) of A·P is column k of A, d′_{σ(k)} = d_k.
+std::pair<cmatrix, cvector> unpaired(const cmatrix& inverse, const cvector& d,
+                                     const std::vector<int>& pairing) {
+  cmatrix columns(inverse.rows(), inverse.cols());
+  cvector moved(d.size());
+  for (std::size_t k = 0; k < pairing.size(); ++k) {
+    const auto from = static_cast<Eigen::Index>(k);
+    const auto to = static_cast<Eigen::Index>(pairing[k]);
+    columns.col(to) = inverse.col(from);
+    moved(to) = d(from);
+  }
+  return {std::move(columns), std::move(moved)};
+}
+
+void require_effort_weight(double r) {
+  if (!(std::isfinite(r) && r > 0.0)) {
+    throw precondition_error("effort_weight", "effort_weight must be a finite positive number");
+  }
+}
+
+}  // namespace
+
+std::string_view to_string(design_objective objective) noexcept {
+  switch (objective) {
+    case design_objective::margin:
+      return "margin";
+    case design_objective::lq:
+      return "lq";
+    case design_objective::transient:
+      return "transient";
+  }
+  return "unknown";
+}
+
+quality_report assess_paired_single(const cmatrix& inverse, const cvector& d,
+                                    const std::vector<int>& pairing,
+                                    const quality_options& options) {
+  if (pairing.empty() || is_identity(pairing)) return assess_single(inverse, d, options);
+  require_pairing(pairing, static_cast<int>(inverse.rows()), "pairing");
+  const auto [columns, moved] = unpaired(inverse, d, pairing);
+  return assess_single(columns, moved, options);
+}
+
+quality_report assess_paired_double(const cmatrix& inverse, const cvector& d1, const cvector& d2,
+                                    const std::vector<int>& pairing,
+                                    const quality_options& options) {
+  if (pairing.empty() || is_identity(pairing)) return assess_double(inverse, d1, d2, options);
+  require_pairing(pairing, static_cast<int>(inverse.rows()), "pairing");
+  const auto [columns, moved1] = unpaired(inverse, d1, pairing);
+  const cvector moved2 = unpaired(inverse, d2, pairing).second;
+  return assess_double(columns, moved1, moved2, options);
+}
+
+stabilization<designed_single> design_single(const transform& t, const design_options& options) {
+  require_effort_weight(options.effort_weight);
+  stabilizer_options construction = options.construction;
+  const std::optional<double> rate = construction.rate;
+  // lq and transient start from the unscaled construction and meet the
+  // rate themselves (J is not scale-free: scaling afterwards would undo it).
+  if (options.objective != design_objective::margin) construction.rate.reset();
+  auto built = stabilize_single(t, construction);
+  if (auto* failure = std::get_if<no_stabilizer>(&built)) return std::move(*failure);
+  designed_single out;
+  out.stabilizer = std::move(std::get<single_stabilizer>(built));
+  out.objective = options.objective;
+  const interrupt& stop = construction.stop;
+  if (options.objective != design_objective::margin) {
+    objective_options descent;
+    descent.effort_weight = options.effort_weight;
+    descent.rate = rate;
+    descent.max_iterations = options.max_iterations;
+    descent.stop = stop;
+    single_stabilizer& s = out.stabilizer;
+    optimised_gain g = options.objective == design_objective::lq
+                           ? minimise_lq(t.inverse(), s.d, s.pairing, descent)
+                           : minimise_transient(t.inverse(), s.d, s.pairing, descent);
+    s.d = g.d;
+    s.real = is_real(s.d);
+    s.verified = verify_single(t.inverse(), s.d, s.pairing, stop);
+    if (!s.verified.stable) {
+      return no_stabilizer{failure_kind::not_found,
+                           "the optimised D failed the independent eigenvalue check"};
+    }
+    out.descent = std::move(g);
+  }
+  out.quality = assess_paired_single(t.inverse(), out.stabilizer.d, out.stabilizer.pairing,
+                                     {options.effort_weight, stop});
+  return out;
+}
+
+stabilization<designed_double> design_double(const transform& t, const design_options& options,
+                                             std::optional<double> gamma) {
+  require_effort_weight(options.effort_weight);
+  if (options.objective != design_objective::margin) {
+    throw precondition_error("objective",
+                             "the lq and transient objectives are defined for single "
+                             "integrators; a double integrator's D1 uses margin");
+  }
+  double_options second;
+  second.single = options.construction;
+  second.gamma = gamma;
+  auto built = stabilize_double(t, second);
+  if (auto* failure = std::get_if<no_stabilizer>(&built)) return std::move(*failure);
+  designed_double out;
+  out.stabilizer = std::move(std::get<double_stabilizer>(built));
+  const double_stabilizer& s = out.stabilizer;
+  out.quality = assess_paired_double(t.inverse(), s.d1.d, s.d2, s.d1.pairing,
+                                     {options.effort_weight, options.construction.stop});
+  return out;
+}
+
+}  // namespace formation::core
