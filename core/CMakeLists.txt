@@ -22,7 +22,8 @@ add_library(formation_core
   src/unit_step_candidate.cpp
   src/stabilizer.cpp
   src/margin_polish.cpp
-  src/double_integrator.cpp)
+  src/double_integrator.cpp
+  src/eigenvalue_assignment.cpp)
 add_library(formation::core ALIAS formation_core)
 target_include_directories(formation_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # Boost: only the header-only Odeint, inside simulation.cpp (nothing is linked).

@@ -17,6 +17,7 @@ add_executable(formation_core_tests
   core/simulation_test.cpp
   core/swap_test.cpp
   core/interrupt_test.cpp
+  core/eigenvalue_assignment_test.cpp
   support/test_support.cpp)
 target_include_directories(formation_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(formation_core_tests

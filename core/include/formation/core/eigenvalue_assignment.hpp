@@ -1,0 +1,112 @@
+#pragma once
+// The multiplicative inverse eigenvalue problem: given A = Φ⁻¹ and targets
+// μ_1…μ_n, a diagonal D = diag(d) with eig(DA) = {μ_k} as multisets.
+//
+// Friedland (1977): over ℂ a solution exists whenever every principal minor
+// of A is nonzero (in general n! of them, counted with multiplicity). Real
+// solutions for a real A and a conjugate-closed spectrum need not exist.
+//
+// Method (docs/stabilizers.md): Newton's method on the eigenvalue residual
+//   r_i(d) = λ_i(DA) − μ_π(i),
+// π the pairing of computed eigenvalues with targets that minimises Σ|r_i|²
+// (Hungarian algorithm, recomputed every iteration), with the first-order
+// eigenvalue derivatives
+//   ∂λ_i/∂d_j = y_i[j] (A x_i)[j],   DA x_i = λ_i x_i,  Y = X⁻¹ (y_iᵀ x_i = 1),
+// so J = Y ∘ (AX)ᵀ. Unlike matching characteristic-polynomial coefficients
+// (or det(zI − DA) at sample points) this stays accurate for spread spectra
+// at n ≈ 40, where the coefficient map is as ill-conditioned as Wilkinson's
+// polynomial, and each iteration is O(n³) (one eigen-decomposition and one
+// inverse) instead of the O(n⁴) of det(μ_k I − DA) with its n LUs. Its
+// weakness is a repeated target: at a solution with a multiple eigenvalue
+// (a Jordan block when A is not diagonal) λ(d) is not differentiable, J is
+// singular and computed eigenvalues of a multiplicity-m cluster are only
+// accurate to about (ε‖DA‖)^(1/m); such targets are then reported as not
+// found (with the residual reached), not hidden behind a loose tolerance.
+//
+// Cost: each Newton iteration is one eigen-decomposition of DA with
+// eigenvectors, X⁻¹ and a least-squares solve, O(n³), plus one more
+// eigen-decomposition per line-search halving; at most
+// max_starts × max_iterations iterations.
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <string_view>
+#include <variant>
+
+#include "formation/core/interrupt.hpp"
+#include "formation/core/linalg.hpp"
+
+namespace formation::core {
+
+struct assignment_options {
+  // A solution is accepted when the matching distance between eig(DA) and
+  // the targets is at most tolerance · max|μ_k| (tolerance alone when every
+  // target is 0).
+  double tolerance = 1e-9;
+  // Newton runs from at most this many starts (structured ones first, then
+  // seeded random ones), each for at most max_iterations steps.
+  int max_starts = 16;
+  int max_iterations = 60;
+  // The search stops once this many distinct solutions were accepted; the
+  // best-conditioned of them is returned.
+  int enough_solutions = 3;
+  // Real A with a conjugate-closed target list: a real d is searched for;
+  // when none is found and this is false, the failure is
+  // no_real_solution_found, otherwise a complex d is searched for next.
+  bool allow_complex_for_real = false;
+  // A Newton run is abandoned when some |d_j|·‖row j of A‖ exceeds
+  // growth_limit · max|μ|: the iterates run off to infinity (targets that
+  // are only a limit of reachable spectra, see no_assignment).
+  double growth_limit = 1e6;
+  // Seed of the random starts: the same inputs give the same answer.
+  std::uint64_t seed = 0x6d75'6c74'6965'7670ULL;
+  // Asked before every Newton iteration; throws core::interrupted.
+  interrupt stop;
+};
+
+struct assignment {
+  cvector d;          // diagonal of D
+  bool real = false;  // every d_j is real (searched for in real arithmetic)
+  // max_k |λ_k − μ_π(k)| for the bijection π that minimises that maximum
+  // (the bottleneck matching distance, see matching_distance), λ = eig(DA)
+  // recomputed from d.
+  double residual = 0.0;
+  // 2-norm condition number of the eigenvector matrix of DA with unit
+  // columns: how far the computed eigenvalues can move under perturbations
+  // of DA (Bauer–Fike); the smallest among the accepted solutions.
+  double condition = 0.0;
+  int starts_tried = 0;     // Newton runs started, over every phase
+  int solutions_found = 0;  // distinct accepted solutions among them
+};
+
+enum class assignment_failure {
+  proved_impossible,       // no diagonal D can exist; `reason` says why
+  no_real_solution_found,  // real search failed and complex d was not allowed
+  not_found,               // Newton failed from every start; a D may exist
+};
+
+struct no_assignment {
+  assignment_failure kind = assignment_failure::not_found;
+  std::string reason;
+  // Smallest matching distance reached by any start (infinity when none ran).
+  double best_residual = std::numeric_limits<double>::infinity();
+  int starts_tried = 0;
+};
+
+using eigenvalue_assignment = std::variant<assignment, no_assignment>;
+
+// `inverse` is A (square, n ≥ 2, finite), `targets` the n wanted eigenvalues
+// (finite); precondition_error otherwise, and for options out of range.
+[[nodiscard]] eigenvalue_assignment assign_eigenvalues(const cmatrix& inverse,
+                                                       const cvector& targets,
+                                                       const assignment_options& options = {});
+
+// min over bijections π of max_k |a_k − b_π(k)|: a metric on multisets of
+// equal size (bisection over the candidate distances, each checked by
+// augmenting-path bipartite matching; O(n⁴ log n) at worst, cheap at
+// n ≤ 100). precondition_error when the sizes differ.
+[[nodiscard]] double matching_distance(const cvector& a, const cvector& b);
+
+[[nodiscard]] std::string_view to_string(assignment_failure kind) noexcept;
+
+}  // namespace formation::core

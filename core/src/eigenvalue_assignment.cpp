@@ -1,0 +1,568 @@
+#include "formation/core/eigenvalue_assignment.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <Eigen/QR>
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <functional>
+#include <numeric>
+#include <optional>
+#include <random>
+#include <sstream>
+#include <vector>
+
+#include "formation/core/error.hpp"
+
+namespace formation::core {
+namespace {
+
+constexpr double inf = std::numeric_limits<double>::infinity();
+
+// ---------------------------------------------------------------- matchings
+
+using index_vector = Eigen::Matrix<Eigen::Index, Eigen::Dynamic, 1>;
+using flag_vector = Eigen::Array<bool, Eigen::Dynamic, 1>;
+
+// Hungarian algorithm (Kuhn–Munkres with dual potentials u, v), O(n³): the
+// permutation p minimising Σ_i cost(i, p_i). Returns p (row → column).
+index_vector min_cost_assignment(const rmatrix& cost) {
+  const Eigen::Index n = cost.rows();
+  rvector u = rvector::Zero(n + 1), v = rvector::Zero(n + 1);
+  index_vector p = index_vector::Zero(n + 1);  // p(j): row matched to column j (1-based)
+  index_vector way = index_vector::Zero(n + 1);
+  for (Eigen::Index i = 1; i <= n; ++i) {
+    p(0) = i;
+    Eigen::Index j0 = 0;
+    rvector minv = rvector::Constant(n + 1, inf);
+    flag_vector used = flag_vector::Constant(n + 1, false);
+    do {
+      used(j0) = true;
+      const Eigen::Index i0 = p(j0);
+      double delta = inf;
+      Eigen::Index j1 = 0;
+      for (Eigen::Index j = 1; j <= n; ++j) {
+        if (used(j)) continue;
+        const double reduced = cost(i0 - 1, j - 1) - u(i0) - v(j);
+        if (reduced < minv(j)) {
+          minv(j) = reduced;
+          way(j) = j0;
+        }
+        if (minv(j) < delta) {
+          delta = minv(j);
+          j1 = j;
+        }
+      }
+      for (Eigen::Index j = 0; j <= n; ++j) {
+        if (used(j)) {
+          u(p(j)) += delta;
+          v(j) -= delta;
+        } else {
+          minv(j) -= delta;
+        }
+      }
+      j0 = j1;
+    } while (p(j0) != 0);
+    do {
+      const Eigen::Index j1 = way(j0);
+      p(j0) = p(j1);
+      j0 = j1;
+    } while (j0 != 0);
+  }
+  index_vector row_to_col(n);
+  for (Eigen::Index j = 1; j <= n; ++j) row_to_col(p(j) - 1) = j - 1;
+  return row_to_col;
+}
+
+// Kuhn's augmenting path from row i over edges dist(i, j) ≤ bound.
+bool augment(const rmatrix& dist, double bound, Eigen::Index i, index_vector& col_owner,
+             flag_vector& seen) {
+  for (Eigen::Index j = 0; j < dist.cols(); ++j) {
+    if (seen(j) || dist(i, j) > bound) continue;
+    seen(j) = true;
+    if (col_owner(j) < 0 || augment(dist, bound, col_owner(j), col_owner, seen)) {
+      col_owner(j) = i;
+      return true;
+    }
+  }
+  return false;
+}
+
+bool perfect_matching_within(const rmatrix& dist, double bound) {
+  index_vector col_owner = index_vector::Constant(dist.cols(), -1);
+  for (Eigen::Index i = 0; i < dist.rows(); ++i) {
+    flag_vector seen = flag_vector::Constant(dist.cols(), false);
+    if (!augment(dist, bound, i, col_owner, seen)) return false;
+  }
+  return true;
+}
+
+// ------------------------------------------------------------- the problem
+
+struct eigen_state {
+  bool ok = false;
+  cvector values;   // λ_i of DA
+  cmatrix vectors;  // X, DA x_i = λ_i x_i
+};
+
+// Eigen-decomposition of DA: real Schur (EigenSolver) for real d and A, so
+// that the computed spectrum is exactly conjugate-closed; complex otherwise.
+eigen_state decompose(const cmatrix& a, const cvector& d, bool real) {
+  eigen_state s;
+  if (real) {
+    const rmatrix m = d.real().asDiagonal() * a.real();
+    Eigen::EigenSolver<rmatrix> solver(m, true);
+    if (solver.info() != Eigen::Success) return s;
+    s.values = solver.eigenvalues();
+    s.vectors = solver.eigenvectors();
+  } else {
+    const cmatrix m = d.asDiagonal() * a;
+    Eigen::ComplexEigenSolver<cmatrix> solver(m, true);
+    if (solver.info() != Eigen::Success) return s;
+    s.values = solver.eigenvalues();
+    s.vectors = solver.eigenvectors();
+  }
+  s.ok = s.values.allFinite() && s.vectors.allFinite();
+  return s;
+}
+
+struct search_problem {
+  const cmatrix& a;
+  const cvector& targets;
+  bool real = false;
+  double scale = 1.0;       // max|μ| (1 when every target is 0)
+  double accept = 0.0;      // tolerance · scale
+  rvector row_norms;        // ‖row j of A‖₂
+  const assignment_options& options;
+};
+
+// Merit φ(d) = min_π ‖λ(DA) − μ_π‖₂ and the minimising pairing.
+double merit(const search_problem& pb, const eigen_state& s, index_vector& pairing) {
+  if (!s.ok) return inf;
+  const Eigen::Index n = s.values.size();
+  rmatrix cost(n, n);
+  for (Eigen::Index j = 0; j < n; ++j)
+    for (Eigen::Index i = 0; i < n; ++i) cost(i, j) = std::norm(s.values(i) - pb.targets(j));
+  pairing = min_cost_assignment(cost);
+  double sum = 0.0;
+  for (Eigen::Index i = 0; i < n; ++i) sum += cost(i, pairing(i));
+  return std::sqrt(sum);
+}
+
+// Newton step δ of J δ = −r, J = Y ∘ (AX)ᵀ (∂λ_i/∂d_j = y_i[j] (A x_i)[j]).
+// Complex d: the square complex system. Real d: the real least-squares
+// problem [Re J; Im J] δ = −[Re r; Im r], consistent at a solution whose
+// pairing respects conjugation, where Gauss–Newton is Newton. The
+// minimum-norm solution (complete orthogonal decomposition) keeps the step
+// finite when J is rank deficient.
+std::optional<cvector> newton_step(const search_problem& pb, const eigen_state& s,
+                                   const index_vector& pairing) {
+  const Eigen::Index n = s.values.size();
+  Eigen::PartialPivLU<cmatrix> lu(s.vectors);
+  const cmatrix y = lu.inverse();
+  const cmatrix ax = pb.a * s.vectors;
+  const cmatrix jac = y.cwiseProduct(ax.transpose());
+  cvector r(n);
+  for (Eigen::Index i = 0; i < n; ++i)
+    r(i) = s.values(i) - pb.targets(pairing(i));
+  if (!jac.allFinite()) return std::nullopt;
+  cvector step;
+  if (pb.real) {
+    rmatrix jr(2 * n, n);
+    jr << jac.real(), jac.imag();
+    rvector rr(2 * n);
+    rr << r.real(), r.imag();
+    const rvector delta = Eigen::CompleteOrthogonalDecomposition<rmatrix>(jr).solve(-rr);
+    step = delta.cast<complex>();
+  } else {
+    step = Eigen::CompleteOrthogonalDecomposition<cmatrix>(jac).solve(-r);
+  }
+  if (!step.allFinite()) return std::nullopt;
+  return step;
+}
+
+// The growth guard: some |d_j|·‖row j‖ beyond growth_limit · scale.
+bool runs_away(const search_problem& pb, const cvector& d) {
+  return (d.cwiseAbs().cwiseProduct(pb.row_norms)).maxCoeff() >
+         pb.options.growth_limit * pb.scale;
+}
+
+struct newton_run {
+  cvector d;
+  double merit = inf;
+};
+
+// Damped Newton from d: backtracking (t = 1, ½, ¼, … down to 2⁻²⁰) until
+// φ(d + tδ) < (1 − 10⁻⁴ t) φ(d), a step no longer than 10·(‖d‖∞ + the
+// start's size), stopped at φ ≤ 10⁻³·accept, when φ ≤ accept and a step
+// gains less than a factor 2 (the rounding floor), or when no step
+// decreases φ.
+newton_run run_newton(const search_problem& pb, cvector d) {
+  const double start_size = d.cwiseAbs().maxCoeff();
+  eigen_state s = decompose(pb.a, d, pb.real);
+  index_vector pairing;
+  double phi = merit(pb, s, pairing);
+  for (int it = 0; it < pb.options.max_iterations && phi > 1e-3 * pb.accept; ++it) {
+    pb.options.stop.check("eigenvalue assignment (Newton iteration)");
+    const auto step = newton_step(pb, s, pairing);
+    if (!step) break;
+    const double length = step->cwiseAbs().maxCoeff();
+    const double cap = 10.0 * (d.cwiseAbs().maxCoeff() + start_size);
+    double t = length > cap ? cap / length : 1.0;
+    bool accepted = false;
+    double gain = 0.0;
+    for (int k = 0; k <= 20 && !accepted; ++k, t *= 0.5) {
+      const cvector trial = d + t * *step;
+      if (runs_away(pb, trial)) continue;
+      eigen_state ts = decompose(pb.a, trial, pb.real);
+      index_vector trial_pairing;
+      const double trial_phi = merit(pb, ts, trial_pairing);
+      if (trial_phi < (1.0 - 1e-4 * t) * phi) {
+        gain = phi / trial_phi;
+        d = trial;
+        s = std::move(ts);
+        pairing = std::move(trial_pairing);
+        phi = trial_phi;
+        accepted = true;
+      }
+    }
+    if (!accepted || (phi <= pb.accept && gain < 2.0)) break;
+  }
+  return {std::move(d), phi};
+}
+
+// ------------------------------------------------------------------ starts
+
+// ã_kk: a_kk, or ‖row k‖ when the diagonal entry is negligible.
+cvector diagonal_scales(const search_problem& pb) {
+  cvector s(pb.a.rows());
+  for (Eigen::Index k = 0; k < s.size(); ++k) {
+    const complex akk = pb.a(k, k);
+    const double row = pb.row_norms(k) > 0.0 ? pb.row_norms(k) : 1.0;
+    s(k) = std::abs(akk) > 1e-3 * row ? akk : complex(row, 0.0);
+  }
+  return s;
+}
+
+// d_k = μ_π(k) / ã_kk: exact when A is diagonal, and DA ≈ diag(d_k a_kk)
+// when A is diagonally dominant. For real d the imaginary part is folded
+// into the real one (Re μ + ½ Im μ) so that a conjugate pair starts split
+// instead of at a double eigenvalue, where J is singular.
+cvector pairing_start(const search_problem& pb, const index_vector& pi) {
+  const cvector scales = diagonal_scales(pb);
+  cvector d(pb.a.rows());
+  for (Eigen::Index k = 0; k < d.size(); ++k) {
+    const complex mu = pb.targets(pi(k));
+    d(k) = pb.real ? complex((mu.real() + 0.5 * mu.imag()) / scales(k).real(), 0.0)
+                   : mu / scales(k);
+  }
+  return d;
+}
+
+// The random start of index k (see make_starts).
+cvector random_start(const search_problem& pb, std::mt19937_64& rng, int k) {
+  const Eigen::Index n = pb.a.rows();
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  cvector d(n);
+  if (k % 2 == 0) {
+    index_vector pi = index_vector::LinSpaced(n, 0, n - 1);
+    std::shuffle(pi.begin(), pi.end(), rng);
+    d = pairing_start(pb, pi);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const complex jitter = pb.real ? complex(unit(rng) - 0.5, 0.0)
+                                     : complex(unit(rng) - 0.5, unit(rng) - 0.5);
+      d(j) *= 1.0 + 0.6 * jitter;
+    }
+    return d;
+  }
+  const double two_pi = 2.0 * std::acos(-1.0);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const double row = pb.row_norms(j) > 0.0 ? pb.row_norms(j) : 1.0;
+    const double size = pb.scale / row * (0.5 + unit(rng));
+    d(j) = pb.real ? complex(unit(rng) < 0.5 ? -size : size, 0.0)
+                   : std::polar(size, two_pi * unit(rng));
+  }
+  return d;
+}
+
+// Starts, in order: targets in the given order; sorted by real part
+// against the diagonal sorted by real part; the same reversed; then, from
+// the seeded generator, alternately a random pairing perturbed by up to
+// 30 % and a random d with |d_k| = scale/‖row k‖ · U(½, 3/2) and a random
+// phase (a random sign for real d).
+std::vector<cvector> make_starts(const search_problem& pb) {
+  const Eigen::Index n = pb.a.rows();
+  std::vector<cvector> starts;
+  const index_vector identity = index_vector::LinSpaced(n, 0, n - 1);
+  starts.push_back(pairing_start(pb, identity));
+  index_vector by_target = identity, by_diagonal = identity;
+  std::sort(by_target.begin(), by_target.end(), [&](Eigen::Index x, Eigen::Index y) {
+    return pb.targets(x).real() < pb.targets(y).real();
+  });
+  std::sort(by_diagonal.begin(), by_diagonal.end(), [&](Eigen::Index x, Eigen::Index y) {
+    return pb.a(x, x).real() < pb.a(y, y).real();
+  });
+  index_vector sorted(n), reversed(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    sorted(by_diagonal(k)) = by_target(k);
+    reversed(by_diagonal(k)) = by_target(n - 1 - k);
+  }
+  starts.push_back(pairing_start(pb, sorted));
+  starts.push_back(pairing_start(pb, reversed));
+  std::mt19937_64 rng(pb.options.seed);
+  for (int k = 0; static_cast<int>(starts.size()) < pb.options.max_starts; ++k)
+    starts.push_back(random_start(pb, rng, k));
+  while (static_cast<int>(starts.size()) > pb.options.max_starts) starts.pop_back();
+  return starts;
+}
+
+// ------------------------------------------------------------------ search
+
+// κ₂ of the eigenvector matrix with unit columns.
+double eigenvector_condition(const eigen_state& s) {
+  cmatrix x = s.vectors;
+  for (Eigen::Index j = 0; j < x.cols(); ++j) {
+    const double norm = x.col(j).norm();
+    if (norm == 0.0) return inf;
+    x.col(j) /= norm;
+  }
+  return condition_number(x);
+}
+
+struct search_outcome {
+  std::optional<assignment> found;
+  double best_residual = inf;
+  int starts_tried = 0;
+};
+
+search_outcome search(const search_problem& pb) {
+  search_outcome out;
+  std::vector<cvector> solutions;
+  for (const cvector& start : make_starts(pb)) {
+    ++out.starts_tried;
+    const newton_run run = run_newton(pb, start);
+    const eigen_state s = decompose(pb.a, run.d, pb.real);
+    if (!s.ok) continue;
+    const double residual = matching_distance(s.values, pb.targets);
+    out.best_residual = std::min(out.best_residual, residual);
+    if (!(residual <= pb.accept)) continue;
+    const bool seen = std::any_of(solutions.begin(), solutions.end(), [&](const cvector& other) {
+      return (other - run.d).cwiseAbs().maxCoeff() <= 1e-6 * run.d.cwiseAbs().maxCoeff();
+    });
+    if (seen) continue;
+    solutions.push_back(run.d);
+    const double condition = eigenvector_condition(s);
+    if (!out.found || condition < out.found->condition) {
+      out.found = assignment{run.d, pb.real, residual, condition, 0, 0};
+    }
+    if (static_cast<int>(solutions.size()) >= pb.options.enough_solutions) break;
+  }
+  if (out.found) {
+    out.found->starts_tried = out.starts_tried;
+    out.found->solutions_found = static_cast<int>(solutions.size());
+  }
+  return out;
+}
+
+// --------------------------------------------------------- principal minors
+
+// Principal minors are enumerated (2ⁿ − 1 determinants) up to this n.
+constexpr int minor_enumeration_limit = 12;
+
+// |det A_S| ≤ 10⁻¹² · Π_{j∈S} ‖A_S e_j‖ (relative to Hadamard's bound).
+bool minor_vanishes(const cmatrix& a, unsigned mask) {
+  index_vector idx(std::popcount(mask));
+  Eigen::Index m = 0;
+  for (Eigen::Index k = 0; k < a.rows(); ++k)
+    if (mask & (1U << k)) idx(m++) = k;
+  cmatrix sub(m, m);
+  for (Eigen::Index j = 0; j < m; ++j)
+    for (Eigen::Index i = 0; i < m; ++i) sub(i, j) = a(idx(i), idx(j));
+  double hadamard = 1.0;
+  for (Eigen::Index j = 0; j < m; ++j) hadamard *= sub.col(j).norm();
+  return std::abs(Eigen::FullPivLU<cmatrix>(sub).determinant()) <= 1e-12 * hadamard;
+}
+
+std::string subset_text(unsigned mask, Eigen::Index n) {
+  std::ostringstream out;
+  out << "{";
+  bool first = true;
+  for (Eigen::Index k = 0; k < n; ++k) {
+    if (!(mask & (1U << k))) continue;
+    out << (first ? "" : ", ") << k;
+    first = false;
+  }
+  out << "}";
+  return out.str();
+}
+
+// e_k(v) for k = 0..n (coefficients of Π(z + v_i), highest power first).
+cvector elementary_symmetric(const cvector& v) {
+  cvector e = cvector::Zero(v.size() + 1);
+  e(0) = 1.0;
+  for (Eigen::Index i = 0; i < v.size(); ++i)
+    for (Eigen::Index k = i + 1; k >= 1; --k) e(k) += v(i) * e(k - 1);
+  return e;
+}
+
+// The coefficient of λ^(n−k) in det(λI − DA) is (−1)^k Σ_{|S|=k} d_S det A_S.
+// When every size-k principal minor vanishes it is 0 for every D, so the
+// targets need e_k(μ) = 0; a clearly nonzero e_k(μ) proves impossibility.
+// Size n is checked for any n (A singular, via its condition number), every
+// size when n ≤ minor_enumeration_limit, size 1 (the diagonal) otherwise.
+std::optional<std::string> impossibility(const cmatrix& a, const cvector& mu) {
+  const Eigen::Index n = a.rows();
+  const cvector e = elementary_symmetric(mu);
+  const cvector e_abs = elementary_symmetric(mu.cwiseAbs().cast<complex>());
+  flag_vector all_vanish = flag_vector::Constant(n + 1, true);
+  if (n <= minor_enumeration_limit) {
+    for (unsigned mask = 1; mask < (1U << n); ++mask)
+      if (!minor_vanishes(a, mask)) all_vanish(std::popcount(mask)) = false;
+  } else {
+    const double tol = 1e-12 * a.cwiseAbs().maxCoeff();
+    all_vanish.setConstant(false);
+    all_vanish(1) = a.diagonal().cwiseAbs().maxCoeff() <= tol;
+    all_vanish(n) = condition_number(a) > 1e12;
+  }
+  for (Eigen::Index k = 1; k <= n; ++k) {
+    if (!all_vanish(k)) continue;
+    if (std::abs(e(k)) <= 1e-8 * std::abs(e_abs(k))) continue;
+    std::ostringstream msg;
+    msg << "every principal minor of size " << k << " of inverse(Phi) vanishes, so e_" << k
+        << "(eig(DA)) = sum over |S| = " << k << " of d_S det A_S = 0 for every diagonal D, "
+        << "but e_" << k << " of the targets is " << e(k);
+    return msg.str();
+  }
+  return std::nullopt;
+}
+
+// What can be said cheaply after a failed search.
+std::string minor_diagnosis(const cmatrix& a) {
+  const Eigen::Index n = a.rows();
+  if (n > minor_enumeration_limit) return "";
+  std::vector<unsigned> vanishing;
+  for (unsigned mask = 1; mask < (1U << n); ++mask)
+    if (minor_vanishes(a, mask)) vanishing.push_back(mask);
+  std::ostringstream out;
+  if (vanishing.empty()) {
+    out << "; every principal minor of inverse(Phi) is nonzero, so complex solutions exist "
+           "(Friedland 1977)";
+    return out.str();
+  }
+  out << "; principal minor" << (vanishing.size() > 1 ? "s " : " ");
+  for (std::size_t k = 0; k < std::min<std::size_t>(vanishing.size(), 4); ++k)
+    out << (k ? ", " : "") << subset_text(vanishing[k], n);
+  if (vanishing.size() > 4) out << " and " << vanishing.size() - 4 << " more";
+  out << " (0-based rows/columns) of inverse(Phi) vanish"
+      << (vanishing.size() > 1 ? "" : "es")
+      << ": some spectra are then unreachable, or reachable only as ‖d‖ → ∞";
+  return out.str();
+}
+
+std::string failure_text(const char* what, const search_outcome& o, double accept) {
+  std::ostringstream msg;
+  msg << "Newton for a " << what << " d from " << o.starts_tried
+      << " starts did not converge: the best matching distance reached is " << o.best_residual
+      << " against the accepted " << accept;
+  return msg.str();
+}
+
+void check_options(const assignment_options& o) {
+  if (!(std::isfinite(o.tolerance) && o.tolerance > 0.0))
+    throw precondition_error("tolerance", "tolerance must be a finite positive number");
+  if (o.max_starts < 1) throw precondition_error("max_starts", "max_starts must be at least 1");
+  if (o.max_iterations < 1)
+    throw precondition_error("max_iterations", "max_iterations must be at least 1");
+  if (o.enough_solutions < 1)
+    throw precondition_error("enough_solutions", "enough_solutions must be at least 1");
+  if (!(o.growth_limit > 1.0))
+    throw precondition_error("growth_limit", "growth_limit must exceed 1");
+}
+
+}  // namespace
+
+double matching_distance(const cvector& a, const cvector& b) {
+  if (a.size() != b.size())
+    throw precondition_error("b", "matching_distance needs two multisets of the same size");
+  const Eigen::Index n = a.size();
+  if (n == 0) return 0.0;
+  rmatrix dist(n, n);
+  for (Eigen::Index j = 0; j < n; ++j)
+    for (Eigen::Index i = 0; i < n; ++i) dist(i, j) = std::abs(a(i) - b(j));
+  std::vector<double> values(dist.data(), dist.data() + dist.size());
+  std::sort(values.begin(), values.end());
+  values.erase(std::unique(values.begin(), values.end()), values.end());
+  // The answer is one of the distances: the smallest with a perfect matching.
+  std::size_t lo = 0, hi = values.size() - 1;
+  while (lo < hi) {
+    const std::size_t mid = lo + (hi - lo) / 2;
+    if (perfect_matching_within(dist, values[mid])) hi = mid;
+    else lo = mid + 1;
+  }
+  return values[lo];
+}
+
+std::string_view to_string(assignment_failure kind) noexcept {
+  switch (kind) {
+    case assignment_failure::proved_impossible:
+      return "proved_impossible";
+    case assignment_failure::no_real_solution_found:
+      return "no_real_solution_found";
+    case assignment_failure::not_found:
+      return "not_found";
+  }
+  return "unknown";
+}
+
+eigenvalue_assignment assign_eigenvalues(const cmatrix& inverse, const cvector& targets,
+                                         const assignment_options& options) {
+  require_square(inverse, "inverse");
+  require_finite(inverse, "inverse");
+  if (targets.size() != inverse.rows()) {
+    throw precondition_error("targets", "targets must list n = " + std::to_string(inverse.rows()) +
+                                            " eigenvalues, got " + std::to_string(targets.size()));
+  }
+  require_finite(targets, "targets");
+  check_options(options);
+  options.stop.check("eigenvalue assignment (impossibility check)");
+  if (auto reason = impossibility(inverse, targets)) {
+    return no_assignment{assignment_failure::proved_impossible, *reason, inf, 0};
+  }
+  const double largest = targets.cwiseAbs().maxCoeff();
+  const double scale = largest > 0.0 ? largest : 1.0;
+  search_problem pb{inverse, targets, false, scale, options.tolerance * scale,
+                    inverse.rowwise().norm(), options};
+  // A real d gives a real DA, whose spectrum is conjugate-closed: only then
+  // is a real d worth looking for.
+  const bool conjugate_closed =
+      is_real(inverse) && matching_distance(targets, targets.conjugate()) <= pb.accept;
+  int starts = 0;
+  double best = inf;
+  std::string real_failure;
+  if (conjugate_closed) {
+    pb.real = true;
+    search_outcome real = search(pb);
+    if (real.found) return *real.found;
+    starts = real.starts_tried;
+    best = real.best_residual;
+    real_failure = failure_text("real", real, pb.accept) +
+                   " (a real A with a conjugate-closed spectrum need not have a real solution)";
+    if (!options.allow_complex_for_real) {
+      return no_assignment{assignment_failure::no_real_solution_found,
+                           real_failure + minor_diagnosis(inverse), best, starts};
+    }
+    pb.real = false;
+  }
+  search_outcome cplx = search(pb);
+  if (cplx.found) {
+    cplx.found->starts_tried += starts;
+    return *cplx.found;
+  }
+  std::string reason = failure_text("complex", cplx, pb.accept);
+  if (!real_failure.empty()) reason = real_failure + "; " + reason;
+  return no_assignment{assignment_failure::not_found, reason + minor_diagnosis(inverse),
+                       std::min(best, cplx.best_residual), starts + cplx.starts_tried};
+}
+
+}  // namespace formation::core
