@@ -150,28 +150,19 @@ double merit(const search_problem& pb, const eigen_state& s, index_vector& pairi
   return std::sqrt(sum);
 }
 
-// Newton step δ of J δ = −r, J = Y ∘ (AX)ᵀ (∂λ_i/∂d_j = y_i[j] (A x_i)[j]).
-// Complex d: the square complex system. Real d: the real least-squares
-// problem [Re J; Im J] δ = −[Re r; Im r], consistent at a solution whose
-// pairing respects conjugation, where Gauss–Newton is Newton. The
-// minimum-norm solution (complete orthogonal decomposition) keeps the step
-// finite when J is rank deficient.
-std::optional<cvector> newton_step(const search_problem& pb, const eigen_state& s,
-                                   const index_vector& pairing) {
-  const Eigen::Index n = s.values.size();
-  Eigen::PartialPivLU<cmatrix> lu(s.vectors);
-  const cmatrix y = lu.inverse();
-  const cmatrix ax = pb.a * s.vectors;
-  const cmatrix jac = y.cwiseProduct(ax.transpose());
-  cvector r(n);
-  for (Eigen::Index i = 0; i < n; ++i)
-    r(i) = s.values(i) - pb.targets(pairing(i));
-  if (!jac.allFinite()) return std::nullopt;
+// Newton step δ of J δ = −r. Complex d: the square complex system. Real d:
+// the real least-squares problem [Re J; Im J] δ = −[Re r; Im r], which is
+// consistent at a solution (the residuals come in conjugate pairs there),
+// where Gauss–Newton is Newton. The minimum-norm solution (complete
+// orthogonal decomposition) keeps the step finite when J is rank deficient.
+std::optional<cvector> solve_step(const cmatrix& jac, const cvector& r, bool real) {
+  if (!jac.allFinite() || !r.allFinite()) return std::nullopt;
   cvector step;
-  if (pb.real) {
-    rmatrix jr(2 * n, n);
+  if (real) {
+    const Eigen::Index m = jac.rows();
+    rmatrix jr(2 * m, jac.cols());
     jr << jac.real(), jac.imag();
-    rvector rr(2 * n);
+    rvector rr(2 * m);
     rr << r.real(), r.imag();
     const rvector delta = Eigen::CompleteOrthogonalDecomposition<rmatrix>(jr).solve(-rr);
     step = delta.cast<complex>();
@@ -182,54 +173,137 @@ std::optional<cvector> newton_step(const search_problem& pb, const eigen_state& 
   return step;
 }
 
+// The eigenvalue residual r_i = λ_i − μ_π(i) with J = Y ∘ (AX)ᵀ
+// (∂λ_i/∂d_j = y_i[j] (A x_i)[j]); merit φ = ‖r‖₂; converged at φ ≤ accept.
+struct eigen_model {
+  const search_problem& pb;
+  struct state {
+    double phi = inf;
+    eigen_state s;
+    index_vector pairing;
+  };
+  [[nodiscard]] double goal() const { return pb.accept; }
+  [[nodiscard]] state evaluate(const cvector& d) const {
+    state st;
+    st.s = decompose(pb.a, d, pb.real);
+    st.phi = merit(pb, st.s, st.pairing);
+    return st;
+  }
+  [[nodiscard]] std::optional<cvector> step(const state& st) const {
+    const Eigen::Index n = st.s.values.size();
+    Eigen::PartialPivLU<cmatrix> lu(st.s.vectors);
+    const cmatrix y = lu.inverse();
+    const cmatrix ax = pb.a * st.s.vectors;
+    cvector r(n);
+    for (Eigen::Index i = 0; i < n; ++i) r(i) = st.s.values(i) - pb.targets(st.pairing(i));
+    return solve_step(y.cwiseProduct(ax.transpose()), r, pb.real);
+  }
+};
+
+// Up to this n the characteristic-polynomial model backs up the eigenvalue
+// one; beyond it the polynomial's coefficients are too ill-conditioned.
+constexpr Eigen::Index polynomial_model_limit = 12;
+
+// The characteristic polynomial p_d(z) = det(zI − DA) against the target's
+// q(z) = Π(z − μ_k) at n points z_i = c + R e^{iπ(2i+1)/n} around the
+// targets (c their mean, real for a real d, so that the points are
+// conjugation-symmetric):
+//   f_i(d) = (p_d(z_i) − q(z_i)) / |q(z_i)|,
+//   ∂f_i/∂d_j = −p_d(z_i) [A (z_i I − DA)⁻¹]_jj / |q(z_i)|
+// (Jacobi's formula with ∂(zI − DA)/∂d_j = −e_j e_jᵀ A). p_d − q has degree
+// n − 1, so f = 0 exactly when the spectra agree as multisets. Unlike the
+// eigenvalue residual it is smooth where eigenvalues collide: real d moving
+// a real pair into a complex one, and repeated targets (Jordan blocks).
+// Cost O(n⁴) per evaluation (n inverses), hence only for small n.
+struct polynomial_model {
+  const search_problem& pb;
+  cvector points;
+  cvector q_at;
+  explicit polynomial_model(const search_problem& problem) : pb(problem) {
+    const Eigen::Index n = pb.a.rows();
+    complex c = pb.targets.mean();
+    if (pb.real) c = c.real();
+    const double spread = (pb.targets.array() - c).abs().maxCoeff();
+    const double radius = 1.5 * spread + 0.25 * pb.scale;
+    const double pi = std::acos(-1.0);
+    points.resize(n);
+    q_at.resize(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      points(i) = c + std::polar(radius, pi * static_cast<double>(2 * i + 1) / static_cast<double>(n));
+      q_at(i) = (points(i) - pb.targets.array()).prod();
+    }
+  }
+  struct state {
+    double phi = inf;
+    cvector f;
+    cmatrix jac;
+  };
+  [[nodiscard]] double goal() const { return pb.options.tolerance; }
+  [[nodiscard]] state evaluate(const cvector& d) const {
+    const Eigen::Index n = pb.a.rows();
+    const cmatrix da = d.asDiagonal() * pb.a;
+    state st;
+    st.f.resize(n);
+    st.jac.resize(n, n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const cmatrix m = points(i) * cmatrix::Identity(n, n) - da;
+      Eigen::PartialPivLU<cmatrix> lu(m);
+      const complex p = lu.determinant();
+      const cmatrix inv = lu.inverse();
+      const double w = std::abs(q_at(i));
+      st.f(i) = (p - q_at(i)) / w;
+      for (Eigen::Index j = 0; j < n; ++j)
+        st.jac(i, j) = -p * pb.a.row(j).transpose().cwiseProduct(inv.col(j)).sum() / w;
+    }
+    st.phi = st.f.allFinite() && st.jac.allFinite() ? st.f.norm() : inf;
+    return st;
+  }
+  [[nodiscard]] std::optional<cvector> step(const state& st) const {
+    return solve_step(st.jac, st.f, pb.real);
+  }
+};
+
 // The growth guard: some |d_j|·‖row j‖ beyond growth_limit · scale.
 bool runs_away(const search_problem& pb, const cvector& d) {
   return (d.cwiseAbs().cwiseProduct(pb.row_norms)).maxCoeff() >
          pb.options.growth_limit * pb.scale;
 }
 
-struct newton_run {
-  cvector d;
-  double merit = inf;
-};
-
-// Damped Newton from d: backtracking (t = 1, ½, ¼, … down to 2⁻²⁰) until
-// φ(d + tδ) < (1 − 10⁻⁴ t) φ(d), a step no longer than 10·(‖d‖∞ + the
-// start's size), stopped at φ ≤ 10⁻³·accept, when φ ≤ accept and a step
-// gains less than a factor 2 (the rounding floor), or when no step
-// decreases φ.
-newton_run run_newton(const search_problem& pb, cvector d) {
+// Damped Newton from d: backtracking (t = 1, ½, ¼, … down to 2⁻¹²) until
+// φ(d + tδ) < (1 − 10⁻⁴ t) φ(d), with steps no longer than 10·(‖d‖∞ + the
+// start's size). Stops at φ ≤ 10⁻³·goal; when φ ≤ goal and a step gains
+// less than a factor 2 (the rounding floor); when no step decreases φ; and
+// when ten iterations together gain less than a factor 2 (stagnation).
+template <class Model>
+cvector run_newton(const search_problem& pb, const Model& model, cvector d) {
   const double start_size = d.cwiseAbs().maxCoeff();
-  eigen_state s = decompose(pb.a, d, pb.real);
-  index_vector pairing;
-  double phi = merit(pb, s, pairing);
-  for (int it = 0; it < pb.options.max_iterations && phi > 1e-3 * pb.accept; ++it) {
+  auto st = model.evaluate(d);
+  std::vector<double> history{st.phi};
+  for (int it = 0; it < pb.options.max_iterations && st.phi > 1e-3 * model.goal(); ++it) {
     pb.options.stop.check("eigenvalue assignment (Newton iteration)");
-    const auto step = newton_step(pb, s, pairing);
+    const auto step = model.step(st);
     if (!step) break;
     const double length = step->cwiseAbs().maxCoeff();
     const double cap = 10.0 * (d.cwiseAbs().maxCoeff() + start_size);
     double t = length > cap ? cap / length : 1.0;
     bool accepted = false;
     double gain = 0.0;
-    for (int k = 0; k <= 20 && !accepted; ++k, t *= 0.5) {
+    for (int k = 0; k <= 12 && !accepted; ++k, t *= 0.5) {
       const cvector trial = d + t * *step;
       if (runs_away(pb, trial)) continue;
-      eigen_state ts = decompose(pb.a, trial, pb.real);
-      index_vector trial_pairing;
-      const double trial_phi = merit(pb, ts, trial_pairing);
-      if (trial_phi < (1.0 - 1e-4 * t) * phi) {
-        gain = phi / trial_phi;
+      auto trial_state = model.evaluate(trial);
+      if (trial_state.phi < (1.0 - 1e-4 * t) * st.phi) {
+        gain = st.phi / trial_state.phi;
         d = trial;
-        s = std::move(ts);
-        pairing = std::move(trial_pairing);
-        phi = trial_phi;
+        st = std::move(trial_state);
         accepted = true;
       }
     }
-    if (!accepted || (phi <= pb.accept && gain < 2.0)) break;
+    if (!accepted || (st.phi <= model.goal() && gain < 2.0)) break;
+    history.push_back(st.phi);
+    if (history.size() > 10 && st.phi > 0.5 * history[history.size() - 11]) break;
   }
-  return {std::move(d), phi};
+  return d;
 }
 
 // ------------------------------------------------------------------ starts
@@ -336,26 +410,79 @@ struct search_outcome {
   int starts_tried = 0;
 };
 
+// The largest number of targets within accept of one of them.
+int target_multiplicity(const search_problem& pb) {
+  int most = 1;
+  for (Eigen::Index k = 0; k < pb.targets.size(); ++k) {
+    const auto near = ((pb.targets.array() - pb.targets(k)).abs() <= pb.accept).count();
+    most = std::max(most, static_cast<int>(near));
+  }
+  return most;
+}
+
+struct verdict {
+  double residual = inf;
+  std::optional<assignment> accepted;
+};
+
+// Recomputes eig(DA) from d and accepts d when the matching distance is at
+// most pb.accept; with a target of multiplicity m > 1, at most
+// max(accept, tolerance^(1/m)·scale) provided the polynomial residual
+// max_i |f_i| (polynomial_model) is at most the tolerance: the computed
+// eigenvalues of a multiplicity-m cluster carry an error of order
+// (ε‖DA‖)^(1/m) however exact d is.
+verdict judge(const search_problem& pb, const cvector& d, int multiplicity) {
+  verdict v;
+  const eigen_state s = decompose(pb.a, d, pb.real);
+  if (!s.ok) return v;
+  v.residual = matching_distance(s.values, pb.targets);
+  std::optional<double> poly;
+  if (pb.a.rows() <= polynomial_model_limit) {
+    const auto st = polynomial_model(pb).evaluate(d);
+    poly = st.f.allFinite() ? st.f.cwiseAbs().maxCoeff() : inf;
+  }
+  double bound = pb.accept;
+  if (multiplicity > 1 && poly && *poly <= pb.options.tolerance) {
+    bound = std::max(bound, std::pow(pb.options.tolerance, 1.0 / multiplicity) * pb.scale);
+  }
+  if (!(v.residual <= bound)) return v;
+  v.accepted = assignment{d, pb.real, v.residual, eigenvector_condition(s), 0, 0, multiplicity,
+                          poly};
+  return v;
+}
+
+// One start: the eigenvalue model; when it fails and n is small, the
+// polynomial model from where it stopped, then the eigenvalue model again
+// to polish (quadratic once started near a simple solution).
+verdict solve_from(const search_problem& pb, const cvector& start, int multiplicity) {
+  const eigen_model eig{pb};
+  const cvector first = run_newton(pb, eig, start);
+  verdict best = judge(pb, first, multiplicity);
+  if (best.accepted || pb.a.rows() > polynomial_model_limit) return best;
+  const cvector second = run_newton(pb, polynomial_model(pb), first);
+  const verdict polished = judge(pb, run_newton(pb, eig, second), multiplicity);
+  if (polished.accepted) return polished;
+  verdict plain = judge(pb, second, multiplicity);
+  plain.residual = std::min({plain.residual, polished.residual, best.residual});
+  return plain;
+}
+
 search_outcome search(const search_problem& pb) {
   search_outcome out;
+  const int multiplicity = target_multiplicity(pb);
   std::vector<cvector> solutions;
   for (const cvector& start : make_starts(pb)) {
     ++out.starts_tried;
-    const newton_run run = run_newton(pb, start);
-    const eigen_state s = decompose(pb.a, run.d, pb.real);
-    if (!s.ok) continue;
-    const double residual = matching_distance(s.values, pb.targets);
-    out.best_residual = std::min(out.best_residual, residual);
-    if (!(residual <= pb.accept)) continue;
+    verdict v = solve_from(pb, start, multiplicity);
+    out.best_residual = std::min(out.best_residual, v.residual);
+    if (!v.accepted) continue;
+    const cvector& d = v.accepted->d;
     const bool seen = std::any_of(solutions.begin(), solutions.end(), [&](const cvector& other) {
-      return (other - run.d).cwiseAbs().maxCoeff() <= 1e-6 * run.d.cwiseAbs().maxCoeff();
+      return (other - d).cwiseAbs().maxCoeff() <= 1e-6 * d.cwiseAbs().maxCoeff();
     });
     if (seen) continue;
-    solutions.push_back(run.d);
-    const double condition = eigenvector_condition(s);
-    if (!out.found || condition < out.found->condition) {
-      out.found = assignment{run.d, pb.real, residual, condition, 0, 0};
-    }
+    solutions.push_back(d);
+    if (!out.found || v.accepted->condition < out.found->condition) out.found = v.accepted;
     if (static_cast<int>(solutions.size()) >= pb.options.enough_solutions) break;
   }
   if (out.found) {

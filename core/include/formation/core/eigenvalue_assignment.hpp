@@ -29,6 +29,7 @@
 // max_starts × max_iterations iterations.
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <variant>
@@ -77,6 +78,15 @@ struct assignment {
   double condition = 0.0;
   int starts_tried = 0;     // Newton runs started, over every phase
   int solutions_found = 0;  // distinct accepted solutions among them
+  // Largest multiplicity among the targets (targets within tolerance·max|μ|
+  // of each other count as one). With m > 1 the residual bound is
+  // max(tolerance, tolerance^(1/m))·max|μ| and polynomial_residual must be
+  // at most the tolerance: eigenvalues of a multiplicity-m cluster are only
+  // computable to about (ε‖DA‖)^(1/m) however exact d is.
+  int multiplicity = 1;
+  // max_i |det(z_i I − DA) − Π_k(z_i − μ_k)| / |Π_k(z_i − μ_k)| at n points
+  // z_i on a circle around the targets (n ≤ 12 only; empty beyond).
+  std::optional<double> polynomial_residual;
 };
 
 enum class assignment_failure {
