@@ -108,20 +108,21 @@ struct eigen_state {
 
 // Eigen-decomposition of DA: real Schur (EigenSolver) for real d and A, so
 // that the computed spectrum is exactly conjugate-closed; complex otherwise.
-eigen_state decompose(const cmatrix& a, const cvector& d, bool real) {
+// Without `vectors` only the eigenvalues (about half the cost at n = 40).
+eigen_state decompose(const cmatrix& a, const cvector& d, bool real, bool vectors = true) {
   eigen_state s;
   if (real) {
     const rmatrix m = d.real().asDiagonal() * a.real();
-    Eigen::EigenSolver<rmatrix> solver(m, true);
+    Eigen::EigenSolver<rmatrix> solver(m, vectors);
     if (solver.info() != Eigen::Success) return s;
     s.values = solver.eigenvalues();
-    s.vectors = solver.eigenvectors();
+    if (vectors) s.vectors = solver.eigenvectors();
   } else {
     const cmatrix m = d.asDiagonal() * a;
-    Eigen::ComplexEigenSolver<cmatrix> solver(m, true);
+    Eigen::ComplexEigenSolver<cmatrix> solver(m, vectors);
     if (solver.info() != Eigen::Success) return s;
     s.values = solver.eigenvalues();
-    s.vectors = solver.eigenvectors();
+    if (vectors) s.vectors = solver.eigenvectors();
   }
   s.ok = s.values.allFinite() && s.vectors.allFinite();
   return s;
@@ -129,11 +130,11 @@ eigen_state decompose(const cmatrix& a, const cvector& d, bool real) {
 
 struct search_problem {
   const cmatrix& a;
-  const cvector& targets;
+  cvector targets;
   bool real = false;
-  double scale = 1.0;       // max|μ| (1 when every target is 0)
-  double accept = 0.0;      // tolerance · scale
-  rvector row_norms;        // ‖row j of A‖₂
+  double scale = 1.0;   // max|μ| (1 when every target is 0)
+  double accept = 0.0;  // tolerance · scale
+  rvector row_norms;    // ‖row j of A‖₂
   const assignment_options& options;
 };
 
@@ -175,27 +176,33 @@ std::optional<cvector> solve_step(const cmatrix& jac, const cvector& r, bool rea
 
 // The eigenvalue residual r_i = λ_i − μ_π(i) with J = Y ∘ (AX)ᵀ
 // (∂λ_i/∂d_j = y_i[j] (A x_i)[j]); merit φ = ‖r‖₂; converged at φ ≤ accept.
+// Trial points of the line search need only eigenvalues; the eigenvectors
+// are computed for the step, at accepted points only.
 struct eigen_model {
   const search_problem& pb;
   struct state {
     double phi = inf;
-    eigen_state s;
-    index_vector pairing;
+    cvector d;
   };
   [[nodiscard]] double goal() const { return pb.accept; }
   [[nodiscard]] state evaluate(const cvector& d) const {
-    state st;
-    st.s = decompose(pb.a, d, pb.real);
-    st.phi = merit(pb, st.s, st.pairing);
-    return st;
+    index_vector pairing;
+    return {merit(pb, decompose(pb.a, d, pb.real, false), pairing), d};
   }
   [[nodiscard]] std::optional<cvector> step(const state& st) const {
-    const Eigen::Index n = st.s.values.size();
-    Eigen::PartialPivLU<cmatrix> lu(st.s.vectors);
+    const eigen_state s = decompose(pb.a, st.d, pb.real);
+    index_vector pairing;
+    if (!(merit(pb, s, pairing) < inf)) return std::nullopt;
+    return step(s, pairing);
+  }
+  [[nodiscard]] std::optional<cvector> step(const eigen_state& s,
+                                            const index_vector& pairing) const {
+    const Eigen::Index n = s.values.size();
+    Eigen::PartialPivLU<cmatrix> lu(s.vectors);
     const cmatrix y = lu.inverse();
-    const cmatrix ax = pb.a * st.s.vectors;
+    const cmatrix ax = pb.a * s.vectors;
     cvector r(n);
-    for (Eigen::Index i = 0; i < n; ++i) r(i) = st.s.values(i) - pb.targets(st.pairing(i));
+    for (Eigen::Index i = 0; i < n; ++i) r(i) = s.values(i) - pb.targets(pairing(i));
     return solve_step(y.cwiseProduct(ax.transpose()), r, pb.real);
   }
 };
@@ -229,7 +236,8 @@ struct polynomial_model {
     points.resize(n);
     q_at.resize(n);
     for (Eigen::Index i = 0; i < n; ++i) {
-      points(i) = c + std::polar(radius, pi * static_cast<double>(2 * i + 1) / static_cast<double>(n));
+      points(i) =
+          c + std::polar(radius, pi * static_cast<double>(2 * i + 1) / static_cast<double>(n));
       q_at(i) = (points(i) - pb.targets.array()).prod();
     }
   }
@@ -265,8 +273,7 @@ struct polynomial_model {
 
 // The growth guard: some |d_j|·‖row j‖ beyond growth_limit · scale.
 bool runs_away(const search_problem& pb, const cvector& d) {
-  return (d.cwiseAbs().cwiseProduct(pb.row_norms)).maxCoeff() >
-         pb.options.growth_limit * pb.scale;
+  return (d.cwiseAbs().cwiseProduct(pb.row_norms)).maxCoeff() > pb.options.growth_limit * pb.scale;
 }
 
 // Damped Newton from d: backtracking (t = 1, ½, ¼, … down to 2⁻¹²) until
@@ -275,11 +282,11 @@ bool runs_away(const search_problem& pb, const cvector& d) {
 // less than a factor 2 (the rounding floor); when no step decreases φ; and
 // when ten iterations together gain less than a factor 2 (stagnation).
 template <class Model>
-cvector run_newton(const search_problem& pb, const Model& model, cvector d) {
+cvector run_newton(const search_problem& pb, const Model& model, cvector d, int iterations) {
   const double start_size = d.cwiseAbs().maxCoeff();
   auto st = model.evaluate(d);
   std::vector<double> history{st.phi};
-  for (int it = 0; it < pb.options.max_iterations && st.phi > 1e-3 * model.goal(); ++it) {
+  for (int it = 0; it < iterations && st.phi > 1e-3 * model.goal(); ++it) {
     pb.options.stop.check("eigenvalue assignment (Newton iteration)");
     const auto step = model.step(st);
     if (!step) break;
@@ -306,6 +313,119 @@ cvector run_newton(const search_problem& pb, const Model& model, cvector d) {
   return d;
 }
 
+// ------------------------------------------------------------ continuation
+
+// Hungarian pairing of values(subset_v) with targets(subset_t): writes
+// nu(t) = the value paired with target t.
+void pair_subsets(const cvector& values, const std::vector<Eigen::Index>& subset_v,
+                  const cvector& targets, const std::vector<Eigen::Index>& subset_t, cvector& nu) {
+  const auto m = static_cast<Eigen::Index>(subset_v.size());
+  rmatrix cost(m, m);
+  for (Eigen::Index i = 0; i < m; ++i)
+    for (Eigen::Index j = 0; j < m; ++j)
+      cost(i, j) = std::norm(values(subset_v[static_cast<std::size_t>(i)]) -
+                             targets(subset_t[static_cast<std::size_t>(j)]));
+  const index_vector p = min_cost_assignment(cost);
+  for (Eigen::Index i = 0; i < m; ++i)
+    nu(subset_t[static_cast<std::size_t>(p(i))]) = values(subset_v[static_cast<std::size_t>(i)]);
+}
+
+// The start ν of the target path μ(t) = (1 − t)ν + tμ: ν_k is the
+// eigenvalue of D₀A paired with μ_k. Complex d: Hungarian pairing. Real d:
+// the path must stay conjugate-closed and free of collisions, so real
+// eigenvalues go to real targets in sorted order (monotone paths on the
+// line never cross) and upper half-plane ones to upper half-plane targets
+// (and lower to lower); empty when the counts differ.
+std::optional<cvector> path_start(const search_problem& pb, const cvector& values) {
+  const Eigen::Index n = values.size();
+  cvector nu(n);
+  if (!pb.real) {
+    std::vector<Eigen::Index> all(static_cast<std::size_t>(n));
+    std::iota(all.begin(), all.end(), Eigen::Index{0});
+    pair_subsets(values, all, pb.targets, all, nu);
+    return nu;
+  }
+  std::vector<Eigen::Index> part_v[3], part_t[3];  // real, upper, lower
+  auto side = [&](complex z, double tol) { return z.imag() > tol ? 1 : (z.imag() < -tol ? 2 : 0); };
+  for (Eigen::Index k = 0; k < n; ++k) {
+    part_v[side(values(k), 0.0)].push_back(k);
+    part_t[side(pb.targets(k), pb.accept)].push_back(k);
+  }
+  for (int p = 0; p < 3; ++p)
+    if (part_v[p].size() != part_t[p].size()) return std::nullopt;
+  auto by_real = [](const cvector& v) {
+    return [&v](Eigen::Index x, Eigen::Index y) { return v(x).real() < v(y).real(); };
+  };
+  std::sort(part_v[0].begin(), part_v[0].end(), by_real(values));
+  std::sort(part_t[0].begin(), part_t[0].end(), by_real(pb.targets));
+  for (std::size_t k = 0; k < part_v[0].size(); ++k) nu(part_t[0][k]) = values(part_v[0][k]);
+  for (int p = 1; p < 3; ++p) pair_subsets(values, part_v[p], pb.targets, part_t[p], nu);
+  return nu;
+}
+
+// The corrector of track: at most 5 full Newton steps from d, each of
+// which must at least halve φ (Newton's contraction near a simple
+// solution; otherwise the step in t was too long), until φ ≤ sub.accept.
+std::optional<cvector> correct(const search_problem& sub, cvector d) {
+  const eigen_model model{sub};
+  eigen_state s = decompose(sub.a, d, sub.real);
+  index_vector pairing;
+  double phi = merit(sub, s, pairing);
+  for (int it = 0; it < 5 && phi > sub.accept; ++it) {
+    sub.options.stop.check("eigenvalue assignment (continuation)");
+    const auto step = model.step(s, pairing);
+    if (!step) return std::nullopt;
+    const cvector trial = d + *step;
+    eigen_state next = decompose(sub.a, trial, sub.real);
+    index_vector next_pairing;
+    const double next_phi = merit(sub, next, next_pairing);
+    if (!(next_phi <= 0.5 * phi)) return std::nullopt;
+    d = trial;
+    s = std::move(next);
+    pairing = std::move(next_pairing);
+    phi = next_phi;
+  }
+  if (!(phi <= sub.accept)) return std::nullopt;
+  return d;
+}
+
+// Continuation from d₀ (a solution for the targets ν = λ(D₀A)) along
+// μ(t) = (1 − t)ν + tμ: at each t the secant predictor (the last two path
+// points extrapolated linearly; d itself at the first step), then the
+// corrector to φ ≤ 10⁻⁴·scale (the end point is polished by run_newton).
+// The first step moves no target by more than 5 % of max|μ|; the step in t
+// grows by half after a success (at most ¼) and halves after a failure.
+// Given up below 2⁻¹⁴ or after 120 corrector attempts: the path then passes
+// near a singular target set (colliding eigenvalues, or d running off to
+// infinity), and another start is cheaper.
+std::optional<cvector> track(const search_problem& pb, cvector d) {
+  const eigen_state s0 = decompose(pb.a, d, pb.real, false);
+  if (!s0.ok) return std::nullopt;
+  const auto nu = path_start(pb, s0.values);
+  if (!nu) return std::nullopt;
+  search_problem sub = pb;
+  sub.accept = 1e-4 * pb.scale;
+  const double travel = (*nu - pb.targets).cwiseAbs().maxCoeff();
+  double t = 0.0, dt = travel > 0.0 ? std::min(0.0625, 0.05 * pb.scale / travel) : 1.0;
+  cvector velocity = cvector::Zero(d.size());  // dd/dt from the last two points
+  for (int attempt = 0; t < 1.0; ++attempt) {
+    if (attempt == 120) return std::nullopt;
+    const double next = std::min(1.0, t + dt);
+    sub.targets = (1.0 - next) * *nu + next * pb.targets;
+    const cvector predicted = d + (next - t) * velocity;
+    if (const auto corrected = correct(sub, predicted)) {
+      velocity = (*corrected - d) / (next - t);
+      d = *corrected;
+      t = next;
+      dt = std::min(0.25, 1.5 * dt);
+    } else {
+      dt *= 0.5;
+      if (dt < 1.0 / 16384.0) return std::nullopt;
+    }
+  }
+  return d;
+}
+
 // ------------------------------------------------------------------ starts
 
 // ã_kk: a_kk, or ‖row k‖ when the diagonal entry is negligible.
@@ -328,14 +448,14 @@ cvector pairing_start(const search_problem& pb, const index_vector& pi) {
   cvector d(pb.a.rows());
   for (Eigen::Index k = 0; k < d.size(); ++k) {
     const complex mu = pb.targets(pi(k));
-    d(k) = pb.real ? complex((mu.real() + 0.5 * mu.imag()) / scales(k).real(), 0.0)
-                   : mu / scales(k);
+    d(k) =
+        pb.real ? complex((mu.real() + 0.5 * mu.imag()) / scales(k).real(), 0.0) : mu / scales(k);
   }
   return d;
 }
 
 // The random start of index k (see make_starts).
-cvector random_start(const search_problem& pb, std::mt19937_64& rng, int k) {
+cvector random_candidate(const search_problem& pb, std::mt19937_64& rng, int k) {
   const Eigen::Index n = pb.a.rows();
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   cvector d(n);
@@ -344,8 +464,8 @@ cvector random_start(const search_problem& pb, std::mt19937_64& rng, int k) {
     std::shuffle(pi.begin(), pi.end(), rng);
     d = pairing_start(pb, pi);
     for (Eigen::Index j = 0; j < n; ++j) {
-      const complex jitter = pb.real ? complex(unit(rng) - 0.5, 0.0)
-                                     : complex(unit(rng) - 0.5, unit(rng) - 0.5);
+      const complex jitter =
+          pb.real ? complex(unit(rng) - 0.5, 0.0) : complex(unit(rng) - 0.5, unit(rng) - 0.5);
       d(j) *= 1.0 + 0.6 * jitter;
     }
     return d;
@@ -356,6 +476,22 @@ cvector random_start(const search_problem& pb, std::mt19937_64& rng, int k) {
     const double size = pb.scale / row * (0.5 + unit(rng));
     d(j) = pb.real ? complex(unit(rng) < 0.5 ? -size : size, 0.0)
                    : std::polar(size, two_pi * unit(rng));
+  }
+  return d;
+}
+
+// Real d: up to 40 candidates are drawn until DA has as many real
+// eigenvalues as there are real targets, so that continuation (track) can
+// start from it; each costs one eigenvalue computation.
+cvector random_start(const search_problem& pb, std::mt19937_64& rng, int k) {
+  cvector d = random_candidate(pb, rng, k);
+  if (!pb.real) return d;
+  const auto real_targets = (pb.targets.imag().array().abs() <= pb.accept).count();
+  for (int attempt = 0; attempt < 40; ++attempt) {
+    const rmatrix m = d.real().asDiagonal() * pb.a.real();
+    const cvector values = Eigen::EigenSolver<rmatrix>(m, false).eigenvalues();
+    if ((values.imag().array() == 0.0).count() == real_targets) break;
+    d = random_candidate(pb, rng, k);
   }
   return d;
 }
@@ -374,9 +510,8 @@ std::vector<cvector> make_starts(const search_problem& pb) {
   std::sort(by_target.begin(), by_target.end(), [&](Eigen::Index x, Eigen::Index y) {
     return pb.targets(x).real() < pb.targets(y).real();
   });
-  std::sort(by_diagonal.begin(), by_diagonal.end(), [&](Eigen::Index x, Eigen::Index y) {
-    return pb.a(x, x).real() < pb.a(y, y).real();
-  });
+  std::sort(by_diagonal.begin(), by_diagonal.end(),
+            [&](Eigen::Index x, Eigen::Index y) { return pb.a(x, x).real() < pb.a(y, y).real(); });
   index_vector sorted(n), reversed(n);
   for (Eigen::Index k = 0; k < n; ++k) {
     sorted(by_diagonal(k)) = by_target(k);
@@ -446,21 +581,31 @@ verdict judge(const search_problem& pb, const cvector& d, int multiplicity) {
     bound = std::max(bound, std::pow(pb.options.tolerance, 1.0 / multiplicity) * pb.scale);
   }
   if (!(v.residual <= bound)) return v;
-  v.accepted = assignment{d, pb.real, v.residual, eigenvector_condition(s), 0, 0, multiplicity,
-                          poly};
+  v.accepted =
+      assignment{d, pb.real, v.residual, eigenvector_condition(s), 0, 0, multiplicity, poly};
   return v;
 }
 
-// One start: the eigenvalue model; when it fails and n is small, the
-// polynomial model from where it stopped, then the eigenvalue model again
-// to polish (quadratic once started near a simple solution).
+// One start: continuation from it (track) polished by the eigenvalue
+// model; when that fails, the damped eigenvalue model from the start
+// itself; when that fails too and n is small, the polynomial model from
+// where it stopped, then the eigenvalue model again to polish (quadratic
+// once near a simple solution).
 verdict solve_from(const search_problem& pb, const cvector& start, int multiplicity) {
   const eigen_model eig{pb};
-  const cvector first = run_newton(pb, eig, start);
-  verdict best = judge(pb, first, multiplicity);
-  if (best.accepted || pb.a.rows() > polynomial_model_limit) return best;
-  const cvector second = run_newton(pb, polynomial_model(pb), first);
-  const verdict polished = judge(pb, run_newton(pb, eig, second), multiplicity);
+  const int iterations = pb.options.max_iterations;
+  verdict best;
+  if (const auto tracked = track(pb, start)) {
+    best = judge(pb, run_newton(pb, eig, *tracked, iterations), multiplicity);
+    if (best.accepted) return best;
+  }
+  const cvector first = run_newton(pb, eig, start, iterations);
+  const verdict direct = judge(pb, first, multiplicity);
+  if (direct.accepted) return direct;
+  best.residual = std::min(best.residual, direct.residual);
+  if (pb.a.rows() > polynomial_model_limit) return best;
+  const cvector second = run_newton(pb, polynomial_model(pb), first, iterations);
+  const verdict polished = judge(pb, run_newton(pb, eig, second, iterations), multiplicity);
   if (polished.accepted) return polished;
   verdict plain = judge(pb, second, multiplicity);
   plain.residual = std::min({plain.residual, polished.residual, best.residual});
@@ -581,8 +726,7 @@ std::string minor_diagnosis(const cmatrix& a) {
   for (std::size_t k = 0; k < std::min<std::size_t>(vanishing.size(), 4); ++k)
     out << (k ? ", " : "") << subset_text(vanishing[k], n);
   if (vanishing.size() > 4) out << " and " << vanishing.size() - 4 << " more";
-  out << " (0-based rows/columns) of inverse(Phi) vanish"
-      << (vanishing.size() > 1 ? "" : "es")
+  out << " (0-based rows/columns) of inverse(Phi) vanish" << (vanishing.size() > 1 ? "" : "es")
       << ": some spectra are then unreachable, or reachable only as ‖d‖ → ∞";
   return out.str();
 }
@@ -624,8 +768,10 @@ double matching_distance(const cvector& a, const cvector& b) {
   std::size_t lo = 0, hi = values.size() - 1;
   while (lo < hi) {
     const std::size_t mid = lo + (hi - lo) / 2;
-    if (perfect_matching_within(dist, values[mid])) hi = mid;
-    else lo = mid + 1;
+    if (perfect_matching_within(dist, values[mid]))
+      hi = mid;
+    else
+      lo = mid + 1;
   }
   return values[lo];
 }
@@ -658,8 +804,8 @@ eigenvalue_assignment assign_eigenvalues(const cmatrix& inverse, const cvector& 
   }
   const double largest = targets.cwiseAbs().maxCoeff();
   const double scale = largest > 0.0 ? largest : 1.0;
-  search_problem pb{inverse, targets, false, scale, options.tolerance * scale,
-                    inverse.rowwise().norm(), options};
+  search_problem pb{
+      inverse, targets, false, scale, options.tolerance * scale, inverse.rowwise().norm(), options};
   // A real d gives a real DA, whose spectrum is conjugate-closed: only then
   // is a real d worth looking for.
   const bool conjugate_closed =

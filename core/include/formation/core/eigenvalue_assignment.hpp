@@ -6,27 +6,41 @@
 // of A is nonzero (in general n! of them, counted with multiplicity). Real
 // solutions for a real A and a conjugate-closed spectrum need not exist.
 //
-// Method (docs/stabilizers.md): Newton's method on the eigenvalue residual
+// Method (docs/stabilizers.md). The residual is the eigenvalue one,
 //   r_i(d) = λ_i(DA) − μ_π(i),
 // π the pairing of computed eigenvalues with targets that minimises Σ|r_i|²
-// (Hungarian algorithm, recomputed every iteration), with the first-order
+// (Hungarian algorithm, recomputed at every point), with the first-order
 // eigenvalue derivatives
 //   ∂λ_i/∂d_j = y_i[j] (A x_i)[j],   DA x_i = λ_i x_i,  Y = X⁻¹ (y_iᵀ x_i = 1),
 // so J = Y ∘ (AX)ᵀ. Unlike matching characteristic-polynomial coefficients
-// (or det(zI − DA) at sample points) this stays accurate for spread spectra
+// (or det(zI − DA) at sample points) it stays accurate for spread spectra
 // at n ≈ 40, where the coefficient map is as ill-conditioned as Wilkinson's
-// polynomial, and each iteration is O(n³) (one eigen-decomposition and one
-// inverse) instead of the O(n⁴) of det(μ_k I − DA) with its n LUs. Its
-// weakness is a repeated target: at a solution with a multiple eigenvalue
-// (a Jordan block when A is not diagonal) λ(d) is not differentiable, J is
-// singular and computed eigenvalues of a multiplicity-m cluster are only
-// accurate to about (ε‖DA‖)^(1/m); such targets are then reported as not
-// found (with the residual reached), not hidden behind a loose tolerance.
+// polynomial, and each evaluation is O(n³) (one eigen-decomposition and one
+// inverse) instead of the O(n⁴) of det(μ_k I − DA) with its n LUs.
+// From each start d₀:
+//  1. continuation: the targets move from λ(D₀A) (where d₀ is a solution)
+//     to μ along a straight line, tracked by secant predictor and Newton
+//     corrector; then Newton polishes the end point;
+//  2. otherwise damped Newton (backtracking on ‖r‖₂) from d₀ itself;
+//  3. otherwise, for n ≤ 12, Newton on the characteristic polynomial at n
+//     points around the targets, which stays smooth where eigenvalues
+//     collide (real d turning a real pair into a complex one, and repeated
+//     targets, i.e. Jordan blocks, where J is singular), then 1. polishes.
+// Repeated targets: the computed eigenvalues of a multiplicity-m cluster
+// are only accurate to about (ε‖DA‖)^(1/m) however exact d is, so the
+// acceptance is then stated on the polynomial (see assignment::multiplicity).
 //
-// Cost: each Newton iteration is one eigen-decomposition of DA with
-// eigenvectors, X⁻¹ and a least-squares solve, O(n³), plus one more
-// eigen-decomposition per line-search halving; at most
-// max_starts × max_iterations iterations.
+// Limits: real d are found for small n with enough starts only (real
+// solutions are a subset of the n! complex ones and continuation in real
+// arithmetic stops where the real solution branch folds back); random real
+// A at n = 40 gave neither a real nor a complex d from 16 starts each.
+//
+// Cost: every evaluation is one eigen-decomposition of DA, O(n³) (about
+// 1.7 ms with eigenvectors for a complex 40×40 matrix on the development
+// machine); a continuation takes some 100–300 of them. A complex n = 40
+// problem took 0.7–4.5 s wall-clock on a loaded 2-core machine with
+// enough_solutions = 1 (1 to 5 starts); n ≤ 10 takes milliseconds.
+// At most max_starts starts, each bounded by the caps of its phases.
 #include <cstdint>
 #include <limits>
 #include <optional>
