@@ -37,7 +37,7 @@
 //
 // Cost: every evaluation is one eigen-decomposition of DA, O(n³) (about
 // 1.7 ms with eigenvectors for a complex 40×40 matrix on the development
-// machine); a continuation takes some 100–300 of them. A complex n = 40
+// machine); one successful start at n = 40 took about 450 of them. A complex n = 40
 // problem took 0.8–7 s wall-clock on a loaded 2-core machine with
 // enough_solutions = 1 (1 to 5 starts); n ≤ 10 takes milliseconds.
 // At most max_starts starts, each bounded by the caps of its phases.
