@@ -21,6 +21,7 @@ add_executable(formation_core_tests
   core/quality_test.cpp
   core/stabilizer_design_test.cpp
   core/objectives_test.cpp
+  core/eigenvalue_assignment_test.cpp
   support/test_support.cpp)
 target_include_directories(formation_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(formation_core_tests
