@@ -25,7 +25,6 @@ add_library(formation_core
   src/pairing_search.cpp
   src/margin_polish.cpp
   src/double_integrator.cpp
-<<<<<<< HEAD
   src/quality.cpp
   src/quality_lyapunov.cpp
   src/quality_transient.cpp
@@ -33,10 +32,8 @@ add_library(formation_core
   src/objective_descent.cpp
   src/objective_peak.cpp
   src/objectives.cpp
-  src/stabilizer_design.cpp)
-=======
+  src/stabilizer_design.cpp
   src/eigenvalue_assignment.cpp)
->>>>>>> assign
 add_library(formation::core ALIAS formation_core)
 target_include_directories(formation_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # Boost: only the header-only Odeint, inside simulation.cpp (nothing is linked).
