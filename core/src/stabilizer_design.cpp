@@ -1,6 +1,7 @@
 #include "formation/core/stabilizer_design.hpp"
 
 #include <cmath>
+#include <string>
 #include <utility>
 
 #include "formation/core/error.hpp"
@@ -40,6 +41,8 @@ std::string_view to_string(design_objective objective) noexcept {
       return "lq";
     case design_objective::transient:
       return "transient";
+    case design_objective::assign:
+      return "assign";
   }
   return "unknown";
 }
@@ -63,8 +66,78 @@ quality_report assess_paired_double(const cmatrix& inverse, const cvector& d1, c
   return assess_double(columns, moved1, moved2, options);
 }
 
+namespace {
+
+// The pairing the assignment runs for: given (identity), explicit, or the
+// first maximum-product matching.
+std::optional<std::vector<int>> assignment_pairing(const cmatrix& inverse,
+                                                   const stabilizer_options& o,
+                                                   std::string& reason) {
+  const int n = static_cast<int>(inverse.rows());
+  switch (o.pairing) {
+    case pairing_choice::given:
+      return identity_pairing(n);
+    case pairing_choice::explicit_sigma:
+      require_pairing(o.explicit_pairing, n, "explicit_pairing");
+      return o.explicit_pairing;
+    case pairing_choice::matched: {
+      pairing_matches m = matched_pairing(inverse, 1, o.stop);
+      if (!m.found()) {
+        reason = m.reason;
+        return std::nullopt;
+      }
+      return std::move(m.optima.front());
+    }
+  }
+  return identity_pairing(n);
+}
+
+// eig(D·PA) = the spectrum, then verified on A with σ and assessed.
+stabilization<designed_single> assign_spectrum(const transform& t, const design_options& options) {
+  const cmatrix& a = t.inverse();
+  if (options.construction.rate) {
+    throw precondition_error("rate", "the assigned spectrum fixes the rate: give no rate");
+  }
+  if (options.spectrum.size() != a.rows() || !options.spectrum.allFinite() ||
+      !(options.spectrum.real().minCoeff() > 0.0)) {
+    throw precondition_error("spectrum", "the spectrum must hold " + std::to_string(a.rows()) +
+                                             " finite eigenvalues, each with Re > 0");
+  }
+  std::string reason;
+  const std::optional<std::vector<int>> sigma =
+      assignment_pairing(a, options.construction, reason);
+  if (!sigma) return no_stabilizer{failure_kind::proved_impossible, reason};
+  assignment_options how;
+  how.stop = options.construction.stop;
+  how.allow_complex_for_real = options.construction.requested_field != field::real_numbers;
+  eigenvalue_assignment found = assign_eigenvalues(permuted_rows(a, *sigma), options.spectrum, how);
+  if (const auto* none = std::get_if<no_assignment>(&found)) {
+    return no_stabilizer{none->kind == assignment_failure::proved_impossible
+                             ? failure_kind::proved_impossible
+                             : failure_kind::not_found,
+                         none->reason};
+  }
+  designed_single out;
+  out.objective = design_objective::assign;
+  out.assigned = std::get<assignment>(std::move(found));
+  single_stabilizer& s = out.stabilizer;
+  s.d = out.assigned->d;
+  s.real = is_real(s.d);
+  s.pairing = *sigma;
+  s.verified = verify_single(a, s.d, s.pairing, how.stop);
+  if (!s.verified.stable) {
+    return no_stabilizer{failure_kind::not_found,
+                         "the assigned D failed the independent eigenvalue check"};
+  }
+  out.quality = assess_paired_single(a, s.d, s.pairing, {options.effort_weight, how.stop});
+  return out;
+}
+
+}  // namespace
+
 stabilization<designed_single> design_single(const transform& t, const design_options& options) {
   require_effort_weight(options.effort_weight);
+  if (options.objective == design_objective::assign) return assign_spectrum(t, options);
   stabilizer_options construction = options.construction;
   const std::optional<double> rate = construction.rate;
   // lq and transient start from the unscaled construction and meet the

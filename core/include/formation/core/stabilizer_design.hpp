@@ -10,7 +10,10 @@
 //              initial errors), minimised over the diagonal from the
 //              construction's D; a rate is a constraint decay_rate ≥ rate;
 //   transient  the sampled transient peak of e^{−Kt}, minimised the same way,
-//              then scaled to the rate (the peak is scale-free).
+//              then scaled to the rate (the peak is scale-free);
+//   assign     eig(DPΦ⁻¹) equal to a given spectrum in the open right half
+//              plane (eigenvalue_assignment.hpp), for the pairing asked
+//              ("matched" takes the first maximum-product matching); no rate.
 // K = Φ⁻¹DP is the z-domain gain. Every result is verified from scratch and
 // assessed (quality.hpp) as it is returned.
 #include <optional>
@@ -18,13 +21,14 @@
 #include <vector>
 
 #include "formation/core/double_integrator.hpp"
+#include "formation/core/eigenvalue_assignment.hpp"
 #include "formation/core/objectives.hpp"
 #include "formation/core/quality.hpp"
 #include "formation/core/stabilizer.hpp"
 
 namespace formation::core {
 
-enum class design_objective { margin, lq, transient };
+enum class design_objective { margin, lq, transient, assign };
 
 struct design_options {
   // The construction: field, pairing, polish, stop, before_search. Its
@@ -33,12 +37,14 @@ struct design_options {
   design_objective objective = design_objective::margin;
   double effort_weight = 1.0;  // r of the LQ cost (objective and report), finite and > 0
   int max_iterations = 200;    // descent steps for lq and transient
+  cvector spectrum;            // assign: the n eigenvalues wanted, every Re > 0
 };
 
 struct designed_single {
   single_stabilizer stabilizer;             // d, σ, ordering, verification
   design_objective objective = design_objective::margin;
   std::optional<optimised_gain> descent;    // lq and transient: how the descent went
+  std::optional<assignment> assigned;       // assign: residual, condition, starts
   quality_report quality;                   // of K = Φ⁻¹DP
 };
 
