@@ -6,6 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cstdint>
+#include <cstdlib>
 #include <exception>
 #include <random>
 #include <string>
@@ -125,6 +126,26 @@ BENCHMARK(BM_single_jacobi_last_agent_first)
     ->Arg(1000)
     ->Unit(benchmark::kMillisecond)
     ->Complexity(benchmark::oAuto);
+
+// (d'') The Jacobi transform in its natural chain order, n = 100 and 200:
+// the greedy search at its largest. One iteration each; n = 200 costs a
+// minute, so it is registered only when FORMATION_BENCH_LARGE is set and
+// stays out of the smoke run of scripts/test.sh (every case, min time 0.01 s).
+void BM_single_jacobi_natural(benchmark::State& state) {
+  const auto n = static_cast<int>(state.range(0));
+  guarded(state, [&] { run_single(state, fc::transform::jacobi(n)); });
+}
+BENCHMARK(BM_single_jacobi_natural)->Arg(100)->Iterations(1)->Unit(benchmark::kMillisecond);
+const bool large_natural_registered = [] {
+  const char* large = std::getenv("FORMATION_BENCH_LARGE");
+  if (large != nullptr && *large != '\0') {
+    benchmark::RegisterBenchmark("BM_single_jacobi_natural", BM_single_jacobi_natural)
+        ->Arg(200)
+        ->Iterations(1)
+        ->Unit(benchmark::kMillisecond);
+  }
+  return true;
+}();
 
 // (e) The paper's 6-agent transform, eq (phi): its Φ⁻¹ has vanishing leading
 // minors 2–4, so only a non-natural ordering works.

@@ -53,7 +53,9 @@ class greedy_builder {
   // A step whose margin collapses (falls under a fifth of the previous one)
   // usually means an earlier choice left a hard index behind: the builder
   // then steps back, bans that choice and tries the next best, within a
-  // budget of n backtracks over the last few steps.
+  // budget of min(n, 16) backtracks over the last few steps: past a few,
+  // further backtracks at the last steps of a large n each cost a round of
+  // O(n³) trials and rarely find a better step.
   bool run(int first, std::string& reason) {
     const auto pos = static_cast<Eigen::Index>(
         std::find(state_.remaining.begin(), state_.remaining.end(), first) -
@@ -68,7 +70,7 @@ class greedy_builder {
     // λ₁ = d₁ a_ff = 1: the scale is irrelevant to ρ and fixed later.
     append(pos, Scalar(1.0) / s, 1.0);
     std::deque<builder_state> history;
-    int backtracks_left = static_cast<int>(a_.rows());
+    int backtracks_left = std::min(static_cast<int>(a_.rows()), max_backtracks);
     while (!state_.remaining.empty()) {
       stop_.check("the stabilizer search");
       const extension best = best_extension();
@@ -112,6 +114,7 @@ class greedy_builder {
  private:
   static constexpr double collapse_ratio = 0.2;
   static constexpr std::size_t max_history = 8;
+  static constexpr int max_backtracks = 16;
 
   struct builder_state {
     std::vector<int> chosen;     // S, in order

@@ -58,7 +58,9 @@ cvector polish(const cmatrix& inverse_in, const cvector& d_in, const polish_opti
   double active = 0.05;  // relative width of the active sets
   cvector lambda;
   cmatrix x;
-  for (int it = 0; it < options.max_iterations && active > 1e-6; ++it) {
+  int failures = 0;  // consecutive iterations without a better ρ
+  for (int it = 0; it < options.max_iterations && active > 1e-6 && failures < options.max_failures;
+       ++it) {
     options.stop.check("the margin polish");
     const typename k::matrix m = k::from(d).asDiagonal() * a;
     k::eigen_decomposition(m, lambda, x);
@@ -101,6 +103,7 @@ cvector polish(const cmatrix& inverse_in, const cvector& d_in, const polish_opti
     const double norm = direction.norm();
     if (!(norm > 1e-12) || !std::isfinite(norm)) {
       active *= 0.25;  // stationary for this active set: look closer
+      ++failures;
       continue;
     }
     bool improved = false;
@@ -120,6 +123,7 @@ cvector polish(const cmatrix& inverse_in, const cvector& d_in, const polish_opti
       }
       step *= 0.3;
     }
+    failures = improved ? 0 : failures + 1;
     if (!improved) {
       active *= 0.25;
       step = std::max(step, 1e-3);

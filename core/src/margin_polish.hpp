@@ -1,5 +1,7 @@
 #pragma once
 // Internal: local ascent of the scale-free margin ρ over the d_i (MATH.md §3).
+#include <limits>
+
 #include "formation/core/interrupt.hpp"
 #include "formation/core/linalg.hpp"
 
@@ -9,6 +11,8 @@ struct polish_options {
   bool phases = false;  // also move arg d_i (complex D); magnitudes only otherwise
   int max_iterations = 40;
   interrupt stop;  // asked before every eigen-solve
+  // Consecutive iterations without a better ρ after which the polish stops.
+  int max_failures = std::numeric_limits<int>::max();
 };
 
 // Returns d' with ρ(d') ≥ ρ(d); a step is kept only when the margin recomputed

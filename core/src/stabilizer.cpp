@@ -170,19 +170,29 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
     out.ordering = built->second;
     return out;
   };
-  single_stabilizer out = finish(built->first, unit_step_min_real_part);
+  // The unpolished D is verified only when the polished one cannot be
+  // taken without comparing it: unstable, or without a certificate.
+  std::optional<single_stabilizer> polished;
   if (options.polish && !unit_step_min_real_part) {
     // Each polish iteration costs an eigen-decomposition, O(n³): fewer of
     // them for large n keeps the polish a fraction of the construction.
     const double n = static_cast<double>(inverse.rows());
     const int iterations = n <= 40 ? 20 : std::max(8, static_cast<int>(20.0 * 1600.0 / (n * n)));
-    single_stabilizer polished =
-        finish(detail::polish_margin(inverse, built->first, {complex_d, iterations, options.stop}));
-    // The polish drives eigenvalues together; keep its result unless that
-    // cost the Lyapunov certificate the unpolished D had.
-    if (polished.verified.stable &&
-        (polished.verified.certificate.certified || !out.verified.certificate.certified)) {
-      out = std::move(polished);
+    // Past unit_step_first_above a polish that gains nothing in two
+    // iterations rarely gains later: each further one costs O(n³) solves.
+    const int failures = n > unit_step_first_above ? 2 : std::numeric_limits<int>::max();
+    polished = finish(detail::polish_margin(inverse, built->first,
+                                            {complex_d, iterations, options.stop, failures}));
+  }
+  // The polish drives eigenvalues together; keep its result unless that
+  // cost the Lyapunov certificate the unpolished D had.
+  single_stabilizer out;
+  if (polished && polished->verified.stable && polished->verified.certificate.certified) {
+    out = std::move(*polished);
+  } else {
+    out = finish(built->first, unit_step_min_real_part);
+    if (polished && polished->verified.stable && !out.verified.certificate.certified) {
+      out = std::move(*polished);
     }
   }
   if (!out.verified.stable) {
