@@ -128,8 +128,8 @@ BENCHMARK(BM_single_jacobi_last_agent_first)
     ->Complexity(benchmark::oAuto);
 
 // (d'') The Jacobi transform in its natural chain order, n = 100 and 200:
-// the greedy search at its largest. One iteration each; n = 200 costs a
-// minute, so it is registered only when FORMATION_BENCH_LARGE is set and
+// the greedy search at its largest. One iteration each; n = 200 costs
+// tens of seconds, so it is registered only when FORMATION_BENCH_LARGE is set and
 // stays out of the smoke run of scripts/test.sh (every case, min time 0.01 s).
 void BM_single_jacobi_natural(benchmark::State& state) {
   const auto n = static_cast<int>(state.range(0));

@@ -53,7 +53,7 @@ class greedy_builder {
   // A step whose margin collapses (falls under a fifth of the previous one)
   // usually means an earlier choice left a hard index behind: the builder
   // then steps back, bans that choice and tries the next best, within a
-  // budget of min(n, 16) backtracks over the last few steps: past a few,
+  // budget of min(n, 32) backtracks over the last few steps: past a few,
   // further backtracks at the last steps of a large n each cost a round of
   // O(n³) trials and rarely find a better step.
   bool run(int first, std::string& reason) {
@@ -114,7 +114,7 @@ class greedy_builder {
  private:
   static constexpr double collapse_ratio = 0.2;
   static constexpr std::size_t max_history = 8;
-  static constexpr int max_backtracks = 16;
+  static constexpr int max_backtracks = 32;
 
   struct builder_state {
     std::vector<int> chosen;     // S, in order
