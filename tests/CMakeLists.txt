@@ -40,6 +40,7 @@ add_executable(formation_api_tests
   api/store_test.cpp
   api/transforms_api_test.cpp
   api/stabilizers_api_test.cpp
+  api/stabilizer_design_api_test.cpp
   api/formations_api_test.cpp
   api/simulations_api_test.cpp
   api/metrics_test.cpp

@@ -11,6 +11,9 @@ namespace formation::api {
 service::service(store& db, limits bounds) : db_(db), bounds_(bounds) {
   mark_interrupted_runs();
   summarize_transforms();
+  for (const std::string& id : detail::upgrade_stored_stabilizers(db_, bounds_)) {
+    startup_warnings_.push_back("stabilizer " + id + " cannot be read; it is left as it is");
+  }
   router_.add(
       "GET", "/healthz",
       [](const request&, const path_params&) {

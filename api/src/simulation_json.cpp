@@ -10,6 +10,7 @@
 #include "formation/core/stabilizer.hpp"
 #include "formation/core/verification.hpp"
 #include "responses.hpp"
+#include "stabilizer_json.hpp"
 
 namespace formation::api {
 namespace {
@@ -37,7 +38,8 @@ std::string one_of(const json& body, const char* key, std::initializer_list<cons
 // verification (asking `stop`) is recorded beside them.
 gains callers_gains(const json& body, const core::transform& t, bool second_order,
                     const core::interrupt& stop, json& description) {
-  for (const char* key : {"rate", "polish"}) {  // they shape a computed stabilizer only
+  // These shape a stabilizer the server computes only.
+  for (const char* key : {"rate", "polish", "objective", "effort_weight"}) {
     if (body.contains(key)) {
       throw invalid_field(std::string("/") + key,
                           std::string(key) + " is for a stabilizer the server computes; d is run as given");
@@ -52,7 +54,7 @@ gains callers_gains(const json& body, const core::transform& t, bool second_orde
     }
   };
   check_size(d, "/d");
-  const std::vector<int> pairing = explicit_pairing_of(body, t.size());
+  const std::vector<int> pairing = detail::explicit_pairing_of(body, t.size());
   if (!pairing.empty()) description["pairing"] = pairing;
   if (!second_order) {
     if (body.contains("d2")) throw invalid_field("/d2", "d2 is for double integrators");
@@ -96,7 +98,8 @@ gains gains_for(const json& body, const core::transform& t, bool second_order,
     if ((stored->at("dynamics") == "double") != second_order) {
       throw invalid_field("/stabilizer_id", "the stabilizer is for the other dynamics");
     }
-    for (const char* key : {"rate", "polish", "gamma"}) {  // the stored D is run as it is
+    // The stored D is run as it was computed.
+    for (const char* key : {"rate", "polish", "gamma", "pairing", "objective", "effort_weight"}) {
       if (body.contains(key)) {
         throw invalid_field(std::string("/") + key,
                             std::string(key) +
@@ -111,16 +114,27 @@ gains gains_for(const json& body, const core::transform& t, bool second_order,
     if (second_order) g.d2 = stored->at("d2").get<core::cvector>();
     return g;
   }
-  core::stabilizer_options options;
+  core::design_options design;
+  core::stabilizer_options& options = design.construction;
   options.rate = field<std::optional<double>>(body, "rate").value_or(1.0);
   options.polish = field<std::optional<bool>>(body, "polish").value_or(false);
   options.stop = stop;
+  detail::read_pairing_choice(body, t.size(), options);
+  detail::read_objective(body, design);
+  if (design.objective == core::design_objective::assign) {
+    throw invalid_field("/objective", "a simulation's own stabilizer is designed for margin, lq "
+                                      "or transient; assign a spectrum through /stabilizers");
+  }
+  if (second_order && design.objective != core::design_objective::margin) {
+    throw invalid_field("/objective", "a double integrator's D1 uses the margin objective");
+  }
   if (!second_order) {
-    const auto result = core::stabilize_single(t, options);
+    const auto result = core::design_single(t, design);
     if (const auto* failure = std::get_if<core::no_stabilizer>(&result)) {
       throw detail::no_stabilizer_error(*failure);
     }
-    const auto& s = std::get<core::single_stabilizer>(result);
+    const auto& s = std::get<core::designed_single>(result).stabilizer;
+    description["objective"] = std::string(core::to_string(design.objective));
     return {s.d, std::nullopt, s.verified.min_real_part, s.pairing};
   }
   core::double_options d_options;
@@ -163,7 +177,8 @@ simulation_setup simulation_from_request(const json& body, store& db, const limi
                                          const core::interrupt& stop) {
   if (!body.is_object()) throw invalid_field("", "a simulation request is a JSON object");
   allow_only(body, {"transform", "transform_id", "formation", "formation_id", "stabilizer_id",
-                    "dynamics", "avoidance", "d", "d2", "gamma", "rate", "polish", "domain",
+                    "dynamics", "avoidance", "d", "d2", "gamma", "rate", "polish", "pairing",
+                    "objective", "effort_weight", "domain",
                     "method", "duration", "sample_interval", "tolerance", "fixed_step",
                     "collision_radius", "initial"});
   json description;

@@ -85,8 +85,11 @@ void read_objective(const json& body, core::design_options& options) {
     options.objective = core::design_objective::lq;
   } else if (name == "transient") {
     options.objective = core::design_objective::transient;
+  } else if (name == "assign") {
+    options.objective = core::design_objective::assign;
   } else {
-    throw invalid_field("/objective", "objective must be \"margin\", \"lq\" or \"transient\"");
+    throw invalid_field("/objective",
+                        "objective must be \"margin\", \"lq\", \"transient\" or \"assign\"");
   }
   if (options.objective != core::design_objective::margin && body.contains("polish")) {
     throw invalid_field("/polish", "polish belongs to the margin objective");

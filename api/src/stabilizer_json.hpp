@@ -20,7 +20,7 @@ namespace formation::api::detail {
 // or an explicit permutation, into the construction's options.
 void read_pairing_choice(const json& body, int n, core::stabilizer_options& options);
 
-// body["objective"] ("margin", "lq", "transient"; default margin) and
+// body["objective"] ("margin", "lq", "transient", "assign"; default margin) and
 // body["effort_weight"] (> 0, default 1) into the design options; polish
 // beside an objective other than margin is a 422.
 void read_objective(const json& body, core::design_options& options);

@@ -1,12 +1,17 @@
 // POST /api/v1/stabilizers, GET /api/v1/stabilizers/{id} and
 // POST /api/v1/stabilizers/verify.
 #include "formation/api/compute_budget.hpp"
+#include "formation/api/transform_json.hpp"
 #include "formation/core/double_integrator.hpp"
 #include "formation/core/spectrum.hpp"
 #include "formation/core/stabilizer.hpp"
+#include "formation/core/pairing.hpp"
+#include "formation/core/quality.hpp"
+#include "formation/core/stabilizer_design.hpp"
 #include "formation/core/verification.hpp"
 #include "responses.hpp"
 #include "routes.hpp"
+#include "stabilizer_json.hpp"
 
 namespace formation::api::detail {
 namespace {
@@ -70,36 +75,88 @@ core::stabilizer_options stabilizer_options_of(const json& body) {
   return options;
 }
 
+// The design's fields of a stored stabilizer beside its verification: the
+// pairing σ, the objective and how it went, and the quality report.
+void describe_design(const core::single_stabilizer& s, const core::design_options& options,
+                     json& doc) {
+  doc["d"] = s.d;
+  doc["ordering"] = s.ordering;
+  doc["real"] = s.real;
+  doc["pairing"] = s.pairing.empty() ? core::identity_pairing(static_cast<int>(s.d.size()))
+                                     : s.pairing;
+  doc["objective"] = std::string(core::to_string(options.objective));
+}
+
 // The stabilizer's fields of the stored document (single or double integrator).
 void describe_stabilizer(const json& body, const core::transform& t,
-                         const core::stabilizer_options& options, bool second_order, json& doc) {
+                         const core::design_options& options, bool second_order, json& doc) {
   if (!second_order) {
-    const auto result = core::stabilize_single(t, options);
+    const auto result = core::design_single(t, options);
     if (const auto* failure = std::get_if<core::no_stabilizer>(&result))
       throw no_stabilizer_error(*failure);
-    const auto& s = std::get<core::single_stabilizer>(result);
-    doc.update(single_json(s.verified));
+    const auto& s = std::get<core::designed_single>(result);
+    doc.update(single_json(s.stabilizer.verified));
     doc["dynamics"] = "single";
-    doc["d"] = s.d;
-    doc["ordering"] = s.ordering;
-    doc["real"] = s.real;
-  } else {
-    core::double_options options2;
-    options2.single = options;
-    options2.gamma = field<std::optional<double>>(body, "gamma");
-    const auto result = core::stabilize_double(t, options2);
-    if (const auto* failure = std::get_if<core::no_stabilizer>(&result))
-      throw no_stabilizer_error(*failure);
-    const auto& s = std::get<core::double_stabilizer>(result);
-    doc.update(double_json(s.verified));
-    doc["dynamics"] = "double";
-    doc["d"] = s.d1.d;
-    doc["d2"] = s.d2;
-    doc["gamma"] = s.gamma;
-    doc["gamma_min"] = s.gamma_min;
-    doc["ordering"] = s.d1.ordering;
-    doc["real"] = s.d1.real;
+    describe_design(s.stabilizer, options, doc);
+    if (s.descent) {
+      doc["descent"] = {{"start", s.descent->objective_start},
+                        {"best_scaled_start", s.descent->objective_scaled},
+                        {"value", s.descent->objective},
+                        {"iterations", s.descent->iterations},
+                        {"stopped_because", s.descent->stopped_because}};
+    }
+    if (s.assigned) {
+      doc["assignment"] = {{"spectrum", options.spectrum},
+                           {"residual", s.assigned->residual},
+                           {"eigenvector_condition", s.assigned->condition},
+                           {"starts_tried", s.assigned->starts_tried}};
+    }
+    doc["quality"] = quality_json(s.quality, options.effort_weight);
+    return;
   }
+  const auto result = core::design_double(t, options, field<std::optional<double>>(body, "gamma"));
+  if (const auto* failure = std::get_if<core::no_stabilizer>(&result))
+    throw no_stabilizer_error(*failure);
+  const auto& s = std::get<core::designed_double>(result);
+  doc.update(double_json(s.stabilizer.verified));
+  doc["dynamics"] = "double";
+  describe_design(s.stabilizer.d1, options, doc);
+  doc["d2"] = s.stabilizer.d2;
+  doc["gamma"] = s.stabilizer.gamma;
+  doc["gamma_min"] = s.stabilizer.gamma_min;
+  doc["quality"] = quality_json(s.quality, options.effort_weight);
+}
+
+// The design options of a request: field, rate, polish, pairing, objective,
+// effort_weight and, for the assign objective, the spectrum.
+core::design_options design_options_of(const json& body, int n, bool second_order) {
+  core::design_options options;
+  options.construction = stabilizer_options_of(body);
+  read_pairing_choice(body, n, options.construction);
+  read_objective(body, options);
+  const bool assigning = options.objective == core::design_objective::assign;
+  if (body.contains("spectrum") != assigning) {
+    throw invalid_field("/spectrum", "spectrum goes with \"objective\": \"assign\", and only there");
+  }
+  if (assigning) {
+    if (body.contains("rate")) {
+      throw invalid_field("/rate", "the assigned spectrum fixes the rate: give no rate");
+    }
+    options.spectrum = field<core::cvector>(body, "spectrum");
+    if (options.spectrum.size() != n) {
+      throw invalid_field("/spectrum", "spectrum has " + std::to_string(options.spectrum.size()) +
+                                           " entries, the transform n = " + std::to_string(n));
+    }
+    if (!(options.spectrum.real().minCoeff() > 0.0)) {
+      throw invalid_field("/spectrum", "every eigenvalue of a stabilizer has Re > 0");
+    }
+  }
+  if (second_order && options.objective != core::design_objective::margin) {
+    throw invalid_field("/objective",
+                        "the lq, transient and assign objectives are defined for single "
+                        "integrators; a double integrator's D1 uses margin");
+  }
+  return options;
 }
 
 // Admits the stabilizer's first attempt and its check from the cost model,
@@ -126,14 +183,15 @@ core::stabilizer_options budgeted(core::stabilizer_options options, const comput
 response create_stabilizer(store& db, const limits& bounds, const request& req) {
   const compute_budget budget(bounds, req.abandoned);  // reading the request counts too
   const json body = parse_object(req.body, bounds.max_json_depth);
-  allow_only(body, {"transform", "transform_id", "dynamics", "field", "rate", "polish", "gamma"});
+  allow_only(body, {"transform", "transform_id", "dynamics", "field", "rate", "polish", "gamma",
+                    "pairing", "objective", "effort_weight", "spectrum"});
   const resolved_transform t = resolve_transform(body, db, bounds);
   const bool second_order = wants_double(body);
   if (!second_order && body.contains("gamma")) {
     throw invalid_field("/gamma", "gamma needs \"dynamics\": \"double\"");
   }
-  const core::stabilizer_options options =
-      budgeted(stabilizer_options_of(body), budget, t.transform, second_order);
+  core::design_options options = design_options_of(body, t.transform.size(), second_order);
+  options.construction = budgeted(options.construction, budget, t.transform, second_order);
   json doc = {{"transform", t.spec}};
   if (!t.id.empty()) doc["transform_id"] = t.id;
   budget.run([&] { describe_stabilizer(body, t.transform, options, second_order, doc); });
@@ -143,8 +201,16 @@ response create_stabilizer(store& db, const limits& bounds, const request& req) 
 response verify(store& db, const limits& bounds, const request& req) {
   const compute_budget budget(bounds, req.abandoned);  // reading the request counts too
   const json body = parse_object(req.body, bounds.max_json_depth);
-  allow_only(body, {"transform", "transform_id", "d", "dynamics", "gamma", "d2"});
+  allow_only(body, {"transform", "transform_id", "d", "dynamics", "gamma", "d2", "pairing",
+                    "effort_weight", "report"});
   const resolved_transform t = resolve_transform(body, db, bounds);
+  const std::vector<int> pairing = explicit_pairing_of(body, t.transform.size());
+  const double effort_weight = effort_weight_of(body);
+  const bool report = field<std::optional<bool>>(body, "report").value_or(false);
+  if (body.contains("effort_weight") && !report) {
+    throw invalid_field("/effort_weight", "effort_weight weighs the report's LQ cost: it needs "
+                                          "\"report\": true");
+  }
   const auto d = field<core::cvector>(body, "d");
   if (d.size() != t.transform.size()) {
     throw invalid_field("/d", "d has " + std::to_string(d.size()) + " entries, the transform n = " +
@@ -158,10 +224,19 @@ response verify(store& db, const limits& bounds, const request& req) {
   }
   budget.admit(cost::verification(t.transform.size(), second_order),
                "the verification at n = " + std::to_string(t.transform.size()));
+  const int n = t.transform.size();
   if (!second_order) {
-    return json_response(200, single_json(budget.run([&] {
-                           return core::verify_single(inverse, d, budget.interrupt());
-                         })));
+    json out = budget.run([&] {
+      json v = single_json(core::verify_single(inverse, d, pairing, budget.interrupt()));
+      if (report) {
+        v["quality"] = quality_json(
+            core::assess_paired_single(inverse, d, pairing, {effort_weight, budget.interrupt()}),
+            effort_weight);
+      }
+      return v;
+    });
+    out["pairing"] = pairing.empty() ? core::identity_pairing(n) : pairing;
+    return json_response(200, out);
   }
   const auto gamma = field<std::optional<double>>(body, "gamma");
   auto d2 = field<std::optional<core::cvector>>(body, "d2");
@@ -187,13 +262,64 @@ response verify(store& db, const limits& bounds, const request& req) {
     }
     d2 = core::cvector(g * d);
   }
-  json out = double_json(
-      budget.run([&] { return core::verify_double(inverse, d, *d2, budget.interrupt()); }));
+  json out = budget.run([&] {
+    json v = double_json(core::verify_double(inverse, d, *d2, pairing, budget.interrupt()));
+    if (report) {
+      v["quality"] = quality_json(core::assess_paired_double(inverse, d, *d2, pairing,
+                                                             {effort_weight, budget.interrupt()}),
+                                  effort_weight);
+    }
+    return v;
+  });
   out["d2"] = *d2;
+  out["pairing"] = pairing.empty() ? core::identity_pairing(n) : pairing;
   return json_response(200, out);
 }
 
+// A stabilizer stored before documents carried their pairing and quality
+// report: the same D under today's names (eigenvalue_ratio; sigma_* for a
+// double integrator's σ), the identity pairing and the margin objective it
+// was made with, and its quality report computed now. nullopt when it is
+// current already.
+std::optional<json> upgraded_stabilizer(const json& doc, const limits& bounds) {
+  if (doc.contains("quality") && doc.contains("pairing")) return std::nullopt;
+  json out = doc;
+  const bool second_order = doc.value("dynamics", std::string("single")) == "double";
+  auto rename = [&out](const char* from, const char* to) {
+    if (out.contains(from) && !out.contains(to)) {
+      out[to] = out[from];
+      out.erase(from);
+    }
+  };
+  if (second_order) {
+    rename("min_real_part", "sigma_min_real_part");
+    rename("margin", "sigma_eigenvalue_ratio");
+  } else {
+    rename("margin", "eigenvalue_ratio");
+    if (out.contains("min_real_part")) out["decay_rate"] = out["min_real_part"];
+  }
+  out["objective"] = "margin";
+  try {
+    const core::transform t = transform_from_spec(doc.at("transform"), bounds);
+    const auto d = doc.at("d").get<core::cvector>();
+    out["pairing"] = core::identity_pairing(t.size());
+    out["quality"] =
+        quality_json(second_order
+                         ? core::assess_double(t.inverse(), d, doc.at("d2").get<core::cvector>())
+                         : core::assess_single(t.inverse(), d),
+                     1.0);
+  } catch (const std::exception&) {
+    // Left without a report; the renamed fields still serve every reader.
+  }
+  return out;
+}
+
 }  // namespace
+
+std::vector<std::string> upgrade_stored_stabilizers(store& db, const limits& bounds) {
+  return db.upgrade_documents(
+      "stabilizers", [&bounds](const json& doc) { return upgraded_stabilizer(doc, bounds); });
+}
 
 void add_stabilizer_routes(router& r, store& db, const limits& bounds) {
   r.add("POST", "/api/v1/stabilizers", [&db, &bounds](const request& req, const path_params&) {

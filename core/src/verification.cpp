@@ -81,6 +81,7 @@ double_verification verify_double(const cmatrix& inverse, const cvector& d1, con
 
 single_verification verify_single(const cmatrix& inverse, const cvector& d,
                                   const std::vector<int>& pairing, const interrupt& stop) {
+  if (pairing.empty()) return verify_single(inverse, d, stop);
   require_diagonal(inverse, d, "d");
   require_pairing(pairing, static_cast<int>(inverse.rows()), "pairing");
   const cmatrix dpa = d.asDiagonal() * permuted_rows(inverse, pairing);  // D·PA
@@ -101,6 +102,7 @@ single_verification verify_single(const cmatrix& inverse, const cvector& d,
 
 double_verification verify_double(const cmatrix& inverse, const cvector& d1, const cvector& d2,
                                   const std::vector<int>& pairing, const interrupt& stop) {
+  if (pairing.empty()) return verify_double(inverse, d1, d2, stop);
   require_diagonal(inverse, d1, "d1");
   require_diagonal(inverse, d2, "d2");
   require_pairing(pairing, static_cast<int>(inverse.rows()), "pairing");

@@ -38,8 +38,11 @@ T integer_of(const json& j, const std::string& pointer) {
   // T's range as doubles, [low, high): both are powers of two, exact.
   const double high = std::ldexp(1.0, num::digits);
   const double low = num::is_signed ? -high : 0.0;
-  const std::string range =
-      "an integer in [" + std::to_string(num::min()) + ", " + std::to_string(num::max()) + "]";
+  std::string range = "an integer in [";  // appended in place: GCC 12 misreads the + chain
+  range += std::to_string(num::min());
+  range += ", ";
+  range += std::to_string(num::max());
+  range += "]";
   if (j.is_number_unsigned()) {
     const auto v = j.get<std::uint64_t>();
     if (v > static_cast<std::uint64_t>(num::max())) throw_expected(pointer, range, j);
