@@ -31,3 +31,8 @@ target_link_libraries(stream_load
   PRIVATE formation::project_options Boost::headers CLI11::CLI11 nlohmann_json::nlohmann_json
           Threads::Threads)
 set_target_properties(stream_load PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tools)
+
+# stabilizer_report: the table of docs/stabilizers.md (a plain program, into tools/).
+add_executable(stabilizer_report stabilizer_report.cpp)
+target_link_libraries(stabilizer_report PRIVATE formation::core formation::project_options)
+set_target_properties(stabilizer_report PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tools)

@@ -33,8 +33,11 @@ if(FORMATION_BUILD_TESTS)
     COMMAND ${check} 2 -- ${cli} --no-such-option)
   add_test(NAME cli.double_integrator
     COMMAND ${check} 0 "gamma_min: " "decay rate" "Lyapunov certificate .*: yes" "stable: yes" -- ${cli} --dynamics double)
+  # At a fixed rate a γ below γ_min is refused; without one D₁ is scaled up.
   add_test(NAME cli.gamma_too_small
-    COMMAND ${check} 1 "gamma_too_small" -- ${cli} --dynamics double --gamma 0.01)
+    COMMAND ${check} 1 "gamma_too_small" -- ${cli} --dynamics double --gamma 0.01 --rate 1)
+  add_test(NAME cli.gamma_below_the_bound_scales_d1
+    COMMAND ${check} 0 "gamma: 0.01" "stable: yes" -- ${cli} --dynamics double --gamma 0.01)
   add_test(NAME cli.masses
     COMMAND ${check} 0 "n: 4" "masses 1 2 3 4" "stable: yes" -- ${cli} --masses 1,2,3,4)
   add_test(NAME cli.rate

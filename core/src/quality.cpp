@@ -18,16 +18,6 @@ constexpr double infinity = std::numeric_limits<double>::infinity();
 constexpr double radius_tolerance = 1e-4;
 const char* const unstable_reason = "the loop is not stable";
 
-void require_gains(const cmatrix& inverse, const cvector& d, const char* field) {
-  require_square(inverse, "inverse");
-  require_finite(inverse, "inverse");
-  if (d.size() != inverse.rows()) {
-    throw precondition_error(field, std::string(field) + " must have " +
-                                        std::to_string(inverse.rows()) + " entries, got " +
-                                        std::to_string(d.size()));
-  }
-  require_finite(d, field);
-}
 
 void require_options(const quality_options& options) {
   if (!std::isfinite(options.effort_weight) || !(options.effort_weight > 0.0)) {
@@ -155,7 +145,7 @@ void mark_unstable(quality_report& out) {
 
 quality_report assess_single(const cmatrix& inverse, const cvector& d,
                              const quality_options& options) {
-  require_gains(inverse, d, "d");
+  require_diagonal(inverse, d, "d");
   require_options(options);
   const Eigen::Index n = inverse.rows();
   const double r = options.effort_weight;
@@ -181,8 +171,8 @@ quality_report assess_single(const cmatrix& inverse, const cvector& d,
 
 quality_report assess_double(const cmatrix& inverse, const cvector& d1, const cvector& d2,
                              const quality_options& options) {
-  require_gains(inverse, d1, "d1");
-  require_gains(inverse, d2, "d2");
+  require_diagonal(inverse, d1, "d1");
+  require_diagonal(inverse, d2, "d2");
   require_options(options);
   const Eigen::Index n = inverse.rows();
   const double r = options.effort_weight;

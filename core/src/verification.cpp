@@ -8,7 +8,6 @@
 #include "formation/core/spectrum.hpp"
 
 namespace formation::core {
-namespace {
 
 void require_diagonal(const cmatrix& inverse, const cvector& d, const char* field) {
   require_square(inverse, "inverse");
@@ -21,7 +20,6 @@ void require_diagonal(const cmatrix& inverse, const cvector& d, const char* fiel
   require_finite(d, field);
 }
 
-}  // namespace
 
 std::optional<double> proportionality(const cvector& d1, const cvector& d2) {
   std::optional<complex> ratio;
@@ -38,33 +36,35 @@ std::optional<double> proportionality(const cvector& d1, const cvector& d2) {
   return ratio->real();
 }
 
-single_verification verify_single(const cmatrix& inverse, const cvector& d, const interrupt& stop) {
-  require_diagonal(inverse, d, "d");
+namespace {
+
+// The single-integrator verdict from the two similar matrices D·PA and
+// −K_z = −A·D·P (eig(XY) = eig(YX)): computing both spectra separately
+// cross-checks them; the certificate is of D·PA.
+single_verification verify_single_loop(const cmatrix& dpa, const cmatrix& minus_gain,
+                                       const interrupt& stop) {
   single_verification out;
   stop.check("the stabilizer verification");
-  spectrum_summary s = summarize(eigenvalues(cmatrix(d.asDiagonal() * inverse)));
+  spectrum_summary s = summarize(eigenvalues(dpa));
   out.eigenvalues = std::move(s.eigenvalues);
   out.min_real_part = s.min_real_part;
   out.margin = s.margin;
   out.stable = out.min_real_part > stability_threshold(out.eigenvalues);
-  // −K_z = −Φ⁻¹D is similar to −DΦ⁻¹ but a different matrix: computing its
-  // spectrum separately cross-checks the one above.
   stop.check("the stabilizer verification");
-  out.closed_loop_eigenvalues = eigenvalues(cmatrix(-(inverse * d.asDiagonal())));
+  out.closed_loop_eigenvalues = eigenvalues(minus_gain);
   stop.check("the stabilizer verification");
-  if (out.stable) out.certificate = certify_right_half_plane(d.asDiagonal() * inverse);
+  if (out.stable) out.certificate = certify_right_half_plane(dpa);
   return out;
 }
 
-double_verification verify_double(const cmatrix& inverse, const cvector& d1, const cvector& d2,
-                                  const interrupt& stop) {
-  require_diagonal(inverse, d1, "d1");
-  require_diagonal(inverse, d2, "d2");
+// The double-integrator verdict from σ's matrix D₁·PA and the 2n×2n loop.
+double_verification verify_double_loop(const cmatrix& d1pa, const cmatrix& closed_loop,
+                                       const cvector& d1, const cvector& d2,
+                                       const interrupt& stop) {
   double_verification out;
   stop.check("the stabilizer verification");
-  out.eigenvalues = eigenvalues(cmatrix(d1.asDiagonal() * inverse));
+  out.eigenvalues = eigenvalues(d1pa);
   out.min_real_part = out.eigenvalues.real().minCoeff();
-  const cmatrix closed_loop = double_integrator_closed_loop(inverse, d1, d2);
   stop.check("the stabilizer verification");
   out.closed_loop_eigenvalues = eigenvalues(closed_loop);
   stop.check("the stabilizer verification");
@@ -79,25 +79,28 @@ double_verification verify_double(const cmatrix& inverse, const cvector& d1, con
   return out;
 }
 
+}  // namespace
+
+single_verification verify_single(const cmatrix& inverse, const cvector& d, const interrupt& stop) {
+  require_diagonal(inverse, d, "d");
+  return verify_single_loop(d.asDiagonal() * inverse, -(inverse * d.asDiagonal()), stop);
+}
+
+double_verification verify_double(const cmatrix& inverse, const cvector& d1, const cvector& d2,
+                                  const interrupt& stop) {
+  require_diagonal(inverse, d1, "d1");
+  require_diagonal(inverse, d2, "d2");
+  return verify_double_loop(d1.asDiagonal() * inverse,
+                            double_integrator_closed_loop(inverse, d1, d2), d1, d2, stop);
+}
+
 single_verification verify_single(const cmatrix& inverse, const cvector& d,
                                   const std::vector<int>& pairing, const interrupt& stop) {
   if (pairing.empty()) return verify_single(inverse, d, stop);
   require_diagonal(inverse, d, "d");
   require_pairing(pairing, static_cast<int>(inverse.rows()), "pairing");
-  const cmatrix dpa = d.asDiagonal() * permuted_rows(inverse, pairing);  // D·PA
-  single_verification out;
-  stop.check("the stabilizer verification");
-  spectrum_summary s = summarize(eigenvalues(dpa));
-  out.eigenvalues = std::move(s.eigenvalues);
-  out.min_real_part = s.min_real_part;
-  out.margin = s.margin;
-  out.stable = out.min_real_part > stability_threshold(out.eigenvalues);
-  // −K_z = −A·D·P: similar to −D·PA (eig(XY) = eig(YX)), a different matrix.
-  stop.check("the stabilizer verification");
-  out.closed_loop_eigenvalues = eigenvalues(cmatrix(-paired_gain(inverse, d, pairing)));
-  stop.check("the stabilizer verification");
-  if (out.stable) out.certificate = certify_right_half_plane(dpa);
-  return out;
+  return verify_single_loop(d.asDiagonal() * permuted_rows(inverse, pairing),
+                            -paired_gain(inverse, d, pairing), stop);
 }
 
 double_verification verify_double(const cmatrix& inverse, const cvector& d1, const cvector& d2,
@@ -106,23 +109,8 @@ double_verification verify_double(const cmatrix& inverse, const cvector& d1, con
   require_diagonal(inverse, d1, "d1");
   require_diagonal(inverse, d2, "d2");
   require_pairing(pairing, static_cast<int>(inverse.rows()), "pairing");
-  double_verification out;
-  stop.check("the stabilizer verification");
-  out.eigenvalues = eigenvalues(cmatrix(d1.asDiagonal() * permuted_rows(inverse, pairing)));
-  out.min_real_part = out.eigenvalues.real().minCoeff();
-  const cmatrix closed_loop = double_integrator_closed_loop(inverse, d1, d2, pairing);
-  stop.check("the stabilizer verification");
-  out.closed_loop_eigenvalues = eigenvalues(closed_loop);
-  stop.check("the stabilizer verification");
-  const double max_real = out.closed_loop_eigenvalues.real().maxCoeff();
-  out.decay_rate = -max_real;
-  out.stable = -max_real > stability_threshold(out.closed_loop_eigenvalues);
-  if (out.stable) out.certificate = certify_right_half_plane(-closed_loop);
-  if (const auto gamma = proportionality(d1, d2)) {
-    out.gamma = *gamma;
-    out.gamma_min = gamma_min(out.eigenvalues);
-  }
-  return out;
+  return verify_double_loop(d1.asDiagonal() * permuted_rows(inverse, pairing),
+                            double_integrator_closed_loop(inverse, d1, d2, pairing), d1, d2, stop);
 }
 
 }  // namespace formation::core

@@ -178,9 +178,13 @@ TEST(ComputeBudget, ARunStoresItsTrajectoryAsItGoes) {
   const json t = json::parse(api::whole_body(trajectory)).at("t");
   EXPECT_EQ(t.size(), doc.at("samples").get<std::size_t>());
   EXPECT_GE(t.size(), 2730U);
-  for (std::size_t k = 1; k < t.size(); ++k) {
+  // Every sample on the grid, but the last may be where the run stopped.
+  for (std::size_t k = 1; k + 1 < t.size(); ++k) {
     ASSERT_EQ(t[k].get<double>(), static_cast<double>(k)) << "sample " << k;
   }
+  const double last = t.back().get<double>();
+  EXPECT_GT(last, static_cast<double>(t.size()) - 2.0);
+  EXPECT_LE(last, static_cast<double>(t.size()) - 1.0);
 }
 
 // The check of the desired formation before the run samples it 8 million

@@ -41,6 +41,10 @@ struct double_verification {
   std::optional<double> gamma_min;
 };
 
+// Throws precondition_error(field) unless inverse is square and finite and d
+// holds inverse.rows() finite entries.
+void require_diagonal(const cmatrix& inverse, const cvector& d, const char* field);
+
 // γ with D₂ = γD₁ when such a real γ exists (entries agree to 1e-12 relative).
 [[nodiscard]] std::optional<double> proportionality(const cvector& d1, const cvector& d2);
 
