@@ -539,6 +539,23 @@ class CliTest(unittest.TestCase):
         table = self.ok("verify", "--transform", t["id"], "--d", json.dumps(negated), "--table").stdout
         self.assertRegex(table, r"stable\s+no")
 
+    def test_stabilize_with_a_pairing_and_an_objective_prints_the_report(self):
+        s = json.loads(self.ok("stabilize", "--jacobi", "12", "--pairing", "matched",
+                               "--objective", "lq", "--effort-weight", "0.5").stdout)
+        self.assertEqual(s["objective"], "lq")
+        self.assertEqual(sorted(s["pairing"]), list(range(12)))
+        self.assertNotEqual(s["pairing"], list(range(12)))
+        self.assertEqual(s["quality"]["effort_weight"], 0.5)
+        table = self.ok("stabilize", "--jacobi", "6", "--pairing", "5,0,1,2,3,4", "--table").stdout
+        for item in ("pairing", "5 0 1 2 3 4", "transient peak", "LQ cost / optimum",
+                     "stability radius", "delay margin", "sampling limit"):
+            self.assertIn(item, table)
+        assigned = json.loads(self.ok("stabilize", "--jacobi", "4", "--objective", "assign",
+                                      "--spectrum", "1,2,3,4").stdout)
+        self.assertLess(assigned["assignment"]["residual"], 1e-6)
+        bad = self.formation("stabilize", "--jacobi", "4", "--pairing", "0,1,x")
+        self.assertEqual(bad.returncode, 2, bad.stderr)
+
     def test_no_stabilizer_exits_4_with_the_reason(self):
         p = self.formation("stabilize", "-", stdin='{"transform": {"kind": "matrix", "matrix": [[0, 1], [1, 0]]}}')
         self.assertEqual(p.returncode, 4, p.stderr)

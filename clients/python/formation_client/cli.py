@@ -165,8 +165,26 @@ def cmd_stabilize(client, args):
             body[key] = getattr(args, key)
     if args.no_polish:
         body["polish"] = False
+    if args.pairing is not None:
+        body["pairing"] = pairing_of(args.pairing)
+    if args.objective is not None:
+        body["objective"] = args.objective
+    if args.effort_weight is not None:
+        body["effort_weight"] = args.effort_weight
+    if args.spectrum is not None:
+        body["spectrum"] = number_list(args.spectrum, "--spectrum")
     emit(args, client.stabilize(body), tables.stabilizer)
     return EXIT_OK
+
+
+def pairing_of(text: str):
+    """--pairing given|matched|3,0,1,2 (coordinate k driven by agent sigma[k])."""
+    if text in ("given", "matched"):
+        return text
+    try:
+        return [int(x) for x in text.split(",")]
+    except ValueError:
+        raise UsageError("--pairing is given, matched or a comma-separated permutation such as 1,2,0")
 
 
 def cmd_verify(client, args):
@@ -343,6 +361,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rate", type=float, help="scale D so that min Re eigenvalue = rate")
     p.add_argument("--field", choices=("real", "complex"), help="entries of D")
     p.add_argument("--no-polish", action="store_true", help="skip the polish of the eigenvalue ratio rho")
+    p.add_argument("--pairing", metavar="P",
+                   help="given (coordinate k by agent k), matched (chosen by the server) or a "
+                        "permutation sigma such as 1,2,0 (coordinate k by agent sigma[k])")
+    p.add_argument("--objective", choices=("margin", "lq", "transient", "assign"),
+                   help="what the design optimises (docs/stabilizers.md)")
+    p.add_argument("--effort-weight", type=float, dest="effort_weight",
+                   help="r of the LQ cost (default 1)")
+    p.add_argument("--spectrum", metavar="LIST",
+                   help="with --objective assign: the eigenvalues wanted, 1,2,3 or a JSON array")
 
     p = command("verify", cmd_verify, "verify a D (POST /api/v1/stabilizers/verify)",
                 "JSON file of a VerifyRequest, or -; options below are merged into it")

@@ -82,9 +82,35 @@ def stabilizer(doc: dict) -> str:
             doc.get("id"), doc.get("dynamics"),
             doc.get("transform_id") or (doc.get("transform") or {}).get("kind"))),
         *verification(doc),
+        ("pairing", " ".join(str(i) for i in doc["pairing"]) if "pairing" in doc else None),
+        ("objective", doc.get("objective")),
+        *quality(doc.get("quality")),
         ("D", indexed(doc.get("d", []))),
         ("D2", indexed(doc["d2"]) if "d2" in doc else None),
     ])
+
+
+def quality(q) -> list:
+    """The quality report's lines (docs/stabilizers.md); none without a report."""
+    if not q:
+        return []
+    peak = q.get("transient_peak") or {}
+    return [
+        ("decay rate", number(q.get("decay_rate"))),
+        ("certified decay rate", number(q.get("certified_decay_rate"))),
+        ("transient peak", "%s .. %s at t = %s" % (
+            number(peak.get("lower")), number(peak.get("upper")), number(peak.get("time")))),
+        ("LQ cost / optimum", "%s / %s = %s" % (
+            number(q.get("lq_cost")), number(q.get("lq_optimum")), number(q.get("lq_ratio")))),
+        ("stability radius", "%s (%s of |K|)" % (
+            number(q.get("stability_radius")), number(q.get("relative_stability_radius")))),
+        ("delay margin", number(q["delay_margin"]) if q.get("delay_margin") is not None
+         else q.get("delay_margin_reason")),
+        ("sampling limit", number(q["sampling_limit"]) if q.get("sampling_limit") is not None
+         else q.get("sampling_limit_reason")),
+        ("gain norm", number(q.get("gain_norm"))),
+        ("gain spread", number(q.get("gain_spread"))),
+    ]
 
 
 def verdict(doc: dict) -> str:
