@@ -59,6 +59,23 @@ export function showTransform(container, t) {
     (t.eigenvalues || []).map((z, k) => [String(k + 1), format(z)]), "phi-eigenvalues"));
 }
 
+// The quality report's lines (docs/stabilizers.md); none without a report.
+function qualityFacts(q) {
+  if (!q) return [];
+  const peak = q.transient_peak || {};
+  const orReason = (x, reason) => (x === null || x === undefined ? reason || "—" : formatReal(x));
+  return [
+    ["decay rate (certified)", `${formatReal(q.decay_rate)} (${orReason(q.certified_decay_rate)})`],
+    ["transient peak max ‖e^{−Kt}‖", `${formatReal(peak.lower)} … ${orReason(peak.upper)} at t = ${formatReal(peak.time)}`,
+      "transient-peak"],
+    ["LQ cost / optimum", `${orReason(q.lq_cost)} / ${formatReal(q.lq_optimum)} = ${orReason(q.lq_ratio)}`, "lq-ratio"],
+    ["stability radius (of ‖K‖)", `${formatReal(q.stability_radius)} (${formatReal(q.relative_stability_radius)})`],
+    ["delay margin", orReason(q.delay_margin, q.delay_margin_reason)],
+    ["sampling limit", orReason(q.sampling_limit, q.sampling_limit_reason)],
+    ["gain ‖K‖, spread of |d|", `${formatReal(q.gain_norm)}, ${orReason(q.gain_spread)}`],
+  ];
+}
+
 export function showStabilizer(container, s) {
   container.textContent = "";
   const status = document.createElement("p");
@@ -79,6 +96,9 @@ export function showStabilizer(container, s) {
         ["eigenvalue ratio ρ = min Re λ / max |λ|", formatReal(s.eigenvalue_ratio)]]),
     ["Lyapunov certificate", cert.certified ? `yes (‖E‖ = ${formatReal(cert.residual)})` : "no"],
     ["ordering", (s.ordering || []).join(" ")],
+    ["pairing σ (coordinate k by agent σ[k])", (s.pairing || []).join(" "), "pairing-shown"],
+    ["objective", s.objective || "margin"],
+    ...qualityFacts(s.quality),
   ];
   if (s.dynamics === "double") {
     list.push(["γ", formatReal(s.gamma)], ["γ_min", formatReal(s.gamma_min)],

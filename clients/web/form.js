@@ -143,8 +143,15 @@ export function readForm() {
   const dynamics = $("dynamics").value;
   note("/dynamics", "dynamics");
   note("/stabilizer_id", "dynamics");
-  const stabilizer = { dynamics, polish: $("polish").checked };
+  const stabilizer = { dynamics };
+  const objective = $("objective").value;
+  note("/objective", "objective");
+  if (objective !== "margin") stabilizer.objective = objective;
+  else stabilizer.polish = $("polish").checked;
   note("/polish", "polish");
+  const pairing = $("pairing").value;
+  note("/pairing", "pairing");
+  if (pairing !== "given") stabilizer.pairing = pairing;
   if (dynamics === "double") {
     const gamma = number("gamma", { pointer: "/gamma" });
     if (gamma !== undefined) stabilizer.gamma = gamma;

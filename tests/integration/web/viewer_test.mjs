@@ -323,6 +323,22 @@ try {
   await page.selectOption("#transform-kind", "jacobi");
   await page.selectOption("#shape-kind", "regular_polygon");
 
+  // 7b'. A matched pairing and the lq objective: the pairing and the quality report shown.
+  await page.selectOption("#pairing", "matched");
+  await page.selectOption("#objective", "lq");
+  await page.click("#analyse");
+  await page.waitForFunction(() => /lq/.test(document.querySelector("[data-testid=stabilizer-facts]")?.textContent || ""),
+    null, { timeout: 15000 });
+  const designed = await page.evaluate(() => ({
+    pairing: document.querySelector("[data-testid=pairing-shown]")?.textContent,
+    peak: document.querySelector("[data-testid=transient-peak]")?.textContent,
+    lq: document.querySelector("[data-testid=lq-ratio]")?.textContent,
+  }));
+  check(/^\d+( \d+)+$/.test(designed.pairing || "") && /…/.test(designed.peak || "") && /=/.test(designed.lq || ""),
+    "matched lq stabilizer: pairing and quality report shown", designed);
+  await page.selectOption("#pairing", "given");
+  await page.selectOption("#objective", "margin");
+
   // 7c. Double integrator: γ, γ_min and D₂ shown.
   await page.selectOption("#dynamics", "double");
   await fill("gamma", 3);
