@@ -36,9 +36,12 @@ peak_window window_of(const cmatrix& a, const cvector& d, const std::vector<int>
   const cmatrix k = paired_gain(a, d, pairing);
   const gain_schur schur = schur_of_gain(k);
   const double s = k.trace().real() / static_cast<double>(a.rows());
+  peak_window w;
+  // An unstable d has no time scales: the default window, on which its
+  // measure is +∞ all the same (sampled_peak_value).
+  if (!(s > 0.0) || !(schur.decay_rate > 0.0)) return w;
   const double fast = schur.t.diagonal().cwiseAbs().maxCoeff() / s;
   const double slow = schur.decay_rate / s;
-  peak_window w;
   w.lo = 1e-2 / fast;
   w.hi = 1e2 / slow;
   w.samples = 2 + static_cast<int>(std::ceil(16.0 * std::log10(w.hi / w.lo)));
