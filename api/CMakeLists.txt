@@ -29,6 +29,9 @@ add_library(formation_api
   src/foxglove_protocol.cpp
   src/json_text.cpp
   src/plot_svg.cpp
+  src/svg_drawing.cpp
+  src/stabilizer_views.cpp
+  src/transient_svg.cpp
   src/static_files.cpp
   src/stream_pacer.cpp
   src/stream_protocol.cpp

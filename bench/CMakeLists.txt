@@ -36,3 +36,9 @@ set_target_properties(stream_load PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BI
 add_executable(stabilizer_report stabilizer_report.cpp)
 target_link_libraries(stabilizer_report PRIVATE formation::core formation::project_options)
 set_target_properties(stabilizer_report PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tools)
+
+# default_study: the simulations behind the default pairing and objective
+# (docs/stabilizers.md, "Defaults"; a plain program, into tools/).
+add_executable(default_study default_study.cpp)
+target_link_libraries(default_study PRIVATE formation::core formation::project_options)
+set_target_properties(default_study PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tools)

@@ -5,6 +5,8 @@
 // verify as stable, is reported as an error rather than timed.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+
 #include <cstdint>
 #include <cstdlib>
 #include <exception>
@@ -15,6 +17,7 @@
 #include "formation/core/double_integrator.hpp"
 #include "formation/core/linalg.hpp"
 #include "formation/core/objectives.hpp"
+#include "formation/core/pairing.hpp"
 #include "formation/core/quality.hpp"
 #include "formation/core/stabilizer.hpp"
 #include "formation/core/transform.hpp"
@@ -138,16 +141,49 @@ void BM_single_jacobi_natural(benchmark::State& state) {
   guarded(state, [&] { run_single(state, fc::transform::jacobi(n)); });
 }
 BENCHMARK(BM_single_jacobi_natural)->Arg(100)->Iterations(1)->Unit(benchmark::kMillisecond);
-const bool large_natural_registered = [] {
+
+// Registers `function` at n = 200, one iteration, only when the environment
+// variable FORMATION_BENCH_LARGE is set.
+bool register_large(const char* name, void (*function)(benchmark::State&)) {
   const char* large = std::getenv("FORMATION_BENCH_LARGE");
   if (large != nullptr && *large != '\0') {
-    benchmark::RegisterBenchmark("BM_single_jacobi_natural", BM_single_jacobi_natural)
+    benchmark::RegisterBenchmark(name, function)
         ->Arg(200)
         ->Iterations(1)
         ->Unit(benchmark::kMillisecond);
   }
   return true;
-}();
+}
+const bool large_natural_registered =
+    register_large("BM_single_jacobi_natural", BM_single_jacobi_natural);
+
+// (d‴) The server's default for Jacobi n = 100 (and 200 with
+// FORMATION_BENCH_LARGE): the matched pairing, unpolished, rate 1, with its
+// verification (docs/stabilizers.md §5). Counter: ρ of the result.
+void BM_single_jacobi_matched(benchmark::State& state) {
+  const auto n = static_cast<int>(state.range(0));
+  guarded(state, [&] {
+    const fc::transform t = fc::transform::jacobi(n);
+    fc::stabilizer_options options;
+    options.pairing = fc::pairing_choice::matched;
+    options.polish = false;
+    options.rate = 1.0;
+    double rho = 0.0;
+    for (auto _ : state) {
+      const auto result = fc::stabilize_single(t, options);
+      const auto* found = std::get_if<fc::single_stabilizer>(&result);
+      if (found == nullptr) {
+        state.SkipWithError("no stabilizer found");
+        break;
+      }
+      rho = found->verified.margin;
+    }
+    state.counters["rho"] = rho;
+  });
+}
+BENCHMARK(BM_single_jacobi_matched)->Arg(100)->Iterations(1)->Unit(benchmark::kMillisecond);
+const bool large_matched_registered =
+    register_large("BM_single_jacobi_matched", BM_single_jacobi_matched);
 
 // (e) The paper's 6-agent transform, eq (phi): its Φ⁻¹ has vanishing leading
 // minors 2–4, so only a non-natural ordering works.
@@ -212,6 +248,36 @@ void BM_quality_report_jacobi_100(benchmark::State& state) {
   guarded(state, [&] { run_quality_jacobi(state, 100); });
 }
 BENCHMARK(BM_quality_report_jacobi_100)->Unit(benchmark::kMillisecond);
+
+// GET …/transient's curve: 201 points of ‖e^{−Kt}‖₂ for Jacobi n = 20 and
+// 100 with the default stabilizer, over 20 time constants; the cost model
+// of the route (compute_budget.cpp) is calibrated on it.
+void BM_transient_curve_jacobi(benchmark::State& state) {
+  const auto n = static_cast<int>(state.range(0));
+  guarded(state, [&] {
+    const fc::transform t = fc::transform::jacobi(n);
+    fc::stabilizer_options options;
+    options.pairing = fc::pairing_choice::matched;
+    options.polish = false;
+    options.rate = 1.0;
+    const auto result = fc::stabilize_single(t, options);
+    const auto* found = std::get_if<fc::single_stabilizer>(&result);
+    if (found == nullptr) {
+      state.SkipWithError("no stabilizer found");
+      return;
+    }
+    const fc::cmatrix k = fc::paired_gain(t.inverse(), found->d, found->pairing);
+    double peak = 0.0;
+    for (auto _ : state) {
+      const fc::transient_curve c = fc::single_transient_curve(k, 20.0, 201);
+      peak = *std::max_element(c.norms.begin(), c.norms.end());
+      benchmark::DoNotOptimize(peak);
+    }
+    state.counters["n"] = n;
+    state.counters["grid_peak"] = peak;
+  });
+}
+BENCHMARK(BM_transient_curve_jacobi)->Arg(20)->Arg(100)->Unit(benchmark::kMillisecond);
 
 // The "lq" objective (objectives.hpp) on Jacobi n = 12, 20, 40 from the
 // default stabilizer: the descent alone is timed. Counters: J at the best

@@ -45,12 +45,14 @@ def predicted_roots(sigma, gamma):
     return [x for s in sigma for x in quadratic_roots(gamma * s, s)]
 
 
-def integrate_error(a, d1, d2, e0, v0, duration, step, every):
-    """‖e(t)‖ every `every` steps for ë = −A D₁ e − A D₂ ė (A = Φ⁻¹), RK4."""
+def integrate_error(a, d1, d2, sigma, e0, v0, duration, step, every):
+    """‖e(t)‖ every `every` steps for ë = −A D₁ P e − A D₂ P ė (A = Φ⁻¹,
+    (Pe)_k = e_σ(k): coordinate k driven by agent σ[k]), RK4."""
     n = len(e0)
 
     def f(e, v):
-        acc = [-sum(a[i][k] * (d1[k] * e[k] + d2[k] * v[k]) for k in range(n)) for i in range(n)]
+        acc = [-sum(a[i][k] * (d1[k] * e[sigma[k]] + d2[k] * v[sigma[k]]) for k in range(n))
+               for i in range(n)]
         return v, acc
 
     e, v = e0[:], v0[:]
@@ -105,10 +107,10 @@ def main(argv=None):
     d1 = cvec(s["d"])
     sigma = cvec(s["eigenvalues"])
     gmin = s["gamma_min"]
-    print("transform %s (paper_hexagon); double-integrator stabilizer %s (rate 1, unpolished)"
-          % (t["id"], s["id"]))
+    print("transform %s (paper_hexagon); double-integrator stabilizer %s (rate 1, unpolished, "
+          "pairing σ = %s)" % (t["id"], s["id"], s["pairing"]))
     print("  D1 = diag(" + ", ".join(fc(x) for x in d1) + ")")
-    print("  σ = eig(D1Φ⁻¹) = " + ", ".join(fc(x) for x in sorted(sigma, key=abs)))
+    print("  σ = eig(D1PΦ⁻¹) = " + ", ".join(fc(x) for x in sorted(sigma, key=abs)))
     print("  server: γ_min = %s, its default γ = %s (decay rate %s)"
           % (fn(gmin, 6), fn(s["gamma"], 6), fn(s["decay_rate"], 4)))
     mine = gamma_min_of(sigma)
@@ -139,7 +141,8 @@ def main(argv=None):
     v.check("below: stabilizer refused", refused is not None and refused.status == 422
             and problem_slug(refused) == "gamma-too-small",
             "422 gamma-too-small" if refused else "the server accepted γ below γ_min")
-    lo = c.verify({"transform_id": t["id"], "dynamics": "double", "d": s["d"], "gamma": g_lo})
+    lo = c.verify({"transform_id": t["id"], "dynamics": "double", "d": s["d"], "gamma": g_lo,
+                   "pairing": s["pairing"]})
     lam_lo = cvec(lo["closed_loop_eigenvalues"])
     bad = [x for x in lam_lo if x.real >= 0]
     pred_lo = max(x.real for x in predicted_roots(sigma, g_lo))
@@ -184,7 +187,9 @@ def main(argv=None):
             % (fn(errors[0]), fn(errors[-1]), fn(-rate, 3), fn(hi["decay_rate"], 3)))
     print("  (barely damped this close to the bound: the server's default γ = %s decays at %s)"
           % (fn(s["gamma"], 4), fn(s["decay_rate"], 3)))
-    local = integrate_error(a, used1, used2, e0, v0, DURATION, STEP, every)
+    local = integrate_error(a, used1, used2, doc["request"].get("pairing", list(range(6))), e0, v0,
+                            DURATION, STEP,
+                            every)
     diff = max(abs(x - y) for x, y in zip(local, errors)) / max(errors)
     v.check("above: independent integration", len(local) == len(errors) and diff < 1e-4,
             "RK4 here (dt %g) of the linear error dynamics matches the server's ‖e(t)‖ to %.1e "
@@ -197,7 +202,7 @@ def main(argv=None):
     refused = refusal("server", lambda: c.simulate(dict(run, gamma=g_lo)))
     v.check("below: simulation refused", refused is not None and problem_slug(refused)
             == "gamma-too-small", "422 gamma-too-small" if refused else "it ran")
-    explicit = dict(run, d=s["d"], gamma=g_lo)
+    explicit = dict(run, d=s["d"], gamma=g_lo, pairing=s["pairing"])
     del explicit["rate"]
     doc_lo = c.simulate(explicit)
     traj_lo = c.trajectory(doc_lo["id"])
@@ -205,7 +210,7 @@ def main(argv=None):
     print("  with the gains given (d, γ): %s, status %s, recorded stable: %s"
           % (doc_lo["id"], doc_lo["status"], doc_lo["request"]["stable"]))
     show_errors("server's", traj_lo["t"], grown)
-    local_lo = integrate_error(a, d1, cvec(lo["d2"]), e0, v0, DURATION, STEP, every)
+    local_lo = integrate_error(a, d1, cvec(lo["d2"]), s["pairing"], e0, v0, DURATION, STEP, every)
     diff_lo = max(abs(x - y) for x, y in zip(local_lo, grown)) / max(grown)
     v.check("below: independent integration", len(local_lo) == len(grown) and diff_lo < 1e-4
             and doc_lo["request"]["stable"] is False,

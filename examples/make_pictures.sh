@@ -5,6 +5,8 @@
 #   docs/images/paper_hexagon_scaled.svg       example 1, (b) s(t) = 2 + 0.8 sin t
 #   docs/images/swap_through_centre.svg        example 2, with avoidance
 #   docs/images/swap_through_centre_without.svg  example 2, without
+#   docs/images/transient_jacobi12.svg         compare_transients.py
+#   (GET /api/v1/stabilizers/{id}/transient.svg)
 #
 # Usage: examples/make_pictures.sh [PATH/TO/formation-server]
 #   (default build/dev/server/formation-server, else build/release/...).
@@ -40,7 +42,8 @@ esac
 mkdir -p "$repo/docs/images"
 /usr/bin/python3 "$here/paper_hexagon.py" --server "$url" --svg "$repo/docs/images/paper_hexagon.svg"
 /usr/bin/python3 "$here/swap_through_centre.py" --server "$url" --svg "$repo/docs/images/swap_through_centre.svg"
-for f in paper_hexagon paper_hexagon_scaled swap_through_centre swap_through_centre_without; do
+/usr/bin/python3 "$here/compare_transients.py" --server "$url" --svg "$repo/docs/images/transient_jacobi12.svg"
+for f in paper_hexagon paper_hexagon_scaled swap_through_centre swap_through_centre_without transient_jacobi12; do
   grep -q "<svg" "$repo/docs/images/$f.svg" || { echo "docs/images/$f.svg is not SVG" >&2; exit 1; }
 done
 echo "pictures written to $repo/docs/images/"

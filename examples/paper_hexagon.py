@@ -71,26 +71,39 @@ def analyse_transform(c, v):
 
 
 def stabilize(c, v, t, a):
-    # rate 1, unpolished: what a simulation computes for itself (README, "Simulating")
-    s = c.stabilize({"transform_id": t["id"], "rate": 1, "polish": False})
+    # The server's defaults at rate 1, what a simulation computes for itself
+    # (docs/stabilizers.md §5): the matched pairing σ, unpolished. Coordinate
+    # k is driven by agent σ[k], so the construction works on PΦ⁻¹, whose row
+    # k is row σ[k] of Φ⁻¹, and the loop's eigenvalues are those of DPΦ⁻¹.
+    s = c.stabilize({"transform_id": t["id"], "rate": 1})
     d = cvec(s["d"])
     lam = cvec(s["eigenvalues"])
-    print("stabilizer %s (rate 1, unpolished): field %s, ordering %s"
-          % (s["id"], "real" if s["real"] else "complex", s["ordering"]))
+    sigma = s["pairing"]
+    pa = [a[sigma[k]] for k in range(len(sigma))]
+    print("stabilizer %s (rate 1, the defaults): field %s, pairing σ = %s, ordering %s"
+          % (s["id"], "real" if s["real"] else "complex", sigma, s["ordering"]))
     print("  D = diag(" + ", ".join(fc(x) for x in d) + ")")
-    print("  eig(DΦ⁻¹) = " + ", ".join(fc(x) for x in sorted(lam, key=lambda z: (z.real, z.imag))))
+    print("  eig(DPΦ⁻¹) = " + ", ".join(fc(x) for x in sorted(lam, key=lambda z: (z.real, z.imag))))
+    q = s["quality"]
+    print("  transient peak max ‖e^{−Kt}‖ ∈ [%s, %s] at t = %s; LQ cost / optimum %s"
+          % (fn(q["transient_peak"]["lower"], 4), fn(q["transient_peak"]["upper"], 4),
+             fn(q["transient_peak"]["time"], 3), fn(q["lq_ratio"], 3)))
     cert = s.get("certificate", {})
     print("  min Re λ = %s, eigenvalue ratio ρ = min Re λ / max |λ| = %s, Lyapunov certificate: %s "
           "(residual %s)" % (fn(s["min_real_part"], 6), fn(s["eigenvalue_ratio"]), cert.get("certified"),
                              fn(cert.get("residual"))))
     min_re = min(z.real for z in lam)
     v.check("stabilizer", s["stable"] and min_re > 0 and abs(min_re - s["min_real_part"]) < 1e-9,
-            "all %d eigenvalues of DΦ⁻¹ in the open right half plane, min Re λ = %s"
+            "all %d eigenvalues of DPΦ⁻¹ in the open right half plane, min Re λ = %s"
             % (len(lam), fn(min_re, 6)))
-    # independent checks of the spectrum: its sum is trace(DA) = Σ d_i a_ii,
-    # its product det(D)·det(A)
-    tr = sum(d[i] * a[i][i] for i in range(len(d)))
-    dt = det(a)
+    v.check("pairing", sorted(sigma) == list(range(len(sigma)))
+            and all(abs(pa[k][k]) > MINOR_ZERO for k in range(len(sigma))),
+            "σ = %s is a permutation and every diagonal entry (PΦ⁻¹)_kk = Φ⁻¹[σ_k][k] is nonzero"
+            % sigma)
+    # independent checks of the spectrum: its sum is trace(D·PA) = Σ d_k a_{σk,k},
+    # its product det(D)·det(PA)
+    tr = sum(d[i] * pa[i][i] for i in range(len(d)))
+    dt = det(pa)
     for x in d:
         dt *= x
     prod = complex(1)
@@ -98,16 +111,17 @@ def stabilize(c, v, t, a):
         prod *= z
     e_tr, e_det = abs(sum(lam) - tr) / abs(tr), abs(prod - dt) / abs(dt)
     v.check("spectrum", e_tr < 1e-9 and e_det < 1e-9,
-            "Σλ = trace(DΦ⁻¹) = %s (rel. diff %.1e), Πλ = det D·det Φ⁻¹ = %s (rel. diff %.1e)"
+            "Σλ = trace(DPΦ⁻¹) = %s (rel. diff %.1e), Πλ = det D·det PΦ⁻¹ = %s (rel. diff %.1e)"
             % (fc(tr), e_tr, fc(dt), e_det))
     order = s["ordering"]
-    m = leading_minors(a, order)
+    m = leading_minors(pa, order)
     pivots = [m[0]] + [m[k] / m[k - 1] for k in range(1, len(m))]
     signs = all((d[order[k]].real > 0) == (pivots[k].real > 0) for k in range(len(m)))
     if s["real"]:
         v.check("pivot signs", signs,
-                "sign(d) follows the pivots s_k = det A_k / det A_(k−1) in the ordering used "
-                "(MATH.md §3): %s" % ", ".join("%+.3g" % p.real for p in pivots))
+                "sign(d) follows the pivots s_k = det A_k / det A_(k−1) of A = PΦ⁻¹ in the "
+                "ordering used (MATH.md §3): %s"
+                % ", ".join("%+.3g" % p.real for p in pivots))
     return s
 
 

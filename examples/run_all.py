@@ -30,6 +30,7 @@ RUNS = [
     ("swap_through_centre", []),
     ("swap_through_centre", ["--n", "8"]),
     ("double_integrator_gamma", []),
+    ("compare_transients", []),
 ]
 
 

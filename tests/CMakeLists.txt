@@ -41,6 +41,7 @@ add_executable(formation_api_tests
   api/transforms_api_test.cpp
   api/stabilizers_api_test.cpp
   api/stabilizer_design_api_test.cpp
+  api/stabilizer_views_api_test.cpp
   api/formations_api_test.cpp
   api/simulations_api_test.cpp
   api/metrics_test.cpp

@@ -83,10 +83,10 @@ gains callers_gains(const json& body, const core::transform& t, bool second_orde
   return {d, d2, v.min_real_part, pairing};
 }
 
-// The caller's gains, a stored stabilizer, or one computed for this run.
-// Simulations compute theirs unpolished by default (README: the polish
-// clusters eigenvalues and slows the transient) at rate 1. Their search
-// and checks ask `stop`.
+// The caller's gains, a stored stabilizer, or one computed for this run:
+// with the defaults of POST /stabilizers (matched pairing, margin,
+// unpolished: docs/stabilizers.md §5) at rate 1. Their search and checks
+// ask `stop`.
 gains gains_for(const json& body, const core::transform& t, bool second_order,
                 const std::optional<json>& stored, const core::interrupt& stop, json& description) {
   if (body.contains("d2") && !body.contains("d")) throw invalid_field("/d2", "d2 goes with d");

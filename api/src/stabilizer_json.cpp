@@ -54,7 +54,10 @@ std::vector<int> explicit_pairing_of(const json& body, int n) {
 }
 
 void read_pairing_choice(const json& body, int n, core::stabilizer_options& options) {
-  if (!body.contains("pairing")) return;
+  if (!body.contains("pairing")) {
+    options.pairing = core::pairing_choice::matched;  // the default (docs/stabilizers.md §5)
+    return;
+  }
   const json& value = body["pairing"];
   if (value == "given") {
     options.pairing = core::pairing_choice::given;

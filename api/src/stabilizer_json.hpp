@@ -17,7 +17,8 @@ namespace formation::api::detail {
 [[nodiscard]] std::vector<int> explicit_pairing_of(const json& body, int n);
 
 // body["pairing"] for a stabilizer the server computes: "given", "matched"
-// or an explicit permutation, into the construction's options.
+// or an explicit permutation, into the construction's options; absent, the
+// default "matched" (docs/stabilizers.md §5).
 void read_pairing_choice(const json& body, int n, core::stabilizer_options& options);
 
 // body["objective"] ("margin", "lq", "transient", "assign"; default margin) and

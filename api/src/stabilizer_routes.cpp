@@ -12,6 +12,7 @@
 #include "responses.hpp"
 #include "routes.hpp"
 #include "stabilizer_json.hpp"
+#include "stabilizer_views.hpp"
 
 namespace formation::api::detail {
 namespace {
@@ -71,7 +72,8 @@ core::stabilizer_options stabilizer_options_of(const json& body) {
     }
   }
   options.rate = field<std::optional<double>>(body, "rate");
-  options.polish = field<std::optional<bool>>(body, "polish").value_or(true);
+  // Unpolished by default, as a simulation's own (docs/stabilizers.md §5).
+  options.polish = field<std::optional<bool>>(body, "polish").value_or(false);
   return options;
 }
 
@@ -330,6 +332,7 @@ void add_stabilizer_routes(router& r, store& db, const limits& bounds) {
   r.add("GET", "/api/v1/stabilizers/{id}", [&db](const request&, const path_params& p) {
     return stored_document(db, "stabilizers", p.at("id"));
   });
+  add_stabilizer_view_routes(r, db, bounds);
 }
 
 }  // namespace formation::api::detail

@@ -27,13 +27,18 @@ function authHeaders() {
   return token ? { Authorization: `Bearer ${token}` } : {};
 }
 
-export async function post(path, body) {
+export const post = (path, body) => call("POST", path, body);
+export const get = (path) => call("GET", path);
+
+async function call(method, path, body) {
   let response;
   try {
+    const headers = { Accept: "application/json", ...authHeaders() };
+    if (body !== undefined) headers["Content-Type"] = "application/json";
     response = await fetch(path, {
-      method: "POST",
-      headers: { "Content-Type": "application/json", Accept: "application/json", ...authHeaders() },
-      body: JSON.stringify(body),
+      method,
+      headers,
+      body: body === undefined ? undefined : JSON.stringify(body),
     });
   } catch (e) {
     throw new ApiError({ title: "Server unreachable", detail: `${path}: ${e.message}`, status: 0 });
@@ -63,6 +68,8 @@ export async function post(path, body) {
 export const createTransform = (spec) => post("/api/v1/transforms", spec);
 export const createStabilizer = (request) => post("/api/v1/stabilizers", request);
 export const createFormation = (spec) => post("/api/v1/formations", spec);
+// ‖e^{Ft}‖₂ of a stored stabilizer's loop over the default grid.
+export const transientCurve = (id) => get(`/api/v1/stabilizers/${encodeURIComponent(id)}/transient`);
 
 // Prefixes the pointers of a problem answered to a sub-request so that they
 // point into the viewer's whole request (e.g. "/n" of a transform → "/transform/n").

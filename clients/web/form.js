@@ -151,7 +151,7 @@ export function readForm() {
   note("/polish", "polish");
   const pairing = $("pairing").value;
   note("/pairing", "pairing");
-  if (pairing !== "given") stabilizer.pairing = pairing;
+  stabilizer.pairing = pairing;
   if (dynamics === "double") {
     const gamma = number("gamma", { pointer: "/gamma" });
     if (gamma !== undefined) stabilizer.gamma = gamma;

@@ -3,7 +3,7 @@
 // The stream is asked for "desired": every frame carries z_d at its t and its
 // segment (0 until the first retarget, then 1, 2, …), so the page draws the
 // server's goal as it is and marks a retarget where the segment changes.
-import { ApiError, createFormation, createStabilizer, createTransform, rebase } from "./api.js";
+import { ApiError, createFormation, createStabilizer, createTransform, rebase, transientCurve } from "./api.js";
 import { showStabilizer, showTransform } from "./analysis.js";
 import { TimeChart } from "./charts.js";
 import { drawComplexPlane } from "./complex_plot.js";
@@ -52,6 +52,9 @@ let fields = new Map();
 const scene = new Scene($("scene"));
 const errorChart = new TimeChart($("error-chart"), { log: true, color: "#2563eb" });
 const distanceChart = new TimeChart($("distance-chart"), { color: "#16a34a" });
+const transientChart = new TimeChart($("transient-chart"), {
+  log: true, color: "#b45309", references: [{ value: 1, label: "1", color: "#9ca3af" }],
+});
 
 function setStatus(text) {
   $("stream-status").textContent = text;
@@ -119,7 +122,30 @@ async function analyse(form) {
   state.stabilizer = { id: stabilizer.id, eigenvalues: stabilizer.eigenvalues, stable: stabilizer.stable };
   showStabilizer($("stabilizer"), stabilizer);
   plotEigenvalues(transform, stabilizer);
+  await plotTransient(stabilizer);
   return { transform, stabilizer };
+}
+
+// ‖e^{Ft}‖₂ of the stabilizer shown: how far an initial error grows before
+// it decays. A failure leaves the chart empty with the reason beside it.
+async function plotTransient(stabilizer) {
+  const canvas = $("transient-chart");
+  const note = $("transient-note");
+  canvas.dataset.stabilizer = "";
+  note.textContent = "";
+  transientChart.reset(1);
+  try {
+    const curve = await transientCurve(stabilizer.id);
+    if (state.stabilizer?.id !== stabilizer.id) return; // a newer analysis took over
+    transientChart.reset(curve.horizon);
+    curve.times.forEach((t, k) => transientChart.add(t, curve.norms[k]));
+    canvas.dataset.peak = String(curve.grid_peak.value);
+    canvas.dataset.stabilizer = stabilizer.id;
+    note.textContent = `peak ${formatReal(curve.grid_peak.value, 4)} at t = ${formatReal(curve.grid_peak.time, 3)}`;
+  } catch (e) {
+    note.textContent = `no curve: ${e.detail || e.message}`;
+  }
+  transientChart.draw();
 }
 
 function plotEigenvalues(transform, stabilizer) {

@@ -75,7 +75,7 @@ stabilization<double_stabilizer> stabilize_double(const cmatrix& inverse,
     // puts the caller's γ at twice the bound of the scaled D₁.
     const double c = std::pow(2.0 * out.gamma_min / *options.gamma, 2.0);
     d1.d *= c;
-    d1.verified = verify_single(inverse, d1.d, options.single.stop);
+    d1.verified = verify_single(inverse, d1.d, d1.pairing, options.single.stop);
     out.gamma_min = gamma_min(d1.verified.eigenvalues);
   }
   out.gamma = options.gamma ? *options.gamma : default_gamma(d1.verified.eigenvalues);

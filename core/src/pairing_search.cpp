@@ -174,6 +174,9 @@ stabilization<single_stabilizer> stabilize_matched(const cmatrix& inverse,
   if (std::find(candidates.begin(), candidates.end(), identity_pairing(n)) == candidates.end()) {
     candidates.push_back(identity_pairing(n));
   }
+  // Above swap_search_up_to each construction costs O(n³) to O(n⁴): the
+  // candidates are then tried in order only until one is found.
+  const bool first_found_wins = n > swap_search_up_to;
   std::optional<candidate> best;
   std::string first_reason;
   for (const auto& sigma : candidates) {
@@ -184,6 +187,7 @@ stabilization<single_stabilizer> stabilize_matched(const cmatrix& inverse,
     }
     auto next = scored(inverse, std::get<single_stabilizer>(std::move(result)), options);
     if (!best || next.score < best->score) best = std::move(next);
+    if (first_found_wins) break;
   }
   if (!best) {
     return no_stabilizer{failure_kind::not_found,

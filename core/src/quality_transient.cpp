@@ -1,12 +1,14 @@
-// The transient peak and the stability radius of the quality report
-// (docs/stabilizers.md).
+// The transient peak and the stability radius of the quality report, and
+// the transient curve (docs/stabilizers.md).
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 #include <vector>
 
+#include "formation/core/error.hpp"
 #include "quality_detail.hpp"
 
 namespace formation::core::detail {
@@ -255,3 +257,69 @@ double stability_radius(const loop_schur& s, double decay_rate, double tolerance
 }
 
 }  // namespace formation::core::detail
+
+namespace formation::core {
+namespace {
+
+void require_curve(const cmatrix& gain, const char* field, double horizon, int points) {
+  if (gain.rows() < 1 || gain.rows() != gain.cols()) {
+    throw precondition_error(field, std::string(field) + " must be a square matrix");
+  }
+  require_finite(gain, field);
+  if (!std::isfinite(horizon) || !(horizon > 0.0)) {
+    throw precondition_error("horizon", "horizon must be finite and > 0");
+  }
+  if (points < 2 || points > max_transient_points) {
+    throw precondition_error("points", "points must be 2 to " +
+                                           std::to_string(max_transient_points));
+  }
+}
+
+template <class M>
+transient_curve curve_of(const M& f, double horizon, int points, const interrupt& stop) {
+  const double h = horizon / (points - 1);
+  const M step = detail::exponential(M(f * h));
+  transient_curve out;
+  out.times.reserve(static_cast<std::size_t>(points));
+  out.norms.reserve(static_cast<std::size_t>(points));
+  M e = M::Identity(f.rows(), f.cols());
+  detail::column_of<M> v = detail::column_of<M>::Ones(f.rows()) /
+                           std::sqrt(static_cast<double>(f.rows()));
+  for (int k = 0; k < points; ++k) {
+    stop.check_every(k, 16, "the transient curve");
+    if (k > 0) e = (e * step).eval();
+    out.times.push_back(k * h);
+    out.norms.push_back(detail::bracket_norm(e, v, 1e-6).lower);
+  }
+  return out;
+}
+
+transient_curve curve_of(const cmatrix& f, double horizon, int points, const interrupt& stop) {
+  if (f.imag().cwiseAbs().maxCoeff() == 0.0) return curve_of<rmatrix>(f.real(), horizon, points, stop);
+  return curve_of<cmatrix>(f, horizon, points, stop);
+}
+
+}  // namespace
+
+transient_curve single_transient_curve(const cmatrix& gain, double horizon, int points,
+                                       const interrupt& stop) {
+  require_curve(gain, "gain", horizon, points);
+  return curve_of(cmatrix(-gain), horizon, points, stop);
+}
+
+transient_curve double_transient_curve(const cmatrix& position_gain, const cmatrix& velocity_gain,
+                                       double horizon, int points, const interrupt& stop) {
+  require_curve(position_gain, "position_gain", horizon, points);
+  require_curve(velocity_gain, "velocity_gain", horizon, points);
+  if (velocity_gain.rows() != position_gain.rows()) {
+    throw precondition_error("velocity_gain", "velocity_gain must be as large as position_gain");
+  }
+  const Eigen::Index n = position_gain.rows();
+  cmatrix f = cmatrix::Zero(2 * n, 2 * n);
+  f.topRightCorner(n, n).setIdentity();
+  f.bottomLeftCorner(n, n) = -position_gain;
+  f.bottomRightCorner(n, n) = -velocity_gain;
+  return curve_of(f, horizon, points, stop);
+}
+
+}  // namespace formation::core

@@ -65,7 +65,8 @@ std::optional<std::string> impossibility(const cmatrix& a) {
   if (a.diagonal().cwiseAbs().maxCoeff() == 0.0) {
     return "every diagonal entry of inverse(Phi) is zero, so trace(D*inverse(Phi)) = "
            "sum d_i a_ii = 0 for every diagonal D: the eigenvalues sum to zero and cannot all "
-           "have positive real parts";
+           "have positive real parts, with coordinate k driven by agent k (another pairing "
+           "puts other entries on the diagonal)";
   }
   return std::nullopt;
 }

@@ -171,7 +171,8 @@ TEST(SimulationsApi, CallersGainsAreSimulatedAsGivenStableOrNot) {
   api_client c;
   const json t = body_of(c.post("/api/v1/transforms", {{"kind", "jacobi"}, {"n", 6}}));
   const json s = body_of(c.post(
-      "/api/v1/stabilizers", {{"transform_id", t.at("id")}, {"dynamics", "double"}, {"rate", 1}}));
+      "/api/v1/stabilizers",
+      {{"transform_id", t.at("id")}, {"dynamics", "double"}, {"rate", 1}, {"pairing", "given"}}));
   const core::cvector d1 = s.at("d").get<core::cvector>();
   const double gamma_min = s.at("gamma_min").get<double>();
   ASSERT_GT(gamma_min, 0.0);

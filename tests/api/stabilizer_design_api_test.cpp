@@ -43,7 +43,9 @@ TEST(StabilizerDesignApi, EveryStabilizerCarriesItsPairingAndQualityReport) {
   const json t = transform_of(c, 6);
   const auto [status, s] = post(c, "/api/v1/stabilizers", {{"transform_id", t.at("id")}});
   ASSERT_EQ(status, 201) << s;
-  EXPECT_EQ(s.at("pairing"), json({0, 1, 2, 3, 4, 5}));
+  auto sigma = s.at("pairing").get<std::vector<int>>();
+  std::sort(sigma.begin(), sigma.end());
+  EXPECT_EQ(sigma, std::vector<int>({0, 1, 2, 3, 4, 5})) << s.at("pairing");
   EXPECT_EQ(s.at("objective"), "margin");
   const json& q = s.at("quality");
   const core::cmatrix k = gain_of(s, t);
@@ -73,7 +75,8 @@ TEST(StabilizerDesignApi, EveryStabilizerCarriesItsPairingAndQualityReport) {
 TEST(StabilizerDesignApi, TheMatchedPairingIsStableAndHasALowerTransientPeak) {
   api_client c;
   const json t = transform_of(c, 12);
-  const auto [given_status, given] = post(c, "/api/v1/stabilizers", {{"transform_id", t.at("id")}});
+  const auto [given_status, given] =
+      post(c, "/api/v1/stabilizers", {{"transform_id", t.at("id")}, {"pairing", "given"}});
   const auto [status, matched] =
       post(c, "/api/v1/stabilizers", {{"transform_id", t.at("id")}, {"pairing", "matched"}});
   ASSERT_EQ(given_status, 201) << given;
@@ -84,6 +87,36 @@ TEST(StabilizerDesignApi, TheMatchedPairingIsStableAndHasALowerTransientPeak) {
   const double peak_given = given.at("quality").at("transient_peak").at("upper").get<double>();
   const double peak_matched = matched.at("quality").at("transient_peak").at("upper").get<double>();
   EXPECT_LT(2.0 * peak_matched, peak_given);
+}
+
+// The defaults (docs/stabilizers.md §5): the matched pairing, the margin
+// objective, unpolished, for POST /stabilizers and for a simulation's own
+// stabilizer alike.
+TEST(StabilizerDesignApi, TheDefaultIsTheMatchedPairingUnpolished) {
+  api_client c;
+  const json t = transform_of(c, 12);
+  const auto [status, by_default] =
+      post(c, "/api/v1/stabilizers", {{"transform_id", t.at("id")}, {"rate", 1}});
+  const auto [spelled_status, spelled] =
+      post(c, "/api/v1/stabilizers", {{"transform_id", t.at("id")}, {"rate", 1},
+                                      {"pairing", "matched"}, {"objective", "margin"},
+                                      {"polish", false}});
+  const auto [polished_status, polished] = post(
+      c, "/api/v1/stabilizers", {{"transform_id", t.at("id")}, {"rate", 1}, {"polish", true}});
+  ASSERT_EQ(status, 201) << by_default;
+  ASSERT_EQ(spelled_status, 201) << spelled;
+  ASSERT_EQ(polished_status, 201) << polished;
+  EXPECT_EQ(by_default.at("d"), spelled.at("d"));
+  EXPECT_EQ(by_default.at("pairing"), spelled.at("pairing"));
+  EXPECT_NE(by_default.at("d"), polished.at("d"));
+  const auto [run_status, run] =
+      post(c, "/api/v1/simulations",
+           {{"transform_id", t.at("id")},
+            {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", 12}, {"side", 2}}}}},
+            {"duration", 1}});
+  ASSERT_EQ(run_status, 201) << run;
+  EXPECT_EQ(run.at("request").at("pairing"), by_default.at("pairing")) << run.at("request");
+  EXPECT_EQ(run.at("request").at("d"), by_default.at("d")) << run.at("request");
 }
 
 TEST(StabilizerDesignApi, ABadPairingIsRefusedWithItsPointer) {
@@ -228,11 +261,13 @@ TEST(StabilizerDesignApi, StabilizersStoredInTheEarlierFormatAreUpgradedAtStartU
   std::string single_id, double_id;
   {
     api::service first(db);
-    const auto single = body_of(first.handle({"POST", "/api/v1/stabilizers", "application/json",
-                                              R"({"transform":{"kind":"jacobi","n":4}})"}));
-    const auto second =
-        body_of(first.handle({"POST", "/api/v1/stabilizers", "application/json",
-                              R"({"transform":{"kind":"jacobi","n":4},"dynamics":"double"})"}));
+    // The earlier format's stabilizers had the given pairing.
+    const auto single = body_of(
+        first.handle({"POST", "/api/v1/stabilizers", "application/json",
+                      R"({"transform":{"kind":"jacobi","n":4},"pairing":"given"})"}));
+    const auto second = body_of(first.handle(
+        {"POST", "/api/v1/stabilizers", "application/json",
+         R"({"transform":{"kind":"jacobi","n":4},"dynamics":"double","pairing":"given"})"}));
     for (json doc : {single, second}) {  // rewritten as the earlier format stored them
       const std::string id = doc.at("id");
       const bool second_order = doc.at("dynamics") == "double";

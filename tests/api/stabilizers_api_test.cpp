@@ -1,8 +1,12 @@
 // POST /api/v1/stabilizers, GET …/{id} and POST …/verify. Stability is
-// re-derived here from the returned d with the tests' own eigen-solver.
+// re-derived here from the returned d and pairing with the tests' own
+// eigen-solver.
 #include <gtest/gtest.h>
 
+#include <vector>
+
 #include "api/api_test_support.hpp"
+#include "support/lyapunov_reference.hpp"
 #include "support/test_support.hpp"
 
 namespace {
@@ -10,13 +14,18 @@ namespace {
 using namespace formation;
 using formation::test::api_client;
 using formation::test::body_of;
+using formation::test::gain_matrix;
 using formation::test::reference_eigenvalues;
 using nlohmann::json;
 
+// min Re λ of K_z = Φ⁻¹DP, from the response's d and pairing σ.
 double min_real_part_of(const json& stabilizer, const json& transform) {
   const core::cvector d = stabilizer.at("d").get<core::cvector>();
   const core::cmatrix inverse = transform.at("inverse").get<core::cmatrix>();
-  return reference_eigenvalues(d.asDiagonal() * inverse).real().minCoeff();
+  return reference_eigenvalues(
+             gain_matrix(inverse, d, stabilizer.at("pairing").get<std::vector<int>>()))
+      .real()
+      .minCoeff();
 }
 
 TEST(StabilizersApi, ByTransformIdIsStableAndStored) {
@@ -54,11 +63,18 @@ TEST(StabilizersApi, InlineTransformDoubleIntegrator) {
 
 TEST(StabilizersApi, ImpossibilityAndGammaTooSmallAre422WithTheReason) {
   api_client c;
-  const api::response none = c.post(
-      "/api/v1/stabilizers", {{"transform", {{"kind", "matrix"}, {"matrix", {{0, 1}, {1, 0}}}}}});
+  // Φ⁻¹ = [[0, 1], [1, 0]]: with coordinate k driven by agent k the trace
+  // of DΦ⁻¹ is 0 for every D; the matched pairing (the default) swaps them.
+  const json swap = {{"kind", "matrix"}, {"matrix", {{0, 1}, {1, 0}}}};
+  const api::response none =
+      c.post("/api/v1/stabilizers", {{"transform", swap}, {"pairing", "given"}});
   EXPECT_EQ(none.status, 422);
   EXPECT_EQ(body_of(none).at("type"), "urn:formation:problem:proved-impossible");
   EXPECT_NE(body_of(none).at("detail").get<std::string>().find("trace"), std::string::npos);
+  const api::response matched = c.post("/api/v1/stabilizers", {{"transform", swap}});
+  ASSERT_EQ(matched.status, 201) << matched.body;
+  EXPECT_EQ(body_of(matched).at("pairing"), json({1, 0}));
+  EXPECT_TRUE(body_of(matched).at("stable").get<bool>());
   const api::response small = c.post(
       "/api/v1/stabilizers",
       {{"transform", {{"kind", "jacobi"}, {"n", 6}}},
@@ -108,12 +124,15 @@ TEST(StabilizersApi, VerifyChecksTheCallersD) {
 
   const json t = body_of(c.post("/api/v1/transforms", {{"kind", "jacobi"}, {"n", 6}}));
   const json s = body_of(c.post("/api/v1/stabilizers", {{"transform_id", t.at("id")}}));
-  const api::response good =
-      c.post("/api/v1/stabilizers/verify", {{"transform_id", t.at("id")}, {"d", s.at("d")}});
-  EXPECT_TRUE(body_of(good).at("stable").get<bool>());
-  const api::response twice = c.post(
+  const api::response good = c.post(
       "/api/v1/stabilizers/verify",
-      {{"transform_id", t.at("id")}, {"d", s.at("d")}, {"dynamics", "double"}, {"gamma", 50.0}});
+      {{"transform_id", t.at("id")}, {"d", s.at("d")}, {"pairing", s.at("pairing")}});
+  EXPECT_TRUE(body_of(good).at("stable").get<bool>());
+  const api::response twice = c.post("/api/v1/stabilizers/verify", {{"transform_id", t.at("id")},
+                                                                     {"d", s.at("d")},
+                                                                     {"pairing", s.at("pairing")},
+                                                                     {"dynamics", "double"},
+                                                                     {"gamma", 50.0}});
   ASSERT_EQ(twice.status, 200) << twice.body;
   EXPECT_TRUE(body_of(twice).at("stable").get<bool>());
   EXPECT_EQ(body_of(twice).at("closed_loop_eigenvalues").size(), 12u);

@@ -127,7 +127,8 @@ TEST(StreamRun, RetargetContinuesFromTheStateReachedTowardsTheNewFormation) {
   options.duration = 30.0 - from.t;
   const core::formation_dynamics square(setup.dynamics.phi(), setup.dynamics.d(),
                                         api::formation_from_spec(square_spec, c.service.bounds()),
-                                        setup.dynamics.radii(), setup.dynamics.d2());
+                                        setup.dynamics.radii(), setup.dynamics.d2(),
+                                        setup.dynamics.pairing());
   const core::simulation_result fresh = core::simulate(square, {from.z, std::nullopt}, options);
   EXPECT_MATRIX_NEAR(got.samples.back().z, fresh.samples.back().z, 1e-12);
 }

@@ -397,10 +397,16 @@ TEST(DefaultGamma, IsTwiceTheLargerOfGammaMinAndCriticalDamping) {
 
 // -------------------------------------------------------- stabilize_double
 
-void expect_independently_stable(const Eigen::MatrixXcd& a, const double_stabilizer& s) {
+void expect_independently_stable(const Eigen::MatrixXcd& inverse, const double_stabilizer& s) {
   EXPECT_GT(s.gamma, s.gamma_min);
   EXPECT_TRUE(s.verified.stable);
   EXPECT_MATRIX_NEAR(s.d2, (s.gamma * s.d1.d).eval(), 1e-12 * std::max(1.0, s.gamma));
+  // With a pairing σ the gains are Φ⁻¹D_iP, similar (by P) to (PΦ⁻¹)D_i:
+  // row k of A = PΦ⁻¹ is row σ(k) of Φ⁻¹.
+  Eigen::MatrixXcd a = inverse;
+  for (std::size_t k = 0; k < s.d1.pairing.size(); ++k) {
+    a.row(static_cast<Eigen::Index>(k)) = inverse.row(s.d1.pairing[k]);
+  }
   // From scratch: σ = eig(D₁A), γ_min by the formula, the loop assembled here.
   const Eigen::VectorXcd sigma = reference_eigenvalues(s.d1.d.asDiagonal() * a);
   double g0 = 0.0;
@@ -484,6 +490,24 @@ TEST(StabilizeDouble, AGammaBelowTheBoundScalesD1WhenNoRateIsFixed) {
     EXPECT_NEAR(scaled->gamma_min, 0.5 * *options.gamma, 1e-9 * *options.gamma);
     expect_independently_stable(t.inverse(), *scaled);
   }
+}
+
+// The same with the matched pairing: the scaled D₁ is verified with its σ.
+TEST(StabilizeDouble, AGammaBelowTheBoundScalesAPairedD1) {
+  const transform t = transform::jacobi(6);
+  double_options options;
+  options.single.pairing = pairing_choice::matched;
+  const auto first = stabilize_double(t, options);
+  const auto* base = std::get_if<double_stabilizer>(&first);
+  ASSERT_NE(base, nullptr) << std::get<no_stabilizer>(first).reason;
+  ASSERT_GT(base->gamma_min, 0.0);
+  options.gamma = 0.5 * base->gamma_min;
+  const auto result = stabilize_double(t, options);
+  const auto* scaled = std::get_if<double_stabilizer>(&result);
+  ASSERT_NE(scaled, nullptr) << std::get<no_stabilizer>(result).reason;
+  EXPECT_EQ(scaled->d1.pairing, base->d1.pairing);
+  EXPECT_NEAR(scaled->gamma_min, 0.5 * *options.gamma, 1e-9 * *options.gamma);
+  expect_independently_stable(t.inverse(), *scaled);
 }
 
 TEST(StabilizeDouble, PropagatesAProvedImpossibility) {

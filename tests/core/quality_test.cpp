@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "formation/core/double_integrator.hpp"
+#include "formation/core/error.hpp"
 #include "formation/core/interrupt.hpp"
 #include "formation/core/stabilizer.hpp"
 #include "formation/core/transform.hpp"
@@ -611,3 +612,72 @@ TEST(Quality, JacobiHundredIsStableAndConsistent) {
 }
 
 }  // namespace
+
+namespace {
+
+double svd_norm(const MatrixXcd& m) {
+  return Eigen::JacobiSVD<MatrixXcd>(m).singularValues()(0);
+}
+
+// Every point of the curve against ‖exp(F t_k)‖₂ computed directly with
+// Eigen's MatrixFunctions and an SVD.
+void expect_curve(const MatrixXcd& f, const transient_curve& c, double horizon, int points,
+                  const std::string& name) {
+  ASSERT_EQ(c.times.size(), static_cast<std::size_t>(points)) << name;
+  ASSERT_EQ(c.norms.size(), static_cast<std::size_t>(points)) << name;
+  for (std::size_t k = 0; k < c.times.size(); ++k) {
+    const double t = horizon * static_cast<double>(k) / (points - 1);
+    EXPECT_NEAR(c.times[k], t, 1e-12 * horizon) << name << " k = " << k;
+    const double expected = svd_norm(MatrixXcd(f * t).exp());
+    EXPECT_NEAR(c.norms[k], expected, 1e-5 * expected) << name << " t = " << t;
+  }
+}
+
+}  // namespace
+
+TEST(TransientCurve, SingleMatchesTheMatrixExponentialAtEveryPoint) {
+  for (const auto& l : single_loops()) {
+    const MatrixXcd k = l.a * l.d.asDiagonal();
+    const double horizon = 6.0 / assess_single(l.a, l.d).decay_rate;
+    expect_curve(-k, single_transient_curve(k, horizon, 41), horizon, 41, l.name);
+  }
+}
+
+TEST(TransientCurve, DoubleMatchesTheMatrixExponentialAtEveryPoint) {
+  for (const auto& l : double_loops()) {
+    const MatrixXcd k1 = l.a * l.d1.asDiagonal(), k2 = l.a * l.d2.asDiagonal();
+    const double horizon = 6.0 / assess_double(l.a, l.d1, l.d2).decay_rate;
+    expect_curve(double_matrix(l.a, l.d1, l.d2), double_transient_curve(k1, k2, horizon, 33),
+                 horizon, 33, l.name);
+  }
+}
+
+// The curve's maximum lies below the report's guaranteed peak, and a grid
+// through the peak's time reaches its attained lower end.
+TEST(TransientCurve, StaysUnderThePeakAndReachesIt) {
+  for (const auto& l : single_loops()) {
+    const MatrixXcd k = l.a * l.d.asDiagonal();
+    const quality_report q = assess_single(l.a, l.d);
+    if (!(q.peak.time > 0.0)) continue;
+    const transient_curve c = single_transient_curve(k, 2.0 * q.peak.time, 201);
+    const double highest = *std::max_element(c.norms.begin(), c.norms.end());
+    EXPECT_LE(highest, q.peak.upper * (1.0 + 1e-9)) << l.name;
+    EXPECT_NEAR(c.norms[100], q.peak.lower, 1e-5 * q.peak.lower) << l.name;
+  }
+}
+
+TEST(TransientCurve, PreconditionsThrow) {
+  const MatrixXcd k = MatrixXcd::Identity(3, 3);
+  EXPECT_THROW((void)single_transient_curve(MatrixXcd(2, 3), 1.0, 10), precondition_error);
+  EXPECT_THROW((void)single_transient_curve(k, 0.0, 10), precondition_error);
+  EXPECT_THROW((void)single_transient_curve(k, inf, 10), precondition_error);
+  EXPECT_THROW((void)single_transient_curve(k, 1.0, 1), precondition_error);
+  EXPECT_THROW((void)single_transient_curve(k, 1.0, max_transient_points + 1), precondition_error);
+  MatrixXcd bad = k;
+  bad(0, 1) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW((void)single_transient_curve(bad, 1.0, 10), precondition_error);
+  EXPECT_THROW((void)double_transient_curve(k, MatrixXcd::Identity(2, 2), 1.0, 10),
+               precondition_error);
+  const interrupt stop([] { return true; });
+  EXPECT_THROW((void)single_transient_curve(k, 1.0, 100, stop), interrupted);
+}

@@ -163,12 +163,14 @@ class RestTest(unittest.TestCase):
         s = self.client.stabilize({"transform_id": t["id"], "rate": 1})
         self.assertTrue(s["stable"], s)
         d = to_complexes(s["d"])
-        m = [[d[i] * x for x in row] for i, row in enumerate(matrix(t["inverse"]))]  # D inv(Phi)
+        sigma = s["pairing"]  # coordinate k driven by agent sigma[k]: row k of P inv(Phi)
+        inverse = matrix(t["inverse"])
+        m = [[d[k] * x for x in inverse[sigma[k]]] for k in range(5)]  # D P inv(Phi)
         eig = to_complexes(s["eigenvalues"])
         self.assertEqual(len(eig), 5)
         self.assertTrue(all(e.real > 0 for e in eig), eig)
         self.assertAlmostEqual(min(e.real for e in eig), 1.0, places=6)  # rate 1
-        # they are the eigenvalues of D inv(Phi): trace, determinant, and
+        # they are the eigenvalues of D P inv(Phi): trace, determinant, and
         # det(M - lambda I) = 0 for each
         self.assertAlmostEqual(abs(sum(eig) - sum(m[i][i] for i in range(5))), 0.0, places=8)
         self.assertLess(abs(math.prod(eig) - det(m)), 1e-8 * max(1.0, abs(det(m))))
@@ -176,21 +178,23 @@ class RestTest(unittest.TestCase):
         for e in eig:
             shifted = [[m[i][j] - (e if i == j else 0) for j in range(5)] for i in range(5)]
             self.assertLess(abs(det(shifted)), 1e-8 * max(1.0, scale) ** 5, e)
-        # the closed loop z' = -D inv(Phi) z: the same spectrum, negated
+        # the closed loop: the same spectrum, negated
         closed = to_complexes(s["closed_loop_eigenvalues"])
         self.assertTrue(all(c.real < 0 for c in closed), closed)
         self.assertTrue(same_multiset([-c for c in closed], eig, 1e-8))
-        v = self.client.verify({"transform_id": t["id"], "d": s["d"]})
+        v = self.client.verify({"transform_id": t["id"], "d": s["d"], "pairing": sigma})
         self.assertTrue(v["stable"], v)
         self.assertTrue(same_multiset(to_complexes(v["eigenvalues"]), eig, 1e-8))
         # -D: the trace turns negative, so some eigenvalue has Re < 0
-        negated = self.client.verify({"transform_id": t["id"], "d": [[-x.real, -x.imag] for x in d]})
+        negated = self.client.verify({"transform_id": t["id"], "pairing": sigma,
+                                      "d": [[-x.real, -x.imag] for x in d]})
         self.assertFalse(negated["stable"], negated)
         self.assertLess(min(e.real for e in to_complexes(negated["eigenvalues"])), 0)
 
     def test_no_stabilizer_is_a_problem_flagged_as_such(self):
         with self.assertRaises(FormationError) as caught:
-            self.client.stabilize({"transform": {"kind": "matrix", "matrix": [[0, 1], [1, 0]]}})
+            self.client.stabilize({"transform": {"kind": "matrix", "matrix": [[0, 1], [1, 0]]},
+                                   "pairing": "given"})
         e = caught.exception
         self.assertEqual(e.status, 422)
         self.assertEqual(e.type, "urn:formation:problem:proved-impossible")
@@ -278,6 +282,29 @@ class RestTest(unittest.TestCase):
         with self.assertRaises(FormationError) as caught:
             self.client.plot_svg("si_nope")
         self.assertEqual(caught.exception.status, 404)
+
+    def test_gain_and_transient_views_of_a_stabilizer(self):
+        t = self.client.create_transform({"kind": "jacobi", "n": 4})
+        s = self.client.stabilize({"transform_id": t["id"], "rate": 1})
+        self.assertEqual(self.client.stabilizer(s["id"]), s)
+        g = self.client.gain(s["id"])
+        inverse, d, sigma = matrix(t["inverse"]), to_complexes(s["d"]), s["pairing"]
+        k_z = matrix(g["gain_z"])
+        # column sigma[k] of K_z = inv(Phi) D P is d_k times column k of inv(Phi)
+        worst = max(abs(k_z[i][sigma[k]] - inverse[i][k] * d[k]) for i in range(4) for k in range(4))
+        self.assertLess(worst, 1e-12)
+        curve = self.client.transient(s["id"], horizon=2, points=5)
+        self.assertEqual(curve["times"], [0.0, 0.5, 1.0, 1.5, 2.0])
+        self.assertEqual(curve["norms"][0], 1.0)
+        self.assertLessEqual(max(curve["norms"]), s["quality"]["transient_peak"]["upper"])
+        other = self.client.stabilize({"transform_id": t["id"], "rate": 1, "pairing": "given"})
+        svg = self.client.transient_svg(s["id"], compare=[other["id"]], points=50)
+        root = ET.fromstring(svg)
+        lines = [e for e in root.iter("{http://www.w3.org/2000/svg}polyline")]
+        self.assertEqual(len(lines), 2)
+        with self.assertRaises(FormationError) as caught:
+            self.client.transient(s["id"], points=1)
+        self.assertEqual(caught.exception.status, 400)
 
 
 class BackgroundRunTest(unittest.TestCase):
@@ -533,11 +560,20 @@ class CliTest(unittest.TestCase):
         table = self.ok("stabilize", "--paper", "--table").stdout
         for item in ("stable", "yes", "closed-loop eigenvalues", "D\n"):
             self.assertIn(item, table)
-        v = json.loads(self.ok("verify", "--transform", t["id"], "--d", json.dumps(s["d"])).stdout)
+        sigma = ",".join(str(k) for k in s["pairing"])
+        v = json.loads(self.ok("verify", "--transform", t["id"], "--d", json.dumps(s["d"]),
+                               "--pairing", sigma).stdout)
         self.assertTrue(v["stable"])
         negated = [[-to_complex(x).real, 0] for x in s["d"]]
-        table = self.ok("verify", "--transform", t["id"], "--d", json.dumps(negated), "--table").stdout
+        table = self.ok("verify", "--transform", t["id"], "--d", json.dumps(negated),
+                        "--pairing", sigma, "--table").stdout
         self.assertRegex(table, r"stable\s+no")
+
+    def test_verify_takes_the_pairing_its_d_was_made_for(self):
+        bad = self.formation("verify", "--jacobi", "3", "--d", "1,1,1", "--pairing", "matched")
+        self.assertEqual(bad.returncode, 2, bad.stderr)
+        v = json.loads(self.ok("verify", "--jacobi", "3", "--d", "1,1,1", "--pairing", "2,0,1").stdout)
+        self.assertEqual(v["pairing"], [2, 0, 1])
 
     def test_stabilize_with_a_pairing_and_an_objective_prints_the_report(self):
         s = json.loads(self.ok("stabilize", "--jacobi", "12", "--pairing", "matched",
@@ -557,7 +593,8 @@ class CliTest(unittest.TestCase):
         self.assertEqual(bad.returncode, 2, bad.stderr)
 
     def test_no_stabilizer_exits_4_with_the_reason(self):
-        p = self.formation("stabilize", "-", stdin='{"transform": {"kind": "matrix", "matrix": [[0, 1], [1, 0]]}}')
+        p = self.formation("stabilize", "-", stdin='{"transform": {"kind": "matrix", '
+                           '"matrix": [[0, 1], [1, 0]]}, "pairing": "given"}')
         self.assertEqual(p.returncode, 4, p.stderr)
         self.assertIn("No stabilizer exists", p.stderr)
         self.assertIn("trace", p.stderr)

@@ -53,9 +53,11 @@ def answers_quickly(test, port):
 
 def slow_run(duration=300):
     """A simulation of 40 agents with avoidance that computes for about a
-    second per 300 s of duration (Release), with 1,000 samples at most."""
+    second per 300 s of duration (Release), with 1,000 samples at most: the
+    given pairing's stiff loop (the default matched one runs ten times
+    faster)."""
     n = 40
-    return {"transform": {"kind": "jacobi", "n": n},
+    return {"transform": {"kind": "jacobi", "n": n}, "pairing": "given",
             "formation": {"shape": {"kind": "regular_polygon", "n": n, "side": 1.0}},
             "avoidance": {"detection_radius": 1, "avoidance_radius": 0.4},
             "initial": {"random": {"seed": 3, "radius": 10}},

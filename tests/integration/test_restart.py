@@ -51,9 +51,10 @@ def hexagon_run(duration=4.0, sample_interval=0.1, **extra):
 
 def slow_run(duration=100000):
     """40 agents with avoidance: about a second of computing per 300 s of
-    duration (Release), at most 1,000 samples."""
+    duration (Release), at most 1,000 samples: the given pairing's stiff
+    loop (the default matched one runs ten times faster)."""
     n = 40
-    return {"transform": {"kind": "jacobi", "n": n},
+    return {"transform": {"kind": "jacobi", "n": n}, "pairing": "given",
             "formation": {"shape": {"kind": "regular_polygon", "n": n, "side": 1.0}},
             "avoidance": {"detection_radius": 1, "avoidance_radius": 0.4},
             "initial": {"random": {"seed": 3, "radius": 10}},

@@ -101,7 +101,7 @@ class ServerTest(unittest.TestCase):
         self.assertAlmostEqual(s["min_real_part"], 1.0, places=6)
         self.assertEqual(call(self.base, "GET", "/api/v1/stabilizers/" + s["id"])[2], s)
         status, _, v = call(self.base, "POST", "/api/v1/stabilizers/verify",
-                            {"transform_id": t["id"], "d": s["d"]})
+                            {"transform_id": t["id"], "d": s["d"], "pairing": s["pairing"]})
         self.assertEqual(status, 200, v)
         self.assertTrue(v["stable"])
         status, _, f = call(self.base, "POST", "/api/v1/formations",
@@ -144,7 +144,8 @@ class ServerTest(unittest.TestCase):
         self.assertProblem(status, headers, body, 422)
         self.assertEqual(body["errors"][0]["pointer"], "/masses/1")
         status, headers, body = call(self.base, "POST", "/api/v1/stabilizers",
-                                     {"transform": {"kind": "matrix", "matrix": [[0, 1], [1, 0]]}})
+                                     {"transform": {"kind": "matrix", "matrix": [[0, 1], [1, 0]]},
+                                      "pairing": "given"})
         self.assertProblem(status, headers, body, 422)
         self.assertIn("trace", body["detail"])
         # too large a body (the server runs with --max-body 65536)

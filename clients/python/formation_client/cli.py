@@ -163,6 +163,8 @@ def cmd_stabilize(client, args):
     for key in ("dynamics", "gamma", "rate", "field"):
         if getattr(args, key) is not None:
             body[key] = getattr(args, key)
+    if args.polish:
+        body["polish"] = True
     if args.no_polish:
         body["polish"] = False
     if args.pairing is not None:
@@ -196,6 +198,11 @@ def cmd_verify(client, args):
     for key in ("dynamics", "gamma"):
         if getattr(args, key) is not None:
             body[key] = getattr(args, key)
+    if args.pairing is not None:
+        if args.pairing == "matched":
+            raise UsageError("verify takes --pairing given or a permutation: the caller's D "
+                             "was made for one")
+        body["pairing"] = pairing_of(args.pairing)
     if "d" not in body:
         raise UsageError("no D: give a body with \"d\" or --d")
     emit(args, client.verify(body), tables.verdict)
@@ -360,10 +367,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gamma", type=float, help="double integrator: D2 = gamma D1")
     p.add_argument("--rate", type=float, help="scale D so that min Re eigenvalue = rate")
     p.add_argument("--field", choices=("real", "complex"), help="entries of D")
-    p.add_argument("--no-polish", action="store_true", help="skip the polish of the eigenvalue ratio rho")
+    polish = p.add_mutually_exclusive_group()
+    polish.add_argument("--polish", action="store_true",
+                        help="polish the eigenvalue ratio rho (the default is unpolished)")
+    polish.add_argument("--no-polish", action="store_true", help="do not polish (the default)")
     p.add_argument("--pairing", metavar="P",
-                   help="given (coordinate k by agent k), matched (chosen by the server) or a "
-                        "permutation sigma such as 1,2,0 (coordinate k by agent sigma[k])")
+                   help="matched (chosen by the server: the default), given (coordinate k by "
+                        "agent k) or a permutation sigma such as 1,2,0 (coordinate k by agent "
+                        "sigma[k])")
     p.add_argument("--objective", choices=("margin", "lq", "transient", "assign"),
                    help="what the design optimises (docs/stabilizers.md)")
     p.add_argument("--effort-weight", type=float, dest="effort_weight",
@@ -378,6 +389,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--d2", metavar="LIST", help="double integrator: the diagonal of D2")
     p.add_argument("--dynamics", choices=("single", "double"))
     p.add_argument("--gamma", type=float, help="double integrator: D2 = gamma D")
+    p.add_argument("--pairing", metavar="P",
+                   help="the pairing D was made for: given (the default) or a permutation "
+                        "sigma such as 1,2,0 (coordinate k by agent sigma[k])")
 
     p = command("simulate", cmd_simulate, "run a simulation (POST /api/v1/simulations)",
                 "JSON file of a SimulationRequest, or -")

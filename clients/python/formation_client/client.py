@@ -58,6 +58,32 @@ class Client:
         """POST /api/v1/stabilizers/verify: the verdict on the caller's D."""
         return self._request("POST", "/api/v1/stabilizers/verify", body)[1]
 
+    def stabilizer(self, id) -> dict:
+        """GET /api/v1/stabilizers/{id}."""
+        return self._request("GET", "/api/v1/stabilizers/" + _segment(id))[1]
+
+    def gain(self, id) -> dict:
+        """GET /api/v1/stabilizers/{id}/gain: K_z = inv(Phi) D P and
+        K_xi = D P inv(Phi) (gain_z, gain_xi; position_ and velocity_ ones
+        for a double integrator)."""
+        return self._request("GET", "/api/v1/stabilizers/%s/gain" % _segment(id))[1]
+
+    def transient(self, id, horizon=None, points=None) -> dict:
+        """GET /api/v1/stabilizers/{id}/transient: ||e^{Ft}|| over a grid
+        (times, norms, grid_peak); the server's defaults unless given."""
+        query = {k: v for k, v in (("horizon", horizon), ("points", points)) if v is not None}
+        path = "/api/v1/stabilizers/%s/transient" % _segment(id)
+        return self._request("GET", path + ("?" + urllib.parse.urlencode(query) if query else ""))[1]
+
+    def transient_svg(self, id, compare=(), horizon=None, points=None) -> str:
+        """GET /api/v1/stabilizers/{id}/transient.svg: the curve of id and of
+        up to seven stabilizers in ``compare`` drawn on one grid, as SVG text."""
+        query = {k: v for k, v in (("horizon", horizon), ("points", points)) if v is not None}
+        if compare:
+            query["compare"] = ",".join(compare)
+        path = "/api/v1/stabilizers/%s/transient.svg" % _segment(id)
+        return self._request("GET", path + ("?" + urllib.parse.urlencode(query) if query else ""))[1]
+
     def create_formation(self, body: dict) -> dict:
         """POST /api/v1/formations."""
         return self._request("POST", "/api/v1/formations", body)[1]

@@ -336,7 +336,24 @@ try {
   }));
   check(/^\d+( \d+)+$/.test(designed.pairing || "") && /…/.test(designed.peak || "") && /=/.test(designed.lq || ""),
     "matched lq stabilizer: pairing and quality report shown", designed);
-  await page.selectOption("#pairing", "given");
+  // The transient chart: the curve of the stabilizer shown, whose grid peak
+  // lies under the stored report's guaranteed peak and near its attained one.
+  await page.waitForFunction(() => document.querySelector("[data-testid=transient-chart]")?.dataset.stabilizer,
+    null, { timeout: 15000 });
+  const transient = await page.evaluate(async () => {
+    const canvas = document.querySelector("[data-testid=transient-chart]");
+    const token = sessionStorage.getItem("formation-token");
+    const stored = await (await fetch(`/api/v1/stabilizers/${canvas.dataset.stabilizer}`,
+      { headers: token ? { Authorization: `Bearer ${token}` } : {} })).json();
+    return { points: canvas.dataset.points, peak: Number(canvas.dataset.peak),
+      objective: stored.objective, report: stored.quality.transient_peak,
+      note: document.querySelector("[data-testid=transient-note]").textContent };
+  });
+  check(transient.points === "201" && transient.objective === "lq" &&
+    transient.peak <= transient.report.upper && transient.peak >= 0.9 * transient.report.lower &&
+    /^peak /.test(transient.note),
+    "transient chart: 201 points of the lq stabilizer, its peak within the report's", transient);
+  await page.selectOption("#pairing", "matched");
   await page.selectOption("#objective", "margin");
 
   // 7c. Double integrator: γ, γ_min and D₂ shown.
@@ -380,7 +397,9 @@ try {
   check(/n >= 2/.test(nError.n) && nError.invalid === "true", "n = -3: the message is next to n", nError);
   check(nError.R === "", "the earlier R message is cleared", nError);
 
-  // 10. A problem without a pointer (no stabilizer exists) goes to the general area.
+  // 10. A problem without a pointer (no stabilizer exists) goes to the general area:
+  // with coordinate k driven by agent k, Φ = [[0, 1], [1, 0]] has none.
+  await page.selectOption("#pairing", "given");
   await page.selectOption("#transform-kind", "matrix");
   await fill("transform-matrix", "0 1\n1 0");
   await page.click("#analyse");

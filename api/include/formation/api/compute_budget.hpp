@@ -87,6 +87,9 @@ namespace cost {
 // A stabilizer's check from scratch: eigenvalues twice and a Lyapunov
 // certificate, of n×n (single) or 2n×2n (double integrator).
 [[nodiscard]] double verification(int n, bool double_integrator);
+// A transient curve of `points` grid points: one matrix exponential and a
+// product per point, of n×n (single) or 2n×2n (double integrator).
+[[nodiscard]] double transient_curve(int n, bool double_integrator, bool real, int points);
 // core::analyze: two eliminations, the spectrum and the condition number,
 // plus one LU per leading block past the first `nonzero_pivots` (O(n⁴)).
 [[nodiscard]] double analysis(int n, int nonzero_pivots);

@@ -5,6 +5,7 @@
 //   double integrator: ë = −K₁e − K₂ė, K_i = Φ⁻¹D_i, so F = M = [[0, I], [−K₁, −K₂]] (2n×2n).
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "formation/core/interrupt.hpp"
 #include "formation/core/linalg.hpp"
@@ -66,5 +67,25 @@ struct quality_report {
 // limit are computed when D₂ = γD₁ with γ real (otherwise nullopt and why).
 [[nodiscard]] quality_report assess_double(const cmatrix& inverse, const cvector& d1,
                                            const cvector& d2, const quality_options& options = {});
+
+// ‖e^{Ft}‖₂ on the grid t_k = k·horizon/(points − 1), k = 0 … points − 1:
+// the curve whose maximum transient_peak brackets, for a plot. Each value is
+// a lower bound within 1e-6 relative of the true norm (power iteration with
+// a bracket, as the peak's), on E_k = (e^{Fh})^k with one matrix
+// exponential for the whole grid.
+struct transient_curve {
+  std::vector<double> times;
+  std::vector<double> norms;
+};
+// Single integrator: F = −K, K the z-domain gain (n×n, finite).
+[[nodiscard]] transient_curve single_transient_curve(const cmatrix& gain, double horizon,
+                                                     int points, const interrupt& stop = {});
+// Double integrator: F = [[0, I], [−K₁, −K₂]], K₁, K₂ the z-domain position
+// and velocity gains (n×n each, finite).
+[[nodiscard]] transient_curve double_transient_curve(const cmatrix& position_gain,
+                                                     const cmatrix& velocity_gain, double horizon,
+                                                     int points, const interrupt& stop = {});
+// The grid's size a curve accepts: 2 … max_transient_points.
+inline constexpr int max_transient_points = 100'000;
 
 }  // namespace formation::core

@@ -21,11 +21,12 @@ enum class field { automatic, real_numbers, complex_numbers };
 // construction runs on PΦ⁻¹.
 //  given: σ = identity, coordinate k by agent k (MATH.md §2).
 //  matched: the maximum-product matchings of |Φ⁻¹| (up to
-//    matched_pairing_ties of them) and the identity, each stabilized, the
-//    best kept by pairing_score (so never worse than given by it); then,
-//    for n ≤ swap_search_up_to, up to max_pairing_swaps swaps of two
-//    entries of σ, each kept when it lowers the score by 1 % (each swap tried
-//    costs one construction).
+//    matched_pairing_ties of them) and the identity. For n ≤
+//    swap_search_up_to each is stabilized and the best kept by
+//    pairing_score (so never worse than given by it), then up to
+//    max_pairing_swaps swaps of two entries of σ are tried, each kept when
+//    it lowers the score by 1 % (each costs one construction). Above it the
+//    first of them that is stabilized is taken, in that order.
 //  explicit_sigma: stabilizer_options::explicit_pairing.
 enum class pairing_choice { given, matched, explicit_sigma };
 
