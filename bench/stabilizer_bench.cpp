@@ -157,6 +157,16 @@ bool register_large(const char* name, void (*function)(benchmark::State&)) {
 const bool large_natural_registered =
     register_large("BM_single_jacobi_natural", BM_single_jacobi_natural);
 
+// The server's default stabilizer options (docs/stabilizers.md §5): the
+// matched pairing, unpolished, rate 1.
+fc::stabilizer_options server_default() {
+  fc::stabilizer_options options;
+  options.pairing = fc::pairing_choice::matched;
+  options.polish = false;
+  options.rate = 1.0;
+  return options;
+}
+
 // (d‴) The server's default for Jacobi n = 100 (and 200 with
 // FORMATION_BENCH_LARGE): the matched pairing, unpolished, rate 1, with its
 // verification (docs/stabilizers.md §5). Counter: ρ of the result.
@@ -164,13 +174,9 @@ void BM_single_jacobi_matched(benchmark::State& state) {
   const auto n = static_cast<int>(state.range(0));
   guarded(state, [&] {
     const fc::transform t = fc::transform::jacobi(n);
-    fc::stabilizer_options options;
-    options.pairing = fc::pairing_choice::matched;
-    options.polish = false;
-    options.rate = 1.0;
     double rho = 0.0;
     for (auto _ : state) {
-      const auto result = fc::stabilize_single(t, options);
+      const auto result = fc::stabilize_single(t, server_default());
       const auto* found = std::get_if<fc::single_stabilizer>(&result);
       if (found == nullptr) {
         state.SkipWithError("no stabilizer found");
@@ -256,11 +262,7 @@ void BM_transient_curve_jacobi(benchmark::State& state) {
   const auto n = static_cast<int>(state.range(0));
   guarded(state, [&] {
     const fc::transform t = fc::transform::jacobi(n);
-    fc::stabilizer_options options;
-    options.pairing = fc::pairing_choice::matched;
-    options.polish = false;
-    options.rate = 1.0;
-    const auto result = fc::stabilize_single(t, options);
+    const auto result = fc::stabilize_single(t, server_default());
     const auto* found = std::get_if<fc::single_stabilizer>(&result);
     if (found == nullptr) {
       state.SkipWithError("no stabilizer found");

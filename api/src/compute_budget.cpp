@@ -97,7 +97,7 @@ namespace {
 constexpr double unit_step_per_n3 = 44e-9;  // pivots, 4 eigen-solves, verification
 constexpr double greedy_per_n4 = 1.3e-7;    // the search and its polish
 constexpr double verify_per_n3 = 25e-9;     // 2 eigen-solves and a certificate
-constexpr double analysis_per_n3 = 20e-9;   // eliminations, spectrum, two SVDs
+constexpr double analysis_per_n3 = 20e-9;   // eliminations, spectrum, two SVDs, the matching
 constexpr double block_lu_per_n4 = 2.0e-9;  // complex: Σ_k LU of the k×k block, per n⁴/4
 constexpr double complex_factor = 3.0;
 constexpr double curve_point_per_n3 = 0.5e-9;  // one product and a norm bracket, real

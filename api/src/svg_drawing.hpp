@@ -75,9 +75,10 @@ void horizontal_line(std::string& out, const box& b, double py, const std::strin
 template <class Y>
 void series(std::string& out, const std::string& id, const std::vector<double>& t,
             const std::vector<double>& v, const axis_map& x, const Y& y, std::size_t max_points,
-            const char* colour = "#1f3b73") {
+            const char* colour = "#1f3b73", const std::string& dashes = "") {
   out += "<polyline id=\"" + id + "\" fill=\"none\" stroke=\"" + colour +
-         "\" stroke-width=\"1.5\" points=\"";
+         "\" stroke-width=\"1.5\"" +
+         (dashes.empty() ? std::string() : " stroke-dasharray=\"" + dashes + "\"") + " points=\"";
   bool first = true;
   for (const std::size_t k : drawn_indices(std::min(t.size(), v.size()), max_points)) {
     if (!std::isfinite(t[k]) || !std::isfinite(v[k])) continue;

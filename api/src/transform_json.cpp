@@ -1,5 +1,7 @@
 #include "formation/api/transform_json.hpp"
 
+#include <cmath>
+
 #include "formation/core/error.hpp"
 #include "formation/core/transform_analysis.hpp"
 
@@ -84,6 +86,24 @@ core::transform transform_from_spec(const json& spec, const limits& bounds,
       "kind must be \"jacobi\", \"matrix\" or \"paper_hexagon\", got \"" + kind + "\"");
 }
 
+namespace {
+
+// The matched pairing and what it gains on the diagonal the stabilizer's
+// construction starts from (docs/stabilizers.md §1); −∞ (a zero on the
+// diagonal) is null.
+json pairing_json(const core::transform_analysis& a) {
+  const auto finite_or_null = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  return {{"matched", a.matched_pairing.empty() ? json(nullptr) : json(a.matched_pairing)},
+          {"log_diagonal_product",
+           {{"given", finite_or_null(a.given_diagonal.log_product)},
+            {"matched", finite_or_null(a.matched_diagonal.log_product)}}},
+          {"smallest_diagonal",
+           {{"given", a.given_diagonal.smallest_relative},
+            {"matched", a.matched_diagonal.smallest_relative}}}};
+}
+
+}  // namespace
+
 json transform_document(const json& spec, const core::transform& t, const core::interrupt& stop) {
   const core::transform_analysis a = core::analyze(t, stop);
   json doc = {{"spec", spec},
@@ -101,6 +121,7 @@ json transform_document(const json& spec, const core::transform& t, const core::
     doc["order"] = t.order();
   }
   if (a.nested_ordering) doc["nested_ordering"] = *a.nested_ordering;
+  doc["pairing"] = pairing_json(a);
   return doc;
 }
 

@@ -2,6 +2,7 @@
 // stored stabilizers on a decade axis, each curve labelled with its id,
 // objective, pairing and grid peak.
 #include <algorithm>
+#include <array>
 #include <string>
 #include <vector>
 
@@ -13,9 +14,11 @@
 namespace formation::api::detail {
 namespace {
 
-constexpr double page_width = 900;
-constexpr double page_height = 470;
-constexpr svg::box panel{70, 60, 520, 340};
+constexpr double page_width = 760;
+constexpr svg::box panel{70, 60, 660, 320};
+constexpr double legend_line = 20;
+// Curves that coincide stay visible: each one has its own dash pattern.
+constexpr std::array<const char*, 4> dash_patterns{"", "9 4", "3 3", "12 3 3 3"};
 constexpr std::size_t max_compared = 7;
 constexpr std::size_t max_drawn_points = 2000;
 
@@ -66,16 +69,21 @@ void draw(std::string& out, const std::vector<labelled_curve>& curves, bool seco
   for (std::size_t i = 0; i < curves.size(); ++i) {
     const char* colour = svg::palette[i % svg::palette.size()];
     svg::series(out, "curve-" + std::to_string(i), curves[i].curve.times, curves[i].curve.norms,
-                x, y, max_drawn_points, colour);
+                x, y, max_drawn_points, colour, dash_patterns[i % dash_patterns.size()]);
   }
   out += "</g>\n<g id=\"legend\">\n";
   for (std::size_t i = 0; i < curves.size(); ++i) {
-    const double line_y = panel.top + 8 + 22.0 * static_cast<double>(i);
-    const double left = panel.right() + 20;
+    const double line_y = panel.bottom() + 52 + legend_line * static_cast<double>(i);
+    const double left = panel.left;
     out += "<line x1=\"" + svg::fixed(left) + "\" y1=\"" + svg::fixed(line_y) + "\" x2=\"" +
-           svg::fixed(left + 18) + "\" y2=\"" + svg::fixed(line_y) + "\" stroke=\"" +
-           svg::palette[i % svg::palette.size()] + "\" stroke-width=\"2\"/>";
-    out += "<text x=\"" + svg::fixed(left + 24) + "\" y=\"" + svg::fixed(line_y + 4) +
+           svg::fixed(left + 28) + "\" y2=\"" + svg::fixed(line_y) + "\" stroke=\"" +
+           svg::palette[i % svg::palette.size()] + "\" stroke-width=\"2\"" +
+           (i % dash_patterns.size() == 0
+                ? std::string()
+                : std::string(" stroke-dasharray=\"") + dash_patterns[i % dash_patterns.size()] +
+                      "\"") +
+           "/>";
+    out += "<text x=\"" + svg::fixed(left + 36) + "\" y=\"" + svg::fixed(line_y + 4) +
            "\" font-size=\"11\">" + svg::escaped(curves[i].label) + "</text>\n";
   }
   out += "</g>\n";
@@ -103,6 +111,7 @@ response transient_svg_response(store& db, const limits& bounds, const request& 
     core::transient_curve c = curve_of(stored_gain_of(doc, bounds), grid, budget);
     curves.push_back({label_of(doc, name, c), std::move(c)});
   }
+  const double page_height = panel.bottom() + 60 + legend_line * static_cast<double>(curves.size());
   std::string out = svg::document_open(page_width, page_height, "transient of " + id);
   out += "<text x=\"" + svg::fixed(panel.left) + "\" y=\"24\" font-size=\"15\">" +
          svg::escaped("How far an initial error grows before it decays") + "</text>\n";

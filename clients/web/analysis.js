@@ -43,6 +43,19 @@ function facts(pairs, testid) {
 
 const tiny = (z) => Math.hypot(z[0], z[1]) < 1e-12;
 
+// The matched pairing σ of the analysis and the smallest diagonal entry of
+// PΦ⁻¹ with it and with the given pairing (relative to max |Φ⁻¹|); none for a
+// transform stored before the analysis had them.
+function pairingFacts(p) {
+  if (!p) return [];
+  const smallest = (v) => (v === 0 ? "0 (a zero on the diagonal)" : formatReal(v));
+  return [
+    ["matched pairing σ", p.matched ? p.matched.join(" ") : "none (Φ⁻¹ is singular by its zeros)", "matched-pairing"],
+    ["smallest |diagonal| / max |Φ⁻¹|: given, matched",
+      `${smallest(p.smallest_diagonal.given)}, ${smallest(p.smallest_diagonal.matched)}`, "pairing-diagonal"],
+  ];
+}
+
 export function showTransform(container, t) {
   container.textContent = "";
   container.appendChild(facts([
@@ -51,6 +64,7 @@ export function showTransform(container, t) {
     ["condition number of Φ", formatReal(t.condition_number), "condition-number"],
     ["leading minors vanish", t.leading_minors_vanish ? "yes: a nested ordering of nonzero principal minors is used" : "no"],
     ["nested ordering", (t.nested_ordering || []).join(" ")],
+    ...pairingFacts(t.pairing),
   ], "transform-facts"));
   container.appendChild(table("Leading principal minors det A_k of A = Φ⁻¹", ["k", "det A_k"],
     (t.leading_minors || []).map((z, k) => [String(k + 1), tiny(z) ? `${format(z)} (vanishes)` : format(z)]),

@@ -67,8 +67,8 @@ stabilization<double_stabilizer> stabilize_double(const cmatrix& inverse,
       reason << "gamma = " << *options.gamma << " is not above gamma_min = " << out.gamma_min
              << " for the D1 found at the requested rate: the closed loop lambda^2 + "
                 "gamma*sigma*lambda + sigma has a root with Re >= 0 for some eigenvalue sigma "
-                "of D1*inverse(Phi); without a rate D1 is scaled up until gamma is twice "
-                "gamma_min";
+                "of D1*P*inverse(Phi) (P the pairing's permutation); without a rate D1 is "
+                "scaled up until gamma is twice gamma_min";
       return no_stabilizer{failure_kind::gamma_too_small, reason.str()};
     }
     // γ_min(cσ) = γ_min(σ)/√c (MATH.md §3): scaling D₁ by c = (2γ_min/γ)²

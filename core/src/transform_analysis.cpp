@@ -1,10 +1,12 @@
 #include "formation/core/transform_analysis.hpp"
 
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numeric>
 
+#include "formation/core/pairing.hpp"
 #include "formation/core/spectrum.hpp"
 
 namespace formation::core {
@@ -126,6 +128,35 @@ int nonzero_leading_pivots(const cmatrix& a, const interrupt& stop) {
   return static_cast<int>(n);
 }
 
+namespace {
+
+pairing_diagonal diagonal_of(const cmatrix& a, const std::vector<int>& sigma) {
+  constexpr double infinity = std::numeric_limits<double>::infinity();
+  const double largest = a.cwiseAbs().maxCoeff();
+  pairing_diagonal out;
+  out.smallest_relative = infinity;
+  for (std::size_t k = 0; k < sigma.size(); ++k) {
+    const double entry = std::abs(a(sigma[k], static_cast<Eigen::Index>(k)));
+    out.log_product += entry > 0.0 ? std::log(entry) : -infinity;
+    out.smallest_relative = std::min(out.smallest_relative, largest > 0.0 ? entry / largest : 0.0);
+  }
+  return out;
+}
+
+// The matched pairing and its diagonal beside the given one's.
+void pairing_gain(const cmatrix& inverse, const interrupt& stop, transform_analysis& out) {
+  out.given_diagonal = diagonal_of(inverse, identity_pairing(static_cast<int>(inverse.rows())));
+  const pairing_matches matches = matched_pairing(inverse, 1, stop);
+  if (!matches.found()) {
+    out.matched_diagonal = {-std::numeric_limits<double>::infinity(), 0.0};
+    return;
+  }
+  out.matched_pairing = matches.optima.front();
+  out.matched_diagonal = diagonal_of(inverse, out.matched_pairing);
+}
+
+}  // namespace
+
 transform_analysis analyze_inverse(const cmatrix& inverse, const interrupt& stop) {
   require_square(inverse, "inverse");
   require_finite(inverse, "inverse");
@@ -133,6 +164,7 @@ transform_analysis analyze_inverse(const cmatrix& inverse, const interrupt& stop
   out.inverse = inverse;
   leading_minors(inverse, stop, out);
   nested_ordering(inverse, stop, out);
+  pairing_gain(inverse, stop, out);
   stop.check("the spectrum of inverse(Phi)");
   out.inverse_eigenvalues = eigenvalues(inverse);
   stop.check("the condition number");

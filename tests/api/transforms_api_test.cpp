@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 #include "api/api_test_support.hpp"
 #include "support/matrix_near.hpp"
@@ -42,6 +43,33 @@ TEST(TransformsApi, CreateJacobiReturns201WithLocationAndTheAnalysis) {
   const api::response again = c.get("/api/v1/transforms/" + id);
   ASSERT_EQ(again.status, 200);
   EXPECT_EQ(body_of(again), body);
+}
+
+// The matched pairing of Φ⁻¹ = [[0, 1], [1, 0]] swaps the agents; the
+// given pairing's diagonal is zero (its log product null).
+TEST(TransformsApi, TheAnalysisReportsTheMatchedPairing) {
+  api_client c;
+  const json swap = body_of(
+      c.post("/api/v1/transforms", {{"kind", "matrix"}, {"matrix", {{0, 1}, {1, 0}}}}));
+  const json& p = swap.at("pairing");
+  EXPECT_EQ(p.at("matched"), json({1, 0}));
+  EXPECT_TRUE(p.at("log_diagonal_product").at("given").is_null()) << p;
+  EXPECT_EQ(p.at("log_diagonal_product").at("matched"), 0.0);
+  EXPECT_EQ(p.at("smallest_diagonal").at("given"), 0.0);
+  EXPECT_EQ(p.at("smallest_diagonal").at("matched"), 1.0);
+  // Jacobi n = 6: the stabilizer's default pairing starts from this one.
+  const json t = body_of(c.post("/api/v1/transforms", {{"kind", "jacobi"}, {"n", 6}}));
+  const json s = body_of(c.post("/api/v1/stabilizers", {{"transform_id", t.at("id")}}));
+  const auto sigma = t.at("pairing").at("matched").get<std::vector<int>>();
+  const core::cmatrix inverse = t.at("inverse").get<core::cmatrix>();
+  double log_product = 0.0;
+  for (std::size_t k = 0; k < sigma.size(); ++k) {
+    log_product += std::log(std::abs(inverse(sigma[k], static_cast<Eigen::Index>(k))));
+  }
+  EXPECT_NEAR(t.at("pairing").at("log_diagonal_product").at("matched").get<double>(), log_product,
+              1e-12);
+  EXPECT_GT(log_product, t.at("pairing").at("log_diagonal_product").at("given").get<double>());
+  EXPECT_EQ(s.at("pairing").size(), sigma.size());
 }
 
 TEST(TransformsApi, MatrixPaperAndWeightsKinds) {

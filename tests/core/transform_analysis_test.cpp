@@ -265,3 +265,59 @@ TEST(TransformAnalysis, ZeroPivotToleranceScalesWithTheEntries) {
 }
 
 }  // namespace
+
+namespace {
+
+// max over every permutation σ of Σ_k log|A_{σ(k),k}|, by enumeration.
+double best_log_product(const Eigen::MatrixXcd& a) {
+  std::vector<int> sigma(static_cast<std::size_t>(a.rows()));
+  std::iota(sigma.begin(), sigma.end(), 0);
+  double best = -std::numeric_limits<double>::infinity();
+  do {
+    double sum = 0.0;
+    for (std::size_t k = 0; k < sigma.size(); ++k) {
+      sum += std::log(std::abs(a(sigma[k], static_cast<Eigen::Index>(k))));
+    }
+    best = std::max(best, sum);
+  } while (std::next_permutation(sigma.begin(), sigma.end()));
+  return best;
+}
+
+}  // namespace
+
+// The analysis reports the matched pairing: a permutation whose diagonal
+// product is the largest over all n! of them, and the given one's beside it.
+TEST(TransformAnalysis, ReportsTheMatchedPairingAndItsDiagonal) {
+  std::mt19937_64 rng(20261219);
+  for (int n = 2; n <= 6; ++n) {
+    const Eigen::MatrixXcd a = random_cmatrix(rng, n, n);
+    const transform_analysis an = analyze_inverse(a);
+    std::vector<int> sorted = an.matched_pairing;
+    std::sort(sorted.begin(), sorted.end());
+    std::vector<int> identity(static_cast<std::size_t>(n));
+    std::iota(identity.begin(), identity.end(), 0);
+    ASSERT_EQ(sorted, identity) << "n = " << n;
+    const double best = best_log_product(a);
+    EXPECT_NEAR(an.matched_diagonal.log_product, best, 1e-12 * std::max(1.0, std::abs(best)));
+    double given = 0.0, smallest = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < n; ++k) {
+      given += std::log(std::abs(a(k, k)));
+      smallest = std::min(smallest, std::abs(a(k, k)));
+    }
+    EXPECT_NEAR(an.given_diagonal.log_product, given, 1e-12 * std::max(1.0, std::abs(given)));
+    EXPECT_NEAR(an.given_diagonal.smallest_relative, smallest / a.cwiseAbs().maxCoeff(), 1e-15);
+    EXPECT_GE(an.matched_diagonal.log_product, an.given_diagonal.log_product - 1e-12);
+  }
+}
+
+// Φ⁻¹ = [[0, 1], [1, 0]]: the given diagonal is zero, the matched one is not.
+TEST(TransformAnalysis, AZeroDiagonalIsWhatTheMatchedPairingAvoids) {
+  Eigen::MatrixXcd a(2, 2);
+  a << 0.0, 1.0, 1.0, 0.0;
+  const transform_analysis an = analyze_inverse(a);
+  EXPECT_EQ(an.matched_pairing, std::vector<int>({1, 0}));
+  EXPECT_EQ(an.given_diagonal.log_product, -std::numeric_limits<double>::infinity());
+  EXPECT_EQ(an.given_diagonal.smallest_relative, 0.0);
+  EXPECT_EQ(an.matched_diagonal.log_product, 0.0);
+  EXPECT_EQ(an.matched_diagonal.smallest_relative, 1.0);
+}

@@ -336,6 +336,10 @@ try {
   }));
   check(/^\d+( \d+)+$/.test(designed.pairing || "") && /…/.test(designed.peak || "") && /=/.test(designed.lq || ""),
     "matched lq stabilizer: pairing and quality report shown", designed);
+  // The analysis shows the matched pairing the stabilizer started from.
+  const matchedShown = await page.textContent("[data-testid=matched-pairing]");
+  check(/^\d+( \d+)+$/.test(matchedShown) && matchedShown.split(" ").length === 6,
+    "the analysis shows the matched pairing of the 6 agents", matchedShown);
   // The transient chart: the curve of the stabilizer shown, whose grid peak
   // lies under the stored report's guaranteed peak and near its attained one.
   await page.waitForFunction(() => document.querySelector("[data-testid=transient-chart]")?.dataset.stabilizer,

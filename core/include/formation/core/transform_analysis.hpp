@@ -8,6 +8,13 @@
 
 namespace formation::core {
 
+// The diagonal of PA for a pairing σ: Σ_k log|A_{σ(k),k}| (−∞ when an
+// entry is zero) and min_k |A_{σ(k),k}| / max|A| (0 when one is).
+struct pairing_diagonal {
+  double log_product = 0.0;
+  double smallest_relative = 0.0;
+};
+
 struct transform_analysis {
   cmatrix inverse;         // A = Φ⁻¹
   cvector leading_minors;  // det A_k, k = 1..n
@@ -25,6 +32,14 @@ struct transform_analysis {
   // search is not exhaustive: another ordering may still exist).
   std::optional<std::vector<int>> nested_ordering;
   cvector nested_pivots;  // pivots along nested_ordering
+  // The pairing (pairing.hpp) "matched" starts from: the first maximum-product
+  // matching σ of |A|, coordinate k driven by agent σ[k]; empty when none
+  // exists (A singular by its zero pattern). What it gains over the given
+  // pairing (the identity) is measured on the diagonal the construction
+  // starts from, A_{σ(k),k} against A_kk.
+  std::vector<int> matched_pairing;
+  pairing_diagonal given_diagonal;
+  pairing_diagonal matched_diagonal;
 };
 
 // `stop` is asked between the rows of the eliminations, between the
