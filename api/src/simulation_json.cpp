@@ -119,6 +119,7 @@ gains gains_for(const json& body, const core::transform& t, bool second_order,
   options.rate = field<std::optional<double>>(body, "rate").value_or(1.0);
   options.polish = field<std::optional<bool>>(body, "polish").value_or(false);
   options.stop = stop;
+  design.assess = false;  // the run needs the gain only
   detail::read_pairing_choice(body, t.size(), options);
   detail::read_objective(body, design);
   if (design.objective == core::design_objective::assign) {

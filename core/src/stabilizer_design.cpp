@@ -129,7 +129,9 @@ stabilization<designed_single> assign_spectrum(const transform& t, const design_
     return no_stabilizer{failure_kind::not_found,
                          "the assigned D failed the independent eigenvalue check"};
   }
-  out.quality = assess_paired_single(a, s.d, s.pairing, {options.effort_weight, how.stop});
+  if (options.assess) {
+    out.quality = assess_paired_single(a, s.d, s.pairing, {options.effort_weight, how.stop});
+  }
   return out;
 }
 
@@ -168,8 +170,10 @@ stabilization<designed_single> design_single(const transform& t, const design_op
     }
     out.descent = std::move(g);
   }
-  out.quality = assess_paired_single(t.inverse(), out.stabilizer.d, out.stabilizer.pairing,
-                                     {options.effort_weight, stop});
+  if (options.assess) {
+    out.quality = assess_paired_single(t.inverse(), out.stabilizer.d, out.stabilizer.pairing,
+                                       {options.effort_weight, stop});
+  }
   return out;
 }
 

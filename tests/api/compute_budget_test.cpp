@@ -253,6 +253,7 @@ TEST(ComputeBudget, TheDeadlineStopsASimulationsOwnStabilizer) {
   const int n = 150;
   const json run = {
       {"transform", {{"kind", "jacobi"}, {"n", n}}},
+      {"pairing", "given"},  // the chain order's greedy search: seconds at n = 150
       {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", n}, {"side", 1.5}}}}},
       {"duration", 0.2},
       {"sample_interval", 0.1}};
@@ -292,6 +293,7 @@ TEST(ComputeBudget, TheDeadlineStopsALiveStreamsSetup) {
   const int n = 150;
   const json run = {
       {"transform", {{"kind", "jacobi"}, {"n", n}}},
+      {"pairing", "given"},  // the chain order's greedy search: seconds at n = 150
       {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", n}, {"side", 1.5}}}}},
       {"duration", 0.2},
       {"sample_interval", 0.1}};

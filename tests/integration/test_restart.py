@@ -192,7 +192,10 @@ class Restart(unittest.TestCase):
         return out
 
     def test_every_stored_document_reads_back_the_same_after_a_restart(self):
-        with Server(SERVER, "--max-compute-seconds", "3", "--sync-budget-ms", "1000",
+        # 8 s of computing: a slow run's own stabilizer (its setup, before the
+        # 202) takes about 2 s in the sanitizer build, more when the tests
+        # run two at a time; the run itself reaches the limit later.
+        with Server(SERVER, "--max-compute-seconds", "8", "--sync-budget-ms", "1000",
                     data_dir=self.data) as server:
             ids, statuses, streamed = self.store_every_kind(server.port)
             before = self.read_everything(server.port, ids)

@@ -38,6 +38,10 @@ struct design_options {
   double effort_weight = 1.0;  // r of the LQ cost (objective and report), finite and > 0
   int max_iterations = 200;    // descent steps for lq and transient
   cvector spectrum;            // assign: the n eigenvalues wanted, every Re > 0
+  // false: the result's quality report is not computed (left
+  // default-constructed), for a caller that only runs the gain, such as a
+  // simulation; at n = 300 the report costs seconds.
+  bool assess = true;
 };
 
 struct designed_single {
@@ -45,7 +49,7 @@ struct designed_single {
   design_objective objective = design_objective::margin;
   std::optional<optimised_gain> descent;    // lq and transient: how the descent went
   std::optional<assignment> assigned;       // assign: residual, condition, starts
-  quality_report quality;                   // of K = Φ⁻¹DP
+  quality_report quality;                   // of K = Φ⁻¹DP (when design_options::assess)
 };
 
 struct designed_double {
