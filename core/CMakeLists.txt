@@ -18,6 +18,7 @@ add_library(formation_core
   src/verification.cpp
   src/eigen_kernels_real.cpp
   src/eigen_kernels_complex.cpp
+  src/arrowhead.cpp
   src/greedy_builder_real.cpp
   src/greedy_builder_complex.cpp
   src/unit_step_candidate.cpp

@@ -22,8 +22,11 @@ add_executable(formation_core_tests
   core/stabilizer_design_test.cpp
   core/objectives_test.cpp
   core/eigenvalue_assignment_test.cpp
+  core/arrowhead_test.cpp
   support/test_support.cpp)
-target_include_directories(formation_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# core/src: the tests of internal headers (arrowhead.hpp, greedy_builder.hpp).
+target_include_directories(formation_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
+                           ${PROJECT_SOURCE_DIR}/core/src)
 target_link_libraries(formation_core_tests
   PRIVATE formation::core formation::project_options GTest::gtest_main)
 

@@ -32,6 +32,22 @@ struct kernels<complex> {
   static vector from(const cvector& v) { return v; }
 };
 
+// Products of a complex and a real matrix as two real products, and of two
+// complex matrices.
+[[nodiscard]] inline cmatrix product(const cmatrix& x, const rmatrix& b) {
+  cmatrix out(x.rows(), b.cols());
+  out.real().noalias() = x.real() * b;
+  out.imag().noalias() = x.imag() * b;
+  return out;
+}
+[[nodiscard]] inline cmatrix product(const rmatrix& b, const cmatrix& x) {
+  cmatrix out(b.rows(), x.cols());
+  out.real().noalias() = b * x.real();
+  out.imag().noalias() = b * x.imag();
+  return out;
+}
+[[nodiscard]] inline cmatrix product(const cmatrix& x, const cmatrix& b) { return x * b; }
+
 // Rows are the left eigenvectors scaled so that y_i x_i = 1: X⁻¹. Not finite
 // when x is singular (a defective spectrum).
 [[nodiscard]] cmatrix left_eigenvectors(const cmatrix& x);

@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "arrowhead.hpp"
 #include "eigen_kernels.hpp"
 #include "formation/core/interrupt.hpp"
 #include "formation/core/spectrum.hpp"
@@ -22,11 +23,21 @@ namespace formation::core::detail {
 
 // One candidate extension of the ordering: the remaining index at `position`
 // with d = t / s, where s is its Schur pivot; `margin` is ρ of the extended block.
+// `roots` holds the eigenvalues of the extended block when they came from
+// its arrowhead form (`model`), and is empty when they came from an
+// eigen-solve.
 struct extension {
   double margin = -std::numeric_limits<double>::infinity();
   Eigen::Index position = -1;
   double t = 0.0;
+  cvector roots;
+  arrowhead model;
 };
+
+// How a trial step's eigenvalues are found: from the arrowhead form of the
+// extended block in O(k²) (arrowhead.hpp), with an eigen-solve where that
+// iteration does not settle, or by an O(k³) eigen-solve every time.
+enum class trial_method { arrowhead, eigen_solve };
 
 // The constructive step of MATH.md §3, with a greedy choice of the next index.
 // State: the chosen indices S (in order) with D_S A_SS stable, and the Schur
@@ -39,10 +50,12 @@ class greedy_builder {
   using vector = typename k::vector;
 
  public:
-  greedy_builder(const cmatrix& inverse, int screened, const interrupt& stop)
+  greedy_builder(const cmatrix& inverse, int screened, const interrupt& stop,
+                 trial_method method)
       : a_(k::from(inverse)),
         screened_(std::max(1, screened)),
         stop_(stop),
+        method_(method),
         tol_(zero_pivot_tolerance(a_.cwiseAbs().maxCoeff(), static_cast<int>(a_.rows()))) {
     state_.remaining.resize(static_cast<std::size_t>(a_.rows()));
     std::iota(state_.remaining.begin(), state_.remaining.end(), 0);
@@ -73,7 +86,10 @@ class greedy_builder {
     int backtracks_left = std::min(static_cast<int>(a_.rows()), max_backtracks);
     while (!state_.remaining.empty()) {
       stop_.check("the stabilizer search");
-      const extension best = best_extension();
+      // A block whose spectrum, solved afresh, is not stable (its arrowhead
+      // roots were wrong) counts as a step that found nothing.
+      ensure_spectrum();
+      const extension best = state_.margin > 0.0 ? best_extension() : extension{};
       const bool stuck = best.position < 0 || !(best.margin > 0.0);
       const bool collapsed = best.margin < collapse_ratio * state_.margin;
       if ((stuck || collapsed) && !history.empty() && backtracks_left > 0) {
@@ -98,6 +114,20 @@ class greedy_builder {
       if (history.size() > max_history) history.pop_front();
       append(best.position, Scalar(best.t) / state_.schur(best.position, best.position),
              best.margin);
+      if (best.roots.size() > 0) update_spectrum(best, history.back());
+      exact_step_ = false;
+      if (best.roots.size() > 0 && !state_.spectral) {
+        // The arrowhead's eigenvectors failed their residual test, so its
+        // roots are in doubt: an eigen-solve decides, and a step much worse
+        // than its roots said is taken again with eigen-solves.
+        ensure_spectrum();
+        if (state_.margin < confirm_ratio * best.margin) {
+          state_ = std::move(history.back());
+          history.pop_back();
+          exact_step_ = true;
+          continue;
+        }
+      }
     }
     return true;
   }
@@ -110,6 +140,16 @@ class greedy_builder {
     return d;
   }
   [[nodiscard]] const std::vector<int>& ordering() const { return state_.chosen; }
+  // True when an eigen-solve of D A finds the spectrum the search claims
+  // stable: the arrowhead roots of the last steps were right.
+  [[nodiscard]] bool confirmed() const {
+    stop_.check("the stabilizer search");
+    vector d(a_.rows());
+    for (std::size_t i = 0; i < state_.chosen.size(); ++i) {
+      d(state_.chosen[i]) = state_.d[static_cast<Eigen::Index>(i)];
+    }
+    return margin(k::eigenvalues(matrix(d.asDiagonal() * a_))) > 0.0;
+  }
 
  private:
   static constexpr double collapse_ratio = 0.2;
@@ -123,7 +163,19 @@ class greedy_builder {
     vector d;                    // d over S, in the order of `chosen`
     matrix schur;                // Schur complement of A_SS over `remaining`
     double margin = 1.0;         // ρ of D_S A_SS
+    // D_S A_SS = x diag(lambda) y with y = x⁻¹, when `spectral` is set.
+    cvector lambda;
+    cmatrix x;
+    cmatrix y;
+    bool spectral = false;
+    double condition = 1.0;  // basis_condition(x, y)
   };
+
+  // ‖x‖_F ‖y‖_F / m, 1 for a unitary x: the arrowhead's roots are as
+  // accurate as this times the rounding of u and v allows.
+  static double basis_condition(const cmatrix& x, const cmatrix& y) {
+    return x.norm() * y.norm() / static_cast<double>(std::max<Eigen::Index>(1, x.rows()));
+  }
 
   void append(Eigen::Index position, Scalar d, double margin) {
     builder_state& st = state_;
@@ -132,6 +184,7 @@ class greedy_builder {
     st.d(st.d.size() - 1) = d;
     st.margin = margin;
     st.banned.clear();
+    st.spectral = false;
     // Eliminate `position` from the Schur complement, then drop its row and column.
     const Scalar pivot = st.schur(position, position);
     const Eigen::Index r = st.schur.rows();
@@ -145,14 +198,54 @@ class greedy_builder {
     st.remaining.erase(st.remaining.begin() + position);
   }
 
-  // ρ of diag(d_S, t/s) A over S ∪ {j}.
-  double trial_margin(const matrix& block, Scalar s, double t) const {
+  // The eigen-decomposition of D_S A_SS, solved afresh unless the last step
+  // carried it over from the arrowhead form.
+  void ensure_spectrum() {
+    if (state_.spectral) return;
     stop_.check("the stabilizer search");
+    const matrix block = a_(state_.chosen, state_.chosen);
+    k::eigen_decomposition(matrix(state_.d.asDiagonal() * block), state_.lambda, state_.x);
+    state_.y = left_eigenvectors(state_.x);
+    state_.spectral = true;
+    state_.condition = basis_condition(state_.x, state_.y);
+    if (method_ == trial_method::arrowhead) state_.margin = margin(state_.lambda);
+  }
+
+  // The eigenvalues of diag(d_S, t/s) A over S ∪ {j} for the candidate `e`
+  // at its t: from its arrowhead form when the method allows and the
+  // iteration settles (started from `start`, or from the first-order model),
+  // else by an eigen-solve. Sets e.margin and e.roots.
+  void evaluate(extension& e, const cvector* start = nullptr) const {
+    stop_.check("the stabilizer search");
+    const Scalar s = state_.schur(e.position, e.position);
+    if (method_ == trial_method::arrowhead && !exact_step_ && e.model.lambda.size() > 0 &&
+        state_.condition <= max_basis_condition) {
+      e.model.delta = complex(Scalar(e.t) / s);
+      const cvector first_order = first_order_roots(e.model, s, e.t);
+      if (auto roots = arrowhead_eigenvalues(e.model, start ? *start : first_order)) {
+        e.margin = margin(*roots);
+        e.roots = std::move(*roots);
+        return;
+      }
+    }
+    const matrix block = extended_block(e.position);
     const Eigen::Index m = block.rows();
     vector dd(m);
     dd.head(m - 1) = state_.d;
-    dd(m - 1) = Scalar(t) / s;
-    return margin(k::eigenvalues(matrix(dd.asDiagonal() * block)));
+    dd(m - 1) = Scalar(e.t) / s;
+    e.margin = margin(k::eigenvalues(matrix(dd.asDiagonal() * block)));
+    e.roots.resize(0);
+  }
+
+  // λ_i + t c_i and t: the first-order model of the screen below.
+  cvector first_order_roots(const arrowhead& model, Scalar s, double t) const {
+    const Eigen::Index kk = model.lambda.size();
+    cvector z(kk + 1);
+    for (Eigen::Index i = 0; i < kk; ++i) {
+      z(i) = model.lambda(i) + t * model.u(i) * model.v(i) / (complex(s) * model.lambda(i));
+    }
+    z(kk) = t;
+    return z;
   }
 
   // The block A over S ∪ {j} for the candidate at `position`.
@@ -166,30 +259,27 @@ class greedy_builder {
   // (the new eigenvalue ≈ t and the old ones move by O(t): small enough
   // always works, MATH.md §3).
   extension probe(extension e, double scale) const {
-    const matrix block = extended_block(e.position);
-    const Scalar s = state_.schur(e.position, e.position);
-    e.margin = trial_margin(block, s, e.t);
+    evaluate(e);
     for (int shrink = 0; shrink < 12 && !(e.margin > 0.0) && e.t > 1e-15 * scale; ++shrink) {
       e.t /= 30.0;
-      e.margin = trial_margin(block, s, e.t);
+      evaluate(e);
     }
     return e;
   }
 
   // Local refinement of t by factors of 2, then √2: ρ is flat near its
   // maximum in log t, finer steps do not pay for their eigenvalue solves.
+  // Each arrowhead iteration starts from the roots of the step before.
   extension refine(extension best) const {
-    const matrix block = extended_block(best.position);
-    const Scalar s = state_.schur(best.position, best.position);
     for (const double factor : {2.0, std::sqrt(2.0)}) {
       for (const double direction : {factor, 1.0 / factor}) {
         int moves = 0;
         for (; moves < 8; ++moves) {
-          const double t = best.t * direction;
-          const double m = trial_margin(block, s, t);
-          if (!(m > best.margin)) break;
-          best.margin = m;
-          best.t = t;
+          extension trial = best;
+          trial.t = best.t * direction;
+          evaluate(trial, best.roots.size() > 0 ? &best.roots : nullptr);
+          if (!(trial.margin > best.margin)) break;
+          best = std::move(trial);
         }
         if (moves > 0) break;  // improved going this way: the other way is worse
       }
@@ -197,24 +287,57 @@ class greedy_builder {
     return best;
   }
 
+  // The eigen-decomposition of the block just extended by `chosen`, from the
+  // arrowhead's eigenvectors: x' = diag(x, 1) V and y' = W diag(y, 1). Kept
+  // only when it passes a residual test on D_S A_SS; otherwise the next step
+  // solves afresh.
+  void update_spectrum(const extension& chosen, const builder_state& before) {
+    if (!before.spectral) return;
+    const arrowhead_basis basis = arrowhead_eigenvectors(chosen.model, chosen.roots);
+    const Eigen::Index kk = before.x.rows();
+    const Eigen::Index m = kk + 1;
+    cmatrix x(m, m);
+    x.topRows(kk).noalias() = before.x * basis.right.topRows(kk);
+    x.row(kk) = basis.right.row(kk);
+    cmatrix y(m, m);
+    y.leftCols(kk).noalias() = basis.left.leftCols(kk) * before.y;
+    y.col(kk) = basis.left.col(kk);
+    // The residuals M x' − x' Λ' and y' M − Λ' y' applied to a probe vector
+    // of unit entries with varied phases: O(k²) instead of two products.
+    const matrix closed_loop = state_.d.asDiagonal() * a_(state_.chosen, state_.chosen);
+    cvector probe(m);
+    for (Eigen::Index i = 0; i < m; ++i) probe(i) = std::polar(1.0, 2.399963 * static_cast<double>(i));  // golden angle
+    const double size = closed_loop.norm();
+    const cvector xp = x * probe;
+    const cvector right = closed_loop.template cast<complex>() * xp -
+                          x * chosen.roots.cwiseProduct(probe);
+    const cvector yp = y.transpose() * probe;
+    const cvector left = closed_loop.transpose().template cast<complex>() * yp -
+                         y.transpose() * chosen.roots.cwiseProduct(probe);
+    if (!(right.norm() <= residual_tolerance * size * xp.norm()) ||
+        !(left.norm() <= residual_tolerance * size * yp.norm())) {
+      return;
+    }
+    state_.condition = basis_condition(x, y);
+    state_.lambda = chosen.roots;
+    state_.x = std::move(x);
+    state_.y = std::move(y);
+    state_.spectral = true;
+  }
+
   // Screens every remaining index with the first-order model
   //   new eigenvalue ≈ t,  λ_i(t) ≈ λ_i + t·c_ij,
   //   c_ij = (y_iᴴ D_S A_Sj)(A_jS x_i) / (s_j λ_i y_iᴴ x_i),
   // and searches the few best with true eigenvalues.
-  extension best_extension() const {
+  extension best_extension() {
     const Eigen::Index kk = static_cast<Eigen::Index>(state_.chosen.size());
     const Eigen::Index r = static_cast<Eigen::Index>(state_.remaining.size());
-    cvector lambda;
-    cmatrix x;
-    stop_.check("the stabilizer search");
-    const matrix block = a_(state_.chosen, state_.chosen);
-    k::eigen_decomposition(matrix(state_.d.asDiagonal() * block), lambda, x);
+    const cvector& lambda = state_.lambda;
     const double scale = lambda.cwiseAbs().maxCoeff();
-    const cmatrix yh = left_eigenvectors(x);
     const matrix a_sr = a_(state_.chosen, state_.remaining);
     const matrix a_rs = a_(state_.remaining, state_.chosen);
-    const cmatrix yu = yh * (state_.d.asDiagonal() * a_sr).template cast<complex>();  // kk × r
-    const cmatrix vx = a_rs.template cast<complex>() * x;                             // r × kk
+    const cmatrix yu = product(state_.y, matrix(state_.d.asDiagonal() * a_sr));  // kk × r
+    const cmatrix vx = product(a_rs, state_.x);                                  // r × kk
 
     // Screen t = scale·10^(−10 … 1) in half decades. (Complex phases of d_j
     // are left to the polish: screening them here cost more than it gained.)
@@ -229,19 +352,19 @@ class greedy_builder {
       }
       cvector c(kk);
       for (Eigen::Index i = 0; i < kk; ++i) c(i) = yu(i, j) * vx(j, i) / (s * lambda(i));
-      extension e{-std::numeric_limits<double>::infinity(), j, scale};
+      extension e{-std::numeric_limits<double>::infinity(), j, scale, {}, {}};
       if (c.allFinite()) {
         for (int g = 0; g < grid_points; ++g) {
           const double t = scale * std::pow(10.0, -10.0 + 0.5 * g);
           const cvector moved = lambda + t * c;
-          const double predicted =
-              std::min(t, moved.real().minCoeff()) / std::max(t, moved.cwiseAbs().maxCoeff());
-          if (predicted > e.margin) e = {predicted, j, t};
+          const double predicted = std::min(t, moved.real().minCoeff()) /
+                                   std::max(t, std::sqrt(moved.cwiseAbs2().maxCoeff()));
+          if (predicted > e.margin) e.margin = predicted, e.t = t;
         }
       }
       // A defective block gives no usable model: rank such candidates by |s_j|.
       if (!std::isfinite(e.margin)) e.margin = -1.0 / (1.0 + std::abs(s));
-      predictions.push_back(e);
+      predictions.push_back(std::move(e));
     }
     std::sort(predictions.begin(), predictions.end(),
               [](const extension& p, const extension& q) { return p.margin > q.margin; });
@@ -252,19 +375,37 @@ class greedy_builder {
         std::min<std::size_t>(predictions.size(), static_cast<std::size_t>(screened_));
     for (std::size_t c = 0; c < predictions.size(); ++c) {
       if (c >= probed && best.margin > 0.0) break;  // the rest only while nothing works
-      const extension e = probe(predictions[c], scale);
-      if (e.margin > best.margin) best = e;
+      extension candidate = predictions[c];
+      if (method_ == trial_method::arrowhead) {
+        const Eigen::Index j = candidate.position;
+        const int index = state_.remaining[static_cast<std::size_t>(j)];
+        candidate.model = arrowhead{lambda, yu.col(j), vx.row(j).transpose(), complex(0.0),
+                                    complex(Scalar(a_(index, index)))};
+      }
+      extension e = probe(std::move(candidate), scale);
+      if (e.margin > best.margin) best = std::move(e);
     }
-    if (best.margin > 0.0) best = refine(best);
+    if (best.margin > 0.0) best = refine(std::move(best));
     return best;
   }
+
+  static constexpr double residual_tolerance = 1e-10;
+  static constexpr double confirm_ratio = 0.5;
+  // Past this condition of the eigenbasis trial steps are eigen-solved: the
+  // arrowhead's roots would carry errors of 1e8 ε and more.
+  static constexpr double max_basis_condition = 1e6;
 
   matrix a_;
   int screened_;
   const interrupt& stop_;
+  trial_method method_;
+  bool exact_step_ = false;  // the next step evaluates its trials by eigen-solves
   double tol_;
   builder_state state_;
 };
+
+// Past this many indices trial steps are evaluated from the arrowhead form.
+inline constexpr Eigen::Index arrowhead_trials_above = 24;
 
 // Candidate first indices: largest |a_jj| first.
 inline std::vector<int> first_indices(const cmatrix& a, std::size_t how_many) {
@@ -281,9 +422,20 @@ std::optional<std::pair<cvector, std::vector<int>>> build(const cmatrix& a, int 
                                                           const interrupt& stop,
                                                           std::string& reason) {
   // A different start is rarely needed; try a few before reporting failure.
+  // Large blocks evaluate trial steps from their arrowhead form; a result
+  // that an eigen-solve does not confirm as stable, or a search that is
+  // stuck, is redone with eigen-solves for every trial.
+  const trial_method fast =
+      a.rows() > arrowhead_trials_above ? trial_method::arrowhead : trial_method::eigen_solve;
   for (const int first : first_indices(a, 3)) {
-    greedy_builder<Scalar> builder(a, screened, stop);
-    if (builder.run(first, reason)) return std::make_pair(builder.diagonal(), builder.ordering());
+    for (const trial_method method : {fast, trial_method::eigen_solve}) {
+      greedy_builder<Scalar> builder(a, screened, stop, method);
+      if (builder.run(first, reason) &&
+          (method == trial_method::eigen_solve || builder.confirmed())) {
+        return std::make_pair(builder.diagonal(), builder.ordering());
+      }
+      if (method == trial_method::eigen_solve) break;
+    }
   }
   return std::nullopt;
 }
