@@ -42,12 +42,15 @@ fc::transform random_gaussian_transform(int n, std::uint32_t seed, bool complex_
   return fc::transform::from_matrix(phi);
 }
 
-// Times stabilize_single + verify_single on a transform built outside the loop.
-void run_single(benchmark::State& state, const fc::transform& t) {
+// Times stabilize_single + verify_single on a transform built outside the
+// loop, with the core's default options (the given pairing, polished) unless
+// others are given.
+void run_single(benchmark::State& state, const fc::transform& t,
+                const fc::stabilizer_options& options = {}) {
   const fc::cmatrix& inverse = t.inverse();  // computed once, outside the timed loop
   double rho = 0.0;
   for (auto _ : state) {
-    const auto result = fc::stabilize_single(t);
+    const auto result = fc::stabilize_single(t, options);
     const auto* found = std::get_if<fc::single_stabilizer>(&result);
     if (found == nullptr) {
       state.SkipWithError(("no stabilizer found: " +
@@ -93,6 +96,17 @@ void BM_single_random_complex_gaussian_40(benchmark::State& state) {
   guarded(state, [&] { run_single(state, random_gaussian_transform(40, 20240601U, true)); });
 }
 BENCHMARK(BM_single_random_complex_gaussian_40)->Unit(benchmark::kMillisecond);
+
+// (b'') The same, unpolished: what POST /stabilizers computes for it with
+// "pairing": "given" (the polish is opt-in there, docs/stabilizers.md §5).
+void BM_single_random_complex_gaussian_40_unpolished(benchmark::State& state) {
+  fc::stabilizer_options options;
+  options.polish = false;
+  guarded(state, [&] {
+    run_single(state, random_gaussian_transform(40, 20240601U, true), options);
+  });
+}
+BENCHMARK(BM_single_random_complex_gaussian_40_unpolished)->Unit(benchmark::kMillisecond);
 
 // (c) A large Jacobi transform: the natural order fails here in floating
 // point, the greedy ordering does not.

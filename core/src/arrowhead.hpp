@@ -1,6 +1,6 @@
 #pragma once
 // Internal: the spectrum of a matrix bordered by one row and one column, in
-// the eigenbasis of the matrix it borders (docs/mathematics.md §3.4). With
+// the eigenbasis of the matrix it borders (docs/stabilizers.md §7). With
 // M = X diag(λ) X⁻¹, the bordered matrix [[M, b], [δ cᵀ, δ a]] is similar,
 // through diag(X, 1), to the arrowhead
 //

@@ -34,6 +34,11 @@ struct extension {
   arrowhead model;
 };
 
+// Trial steps that extend a block of at least this size are evaluated from
+// the arrowhead form (docs/stabilizers.md §7): below it an eigen-solve costs
+// little more than the Aberth sweeps.
+inline constexpr Eigen::Index arrowhead_from_block_size = 16;
+
 // How a trial step's eigenvalues are found: from the arrowhead form of the
 // extended block in O(k²) (arrowhead.hpp), with an eigen-solve where that
 // iteration does not settle, or by an O(k³) eigen-solve every time.
@@ -121,6 +126,7 @@ class greedy_builder {
         // roots are in doubt: an eigen-solve decides, and a step much worse
         // than its roots said is taken again with eigen-solves.
         ensure_spectrum();
+        state_.margin = margin(state_.lambda);
         if (state_.margin < confirm_ratio * best.margin) {
           state_ = std::move(history.back());
           history.pop_back();
@@ -208,7 +214,6 @@ class greedy_builder {
     state_.y = left_eigenvectors(state_.x);
     state_.spectral = true;
     state_.condition = basis_condition(state_.x, state_.y);
-    if (method_ == trial_method::arrowhead) state_.margin = margin(state_.lambda);
   }
 
   // The eigenvalues of diag(d_S, t/s) A over S ∪ {j} for the candidate `e`
@@ -218,7 +223,8 @@ class greedy_builder {
   void evaluate(extension& e, const cvector* start = nullptr) const {
     stop_.check("the stabilizer search");
     const Scalar s = state_.schur(e.position, e.position);
-    if (method_ == trial_method::arrowhead && !exact_step_ && e.model.lambda.size() > 0 &&
+    if (method_ == trial_method::arrowhead && !exact_step_ &&
+        e.model.lambda.size() >= arrowhead_from_block_size &&
         state_.condition <= max_basis_condition) {
       e.model.delta = complex(Scalar(e.t) / s);
       const cvector first_order = first_order_roots(e.model, s, e.t);
@@ -404,8 +410,6 @@ class greedy_builder {
   builder_state state_;
 };
 
-// Past this many indices trial steps are evaluated from the arrowhead form.
-inline constexpr Eigen::Index arrowhead_trials_above = 24;
 
 // Candidate first indices: largest |a_jj| first.
 inline std::vector<int> first_indices(const cmatrix& a, std::size_t how_many) {
@@ -426,7 +430,7 @@ std::optional<std::pair<cvector, std::vector<int>>> build(const cmatrix& a, int 
   // that an eigen-solve does not confirm as stable, or a search that is
   // stuck, is redone with eigen-solves for every trial.
   const trial_method fast =
-      a.rows() > arrowhead_trials_above ? trial_method::arrowhead : trial_method::eigen_solve;
+      a.rows() > arrowhead_from_block_size ? trial_method::arrowhead : trial_method::eigen_solve;
   for (const int first : first_indices(a, 3)) {
     for (const trial_method method : {fast, trial_method::eigen_solve}) {
       greedy_builder<Scalar> builder(a, screened, stop, method);
