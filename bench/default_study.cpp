@@ -53,10 +53,6 @@ struct run_figures {
   bool completed = false;
 };
 
-fc::desired_formation fixed_polygon(int n, double side) {
-  return fc::desired_formation::regular_polygon(n, side);
-}
-
 std::vector<fc::cvector> random_starts(int n, double radius, int count) {
   std::vector<fc::cvector> starts;
   for (int seed = 1; seed <= count; ++seed) {
@@ -72,7 +68,8 @@ std::vector<scenario> scenarios() {
   list.push_back({"README (paper's Φ)", fc::transform::paper_hexagon(),
                   fc::desired_formation::paper_hexagon(2.0), {line}, 20.0});
   for (int n : {6, 12, 20}) {
-    list.push_back({"Jacobi " + std::to_string(n), fc::transform::jacobi(n), fixed_polygon(n, 2.0),
+    list.push_back({"Jacobi " + std::to_string(n), fc::transform::jacobi(n),
+                    fc::desired_formation::regular_polygon(n, 2.0),
                     random_starts(n, 2.0 * n, 5), 20.0});
   }
   return list;

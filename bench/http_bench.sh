@@ -36,7 +36,10 @@ free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",
 
 # formation-server: its defaults, 1 socket thread and 2 workers (IO_THREADS=2 to
 # compare: on this 2-core machine, with wrk on the same cores, 1 is faster)
+# --compute-queue 128: the 64 connections of wrk are all served, not turned
+# away with 503 (the default queue of 16 is admission control, not throughput)
 "$server" --port 0 --data-dir "$work/data" --io-threads "${IO_THREADS:-1}" --threads 2 \
+  --compute-queue 128 \
   >"$work/server.out" 2>"$work/server.log" &
 pids+=($!)
 for _ in $(seq 100); do grep -q listening "$work/server.out" 2>/dev/null && break; sleep 0.05; done
@@ -76,10 +79,15 @@ echo "== GET /healthz, nginx static file"
 wrk -t2 -c64 -d"$duration" "http://127.0.0.1:$nginx_port/healthz" | tee "$work/nginx.txt"
 
 # POST /api/v1/stabilizers/verify for Jacobi n = 6 and its stabilizer
-d=$(curl -s "http://127.0.0.1:$port/api/v1/stabilizers" -H 'Content-Type: application/json' \
-      -d '{"transform":{"kind":"jacobi","n":6}}' |
-    python3 -c 'import json,sys; print(json.dumps(json.load(sys.stdin)["d"]))')
-body="{\"transform\":{\"kind\":\"jacobi\",\"n\":6},\"d\":$d}"
+# (with its pairing: the default stabilizer is the matched one)
+stabilizer=$(curl -s "http://127.0.0.1:$port/api/v1/stabilizers" -H 'Content-Type: application/json' \
+      -d '{"transform":{"kind":"jacobi","n":6}}')
+body=$(python3 -c 'import json,sys; s=json.loads(sys.argv[1]);
+print(json.dumps({"transform": {"kind": "jacobi", "n": 6}, "d": s["d"], "pairing": s["pairing"]},
+                 separators=(",", ":")))' "$stabilizer")
+curl -s "http://127.0.0.1:$port/api/v1/stabilizers/verify" -H 'Content-Type: application/json' \
+  -d "$body" | python3 -c 'import json,sys; sys.exit(0 if json.load(sys.stdin)["stable"] else 1)' ||
+  { echo "the verified stabilizer is not stable"; exit 1; }
 cat >"$work/verify.lua" <<LUA
 wrk.method = "POST"
 wrk.body = '$body'
@@ -101,3 +109,7 @@ print(f"  /healthz: formation-server {ours:,.0f} req/s, nginx {theirs:,.0f} req/
 print(f"  /api/v1/stabilizers/verify n = 6: {verify:,.0f} req/s (target >= 10,000)")
 PY
 grep -c ' 200 ' "$work/server.log" | sed 's/^/  access-log lines with status 200: /'
+if grep -q 'Non-2xx' "$work/verify.txt"; then
+  echo "  verify answered with errors: $(grep 'Non-2xx' "$work/verify.txt")"
+  exit 1
+fi

@@ -95,8 +95,8 @@ export function showStabilizer(container, s) {
   const status = document.createElement("p");
   status.className = s.stable ? "verdict ok" : "verdict bad";
   status.dataset.testid = "stable";
-  status.textContent = s.stable ? "Stable: every eigenvalue of DΦ⁻¹ has Re λ > 0"
-    : "Not stable: some eigenvalue of DΦ⁻¹ has Re λ ≤ 0";
+  status.textContent = s.stable ? "Stable: every eigenvalue of DPΦ⁻¹ (P the pairing σ) has Re λ > 0"
+    : "Not stable: some eigenvalue of DPΦ⁻¹ (P the pairing σ) has Re λ ≤ 0";
   container.appendChild(status);
   const cert = s.certificate || {};
   const list = [
@@ -122,7 +122,7 @@ export function showStabilizer(container, s) {
   const head = s.d2 ? ["i", "d_i", "D₂ d_i"] : ["i", "d_i"];
   container.appendChild(table("D = diag(d)", head,
     (s.d || []).map((z, i) => [String(i), format(z), ...(s.d2 ? [format(s.d2[i])] : [])]), "d-table"));
-  const eig = table("Eigenvalues of DΦ⁻¹", ["#", "λ"],
+  const eig = table("Eigenvalues of DPΦ⁻¹", ["#", "λ"],
     (s.eigenvalues || []).map((z, k) => [String(k + 1), format(z)]), "dphi-eigenvalues");
   (s.eigenvalues || []).forEach((z, k) => {
     const row = eig.tBodies[0].rows[k];

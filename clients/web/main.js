@@ -151,7 +151,7 @@ async function plotTransient(stabilizer) {
 function plotEigenvalues(transform, stabilizer) {
   const series = [{ name: "phi", label: "eigenvalue of Φ⁻¹", points: transform.eigenvalues || [], filled: false }];
   if (stabilizer) {
-    series.push({ name: "dphi", label: "eigenvalue of DΦ⁻¹", points: stabilizer.eigenvalues || [], filled: true });
+    series.push({ name: "dphi", label: "eigenvalue of DPΦ⁻¹", points: stabilizer.eigenvalues || [], filled: true });
   }
   drawComplexPlane($("eigen-plot"), series);
 }

@@ -44,8 +44,9 @@ std::optional<unit_step_d> unit_step_candidate(const cmatrix& a, const interrupt
   const complex last_direction = std::conj((*pivots)(n - 1)) / std::norm((*pivots)(n - 1));
   std::optional<unit_step_d> best;
   double best_margin = 0.0;
-  // The new eigenvalue sits near c: a tenth of the others' scale is where
-  // the Jacobi case peaks (seen: ρ = 0.11 at n = 200, 0.076 at n = 1000).
+  // The new eigenvalue sits near c times the smallest pivot: for the
+  // last-agent-first Jacobi chain ρ peaks near c = 0.1 (docs/performance.md,
+  // "Large Jacobi transforms").
   for (const double c : std::array{0.3, 0.1, 0.03, 0.01}) {
     stop.check("the unit-step stabilizer");
     d(n - 1) = c * smallest * last_direction;

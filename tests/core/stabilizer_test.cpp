@@ -417,7 +417,7 @@ TEST(StabilizeSingle, LastAgentFirstJacobiGetsTheUnitStepDUpTo200) {
     EXPECT_LT(std::abs(s.d(n - 1)), 0.5 * std::abs(s.d(0)));
     const independent_check c = check(t.inverse(), s.d);
     EXPECT_TRUE(c.stable);
-    EXPECT_GT(c.margin, 0.1);  // seen: 0.141 (n = 65), 0.151 (100), 0.130 (200)
+    EXPECT_GT(c.margin, 0.1);  // docs/performance.md: 0.151 at n = 100, 0.130 at 200
     EXPECT_TRUE(s.verified.certificate.certified);
   }
 }
