@@ -286,8 +286,9 @@ void BM_transient_curve_jacobi(benchmark::State& state) {
     double peak = 0.0;
     for (auto _ : state) {
       const fc::transient_curve c = fc::single_transient_curve(k, 20.0, 201);
-      peak = *std::max_element(c.norms.begin(), c.norms.end());
-      benchmark::DoNotOptimize(peak);
+      const double largest = *std::max_element(c.norms.begin(), c.norms.end());
+      benchmark::DoNotOptimize(largest);  // const: see BM_double_jacobi_6
+      peak = largest;
     }
     state.counters["n"] = n;
     state.counters["grid_peak"] = peak;
@@ -311,7 +312,8 @@ void BM_lq_objective_jacobi(benchmark::State& state) {
     fc::optimised_gain g;
     for (auto _ : state) {
       g = fc::minimise_lq(t.inverse(), found->d);
-      benchmark::DoNotOptimize(g.objective);
+      const double objective = g.objective;  // const: see BM_double_jacobi_6
+      benchmark::DoNotOptimize(objective);
     }
     state.counters["n"] = n;
     state.counters["J_scaled_start"] = g.objective_scaled;
