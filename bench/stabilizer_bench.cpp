@@ -63,7 +63,7 @@ void run_single(benchmark::State& state, const fc::transform& t,
       state.SkipWithError("the stabilizer found does not verify as stable");
       break;
     }
-    rho = verified.margin;
+    rho = verified.eigenvalue_ratio;
   }
   state.counters["n"] = static_cast<double>(t.size());
   state.counters["rho"] = rho;
@@ -196,7 +196,7 @@ void BM_single_jacobi_matched(benchmark::State& state) {
         state.SkipWithError("no stabilizer found");
         break;
       }
-      rho = found->verified.margin;
+      rho = found->verified.eigenvalue_ratio;
     }
     state.counters["rho"] = rho;
   });

@@ -32,7 +32,7 @@ json single_json(const core::single_verification& v) {
           {"eigenvalues", v.eigenvalues},
           {"min_real_part", v.min_real_part},
           {"decay_rate", v.min_real_part},
-          {"eigenvalue_ratio", v.margin},
+          {"eigenvalue_ratio", v.eigenvalue_ratio},
           {"closed_loop_eigenvalues", v.closed_loop_eigenvalues},
           {"certificate", certificate_json(v.certificate)}};
 }
@@ -43,7 +43,7 @@ json double_json(const core::double_verification& v) {
   json out = {{"stable", v.stable},
               {"eigenvalues", v.eigenvalues},
               {"sigma_min_real_part", v.min_real_part},
-              {"sigma_eigenvalue_ratio", core::margin(v.eigenvalues)},
+              {"sigma_eigenvalue_ratio", core::eigenvalue_ratio(v.eigenvalues)},
               {"closed_loop_eigenvalues", v.closed_loop_eigenvalues},
               {"decay_rate", v.decay_rate},
               {"certificate", certificate_json(v.certificate)}};

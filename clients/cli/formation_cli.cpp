@@ -508,7 +508,7 @@ void print_certificate(std::ostream& out, const fc::lyapunov_certificate& c) {
 void print_single_verification(std::ostream& out, const fc::single_verification& v) {
   print_eigenvalues(out, "eigenvalues of DΦ⁻¹", v.eigenvalues);
   out << "  min Re λ: " << format_real(v.min_real_part) << '\n';
-  out << "  eigenvalue ratio ρ = min Re λ / max |λ|: " << format_real(v.margin) << '\n';
+  out << "  eigenvalue ratio ρ = min Re λ / max |λ|: " << format_real(v.eigenvalue_ratio) << '\n';
   if (v.stable) print_certificate(out, v.certificate);
 }
 
@@ -534,7 +534,7 @@ void print_double_stabilizer(std::ostream& out, const fc::double_stabilizer& s) 
   out << "  field: " << (s.d1.real ? "real" : "complex") << '\n';
   print_diagonal(out, "D₁ = diag(d)", s.d1.d);
   out << "  ordering: " << format_indices(s.d1.ordering) << '\n';
-  out << "  eigenvalue ratio ρ of D₁Φ⁻¹: " << format_real(s.d1.verified.margin) << '\n';
+  out << "  eigenvalue ratio ρ of D₁Φ⁻¹: " << format_real(s.d1.verified.eigenvalue_ratio) << '\n';
   out << "  gamma: " << format_real(s.gamma) << '\n';
   out << "  gamma_min: " << format_real(s.gamma_min) << '\n';
   print_diagonal(out, "D₂ = γD₁", s.d2);

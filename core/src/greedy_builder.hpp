@@ -22,12 +22,12 @@
 namespace formation::core::detail {
 
 // One candidate extension of the ordering: the remaining index at `position`
-// with d = t / s, where s is its Schur pivot; `margin` is ρ of the extended block.
+// with d = t / s, where s is its Schur pivot; `ratio` is ρ of the extended block.
 // `roots` holds the eigenvalues of the extended block when they came from
 // its arrowhead form (`model`), and is empty when they came from an
 // eigen-solve.
 struct extension {
-  double margin = -std::numeric_limits<double>::infinity();
+  double ratio = -std::numeric_limits<double>::infinity();
   Eigen::Index position = -1;
   double t = 0.0;
   cvector roots;
@@ -94,9 +94,9 @@ class greedy_builder {
       // A block whose spectrum, solved afresh, is not stable (its arrowhead
       // roots were wrong) counts as a step that found nothing.
       ensure_spectrum();
-      const extension best = state_.margin > 0.0 ? best_extension() : extension{};
-      const bool stuck = best.position < 0 || !(best.margin > 0.0);
-      const bool collapsed = best.margin < collapse_ratio * state_.margin;
+      const extension best = state_.ratio > 0.0 ? best_extension() : extension{};
+      const bool stuck = best.position < 0 || !(best.ratio > 0.0);
+      const bool collapsed = best.ratio < collapse_ratio * state_.ratio;
       if ((stuck || collapsed) && !history.empty() && backtracks_left > 0) {
         const int undone = history.back().chosen.size() < state_.chosen.size()
                                ? state_.chosen[history.back().chosen.size()]
@@ -118,7 +118,7 @@ class greedy_builder {
       history.push_back(state_);
       if (history.size() > max_history) history.pop_front();
       append(best.position, Scalar(best.t) / state_.schur(best.position, best.position),
-             best.margin);
+             best.ratio);
       if (best.roots.size() > 0) update_spectrum(best, history.back());
       exact_step_ = false;
       if (best.roots.size() > 0 && !state_.spectral) {
@@ -126,8 +126,8 @@ class greedy_builder {
         // roots are in doubt: an eigen-solve decides, and a step much worse
         // than its roots said is taken again with eigen-solves.
         ensure_spectrum();
-        state_.margin = margin(state_.lambda);
-        if (state_.margin < confirm_ratio * best.margin) {
+        state_.ratio = eigenvalue_ratio(state_.lambda);
+        if (state_.ratio < confirm_ratio * best.ratio) {
           state_ = std::move(history.back());
           history.pop_back();
           exact_step_ = true;
@@ -154,7 +154,7 @@ class greedy_builder {
     for (std::size_t i = 0; i < state_.chosen.size(); ++i) {
       d(state_.chosen[i]) = state_.d[static_cast<Eigen::Index>(i)];
     }
-    return margin(k::eigenvalues(matrix(d.asDiagonal() * a_))) > 0.0;
+    return eigenvalue_ratio(k::eigenvalues(matrix(d.asDiagonal() * a_))) > 0.0;
   }
 
  private:
@@ -168,7 +168,7 @@ class greedy_builder {
     std::vector<int> banned;     // indices not to be chosen next (after a backtrack)
     vector d;                    // d over S, in the order of `chosen`
     matrix schur;                // Schur complement of A_SS over `remaining`
-    double margin = 1.0;         // ρ of D_S A_SS
+    double ratio = 1.0;         // ρ of D_S A_SS
     // D_S A_SS = x diag(lambda) y with y = x⁻¹, when `spectral` is set.
     cvector lambda;
     cmatrix x;
@@ -183,12 +183,12 @@ class greedy_builder {
     return x.norm() * y.norm() / static_cast<double>(std::max<Eigen::Index>(1, x.rows()));
   }
 
-  void append(Eigen::Index position, Scalar d, double margin) {
+  void append(Eigen::Index position, Scalar d, double ratio) {
     builder_state& st = state_;
     st.chosen.push_back(st.remaining[static_cast<std::size_t>(position)]);
     st.d.conservativeResize(st.d.size() + 1);
     st.d(st.d.size() - 1) = d;
-    st.margin = margin;
+    st.ratio = ratio;
     st.banned.clear();
     st.spectral = false;
     // Eliminate `position` from the Schur complement, then drop its row and column.
@@ -219,7 +219,7 @@ class greedy_builder {
   // The eigenvalues of diag(d_S, t/s) A over S ∪ {j} for the candidate `e`
   // at its t: from its arrowhead form when the method allows and the
   // iteration settles (started from `start`, or from the first-order model),
-  // else by an eigen-solve. Sets e.margin and e.roots.
+  // else by an eigen-solve. Sets e.ratio and e.roots.
   void evaluate(extension& e, const cvector* start = nullptr) const {
     stop_.check("the stabilizer search");
     const Scalar s = state_.schur(e.position, e.position);
@@ -229,7 +229,7 @@ class greedy_builder {
       e.model.delta = complex(Scalar(e.t) / s);
       const cvector first_order = first_order_roots(e.model, s, e.t);
       if (auto roots = arrowhead_eigenvalues(e.model, start ? *start : first_order)) {
-        e.margin = margin(*roots);
+        e.ratio = eigenvalue_ratio(*roots);
         e.roots = std::move(*roots);
         return;
       }
@@ -239,7 +239,7 @@ class greedy_builder {
     vector dd(m);
     dd.head(m - 1) = state_.d;
     dd(m - 1) = Scalar(e.t) / s;
-    e.margin = margin(k::eigenvalues(matrix(dd.asDiagonal() * block)));
+    e.ratio = eigenvalue_ratio(k::eigenvalues(matrix(dd.asDiagonal() * block)));
     e.roots.resize(0);
   }
 
@@ -266,7 +266,7 @@ class greedy_builder {
   // always works, MATH.md §3).
   extension probe(extension e, double scale) const {
     evaluate(e);
-    for (int shrink = 0; shrink < 12 && !(e.margin > 0.0) && e.t > 1e-15 * scale; ++shrink) {
+    for (int shrink = 0; shrink < 12 && !(e.ratio > 0.0) && e.t > 1e-15 * scale; ++shrink) {
       e.t /= 30.0;
       evaluate(e);
     }
@@ -284,7 +284,7 @@ class greedy_builder {
           extension trial = best;
           trial.t = best.t * direction;
           evaluate(trial, best.roots.size() > 0 ? &best.roots : nullptr);
-          if (!(trial.margin > best.margin)) break;
+          if (!(trial.ratio > best.ratio)) break;
           best = std::move(trial);
         }
         if (moves > 0) break;  // improved going this way: the other way is worse
@@ -365,22 +365,22 @@ class greedy_builder {
           const cvector moved = lambda + t * c;
           const double predicted = std::min(t, moved.real().minCoeff()) /
                                    std::max(t, std::sqrt(moved.cwiseAbs2().maxCoeff()));
-          if (predicted > e.margin) e.margin = predicted, e.t = t;
+          if (predicted > e.ratio) e.ratio = predicted, e.t = t;
         }
       }
       // A defective block gives no usable model: rank such candidates by |s_j|.
-      if (!std::isfinite(e.margin)) e.margin = -1.0 / (1.0 + std::abs(s));
+      if (!std::isfinite(e.ratio)) e.ratio = -1.0 / (1.0 + std::abs(s));
       predictions.push_back(std::move(e));
     }
     std::sort(predictions.begin(), predictions.end(),
-              [](const extension& p, const extension& q) { return p.margin > q.margin; });
+              [](const extension& p, const extension& q) { return p.ratio > q.ratio; });
     // Probe the best-screened candidates at their predicted t, keep the one
     // with the best true margin, and refine its t alone.
     extension best;
     const auto probed =
         std::min<std::size_t>(predictions.size(), static_cast<std::size_t>(screened_));
     for (std::size_t c = 0; c < predictions.size(); ++c) {
-      if (c >= probed && best.margin > 0.0) break;  // the rest only while nothing works
+      if (c >= probed && best.ratio > 0.0) break;  // the rest only while nothing works
       extension candidate = predictions[c];
       if (method_ == trial_method::arrowhead) {
         const Eigen::Index j = candidate.position;
@@ -389,9 +389,9 @@ class greedy_builder {
                                     complex(Scalar(a_(index, index)))};
       }
       extension e = probe(std::move(candidate), scale);
-      if (e.margin > best.margin) best = std::move(e);
+      if (e.ratio > best.ratio) best = std::move(e);
     }
-    if (best.margin > 0.0) best = refine(std::move(best));
+    if (best.ratio > 0.0) best = refine(std::move(best));
     return best;
   }
 

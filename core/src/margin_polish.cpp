@@ -51,7 +51,7 @@ cvector polish(const cmatrix& inverse_in, const cvector& d_in, const polish_opti
   cvector d = d_in;
   auto margin_of = [&](const cvector& dd) {
     options.stop.check("the margin polish");
-    return margin(k::eigenvalues(typename k::matrix(k::from(dd).asDiagonal() * a)));
+    return eigenvalue_ratio(k::eigenvalues(typename k::matrix(k::from(dd).asDiagonal() * a)));
   };
   double best = margin_of(d);
   double step = 0.05;

@@ -15,7 +15,7 @@ cvector eigenvalues(const cmatrix& m) {
   return detail::kernels<complex>::eigenvalues(m);
 }
 
-double margin(const cvector& eigenvalues) {
+double eigenvalue_ratio(const cvector& eigenvalues) {
   if (eigenvalues.size() == 0) return -std::numeric_limits<double>::infinity();
   const double largest = eigenvalues.cwiseAbs().maxCoeff();
   if (largest == 0.0) return -std::numeric_limits<double>::infinity();
@@ -28,7 +28,7 @@ spectrum_summary summarize(cvector eigenvalues) {
     s.min_real_part = eigenvalues.real().minCoeff();
     s.max_modulus = eigenvalues.cwiseAbs().maxCoeff();
   }
-  s.margin = margin(eigenvalues);
+  s.eigenvalue_ratio = eigenvalue_ratio(eigenvalues);
   s.eigenvalues = std::move(eigenvalues);
   return s;
 }

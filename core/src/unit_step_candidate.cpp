@@ -51,7 +51,7 @@ std::optional<unit_step_d> unit_step_candidate(const cmatrix& a, const interrupt
     stop.check("the unit-step stabilizer");
     d(n - 1) = c * smallest * last_direction;
     const cvector lambda = eigenvalues(cmatrix(d.asDiagonal() * a));
-    const double rho = margin(lambda);
+    const double rho = eigenvalue_ratio(lambda);
     if (lambda.real().minCoeff() > stability_threshold(lambda) && rho > best_margin) {
       best_margin = rho;
       best = unit_step_d{d, lambda.real().minCoeff()};

@@ -48,7 +48,7 @@ single_verification verify_single_loop(const cmatrix& dpa, const cmatrix& minus_
   spectrum_summary s = summarize(eigenvalues(dpa));
   out.eigenvalues = std::move(s.eigenvalues);
   out.min_real_part = s.min_real_part;
-  out.margin = s.margin;
+  out.eigenvalue_ratio = s.eigenvalue_ratio;
   out.stable = out.min_real_part > stability_threshold(out.eigenvalues);
   stop.check("the stabilizer verification");
   out.closed_loop_eigenvalues = eigenvalues(minus_gain);

@@ -148,7 +148,7 @@ fc::cmatrix gaussian(int n, unsigned seed, bool complex_entries) {
 
 // ρ of D A by an eigen-solve of the test's own.
 double reference_margin(const fc::cmatrix& a, const fc::cvector& d) {
-  return fc::margin(reference_eigenvalues(d.asDiagonal() * a));
+  return fc::eigenvalue_ratio(reference_eigenvalues(d.asDiagonal() * a));
 }
 
 template <class Scalar>

@@ -26,7 +26,7 @@ using formation::test::reference_eigenvalues;
 
 struct independent_check {
   bool stable = false;
-  double margin = 0.0;
+  double eigenvalue_ratio = 0.0;
   double min_real_part = 0.0;
 };
 
@@ -34,7 +34,7 @@ independent_check check(const cmatrix& inverse, const cvector& d) {
   const cvector ev = reference_eigenvalues(d.asDiagonal() * inverse);
   independent_check out;
   out.min_real_part = ev.real().minCoeff();
-  out.margin = out.min_real_part / ev.cwiseAbs().maxCoeff();
+  out.eigenvalue_ratio = out.min_real_part / ev.cwiseAbs().maxCoeff();
   out.stable = out.min_real_part > 0.0;
   return out;
 }
@@ -80,11 +80,11 @@ TEST(StabilizeSingle, JacobiUnitMassesUpTo64AreRealVerifiedAndKeepMargin) {
     EXPECT_TRUE(c.stable);
     EXPECT_TRUE(s.verified.stable);
     EXPECT_TRUE(s.verified.certificate.certified);
-    EXPECT_GE(c.margin, 0.05);
+    EXPECT_GE(c.eigenvalue_ratio, 0.05);
     // A margin-maximising D makes the active eigenvalues cluster (nearly
     // defective): two eigen-solvers then agree on ρ to within about 0.5 %
     // only (seen here), while stability itself is proved by the certificate.
-    EXPECT_NEAR(s.verified.margin, c.margin, 1e-2 * c.margin);
+    EXPECT_NEAR(s.verified.eigenvalue_ratio, c.eigenvalue_ratio, 1e-2 * c.eigenvalue_ratio);
   }
 }
 
@@ -154,8 +154,8 @@ TEST(StabilizeSingle, RandomGaussianTransformsAreAllStabilized) {
     EXPECT_EQ(s.real, !complex_entries);
     if (s.verified.certificate.certified) ++certified;
     if (n >= 31) {
-      margins_31_40.push_back(c.margin);
-      (complex_entries ? complex_31_40 : real_31_40).push_back(c.margin);
+      margins_31_40.push_back(c.eigenvalue_ratio);
+      (complex_entries ? complex_31_40 : real_31_40).push_back(c.eigenvalue_ratio);
     }
   }
   auto median = [](std::vector<double> v) {
@@ -254,7 +254,7 @@ TEST(StabilizeSingle, RequestedRateScalesDWithoutChangingTheMargin) {
   ASSERT_EQ(fast.d.size(), 8);
   const independent_check c = check(t.inverse(), fast.d);
   EXPECT_NEAR(c.min_real_part, 2.5, 1e-6);
-  EXPECT_NEAR(c.margin, check(t.inverse(), plain.d).margin, 1e-6);
+  EXPECT_NEAR(c.eigenvalue_ratio, check(t.inverse(), plain.d).eigenvalue_ratio, 1e-6);
   // D = c·D_plain for one c > 0: the construction is deterministic
   const double ratio = fast.d(0).real() / plain.d(0).real();
   EXPECT_GT(ratio, 0.0);
@@ -417,7 +417,7 @@ TEST(StabilizeSingle, LastAgentFirstJacobiGetsTheUnitStepDUpTo200) {
     EXPECT_LT(std::abs(s.d(n - 1)), 0.5 * std::abs(s.d(0)));
     const independent_check c = check(t.inverse(), s.d);
     EXPECT_TRUE(c.stable);
-    EXPECT_GT(c.margin, 0.1);  // docs/performance.md: 0.151 at n = 100, 0.130 at 200
+    EXPECT_GT(c.eigenvalue_ratio, 0.1);  // docs/performance.md: 0.151 at n = 100, 0.130 at 200
     EXPECT_TRUE(s.verified.certificate.certified);
   }
 }

@@ -47,7 +47,7 @@ TEST(VerifySingle, HandMadeRealCaseHasTheClosedFormSpectrum) {
   expected << 2.0, 3.0;
   EXPECT_SPECTRA_NEAR(v.eigenvalues, expected, 1e-13);
   EXPECT_NEAR(v.min_real_part, 2.0, 1e-13);
-  EXPECT_NEAR(v.margin, 2.0 / 3.0, 1e-13);
+  EXPECT_NEAR(v.eigenvalue_ratio, 2.0 / 3.0, 1e-13);
   EXPECT_SPECTRA_NEAR(v.closed_loop_eigenvalues, (-expected).eval(), 1e-13);
 }
 
@@ -72,7 +72,7 @@ TEST(VerifySingle, StableComplexTriangularCaseWithPrescribedEigenvalues) {
       const double min_re = target.real().minCoeff();
       const double max_abs = target.cwiseAbs().maxCoeff();
       EXPECT_NEAR(v.min_real_part, min_re, 1e-10);
-      EXPECT_NEAR(v.margin, min_re / max_abs, 1e-10);
+      EXPECT_NEAR(v.eigenvalue_ratio, min_re / max_abs, 1e-10);
     }
   }
 }
@@ -87,7 +87,7 @@ TEST(VerifySingle, OneEigenvalueInTheLeftHalfPlaneIsUnstable) {
   const single_verification v = verify_single(a, target.cwiseQuotient(diagonal));
   EXPECT_FALSE(v.stable);
   EXPECT_NEAR(v.min_real_part, -0.25, 1e-12);
-  EXPECT_NEAR(v.margin, -0.25 / 4.0, 1e-12);  // max |λ| = 4
+  EXPECT_NEAR(v.eigenvalue_ratio, -0.25 / 4.0, 1e-12);  // max |λ| = 4
   EXPECT_SPECTRA_NEAR(v.eigenvalues, target, 1e-12);
   EXPECT_SPECTRA_NEAR(v.closed_loop_eigenvalues, (-target).eval(), 1e-12);
 }

@@ -1,5 +1,7 @@
 #pragma once
-// Eigenvalues and the scale-free stability margin (MATH.md §3).
+// Eigenvalues and the scale-free eigenvalue ratio ρ (MATH.md §3). ρ is not a
+// robustness margin: quality.hpp reports those (stability radius, delay
+// margin, sampling limit).
 #include "formation/core/linalg.hpp"
 
 namespace formation::core {
@@ -12,13 +14,13 @@ struct spectrum_summary {
   cvector eigenvalues;
   double min_real_part = 0.0;  // min Re λ: the convergence rate
   double max_modulus = 0.0;    // max |λ|
-  double margin = 0.0;         // ρ = min Re λ / max |λ|, invariant under scaling
+  double eigenvalue_ratio = 0.0;  // ρ = min Re λ / max |λ|, invariant under scaling
 };
 
 [[nodiscard]] spectrum_summary summarize(cvector eigenvalues);
 
 // ρ of a set of eigenvalues; -infinity for an empty or all-zero set.
-[[nodiscard]] double margin(const cvector& eigenvalues);
+[[nodiscard]] double eigenvalue_ratio(const cvector& eigenvalues);
 
 // min Re λ must exceed this to count as positive: eigenvalues computed in
 // double precision carry an error of order n·ε·max|λ| (backward stability),
