@@ -45,7 +45,8 @@ TEST(Simulation, PaperScenarioTracksAndAgreesAcrossDomains) {
   const desired_formation want = desired_formation::paper_hexagon(2.0);
   // The unpolished D: the polish maximises ρ by clustering the slowest
   // eigenvalues into a nearly defective block, whose t³e^{−t}-like transient
-  // leaves 4.6e-5 at t = 20 from this start (seen), against 8e-8 here.
+  // still leaves more than the final-error bound below (1e-5) at t = 20 from
+  // this start; the unpolished D settles far under it.
   const formation_dynamics dyn(phi, stabilizer_with_rate(phi, 1.0, false), want,
                                avoidance_radii(1.0, 0.4));
   simulation_options options;

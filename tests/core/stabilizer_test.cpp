@@ -83,7 +83,7 @@ TEST(StabilizeSingle, JacobiUnitMassesUpTo64AreRealVerifiedAndKeepMargin) {
     EXPECT_GE(c.eigenvalue_ratio, 0.05);
     // A margin-maximising D makes the active eigenvalues cluster (nearly
     // defective): two eigen-solvers then agree on ρ to within about 0.5 %
-    // only (seen here), while stability itself is proved by the certificate.
+    // only, while stability itself is proved by the certificate.
     EXPECT_NEAR(s.verified.eigenvalue_ratio, c.eigenvalue_ratio, 1e-2 * c.eigenvalue_ratio);
   }
 }

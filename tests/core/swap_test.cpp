@@ -86,7 +86,7 @@ swap_outcome run_swap(const transform& phi, const cvector& d, int n) {
 
 class swap_through_centre : public ::testing::TestWithParam<int> {};
 
-// The paper's chain order. Rate 5, no polish (seen, 60 s runs): at rate 1
+// The paper's chain order. Rate 5, no polish. In 60 s runs at rate 1
 // the dense, strongly non-normal gain passes every avoidance manoeuvre on to
 // the whole swarm and from n = 16 (polished D) or 24 (unpolished) the swarm
 // keeps moving instead of settling; at rate 5 tracking dominates and n ≤ 24
