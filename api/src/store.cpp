@@ -97,6 +97,17 @@ store::store(const std::string& path) : id_state_(std::random_device{}()) {
     sqlite3_close(db_);
     throw std::runtime_error("cannot open the database " + path + ": " + message);
   }
+  // The destructor does not run for a constructor that throws: close here.
+  try {
+    open_schema();
+  } catch (...) {
+    sqlite3_close(db_);
+    throw;
+  }
+}
+
+// Settings, then the schema created or migrated to schema_version.
+void store::open_schema() {
   sqlite3_busy_timeout(db_, 5000);
   execute("PRAGMA journal_mode=WAL");
   execute("PRAGMA synchronous=FULL");
@@ -206,6 +217,12 @@ void store::execute(const char* sql) {
   }
 }
 
+// Ends an open transaction without a word: SQLite may have rolled it back
+// already (on a full disk, for one), and the caller rethrows the error.
+void store::rollback() noexcept {
+  if (!sqlite3_get_autocommit(db_)) sqlite3_exec(db_, "ROLLBACK;", nullptr, nullptr, nullptr);
+}
+
 std::string store::new_id(const std::string& kind) {
   // splitmix64 over a random seed: unguessable enough for a local service,
   // unique in practice, and the UNIQUE constraint catches the rest.
@@ -258,16 +275,27 @@ std::optional<std::string> store::get_text(const std::string& kind, const std::s
   return select.text(0);
 }
 
+// The document and its trajectory go together or not at all.
 bool store::remove(const std::string& kind, const std::string& id) {
   const std::lock_guard lock(mutex_);
-  statement erase(db_, "DELETE FROM resources WHERE kind = ? AND id = ?");
-  erase.bind(1, kind).bind(2, id);
-  erase.step();
-  const bool removed = sqlite3_changes(db_) > 0;
-  statement chunks(db_, "DELETE FROM trajectory_chunks WHERE id = ?");
-  chunks.bind(1, id);
-  chunks.step();
-  return removed;
+  execute("BEGIN;");
+  try {
+    bool removed = false;
+    {
+      statement erase(db_, "DELETE FROM resources WHERE kind = ? AND id = ?");
+      erase.bind(1, kind).bind(2, id);
+      erase.step();
+      removed = sqlite3_changes(db_) > 0;
+      statement chunks(db_, "DELETE FROM trajectory_chunks WHERE id = ?");
+      chunks.bind(1, id);
+      chunks.step();
+    }  // finalized before the commit
+    execute("COMMIT;");
+    return removed;
+  } catch (...) {
+    rollback();
+    throw;
+  }
 }
 
 store::status_change store::set_status_where(const std::string& kind, const std::string& from,
@@ -301,7 +329,7 @@ store::status_change store::set_status_where(const std::string& kind, const std:
     }
     execute("COMMIT;");
   } catch (...) {
-    execute("ROLLBACK;");
+    rollback();
     throw;
   }
   return out;

@@ -1,11 +1,16 @@
 // The SQLite store: documents survive reopening the file, ids are distinct,
-// lists are ordered, paginated and read from the summaries.
+// lists are ordered, paginated and read from the summaries; a removal is
+// all or nothing, and a refused file is closed again.
 #include "formation/api/store.hpp"
 
 #include <gtest/gtest.h>
 
+#include <sqlite3.h>
+
 #include <filesystem>
+#include <iterator>
 #include <set>
+#include <string>
 
 namespace {
 
@@ -39,6 +44,54 @@ TEST(Store, DocumentsSurviveReopening) {
   EXPECT_FALSE(reopened.get("stabilizers", id).has_value());  // kinds are separate
   EXPECT_TRUE(reopened.remove("simulations", id));
   EXPECT_FALSE(reopened.trajectory_chunk_at(id, 0).has_value());
+  std::filesystem::remove_all(path.parent_path());
+}
+
+// Runs `sql` on the file through a connection of the test's own.
+void execute_directly(const std::filesystem::path& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.string().c_str(), &db), SQLITE_OK);
+  char* error = nullptr;
+  EXPECT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &error), SQLITE_OK)
+      << (error ? error : "");
+  sqlite3_free(error);
+  sqlite3_close(db);
+}
+
+TEST(Store, ARemovalThatFailsHalfwayRemovesNothing) {
+  const auto path = temp_database();
+  store db(path.string());
+  const std::string id = db.create("simulations", {{"n", 6}});
+  db.put_trajectory_chunk(id, 0, {"0.0", "[[1.0,2.0]]", "[[0.0,0.0]]", "", "0.5", "null"});
+  // The second statement of the removal, on the trajectory, fails.
+  execute_directly(path, "CREATE TRIGGER refuse BEFORE DELETE ON trajectory_chunks "
+                         "BEGIN SELECT RAISE(ABORT, 'refused by the test'); END;");
+  EXPECT_THROW((void)db.remove("simulations", id), std::runtime_error);
+  EXPECT_EQ(db.get("simulations", id), json({{"n", 6}}));
+  EXPECT_TRUE(db.trajectory_chunk_at(id, 0).has_value());
+  execute_directly(path, "DROP TRIGGER refuse;");
+  EXPECT_TRUE(db.remove("simulations", id));  // the store is usable after the rollback
+  EXPECT_FALSE(db.get("simulations", id).has_value());
+  std::filesystem::remove_all(path.parent_path());
+}
+
+std::size_t open_descriptors() {
+  const std::filesystem::directory_iterator fds("/proc/self/fd");
+  return static_cast<std::size_t>(std::distance(begin(fds), end(fds)));
+}
+
+TEST(Store, ANewerSchemaIsRefusedAndItsFileClosed) {
+  const auto path = temp_database();
+  { store db(path.string()); }
+  execute_directly(path, "PRAGMA user_version = 99;");
+  const std::size_t before = open_descriptors();
+  try {
+    store refused(path.string());
+    ADD_FAILURE() << "a database of schema 99 was opened";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("newer than this server"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(open_descriptors(), before);  // the database, its WAL and its shared memory
   std::filesystem::remove_all(path.parent_path());
 }
 

@@ -124,6 +124,8 @@ class store {
 
  private:
   void execute(const char* sql);
+  void rollback() noexcept;
+  void open_schema();
   void migrate_to_status_column();
   void migrate_to_trajectory_chunks();
   std::string new_id(const std::string& kind);
