@@ -169,7 +169,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   // FUZZ_TRACE=1 prints each request and its status (to read an input).
   static const bool trace = std::getenv("FUZZ_TRACE") != nullptr;
   const server::access_policy policy = fuzz_policy(service);
-  std::string_view rest(reinterpret_cast<const char*>(data), size);
+  const std::string_view input(reinterpret_cast<const char*>(data), size);
+  std::string_view rest = input;
   std::string last_id;
   for (int k = 0; k < max_requests && !rest.empty(); ++k) {
     auto request = next_request(rest, service.bounds().max_body_bytes);
@@ -203,7 +204,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (trace)
       std::fprintf(stderr, "%s %s -> %d\n", call.method.c_str(), call.target.c_str(), r.status);
     fuzz::check_response(r);
-    if (r.body.find(outside_marker) != std::string::npos) {
+    // An answer may quote the request (a problem's detail names the bad
+    // Content-Type, for one), and libFuzzer learns the marker from this very
+    // comparison: only an input without it proves a file was served.
+    if (r.body.find(outside_marker) != std::string::npos &&
+        input.find(outside_marker) == std::string_view::npos) {
       fuzz::finding("a file outside the web root was served for " + call.target);
     }
     for (const auto& [name, value] : r.headers) {
