@@ -150,10 +150,7 @@ class greedy_builder {
   // stable: the arrowhead roots of the last steps were right.
   [[nodiscard]] bool confirmed() const {
     stop_.check("the stabilizer search");
-    vector d(a_.rows());
-    for (std::size_t i = 0; i < state_.chosen.size(); ++i) {
-      d(state_.chosen[i]) = state_.d[static_cast<Eigen::Index>(i)];
-    }
+    const vector d = k::from(diagonal());
     return eigenvalue_ratio(k::eigenvalues(matrix(d.asDiagonal() * a_))) > 0.0;
   }
 
@@ -308,18 +305,20 @@ class greedy_builder {
     cmatrix y(m, m);
     y.leftCols(kk).noalias() = basis.left.leftCols(kk) * before.y;
     y.col(kk) = basis.left.col(kk);
-    // The residuals M x' − x' Λ' and y' M − Λ' y' applied to a probe vector
+    // The residuals M x' − x' Λ' and y' M − Λ' y' applied to a test vector
     // of unit entries with varied phases: O(k²) instead of two products.
     const matrix closed_loop = state_.d.asDiagonal() * a_(state_.chosen, state_.chosen);
-    cvector probe(m);
-    for (Eigen::Index i = 0; i < m; ++i) probe(i) = std::polar(1.0, 2.399963 * static_cast<double>(i));  // golden angle
+    cvector test_vector(m);  // phases stepped by the golden angle
+    for (Eigen::Index i = 0; i < m; ++i) {
+      test_vector(i) = std::polar(1.0, 2.399963 * static_cast<double>(i));
+    }
     const double size = closed_loop.norm();
-    const cvector xp = x * probe;
+    const cvector xp = x * test_vector;
     const cvector right = closed_loop.template cast<complex>() * xp -
-                          x * chosen.roots.cwiseProduct(probe);
-    const cvector yp = y.transpose() * probe;
+                          x * chosen.roots.cwiseProduct(test_vector);
+    const cvector yp = y.transpose() * test_vector;
     const cvector left = closed_loop.transpose().template cast<complex>() * yp -
-                         y.transpose() * chosen.roots.cwiseProduct(probe);
+                         y.transpose() * chosen.roots.cwiseProduct(test_vector);
     if (!(right.norm() <= residual_tolerance * size * xp.norm()) ||
         !(left.norm() <= residual_tolerance * size * yp.norm())) {
       return;

@@ -1,5 +1,5 @@
 #pragma once
-// Eigenvalues and the scale-free eigenvalue ratio ρ (MATH.md §3). ρ is not a
+// Eigenvalues and the scale-free eigenvalue ratio ρ (docs/stabilizers.md). ρ is not a
 // robustness margin: quality.hpp reports those (stability radius, delay
 // margin, sampling limit).
 #include "formation/core/linalg.hpp"
