@@ -6,6 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include <cstdint>
 #include <cstdlib>
@@ -299,28 +300,40 @@ BENCHMARK(BM_transient_curve_jacobi)->Arg(20)->Arg(100)->Unit(benchmark::kMillis
 // The "lq" objective (objectives.hpp) on Jacobi n = 12, 20, 40 from the
 // default stabilizer: the descent alone is timed. Counters: J at the best
 // scaling of the start, J after the descent, and their ratio.
+// The lq objective from the margin construction (given pairing, no rate):
+// J at the best scaling of the construction, the result, their ratio (bar
+// ≥ 1.5 on Jacobi n = 12, 20 and the paper's Φ), and the descent from the
+// chain start (J_chain; chain_chosen = 1 when it gave the result).
+void run_lq(benchmark::State& state, const fc::transform& t) {
+  const auto result = fc::stabilize_single(t);
+  const auto* found = std::get_if<fc::single_stabilizer>(&result);
+  if (found == nullptr) {
+    state.SkipWithError("no stabilizer found");
+    return;
+  }
+  fc::optimised_gain g;
+  for (auto _ : state) {
+    g = fc::minimise_lq(t.inverse(), found->d);
+    const double objective = g.objective;  // const: see BM_double_jacobi_6
+    benchmark::DoNotOptimize(objective);
+  }
+  state.counters["n"] = static_cast<double>(t.size());
+  state.counters["J_scaled_start"] = g.objective_scaled;
+  state.counters["J"] = g.objective;
+  state.counters["ratio"] = g.objective_scaled / g.objective;
+  state.counters["J_chain"] = g.chain ? g.chain->objective : std::nan("");
+  state.counters["chain_chosen"] = g.chain && g.chain->chosen ? 1.0 : 0.0;
+}
+
 void BM_lq_objective_jacobi(benchmark::State& state) {
   const auto n = static_cast<int>(state.range(0));
-  guarded(state, [&] {
-    const fc::transform t = fc::transform::jacobi(n);
-    const auto result = fc::stabilize_single(t);
-    const auto* found = std::get_if<fc::single_stabilizer>(&result);
-    if (found == nullptr) {
-      state.SkipWithError("no stabilizer found");
-      return;
-    }
-    fc::optimised_gain g;
-    for (auto _ : state) {
-      g = fc::minimise_lq(t.inverse(), found->d);
-      const double objective = g.objective;  // const: see BM_double_jacobi_6
-      benchmark::DoNotOptimize(objective);
-    }
-    state.counters["n"] = n;
-    state.counters["J_scaled_start"] = g.objective_scaled;
-    state.counters["J"] = g.objective;
-    state.counters["ratio"] = g.objective_scaled / g.objective;
-  });
+  guarded(state, [&] { run_lq(state, fc::transform::jacobi(n)); });
 }
 BENCHMARK(BM_lq_objective_jacobi)->Arg(12)->Arg(20)->Arg(40)->Unit(benchmark::kMillisecond);
+
+void BM_lq_objective_paper_hexagon(benchmark::State& state) {
+  guarded(state, [&] { run_lq(state, fc::transform::paper_hexagon()); });
+}
+BENCHMARK(BM_lq_objective_paper_hexagon)->Unit(benchmark::kMillisecond);
 
 }  // namespace

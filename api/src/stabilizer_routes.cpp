@@ -89,6 +89,16 @@ void describe_design(const core::single_stabilizer& s, const core::design_option
   doc["objective"] = std::string(core::to_string(options.objective));
 }
 
+// lq's second descent (core::minimise_lq), null when there was none.
+json chain_start_json(const std::optional<core::chain_descent>& chain) {
+  if (!chain) return nullptr;
+  return {{"best_scaled_start", chain->objective_scaled},
+          {"value", chain->objective},
+          {"iterations", chain->iterations},
+          {"stopped_because", chain->stopped_because},
+          {"chosen", chain->chosen}};
+}
+
 // The stabilizer's fields of the stored document (single or double integrator).
 void describe_stabilizer(const json& body, const core::transform& t,
                          const core::design_options& options, bool second_order, json& doc) {
@@ -105,7 +115,8 @@ void describe_stabilizer(const json& body, const core::transform& t,
                         {"best_scaled_start", s.descent->objective_scaled},
                         {"value", s.descent->objective},
                         {"iterations", s.descent->iterations},
-                        {"stopped_because", s.descent->stopped_because}};
+                        {"stopped_because", s.descent->stopped_because},
+                        {"chain_start", chain_start_json(s.descent->chain)}};
     }
     if (s.assigned) {
       doc["assignment"] = {{"spectrum", options.spectrum},

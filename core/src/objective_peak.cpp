@@ -54,13 +54,13 @@ loop_value sampled_peak_value(const cmatrix& a, const cvector& d, const std::vec
   const gain_schur schur = schur_of_gain(k);
   const double n = static_cast<double>(a.rows());
   const double s = k.trace().real() / n;
-  if (!(schur.decay_rate > 0.0) || !(s > 0.0)) return {infinity, cvector(), schur.decay_rate};
+  if (!(schur.decay_rate > 0.0) || !(s > 0.0)) return {infinity, cvector(), schur.decay_rate, cvector()};
   // Outside the window's reach (time scales of K̂ within a decade of its ends)
   // the samples would miss the dynamics: not in the domain.
   const double fast = schur.t.diagonal().cwiseAbs().maxCoeff() / s;
   const double slow = schur.decay_rate / s;
   if (!(fast * window.lo <= 0.1 && slow * window.hi >= 10.0)) {
-    return {infinity, cvector(), schur.decay_rate};
+    return {infinity, cvector(), schur.decay_rate, cvector()};
   }
   const int samples = window.samples;
   const cmatrix k_hat = k / s;
@@ -77,7 +77,7 @@ loop_value sampled_peak_value(const cmatrix& a, const cvector& d, const std::vec
     const cmatrix gram = e.adjoint() * e;
     const cmatrix partial = gram_power(gram, schatten_half - 1);
     norms[ui] = (partial * gram).trace().real();
-    if (!std::isfinite(norms[ui])) return {infinity, cvector(), schur.decay_rate};
+    if (!std::isfinite(norms[ui])) return {infinity, cvector(), schur.decay_rate, cvector()};
     ell[ui] = norms[ui] > 0.0 ? std::log(norms[ui]) / (2.0 * schatten_half) : -infinity;
     if (with_slope) g[ui] = partial * e.adjoint();
     // ‖E(τ + σ)‖ ≤ ‖E(τ)‖·‖E(σ)‖ ≤ e^{ℓ_i}·max_σ ‖E(σ)‖: once e^{ℓ_i} < e^{−30}
@@ -93,7 +93,7 @@ loop_value sampled_peak_value(const cmatrix& a, const cvector& d, const std::vec
   double sum = 0.0;
   for (const double l : ell) sum += std::exp(softness * (l - top));
   const double value = top + std::log(sum) / softness;
-  loop_value out{value, cvector(), schur.decay_rate};
+  loop_value out{value, cvector(), schur.decay_rate, cvector()};
   if (!with_slope) return out;
   cmatrix b_hat = cmatrix::Zero(size, size);
   cmatrix block = cmatrix::Zero(2 * size, 2 * size);

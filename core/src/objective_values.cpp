@@ -14,7 +14,7 @@ namespace {
 
 constexpr double infinity = std::numeric_limits<double>::infinity();
 
-loop_value unstable(double decay_rate) { return {infinity, cvector(), decay_rate}; }
+loop_value unstable(double decay_rate) { return {infinity, cvector(), decay_rate, cvector()}; }
 
 // slope_j = (B A)_{σ(j), j} for B = U B̃ Uᴴ: the coefficient of δd_j in
 // tr(B dK), dK = A·diag(δd)·P, since tr(B A diag(δd) P) = Σ_j (P B A)_{jj} δd_j
@@ -38,6 +38,41 @@ std::optional<Eigen::LLT<cmatrix>> positive_definite(const cmatrix& x) {
   if (llt.info() != Eigen::Success) return std::nullopt;
   if (!(llt.matrixLLT().diagonal().real().array() > 0.0).all()) return std::nullopt;
   return llt;
+}
+
+// min Re λ(K) = Re T_ii for one i; with right and left eigenvectors v, w of
+// T for T_ii (back and forward substitution), dλ = wᴴ dT v / (wᴴ v), so in
+// the convention of slope_of B̃ = v wᴴ / (2 wᴴ v) and d Re λ = 2 Re Σ slope δd.
+// Empty when wᴴ v is tiny against ‖v‖‖w‖ (a nearly multiple eigenvalue,
+// where min Re λ has no useful derivative).
+cvector decay_slope_of(const gain_schur& s, const cmatrix& a, const std::vector<int>& pairing) {
+  const cmatrix& t = s.t;
+  const Eigen::Index n = t.rows();
+  Eigen::Index i = 0;
+  t.diagonal().real().minCoeff(&i);
+  const complex lambda = t(i, i);
+  const double tiny = 1e-300;
+  cvector v = cvector::Zero(n);
+  v(i) = 1.0;
+  for (Eigen::Index j = i - 1; j >= 0; --j) {
+    const complex sum =
+        t.row(j).segment(j + 1, i - j).transpose().cwiseProduct(v.segment(j + 1, i - j)).sum();
+    const complex gap = t(j, j) - lambda;
+    if (std::abs(gap) < tiny) return {};
+    v(j) = -sum / gap;
+  }
+  cvector w = cvector::Zero(n);  // holds conj(w)
+  w(i) = 1.0;
+  for (Eigen::Index j = i + 1; j < n; ++j) {
+    const complex sum = w.segment(i, j - i).cwiseProduct(t.col(j).segment(i, j - i)).sum();
+    const complex gap = lambda - t(j, j);
+    if (std::abs(gap) < tiny) return {};
+    w(j) = sum / gap;
+  }
+  const complex overlap = w.cwiseProduct(v).sum();  // wᴴ v
+  if (!(std::abs(overlap) > 1e-8 * v.norm() * w.norm())) return {};
+  const cmatrix b = v * w.transpose() / (2.0 * overlap);
+  return slope_of(s, b, a, pairing);
 }
 
 }  // namespace
@@ -91,12 +126,13 @@ loop_value lq_value(const cmatrix& a, const cvector& d, const std::vector<int>& 
   if (!x || !positive_definite(*x)) return unstable(s.decay_rate);
   const double value = x->trace().real();
   if (!std::isfinite(value)) return unstable(s.decay_rate);
-  loop_value out{value, cvector(), s.decay_rate};
+  loop_value out{value, cvector(), s.decay_rate, cvector()};
   if (!with_slope) return out;
   const auto l = solve_schur_dual_lyapunov(s, cmatrix::Identity(n, n));
   if (!l) return unstable(s.decay_rate);
   const cmatrix b = *l * (effort_weight * s.t.adjoint() - *x);
   out.slope = slope_of(s, b, a, pairing);
+  out.decay_slope = decay_slope_of(s, a, pairing);
   return out;
 }
 
@@ -124,7 +160,7 @@ loop_value transient_value(const cmatrix& a, const cvector& d, const std::vector
   const double value =
       std::log(largest / smallest) + (std::log(up_sum) + std::log(down_sum)) / power;
   if (!std::isfinite(value)) return unstable(s.decay_rate);
-  loop_value out{value, cvector(), s.decay_rate};
+  loop_value out{value, cvector(), s.decay_rate, cvector()};
   if (!with_slope) return out;
   // W in the eigenbasis of P: λ^{p−1}/Σλ^p − λ^{−p−1}/Σλ^{−p}.
   const rvector w_diagonal = (up.array() / lambda.array()) / up_sum -

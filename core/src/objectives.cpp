@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "formation/core/error.hpp"
+#include "chain_start.hpp"
 #include "objectives_detail.hpp"
 
 namespace formation::core {
@@ -194,46 +195,106 @@ scaling best_scaling(const cmatrix& inverse, const cvector& d, const std::vector
   return {c, a / c + effort_weight * b * c};
 }
 
-optimised_gain minimise_lq(const cmatrix& inverse, const cvector& d0,
-                           const std::vector<int>& pairing, const objective_options& options) {
-  require_loop(inverse, d0, pairing);
-  require_options(options);
+namespace {
+
+// M = P·A, row k of M is row σ(k) of A: eig(A·D·P) = eig(D·P·A).
+cmatrix paired_rows(const cmatrix& a, const std::vector<int>& pairing) {
+  if (pairing.empty()) return a;
+  cmatrix m(a.rows(), a.cols());
+  for (std::size_t k = 0; k < pairing.size(); ++k) {
+    m.row(static_cast<Eigen::Index>(k)) = a.row(pairing[k]);
+  }
+  return m;
+}
+
+struct lq_descent {
+  cvector d;
+  double scaled_value = 0.0;  // J at the best scaling of the start
+  detail::descent_result descent;
+};
+
+// BFGS on J from the best scaling of `start` (minimise_lq), over the
+// parameters of `phases` (signs of a real start kept); nullopt when J is not
+// finite there (a start whose P is not numerically positive definite).
+std::optional<lq_descent> descend_lq(const cmatrix& inverse, const cvector& start,
+                      const std::vector<int>& pairing, const objective_options& options,
+                      bool phases) {
   const double r = options.effort_weight;
-  const detail::loop_value start = detail::lq_value(inverse, d0, pairing, r, false);
-  if (!std::isfinite(start.value)) not_stabilizing();
-  const Eigen::Index n = d0.size();
-  const gain_parameters parameters(d0, needs_phases(inverse, d0));
+  const Eigen::Index n = start.size();
+  const gain_parameters parameters(start, phases);
   const std::optional<double> rate = options.rate;
   // Evaluates J at x; with a rate, first scales d up by rate/decay_rate(K)
   // when K is too slow (J need not decrease: the line search decides).
   const detail::objective_function f = [&](rvector& x) -> detail::evaluation {
     cvector d = parameters.gain(x);
     detail::loop_value v = detail::lq_value(inverse, d, pairing, r, true);
+    bool scaled = false;
     // Rounding in the eigenvalues of the scaled K may leave it a hair below
     // the rate: scale again (a few times at most).
     for (int k = 0; k < 3 && rate && std::isfinite(v.value) && v.decay_rate < *rate; ++k) {
       gain_parameters::scale(x, n, *rate / v.decay_rate * (1.0 + rate_margin));
       d = parameters.gain(x);
       v = detail::lq_value(inverse, d, pairing, r, true);
+      scaled = true;
     }
     if (!std::isfinite(v.value) || (rate && v.decay_rate < *rate)) return {infinity, rvector()};
-    return {v.value, parameters.gradient(d, v.slope)};
+    rvector gradient = parameters.gradient(d, v.slope);
+    if (scaled && v.decay_slope.size() == n) {
+      // On the rate the descent sees g(x) = J(x + s(x)·1), s = log(rate/decay_rate):
+      // ∇g = ∇J − (1ᵀ∇_u J)·∇decay_rate/decay_rate.
+      const double along_scale = gradient.head(n).sum();
+      gradient -= along_scale / v.decay_rate * parameters.gradient(d, v.decay_slope);
+    }
+    return {v.value, std::move(gradient)};
   };
-  const scaling best = best_scaling(inverse, d0, pairing, r, rate);
-  rvector x = parameters.of(d0);
+  const scaling best = best_scaling(inverse, start, pairing, r, rate);
+  rvector x = parameters.of(start);
   gain_parameters::scale(x, n, best.c);
   detail::evaluation at = f(x);
-  if (!std::isfinite(at.value)) not_stabilizing();  // c·d₀ is as stable as d₀
+  if (!std::isfinite(at.value)) return std::nullopt;
   const double scaled_value = at.value;
-  const detail::descent_result descent =
+  detail::descent_result descent =
       detail::minimise_bfgs(f, std::move(x), std::move(at), options.max_iterations, options.stop);
-  optimised_gain out{parameters.gain(descent.x), start.value, scaled_value,
-                     descent.value,               descent.iterations, descent.stopped_because};
-  // The descent only accepts decreases; this guards the promise against rounding.
+  return lq_descent{parameters.gain(descent.x), scaled_value, std::move(descent)};
+}
+
+}  // namespace
+
+optimised_gain minimise_lq(const cmatrix& inverse, const cvector& d0,
+                           const std::vector<int>& pairing, const objective_options& options) {
+  require_loop(inverse, d0, pairing);
+  require_options(options);
+  const detail::loop_value start =
+      detail::lq_value(inverse, d0, pairing, options.effort_weight, false);
+  if (!std::isfinite(start.value)) not_stabilizing();
+  const bool phases = needs_phases(inverse, d0);
+  std::optional<lq_descent> from_d0 = descend_lq(inverse, d0, pairing, options, phases);
+  if (!from_d0) not_stabilizing();  // c·d₀ is as stable as d₀
+  optimised_gain out{std::move(from_d0->d),       start.value,
+                     from_d0->scaled_value,       from_d0->descent.value,
+                     from_d0->descent.iterations, from_d0->descent.stopped_because, std::nullopt};
+  const std::optional<cvector> chain =
+      options.chain_start ? detail::chain_start(paired_rows(inverse, pairing), options.stop)
+                          : std::nullopt;
+  std::optional<lq_descent> from_chain =
+      chain ? descend_lq(inverse, *chain, pairing, options, phases) : std::nullopt;
+  if (from_chain) {
+    out.chain = chain_descent{from_chain->scaled_value, from_chain->descent.value,
+                              from_chain->descent.iterations,
+                              std::move(from_chain->descent.stopped_because), false};
+    if (from_chain->descent.value < out.objective) {
+      out.chain->chosen = true;
+      out.d = std::move(from_chain->d);
+      out.objective = from_chain->descent.value;
+    }
+  }
+  // The descents only accept decreases; this guards the promise against rounding.
+  const std::optional<double> rate = options.rate;
   if (!rate || start.decay_rate >= *rate) {
     if (out.objective > out.objective_start) {
       out.d = d0;
       out.objective = out.objective_start;
+      if (out.chain) out.chain->chosen = false;
     }
   }
   return out;
@@ -272,7 +333,8 @@ optimised_gain minimise_transient(const cmatrix& inverse, const cvector& d0,
                                 : start.decay_rate / decay;
   d *= c;
   return {std::move(d),     start.value,          start.value,
-          descent.value,    descent.iterations,   descent.stopped_because};
+          descent.value,    descent.iterations,   descent.stopped_because,
+          std::nullopt};
 }
 
 }  // namespace formation::core

@@ -41,6 +41,9 @@ struct loop_value {
   double value = 0.0;
   cvector slope;
   double decay_rate = 0.0;
+  // lq_value with the slope: the slope of decay_rate = min Re λ(K) in the
+  // same convention, empty when that eigenvalue is nearly multiple.
+  cvector decay_slope;
 };
 [[nodiscard]] loop_value lq_value(const cmatrix& a, const cvector& d,
                                   const std::vector<int>& pairing, double effort_weight,

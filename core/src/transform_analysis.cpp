@@ -75,40 +75,51 @@ void leading_minors(const cmatrix& a, const interrupt& stop, transform_analysis&
   }
 }
 
+void record_nested_ordering(const cmatrix& a, const interrupt& stop, transform_analysis& out) {
+  std::optional<nested_elimination> e = nested_ordering(a, stop);
+  if (!e) {
+    out.nested_pivots = cvector::Zero(a.rows());
+    return;
+  }
+  out.nested_ordering = std::move(e->ordering);
+  out.nested_pivots = std::move(e->pivots);
+}
+
+}  // namespace
+
 // Symmetric diagonal pivoting: at every step take the remaining index whose
-// Schur-complement diagonal (the next pivot) is largest in modulus.
-void nested_ordering(const cmatrix& a, const interrupt& stop, transform_analysis& out) {
+// Schur-complement diagonal (the next pivot) is largest in modulus, unless
+// the natural next index has a nonzero pivot.
+std::optional<nested_elimination> nested_ordering(const cmatrix& a, const interrupt& stop) {
+  require_square(a, "inverse");
   const Eigen::Index n = a.rows();
   const double tol = zero_pivot_tolerance(a.cwiseAbs().maxCoeff(), static_cast<int>(n));
-  std::vector<int> order(static_cast<std::size_t>(n));
-  std::iota(order.begin(), order.end(), 0);
+  nested_elimination out{std::vector<int>(static_cast<std::size_t>(n)), cvector::Zero(n)};
+  std::iota(out.ordering.begin(), out.ordering.end(), 0);
   cmatrix work = a;
-  out.nested_pivots = cvector::Zero(n);
   for (Eigen::Index k = 0; k < n; ++k) {
     stop.check_every(k, 16, "the nested ordering");
     const Eigen::Index rest = n - k;
     Eigen::Index best = 0;
     const double largest = work.diagonal().tail(rest).cwiseAbs().maxCoeff(&best);
     best += k;
-    if (largest <= tol) return;  // every candidate pivot vanishes
-    // prefer the natural order when it is as good as any (keeps identity when it works)
+    if (largest <= tol) return std::nullopt;  // every candidate pivot vanishes
     if (std::abs(work(k, k)) > tol) best = k;
     if (best != k) {
       work.row(k).swap(work.row(best));
       work.col(k).swap(work.col(best));
-      std::swap(order[static_cast<std::size_t>(k)], order[static_cast<std::size_t>(best)]);
+      std::swap(out.ordering[static_cast<std::size_t>(k)],
+                out.ordering[static_cast<std::size_t>(best)]);
     }
     const complex pivot = work(k, k);
-    out.nested_pivots(k) = pivot;
+    out.pivots(k) = pivot;
     if (rest > 1) {
       work.bottomRightCorner(rest - 1, rest - 1).noalias() -=
           work.col(k).tail(rest - 1) * (work.row(k).tail(rest - 1) / pivot);
     }
   }
-  out.nested_ordering = std::move(order);
+  return out;
 }
-
-}  // namespace
 
 int nonzero_leading_pivots(const cmatrix& a, const interrupt& stop) {
   require_square(a, "inverse");
@@ -163,7 +174,7 @@ transform_analysis analyze_inverse(const cmatrix& inverse, const interrupt& stop
   transform_analysis out;
   out.inverse = inverse;
   leading_minors(inverse, stop, out);
-  nested_ordering(inverse, stop, out);
+  record_nested_ordering(inverse, stop, out);
   pairing_gain(inverse, stop, out);
   stop.check("the spectrum of inverse(Phi)");
   out.inverse_eigenvalues = eigenvalues(inverse);

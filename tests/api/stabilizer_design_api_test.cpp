@@ -151,6 +151,33 @@ TEST(StabilizerDesignApi, TheLqObjectiveCostsLessThanTheMarginResult) {
   EXPECT_GE(reference_eigenvalues(gain_of(rated, t)).real().minCoeff(), 3.0 * (1 - 1e-9));
 }
 
+// Jacobi n = 20, given pairing: the descent from the construction stops
+// 1.36× below its best scaling; the chain start's descent is chosen and
+// reaches 2× (docs/stabilizers.md, "lq").
+TEST(StabilizerDesignApi, TheLqDescentReportsItsChainStart) {
+  api_client c;
+  const json t = transform_of(c, 20);
+  const auto [status, lq] = post(c, "/api/v1/stabilizers", {{"transform_id", t.at("id")},
+                                                            {"objective", "lq"},
+                                                            {"pairing", "given"}});
+  ASSERT_EQ(status, 201) << lq;
+  const json& descent = lq.at("descent");
+  const json& chain = descent.at("chain_start");
+  ASSERT_TRUE(chain.is_object()) << descent;
+  EXPECT_TRUE(chain.at("chosen").get<bool>()) << descent;
+  EXPECT_TRUE(chain.at("iterations").is_number_integer());
+  const double cost = kronecker_lq_cost(gain_of(lq, t), 1.0);
+  EXPECT_NEAR(chain.at("value").get<double>(), cost, 1e-7 * cost);
+  EXPECT_NEAR(descent.at("value").get<double>(), cost, 1e-7 * cost);
+  EXPECT_LT(cost * 1.5, descent.at("best_scaled_start").get<double>()) << descent;
+  const json small = transform_of(c, 6);
+  const auto [s2, transient] = post(c, "/api/v1/stabilizers", {{"transform_id", small.at("id")},
+                                                               {"objective", "transient"},
+                                                               {"pairing", "given"}});
+  ASSERT_EQ(s2, 201) << transient;
+  EXPECT_TRUE(transient.at("descent").at("chain_start").is_null());
+}
+
 TEST(StabilizerDesignApi, TheAssignObjectivePlacesTheSpectrum) {
   api_client c;
   const json t = transform_of(c, 4);

@@ -20,6 +20,9 @@
 #include "formation/core/interrupt.hpp"
 #include "formation/core/stabilizer.hpp"
 #include "formation/core/transform.hpp"
+#include "formation/core/transform_analysis.hpp"
+#include "chain_start.hpp"
+#include "objectives_detail.hpp"
 #include "support/lyapunov_reference.hpp"
 #include "support/test_support.hpp"
 
@@ -227,6 +230,48 @@ TEST(ObjectivesLq, SlopeMatchesCentralDifferences) {
   }
 }
 
+// The slope of the decay rate min Re λ(K), which the rate-constrained
+// descent uses, against central differences of Eigen's eigenvalues. The
+// margin construction ties several real parts at the minimum, where min Re λ
+// has a kink (so does a conjugate pair under a complex δd), so the loops
+// here perturb its d by random factors until one eigenvalue alone is slowest.
+TEST(ObjectivesLq, DecayRateSlopeMatchesCentralDifferences) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> factor(0.5, 1.5);
+  int checked = 0;
+  for (small_loop l : small_loops()) {
+    bool found = false;
+    for (int attempt = 0; attempt < 40 && !found; ++attempt) {
+      VectorXcd d = l.d;
+      for (Eigen::Index j = 0; j < d.size(); ++j) d(j) *= factor(rng);
+      const VectorXcd lambda = reference_eigenvalues(gain_matrix(l.a, d, l.pairing));
+      const double slowest = lambda.real().minCoeff();
+      double next = std::numeric_limits<double>::infinity();
+      for (const auto& z : lambda) {
+        if (z.real() > slowest + 1e-12 * std::abs(slowest)) next = std::min(next, z.real());
+      }
+      const auto at_minimum =
+          (lambda.real().array() <= slowest + 1e-12 * std::abs(slowest)).count();
+      if (slowest > 0.0 && next - slowest > 0.05 * slowest && at_minimum == 1) {
+        l.d = d;
+        found = true;
+      }
+    }
+    if (!found) continue;
+    ++checked;
+    expect_slope_matches_differences(
+        l,
+        [](const MatrixXcd& a, const VectorXcd& dd, const std::vector<int>& p) {
+          return reference_eigenvalues(gain_matrix(a, dd, p)).real().minCoeff();
+        },
+        [](const MatrixXcd& a, const VectorXcd& dd, const std::vector<int>& p) {
+          const detail::loop_value v = detail::lq_value(a, dd, p, 1.0, true);
+          return objective_slope{v.decay_rate, v.decay_slope};
+        });
+  }
+  EXPECT_GE(checked, 6);
+}
+
 TEST(ObjectivesTransient, SlopeMatchesCentralDifferences) {
   for (const auto& l : small_loops()) {
     expect_slope_matches_differences(
@@ -310,14 +355,13 @@ struct bar_case {
 
 std::vector<bar_case> bar_cases() {
   return {{"jacobi(12)", transform::jacobi(12), 1.5},
-          {"jacobi(20)", transform::jacobi(20), 1.3},
+          {"jacobi(20)", transform::jacobi(20), 1.5},
           {"paper_hexagon", transform::paper_hexagon(), 1.5}};
 }
 
-// The descent must beat the best scaling of its start by a clear factor:
-// 1.5 on jacobi(12) (measured 3.3) and the paper's Φ (1.51). On jacobi(20)
-// it stops at a stationary point 1.36 below (the best of several starts
-// found 1.49), so the floor there is 1.3.
+// The descent must beat the best scaling of its start by 1.5 (measured:
+// 3.3 on jacobi(12), 2.07 on jacobi(20), 1.79 on the paper's Φ, all from the
+// chain start).
 TEST(ObjectivesLq, OptimisedCostIsClearlyBelowTheBestScaledStart) {
   for (const auto& c : bar_cases()) {
     const MatrixXcd& a = c.t.inverse();
@@ -392,6 +436,74 @@ TEST(ObjectivesLq, ComplexLoopsImproveWithPhasesFree) {
     EXPECT_GE(g.objective, n * (1.0 - 1e-9));
   }
   EXPECT_GE(tried, 1);
+}
+
+// Without the chain start the descent stays in the margin construction's
+// basin: on jacobi(20) it stops at a stationary point 1.36 below the best
+// scaling. The chain start finds a lower minimum there and is never worse.
+TEST(ObjectivesLq, TheChainStartFindsALowerMinimumThanTheConstructionAlone) {
+  for (const auto& c : bar_cases()) {
+    const MatrixXcd& a = c.t.inverse();
+    const VectorXcd d0 = stabilizing_d(c.t);
+    objective_options alone;
+    alone.chain_start = false;
+    const optimised_gain one = minimise_lq(a, d0, {}, alone);
+    const optimised_gain both = minimise_lq(a, d0);
+    EXPECT_FALSE(one.chain.has_value()) << c.name;
+    ASSERT_TRUE(both.chain.has_value()) << c.name;
+    const double j_one = kronecker_lq_cost(gain_matrix(a, one.d, {}), 1.0);
+    const double j_both = kronecker_lq_cost(gain_matrix(a, both.d, {}), 1.0);
+    std::printf("  lq %-14s from d0 alone %.6g, with the chain start %.6g (chain %.6g, %s)\n",
+                c.name.c_str(), j_one, j_both, both.chain->objective,
+                both.chain->chosen ? "chosen" : "not chosen");
+    EXPECT_LE(j_both, j_one * (1.0 + 1e-9)) << c.name;
+    EXPECT_EQ(both.chain->chosen, both.chain->objective < one.objective) << c.name;
+    EXPECT_LE(both.chain->objective, both.chain->objective_scaled) << c.name;
+    if (c.name == "jacobi(20)") {
+      EXPECT_LT(j_both * 1.4, j_one) << "the second basin";
+    }
+  }
+}
+
+// The chain start stabilizes every leading block along its ordering, checked
+// with Eigen's eigensolver on random real and complex matrices.
+TEST(ChainStart, StabilizesEveryLeadingBlockAlongTheNestedOrdering) {
+  std::mt19937_64 rng(2026);
+  int found = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const int n = 2 + trial % 9;
+    const MatrixXcd m = trial % 2 == 0 ? MatrixXcd(random_cmatrix(rng, n, n).real().cast<complex>())
+                                       : random_cmatrix(rng, n, n);
+    const auto d = detail::chain_start(m, {});
+    const auto nested = nested_ordering(m);
+    ASSERT_TRUE(nested.has_value()) << "a random matrix has a nested ordering";
+    if (!d) continue;  // a step below 1e-12: allowed, but rare
+    ++found;
+    for (int k = 1; k <= n; ++k) {
+      MatrixXcd block(k, k);
+      for (int i = 0; i < k; ++i) {
+        for (int j = 0; j < k; ++j) {
+          const int row = nested->ordering[static_cast<std::size_t>(i)];
+          block(i, j) = (*d)(row) * m(row, nested->ordering[static_cast<std::size_t>(j)]);
+        }
+      }
+      const VectorXcd lambda = Eigen::ComplexEigenSolver<MatrixXcd>(block).eigenvalues();
+      EXPECT_GT(lambda.real().minCoeff(), 0.0) << "trial " << trial << ", block " << k;
+    }
+    if (trial % 2 == 0) {
+      EXPECT_EQ(d->imag().cwiseAbs().maxCoeff(), 0.0) << "real M, real d";
+    }
+    // The largest admissible steps: the first gain is a unit step.
+    EXPECT_NEAR(std::abs((*d)(nested->ordering.front())), 1.0, 1e-15);
+  }
+  EXPECT_GE(found, 35);
+}
+
+// A zero diagonal leaves no first pivot: no nested ordering, no chain start.
+TEST(ChainStart, NoNestedOrderingMeansNoChainStart) {
+  const MatrixXcd swap = (MatrixXcd(2, 2) << 0.0, 1.0, 1.0, 0.0).finished();
+  EXPECT_FALSE(nested_ordering(swap).has_value());
+  EXPECT_FALSE(detail::chain_start(swap, {}).has_value());
 }
 
 TEST(ObjectivesTransient, PeakOfADenseSweepIsLowerAfterOptimisation) {

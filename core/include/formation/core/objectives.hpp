@@ -31,8 +31,19 @@ struct objective_options {
   // minimise_transient only: the measure, and p ≥ 1 of f_p for lyapunov_bound.
   transient_measure measure = transient_measure::sampled_peak;
   double transient_power = 8.0;
-  int max_iterations = 200;  // BFGS steps at most (≥ 0)
+  int max_iterations = 200;  // BFGS steps at most (≥ 0), per descent
+  // minimise_lq only: descend from the chain start too, and keep the lower J.
+  bool chain_start = true;
   interrupt stop;            // asked every iteration; throws core::interrupted
+};
+
+// minimise_lq's second descent, from the chain start (see there).
+struct chain_descent {
+  double objective_scaled = 0.0;  // J at the best scaling of the chain start
+  double objective = 0.0;         // J where its descent stopped
+  int iterations = 0;
+  std::string stopped_because;
+  bool chosen = false;  // its d is the result (its J is below the first descent's)
 };
 
 struct optimised_gain {
@@ -42,8 +53,11 @@ struct optimised_gain {
   // with a rate), the point the descent starts from. minimise_transient: f(d₀).
   double objective_scaled = 0.0;
   double objective = 0.0;         // the objective at d (≤ objective_scaled)
+  // Of the descent from d₀ (chain: of the other one).
   int iterations = 0;             // accepted BFGS steps
   std::string stopped_because;
+  // minimise_lq: the descent from the chain start, when there is one.
+  std::optional<chain_descent> chain;
 };
 
 // J(d) = tr P, Kᴴ P + P K = I + r·KᴴK: the LQ cost ∫₀^∞ ‖e‖² + r‖K e‖² dt summed
@@ -114,7 +128,15 @@ struct scaling {
 // min Re λ(K) ≤ 0) and halves the step. With a rate, a trial with
 // decay_rate(K) < rate is scaled up by rate/decay_rate(K) (scaling up keeps
 // it stable and meets the rate) and accepted only if J still decreased
-// enough, so every iterate is feasible. The result never costs more than the
+// enough, so every iterate is feasible.
+//
+// With options.chain_start, a second descent starts from the chain start: the
+// construction along the nested ordering of P·A with the largest steps that
+// keep each leading block stable, so that the gains fall along the chain
+// (docs/stabilizers.md, "lq"). J has several local minima over diagonal D,
+// and the margin construction's alternating gains often sit in a poor one
+// (Jacobi n = 20: J = 7,479 from it, 4,886 from the chain start). The
+// lower of the two results is returned. The result never costs more than the
 // start (objective ≤ objective_scaled ≤ objective_start, the last when d₀
 // meets the rate).
 //

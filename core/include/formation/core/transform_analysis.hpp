@@ -42,6 +42,17 @@ struct transform_analysis {
   pairing_diagonal matched_diagonal;
 };
 
+// An ordering π whose leading principal minors of A(π, π) are all nonzero,
+// with the pivots s_k = det A_k / det A_{k−1} along it (transform_analysis:
+// nested_ordering says how it is chosen); nullopt when the greedy choice
+// runs out of nonzero pivots. O(n³); `stop` is asked every 16 rows.
+struct nested_elimination {
+  std::vector<int> ordering;
+  cvector pivots;
+};
+[[nodiscard]] std::optional<nested_elimination> nested_ordering(const cmatrix& a,
+                                                                const interrupt& stop = {});
+
 // `stop` is asked between the rows of the eliminations, between the
 // leading blocks of the O(n⁴) path and before the spectrum.
 [[nodiscard]] transform_analysis analyze(const transform& t, const interrupt& stop = {});
