@@ -1,4 +1,4 @@
-// Benchmarks of the diagonal stabilizer search (MATH.md §3). Every timed
+// Benchmarks of the diagonal stabilizer search (docs/mathematics.md §3). Every timed
 // iteration runs the search and the independent verification of its result;
 // the margin ρ = min Re λ / max |λ| of the last result is reported as the
 // counter "rho". A benchmark whose search fails, or whose result does not

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Double integrator, D₂ = γD₁: stable iff γ > γ_min (MATH.md §3), shown on
+"""Double integrator, D₂ = γD₁: stable iff γ > γ_min (docs/mathematics.md §3), shown on
 the paper's 6-agent transform just above (1.1·γ_min) and just below
 (0.9·γ_min) the bound.
 
@@ -34,7 +34,7 @@ C_DOT_0 = complex(1, 1)  # ċ(0) of that centroid; s constant, no rotation: ż_d
 
 
 def gamma_min_of(sigma):
-    """MATH.md §3: γ_min = max |Im σ| / (|σ| √Re σ) (∞ if some Re σ ≤ 0)."""
+    """docs/mathematics.md §3: γ_min = max |Im σ| / (|σ| √Re σ) (∞ if some Re σ ≤ 0)."""
     if any(s.real <= 0 for s in sigma):
         return math.inf
     return max(abs(s.imag) / (abs(s) * math.sqrt(s.real)) for s in sigma)

@@ -120,7 +120,7 @@ def stabilize(c, v, t, a):
     if s["real"]:
         v.check("pivot signs", signs,
                 "sign(d) follows the pivots s_k = det A_k / det A_(k−1) of A = PΦ⁻¹ in the "
-                "ordering used (MATH.md §3): %s"
+                "ordering used (docs/mathematics.md §3): %s"
                 % ", ".join("%+.3g" % p.real for p in pivots))
     return s
 

@@ -176,3 +176,12 @@ set_tests_properties(integration.examples PROPERTIES LABELS integration TIMEOUT 
 # The fuzz targets' replay drivers over their corpus and regression inputs
 # (and with FORMATION_FUZZ the libFuzzer binaries): tests/fuzz/.
 add_subdirectory(fuzz)
+
+# Every "docs/<name>.md §N" a file cites exists, and nothing cites a
+# specification outside the repository; the self-test shows the check fails
+# on a bad citation.
+add_test(NAME docs.citations
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_citations.py ${CMAKE_SOURCE_DIR})
+add_test(NAME docs.citations_self_test
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_citations.py --self-test)
+set_tests_properties(docs.citations docs.citations_self_test PROPERTIES LABELS docs TIMEOUT 60)

@@ -1,5 +1,5 @@
 // POST /api/v1/potential: the matrix of potential at one configuration
-// (MATH.md §4) in both domains.
+// (docs/mathematics.md §4) in both domains.
 #include "formation/core/potential.hpp"
 #include "responses.hpp"
 #include "routes.hpp"

@@ -1,6 +1,6 @@
 // formation-cli: analyse a centroid-based transform Φ and find (or verify) a
 // diagonal stabilizing matrix D for the single or double integrator
-// (MATH.md §1–3). A thin client of formation::core: parse, call, print.
+// (docs/mathematics.md §1–3). A thin client of formation::core: parse, call, print.
 //
 // Exit codes: 0 a stable result was found / the given D is stable,
 //             1 no stabilizer (proved impossible, not found, γ too small) or

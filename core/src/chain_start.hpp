@@ -10,7 +10,7 @@
 
 namespace formation::core::detail {
 
-// The construction of MATH.md §3 along the nested ordering π of M
+// The construction of docs/mathematics.md §3 along the nested ordering π of M
 // (transform_analysis.hpp) with the largest steps that keep every leading
 // block stable: d_{π(k)} = c_k·s̄_k/|s_k| with s_k the k-th pivot, c_0 = 1
 // and c_k the largest c_{k−1}·0.7^j (j ≥ 0) for which every eigenvalue of

@@ -14,7 +14,7 @@ double gamma_min(const cvector& sigma) {
   double bound = 0.0;
   for (const complex s : sigma) {
     if (!(s.real() > 0.0)) return std::numeric_limits<double>::infinity();
-    // γ² Re σ |σ|² > (Im σ)²  (MATH.md §3)
+    // γ² Re σ |σ|² > (Im σ)²  (docs/mathematics.md §3)
     bound = std::max(bound, std::abs(s.imag()) / (std::abs(s) * std::sqrt(s.real())));
   }
   return bound;
@@ -71,7 +71,7 @@ stabilization<double_stabilizer> stabilize_double(const cmatrix& inverse,
                 "scaled up until gamma is twice gamma_min";
       return no_stabilizer{failure_kind::gamma_too_small, reason.str()};
     }
-    // γ_min(cσ) = γ_min(σ)/√c (MATH.md §3): scaling D₁ by c = (2γ_min/γ)²
+    // γ_min(cσ) = γ_min(σ)/√c (docs/mathematics.md §3): scaling D₁ by c = (2γ_min/γ)²
     // puts the caller's γ at twice the bound of the scaled D₁.
     const double c = std::pow(2.0 * out.gamma_min / *options.gamma, 2.0);
     d1.d *= c;

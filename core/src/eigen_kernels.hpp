@@ -1,6 +1,6 @@
 #pragma once
 // Internal: real/complex dispatch for the stabilizer's inner loops. The real
-// path (real Φ, real D, MATH.md §3 sign rule) uses real arithmetic and the
+// path (real Φ, real D, docs/mathematics.md §3 sign rule) uses real arithmetic and the
 // real Schur form, several times faster than the complex path. The solvers
 // are instantiated once, in eigen_kernels_{real,complex}.cpp: Eigen's
 // eigenvalue templates are the heaviest part of the build.

@@ -1,5 +1,5 @@
 #pragma once
-// Internal: the constructive step of MATH.md §3 with a greedy ordering,
+// Internal: the constructive step of docs/mathematics.md §3 with a greedy ordering,
 // backtracking and first-order screening. Instantiated for real and complex
 // scalars in greedy_builder_{real,complex}.cpp (they compile in parallel).
 #include <algorithm>
@@ -44,7 +44,7 @@ inline constexpr Eigen::Index arrowhead_from_block_size = 16;
 // iteration does not settle, or by an O(k³) eigen-solve every time.
 enum class trial_method { arrowhead, eigen_solve };
 
-// The constructive step of MATH.md §3, with a greedy choice of the next index.
+// The constructive step of docs/mathematics.md §3, with a greedy choice of the next index.
 // State: the chosen indices S (in order) with D_S A_SS stable, and the Schur
 // complement of A_SS over the remaining indices, whose diagonal holds every
 // candidate pivot s_j = a_jj − A_jS A_SS⁻¹ A_Sj.
@@ -260,7 +260,7 @@ class greedy_builder {
 
   // True margin at the predicted τ; where that is not positive, smaller t
   // (the new eigenvalue ≈ t and the old ones move by O(t): small enough
-  // always works, MATH.md §3).
+  // always works, docs/mathematics.md §3).
   extension probe(extension e, double scale) const {
     evaluate(e);
     for (int shrink = 0; shrink < 12 && !(e.ratio > 0.0) && e.t > 1e-15 * scale; ++shrink) {

@@ -1,5 +1,5 @@
 #pragma once
-// Internal: local ascent of the scale-free margin ρ over the d_i (MATH.md §3).
+// Internal: local ascent of the scale-free margin ρ over the d_i (docs/mathematics.md §3).
 #include <limits>
 
 #include "formation/core/interrupt.hpp"

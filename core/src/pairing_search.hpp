@@ -1,6 +1,6 @@
 #pragma once
 // Internal: the pairing layer of stabilize_single (stabilizer.hpp,
-// pairing.hpp). The construction of MATH.md §3 runs unchanged on B = PA;
+// pairing.hpp). The construction of docs/mathematics.md §3 runs unchanged on B = PA;
 // this layer chooses σ, permutes, and verifies the result on A itself.
 #include <vector>
 

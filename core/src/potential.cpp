@@ -9,7 +9,7 @@
 namespace formation::core {
 namespace {
 
-// p_ij of MATH.md §4 for r² < d² < R².
+// p_ij of docs/mathematics.md §4 for r² < d² < R².
 inline double ring_weight(double d2, double r2, double big_r2) {
   const double gap = d2 - r2;
   return 4.0 * (big_r2 - r2) * (d2 - big_r2) / (gap * gap * gap);

@@ -68,7 +68,7 @@ void check_options(const simulation_options& o) {
   }
 }
 
-// MATH.md §4–5: the avoidance potential acts on every pair closer than the
+// docs/mathematics.md §4–5: the avoidance potential acts on every pair closer than the
 // detection radius R, so a desired formation with such a pair is not an
 // equilibrium of the avoiding loop (e.g. s = B sin ωt shrinking through 0):
 // tracking and avoidance fight there. It is a valid input, said in a warning.

@@ -53,7 +53,7 @@ bool has_nonzero_transversal(const cmatrix& a) {
   return true;
 }
 
-// Proved impossibilities (MATH.md §3), about the matrix A the controller
+// Proved impossibilities (docs/mathematics.md §3), about the matrix A the controller
 // uses, exactly as stored: A singular by its zero pattern, or every
 // diagonal entry exactly zero, so that trace(DA) = 0 for every D.
 std::optional<std::string> impossibility(const cmatrix& a) {
@@ -120,7 +120,7 @@ void require_valid(const cmatrix& inverse, const stabilizer_options& options) {
   if (options.requested_field == field::real_numbers && !is_real(inverse)) {
     throw precondition_error("field",
                              "a real D is only constructed for a real transform "
-                             "(the sign rule of MATH.md §3 needs real pivots)");
+                             "(the sign rule of docs/mathematics.md §3 needs real pivots)");
   }
   if (options.max_pairing_swaps < 0) {
     throw precondition_error("max_pairing_swaps", "max_pairing_swaps must be at least 0");
@@ -134,7 +134,7 @@ void require_valid(const cmatrix& inverse, const stabilizer_options& options) {
   }
 }
 
-// The construction of MATH.md §3 on `inverse` as given (the identity pairing).
+// The construction of docs/mathematics.md §3 on `inverse` as given (the identity pairing).
 stabilization<single_stabilizer> construct(const cmatrix& inverse,
                                            const stabilizer_options& options) {
   const bool real_inverse = is_real(inverse);
@@ -242,7 +242,7 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
 
 stabilization<single_stabilizer> stabilize_single(const transform& t,
                                                   const stabilizer_options& options) {
-  // Φ = W T with a real T: DΦ⁻¹ = D T⁻¹W⁻¹ is similar to (W⁻¹D) T⁻¹ (MATH.md §1),
+  // Φ = W T with a real T: DΦ⁻¹ = D T⁻¹W⁻¹ is similar to (W⁻¹D) T⁻¹ (docs/mathematics.md §1),
   // so D = W D_T, with D_T the real stabilizer of T, has exactly the spectrum
   // of D_T T⁻¹ and is found on the (several times faster) real path.
   // With a pairing P the same holds: DPΦ⁻¹ = W D_T P T⁻¹ W⁻¹ is similar to

@@ -1,5 +1,5 @@
 #pragma once
-// Internal: the cheap first try of stabilize_single (MATH.md §3 taken with
+// Internal: the cheap first try of stabilize_single (docs/mathematics.md §3 taken with
 // unit steps). When the pivot signs alone already stabilize every leading
 // block of A — A triangular but for its last row, as the Jacobi transform
 // whose chain starts with the last agent — then

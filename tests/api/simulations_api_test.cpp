@@ -166,7 +166,7 @@ double closed_loop_growth(const json& phi_rows, const core::cvector& d1, const c
 
 // The caller's D₁ with D₂ = γD₁ either side of γ_min is simulated as given:
 // above it the error decays, below it grows, at the rate of the closed
-// loop's rightmost eigenvalue (MATH.md §3).
+// loop's rightmost eigenvalue (docs/mathematics.md §3).
 TEST(SimulationsApi, CallersGainsAreSimulatedAsGivenStableOrNot) {
   api_client c;
   const json t = body_of(c.post("/api/v1/transforms", {{"kind", "jacobi"}, {"n", 6}}));
@@ -276,7 +276,7 @@ TEST(SimulationsApi, BadRequestsNameTheField) {
 
 TEST(PotentialApi, MatrixOfPotentialInBothDomains) {
   api_client c;
-  // two agents 0.7 apart inside R = 1: p = 4(R²−r²)(d²−R²)/(d²−r²)³ (MATH.md §4)
+  // two agents 0.7 apart inside R = 1: p = 4(R²−r²)(d²−R²)/(d²−r²)³ (docs/mathematics.md §4)
   const double d2 = 0.49;
   const double p = 4 * (1 - 0.16) * (d2 - 1) / std::pow(d2 - 0.16, 3);
   const api::response r = c.post(

@@ -113,7 +113,7 @@ TEST(StabilizersApi, BadRequestsNameTheField) {
 
 TEST(StabilizersApi, VerifyChecksTheCallersD) {
   api_client c;
-  // The paper's printed D for its own transform is not stabilizing (MATH.md).
+  // The paper's printed D for its own transform is not stabilizing (docs/mathematics.md §7).
   const json printed = json::parse(
       R"([[-1.414,-1.414],[-2.4498,2.4498],[-4.6189,-2.3095],[-3.7244,1.8622],[0,-1.6117],0.034])");
   const api::response bad = c.post("/api/v1/stabilizers/verify",

@@ -1,4 +1,4 @@
-// Double integrator (MATH.md §2–3): the complex-quadratic Hurwitz test, the
+// Double integrator (docs/mathematics.md §2–3): the complex-quadratic Hurwitz test, the
 // γ_min rule, the 2n×2n closed loop, verify_double and stabilize_double.
 //
 // The ground truth throughout is the roots of λ² + aλ + b computed with the
@@ -50,7 +50,7 @@ roots2 quadratic_roots(cplx a, cplx b) {
   return {q, b / q};
 }
 
-// γ_min of MATH.md §3 for one σ, written out independently.
+// γ_min of docs/mathematics.md §3 for one σ, written out independently.
 double gamma_min_formula(cplx sigma) {
   if (sigma.real() <= 0.0) return std::numeric_limits<double>::infinity();
   return std::abs(sigma.imag()) / (std::abs(sigma) * std::sqrt(sigma.real()));

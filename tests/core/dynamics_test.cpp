@@ -1,4 +1,4 @@
-// Closed-loop vector fields (MATH.md §2, §6): the z/ξ identity
+// Closed-loop vector fields (docs/mathematics.md §2, §6): the z/ξ identity
 // Φ f_z(t, z) = f_ξ(t, Φz), the gains, and the error dynamics.
 #include "formation/core/dynamics.hpp"
 

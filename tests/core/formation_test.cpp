@@ -1,4 +1,4 @@
-// Desired formations of MATH.md §5, checked against their definition.
+// Desired formations of docs/mathematics.md §5, checked against their definition.
 #include "formation/core/formation.hpp"
 
 #include <gtest/gtest.h>

@@ -461,7 +461,7 @@ TEST(PairedStabilizer, DoubleIntegratorCarriesThePairing) {
   EXPECT_LT(ev.real().maxCoeff(), 0.0);
   const double tol = 1e-8 * ev.cwiseAbs().maxCoeff();
   EXPECT_SPECTRA_NEAR(s.verified.closed_loop_eigenvalues, ev, tol);
-  // γ_min from σ = eig(D₁·PA) by the rule of MATH.md §3, computed here
+  // γ_min from σ = eig(D₁·PA) by the rule of docs/mathematics.md §3, computed here
   const cvector sig =
       reference_eigenvalues(s.d1.d.asDiagonal() * pairing_matrix(sigma).cast<complex>() * a);
   double g = 0.0;

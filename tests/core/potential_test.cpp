@@ -1,4 +1,4 @@
-// Collision avoidance of MATH.md §4: the corrected potential, its gradient,
+// Collision avoidance of docs/mathematics.md §4: the corrected potential, its gradient,
 // the repulsive sign, the Laplacian structure, the grid search and the ξ domain.
 #include "formation/core/potential.hpp"
 
@@ -15,7 +15,7 @@ namespace {
 
 using namespace formation::core;
 
-// v_ij written out from MATH.md §4, in the test.
+// v_ij written out from docs/mathematics.md §4, in the test.
 double v(double d2, double big_r, double r) {
   if (d2 >= big_r * big_r) return 0.0;
   const double q = (d2 - big_r * big_r) / (d2 - r * r);
@@ -48,7 +48,8 @@ TEST(Potential, PropertyWeightIsTheGradientOfThePotential) {
 }
 
 TEST(Potential, AvoidanceInputIsRepulsive) {
-  // the paper's signs make this attractive; MATH.md's u_a = −Σ p_ij (z_i − z_j) pushes apart
+  // The paper's signs make this attractive; u_a = −Σ p_ij (z_i − z_j) of
+  // docs/mathematics.md §4 pushes apart.
   const avoidance_radii radii(1.0, 0.4);
   cvector z(2);
   z << complex(0, 0), complex(0.6, 0.2);
@@ -107,7 +108,7 @@ TEST(Potential, PropertyGridSearchEqualsTheDenseSum) {
   }
 }
 
-// MATH.md §4/§6: u_ξa = −Φ P_z(Φ⁻¹ξ) Φ⁻¹ ξ equals Φ u_a(z), and P_ξ = Φ P_z Φ⁻¹.
+// docs/mathematics.md §4/§6: u_ξa = −Φ P_z(Φ⁻¹ξ) Φ⁻¹ ξ equals Φ u_a(z), and P_ξ = Φ P_z Φ⁻¹.
 TEST(Potential, TransformedDomainMapsTheSameInput) {
   std::mt19937_64 rng(61);
   const avoidance_radii radii(1.0, 0.3);

@@ -1,6 +1,6 @@
 // The integrator on the paper's scenario and on cases whose answer is known
 // without the code: exponential decay at the spectral rate, the two domains
-// agreeing (MATH.md §6), collisions reported when avoidance is off.
+// agreeing (docs/mathematics.md §6), collisions reported when avoidance is off.
 #include "formation/core/simulation.hpp"
 
 #include <gtest/gtest.h>
@@ -194,7 +194,7 @@ TEST(Simulation, BadOptionsArePreconditionErrors) {
 
 namespace {
 
-// MATH.md §3: the double integrator converges for γ > γ_min and not below.
+// docs/mathematics.md §3: the double integrator converges for γ > γ_min and not below.
 TEST(Simulation, DoubleIntegratorConvergesAboveGammaMinAndDivergesBelow) {
   const transform phi = transform::jacobi(6);
   const auto result = stabilize_double(phi);

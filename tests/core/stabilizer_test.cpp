@@ -1,5 +1,5 @@
 // Acceptance and property tests of the single-integrator stabilizer
-// (MATH.md §3). Every verdict is re-derived here from the returned d with an
+// (docs/mathematics.md §3). Every verdict is re-derived here from the returned d with an
 // eigenvalue solver the code under test does not use for it (the complex
 // Schur form, see test_support.hpp), never taken from the result's own fields.
 #include "formation/core/stabilizer.hpp"
@@ -309,7 +309,7 @@ TEST(StabilizeSingle, BadOptionsAndShapesArePreconditionErrors) {
   EXPECT_TRUE(non_finite.thrown);
 }
 
-// Weights re-parametrise D (MATH.md §1): DΦ_w⁻¹ = D T⁻¹ W⁻¹ is similar to
+// Weights re-parametrise D (docs/mathematics.md §1): DΦ_w⁻¹ = D T⁻¹ W⁻¹ is similar to
 // W⁻¹D T⁻¹, so D' = W D stabilizes Φ_w = W T exactly when D stabilizes T.
 TEST(StabilizeSingle, PropertyWeightsReparametriseD) {
   std::mt19937_64 rng(11);
@@ -326,7 +326,7 @@ TEST(StabilizeSingle, PropertyWeightsReparametriseD) {
   }
 }
 
-// A symmetric permutation is a similarity (MATH.md §3): the stabilizer found
+// A symmetric permutation is a similarity (docs/mathematics.md §3): the stabilizer found
 // for P A Pᵀ, mapped back by Pᵀ D′ P, stabilizes A.
 TEST(StabilizeSingle, PropertySymmetricPermutationCarriesTheStabilizer) {
   std::mt19937_64 rng(13);
@@ -350,7 +350,7 @@ TEST(StabilizeSingle, PropertySymmetricPermutationCarriesTheStabilizer) {
 
 namespace {
 
-// MATH.md §3 sign rule: for real A, sign(d_{π_k}) = sign(s_k), where s_k is
+// docs/mathematics.md §3 sign rule: for real A, sign(d_{π_k}) = sign(s_k), where s_k is
 // the k-th pivot of P A Pᵀ along the returned ordering π (computed here from
 // determinants of the permuted leading blocks, independently of the code).
 TEST(StabilizeSingle, PropertyRealDFollowsThePivotSigns) {

@@ -1,4 +1,4 @@
-// Time functions of MATH.md §5: values and exact derivatives, checked against
+// Time functions of docs/mathematics.md §5: values and exact derivatives, checked against
 // closed forms written out here and against central finite differences.
 #include "formation/core/time_function.hpp"
 

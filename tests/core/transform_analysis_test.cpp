@@ -1,5 +1,5 @@
 // analyze(): what a user needs to know about A = Φ⁻¹ before stabilizing it
-// (MATH.md §3). Every expected value is computed here independently: by
+// (docs/mathematics.md §3). Every expected value is computed here independently: by
 // hand, or with Eigen's FullPivLU / JacobiSVD / ComplexEigenSolver.
 #include <gtest/gtest.h>
 

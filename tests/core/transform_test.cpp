@@ -1,4 +1,4 @@
-// Transforms ξ = Φ z (MATH.md §1): Jacobi, the paper's hexagon, dense
+// Transforms ξ = Φ z (docs/mathematics.md §1): Jacobi, the paper's hexagon, dense
 // matrices, complex weights, and the preconditions a user is told about.
 #include "formation/core/transform.hpp"
 
@@ -22,7 +22,7 @@ namespace {
 using namespace formation::core;
 using namespace formation::test;
 
-// Φ built directly from the definition of MATH.md §1:
+// Φ built directly from the definition of docs/mathematics.md §1:
 //   ξ_k = √μ_k (z_{k+1} − Σ_{i≤k} m_i z_i / M_k),  1/μ_k = 1/M_k + 1/m_{k+1},
 //   ξ_n = Σ m_i z_i / M_n.
 Eigen::MatrixXd jacobi_from_definition(const std::vector<double>& m) {
@@ -146,7 +146,7 @@ TEST(JacobiTransform, LastComponentIsTheWeightedMean) {
 
 // ---------------------------------------------------------------- dense
 
-// Chain order (MATH.md §1 over the agents o(0), o(1), …): written out with
+// Chain order (docs/mathematics.md §1 over the agents o(0), o(1), …): written out with
 // the chain's own indices, ξ_k = √μ_k (z_{o(k+1)} − Σ_{i≤k} m_{o(i)} z_{o(i)} / M_k).
 Eigen::MatrixXd jacobi_in_order_from_definition(const std::vector<double>& m,
                                                 const std::vector<int>& o) {

@@ -1,5 +1,5 @@
 // verify_single(): the eigenvalues of D Φ⁻¹ and of the closed loop −Φ⁻¹D,
-// checked against spectra known in closed form (MATH.md §2).
+// checked against spectra known in closed form (docs/mathematics.md §2).
 #include "formation/core/verification.hpp"
 
 #include <gtest/gtest.h>

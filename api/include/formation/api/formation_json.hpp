@@ -1,5 +1,5 @@
 #pragma once
-// Desired formations in JSON (MATH.md §5): {"points":[…]} or
+// Desired formations in JSON (docs/mathematics.md §5): {"points":[…]} or
 // {"shape":{"kind":"regular_polygon","n":6,"side":2}} or
 // {"shape":{"kind":"paper_hexagon","side":2}}, with optional "scale",
 // "rotation" and "centroid":{"x":…,"y":…} as time functions. A time

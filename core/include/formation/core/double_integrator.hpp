@@ -1,5 +1,5 @@
 #pragma once
-// Double-integrator stabilizers D₁, D₂ = γD₁ (MATH.md §2–3).
+// Double-integrator stabilizers D₁, D₂ = γD₁ (docs/mathematics.md §2–3).
 #include <optional>
 #include <vector>
 

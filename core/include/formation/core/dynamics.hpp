@@ -1,6 +1,6 @@
 #pragma once
 // Closed-loop vector fields in the agent domain z and the transformed domain
-// ξ = Φz (MATH.md §2, §4, §6). Their exact identity Φ f_z(t, z) = f_ξ(t, Φz)
+// ξ = Φz (docs/mathematics.md §2, §4, §6). Their exact identity Φ f_z(t, z) = f_ξ(t, Φz)
 // is what makes simulating in either domain equivalent.
 #include <optional>
 #include <vector>
@@ -44,7 +44,7 @@ class formation_dynamics {
   // Double integrator, state [position; velocity] (2n entries):
   // z̈ = −K_p(z − z_d) − K_v(ż − ż_d) + z̈_d + u_a(z), and the same through Φ.
   // Avoidance enters the double integrator as an acceleration (a design
-  // choice: MATH.md §4 states it for single integrators).
+  // choice: docs/mathematics.md §4 states it for single integrators).
   [[nodiscard]] cvector field_z(double t, const cvector& state) const;
   [[nodiscard]] cvector field_xi(double t, const cvector& state) const;
   // The same, reusing the caller's grid buffers for the avoidance term (the

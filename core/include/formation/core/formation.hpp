@@ -1,5 +1,5 @@
 #pragma once
-// Desired formations z_d(t) = c(t) + s(t) e^{iθ(t)} (p_i − p̄) (MATH.md §5).
+// Desired formations z_d(t) = c(t) + s(t) e^{iθ(t)} (p_i − p̄) (docs/mathematics.md §5).
 #include "formation/core/linalg.hpp"
 #include "formation/core/time_function.hpp"
 

@@ -1,5 +1,5 @@
 #pragma once
-// Fixed-radius pair search on a uniform grid (MATH.md §4: only pairs closer
+// Fixed-radius pair search on a uniform grid (docs/mathematics.md §4: only pairs closer
 // than R interact). Cells of side `cell` are hashed into ~2n buckets and the
 // agents counting-sorted by bucket, so a rebuild is O(n) with no allocation
 // once the buffers have grown, and a query visits each agent's own cell and

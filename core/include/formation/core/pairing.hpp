@@ -5,9 +5,9 @@
 // A pairing σ (a permutation of 0..n−1) lets coordinate k be driven by the
 // error of agent σ[k]: ξ̇_k = −d_k e_{σ(k)}, i.e. ξ̇ = −D P e with
 // (P e)_k = e_{σ(k)} (P_{k,σ(k)} = 1). Then K_z = Φ⁻¹DP = A·D·P and
-// K_ξ = DPΦ⁻¹, and eig(K_z) = eig(D·PA): the stabilizer of MATH.md §3 runs
+// K_ξ = DPΦ⁻¹, and eig(K_z) = eig(D·PA): the stabilizer of docs/mathematics.md §3 runs
 // unchanged on the row-permuted B = PA, B_{k,j} = A_{σ(k),j}, whose diagonal
-// is A_{σ(k),k}. The identity is the pairing of MATH.md §2.
+// is A_{σ(k),k}. The identity is the pairing of docs/mathematics.md §2.
 //
 // The matched pairing maximises Π_k |A_{σ(k),k}| (static pivoting in the
 // manner of Duff and Koster): the assignment problem on the costs

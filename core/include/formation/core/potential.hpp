@@ -1,5 +1,5 @@
 #pragma once
-// Pairwise collision avoidance (MATH.md §4): the potential
+// Pairwise collision avoidance (docs/mathematics.md §4): the potential
 //   v_ij = (min{0, (d² − R²)/(d² − r²)})²,   d = |z_i − z_j|,
 // its gradient p_ij (z_i − z_j) with
 //   p_ij = 4 (R² − r²)(d² − R²) / (d² − r²)³  for r < d < R,  0 for d ≥ R,
@@ -57,7 +57,7 @@ struct potential_report {
 void add_avoidance_input(const cvector& z, const avoidance_radii& radii, neighbour_grid& grid,
                          Eigen::Ref<cvector> u, std::vector<colliding_pair>* collisions = nullptr);
 
-// The transformed domain (MATH.md §4): P_ξ = Φ P_z Φ⁻¹ and
+// The transformed domain (docs/mathematics.md §4): P_ξ = Φ P_z Φ⁻¹ and
 // u_ξa = −Φ P_z(Φ⁻¹ξ) Φ⁻¹ ξ = Φ u_a(z).
 struct transformed_potential {
   cmatrix p_xi;

@@ -1,5 +1,5 @@
 #pragma once
-// Integration of the closed loop (MATH.md §2, §4, §6) with Boost.Odeint:
+// Integration of the closed loop (docs/mathematics.md §2, §4, §6) with Boost.Odeint:
 // adaptive Dormand–Prince 5(4) or fixed-step RK4, in the z or the ξ domain,
 // never stepping silently across the avoidance radius.
 #include <cstdint>

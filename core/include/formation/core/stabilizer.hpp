@@ -1,5 +1,5 @@
 #pragma once
-// Diagonal stabilizing matrices for single integrators (MATH.md §3).
+// Diagonal stabilizing matrices for single integrators (docs/mathematics.md §3).
 #include <functional>
 #include <optional>
 #include <string>
@@ -19,7 +19,7 @@ enum class field { automatic, real_numbers, complex_numbers };
 // Which agent's error drives each transformed coordinate (pairing.hpp,
 // docs/stabilizers.md): ξ̇_k = −d_k e_{σ(k)}, K_z = Φ⁻¹DP, and the
 // construction runs on PΦ⁻¹.
-//  given: σ = identity, coordinate k by agent k (MATH.md §2).
+//  given: σ = identity, coordinate k by agent k (docs/mathematics.md §2).
 //  matched: the maximum-product matchings of |Φ⁻¹| (up to
 //    matched_pairing_ties of them) and the identity. For n ≤
 //    swap_search_up_to each is stabilized and the best kept by
@@ -83,7 +83,7 @@ struct no_stabilizer {
 template <class T>
 using stabilization = std::variant<T, no_stabilizer>;
 
-// Above this n, the unit-step D (MATH.md §3 with every step but the last of
+// Above this n, the unit-step D (docs/mathematics.md §3 with every step but the last of
 // size 1: D = diag(s̄_k/|s_k|, …, c·s̄_n/|s_n|²)) is tried first, in O(n³);
 // the greedy search, O(n⁴), runs only when it fails.
 inline constexpr int unit_step_first_above = 64;

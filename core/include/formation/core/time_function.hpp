@@ -1,6 +1,6 @@
 #pragma once
 // Scalar functions of time with exact first and second derivatives, for the
-// scale s(t), rotation θ(t) and centroid c(t) of a desired formation (MATH.md §5).
+// scale s(t), rotation θ(t) and centroid c(t) of a desired formation (docs/mathematics.md §5).
 #include <variant>
 #include <vector>
 

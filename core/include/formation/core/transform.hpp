@@ -1,5 +1,5 @@
 #pragma once
-// Centroid-based transforms ξ = Φ z (MATH.md §1).
+// Centroid-based transforms ξ = Φ z (docs/mathematics.md §1).
 #include <optional>
 #include <vector>
 
@@ -17,7 +17,7 @@ class transform {
   // Jacobi transform with masses m_i > 0 of agent i (unit masses when
   // empty), n ≥ 2, over the agents in chain order `order` (a permutation of
   // 0..n−1; 0, 1, …, n−1 when empty): ξ_k = √μ_k (z_{order[k+1]} − weighted
-  // mean of z_{order[0..k]}), ξ_{n−1} the weighted mean (MATH.md §1).
+  // mean of z_{order[0..k]}), ξ_{n−1} the weighted mean (docs/mathematics.md §1).
   //
   // The order matters to the stabilizer: K_ξ = DΦ⁻¹ drives ξ_k by the error
   // of agent k. In the natural order ξ_k introduces agent k+1, the pairing
@@ -35,7 +35,7 @@ class transform {
   // Any square, finite, invertible matrix, real or complex.
   static transform from_matrix(const cmatrix& phi);
 
-  // Φ' = W Φ with W = diag(w), every w_i ≠ 0 and finite (MATH.md §1).
+  // Φ' = W Φ with W = diag(w), every w_i ≠ 0 and finite (docs/mathematics.md §1).
   [[nodiscard]] transform with_weights(const cvector& weights) const;
 
   [[nodiscard]] int size() const noexcept { return static_cast<int>(phi_.rows()); }

@@ -1,5 +1,5 @@
 #pragma once
-// What a user needs to know about A = Φ⁻¹ before stabilizing it (MATH.md §3).
+// What a user needs to know about A = Φ⁻¹ before stabilizing it (docs/mathematics.md §3).
 #include <optional>
 #include <vector>
 

@@ -1,5 +1,5 @@
 #pragma once
-// Independent checks of a diagonal stabilizer, from scratch (MATH.md §2–3).
+// Independent checks of a diagonal stabilizer, from scratch (docs/mathematics.md §2–3).
 #include <optional>
 #include <vector>
 
@@ -36,7 +36,7 @@ struct double_verification {
   cvector closed_loop_eigenvalues;  // the 2n eigenvalues of [[0, I], [−Φ⁻¹D₁, −Φ⁻¹D₂]]
   double decay_rate = 0.0;          // −max Re of the closed-loop eigenvalues
   lyapunov_certificate certificate;  // for −(closed-loop matrix), without eigenvalues
-  // When D₂ = γD₁ for a real γ: γ and γ_min (MATH.md §3).
+  // When D₂ = γD₁ for a real γ: γ and γ_min (docs/mathematics.md §3).
   std::optional<double> gamma;
   std::optional<double> gamma_min;
 };
