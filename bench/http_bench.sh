@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# HTTP benchmarks of formation-server (issue #4), on loopback, in one run:
+# HTTP benchmarks of formation-server, on loopback, in one run:
 #   1. GET /healthz with wrk -t2 -c64, against Debian's nginx serving a file
 #      of the same 15 bytes, started here with 2 worker processes;
 #   2. POST /api/v1/stabilizers/verify for the Jacobi transform n = 6 with

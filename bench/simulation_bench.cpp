@@ -1,4 +1,4 @@
-// Benchmarks of the simulation engine (issue #3; figures in docs/performance.md).
+// Benchmarks of the simulation engine (figures in docs/performance.md).
 // The stabilizer is computed outside the timed loops: its cost is reported
 // by stabilizer_bench.
 #include <benchmark/benchmark.h>

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# WebSocket stream benchmarks of formation-server (issue #5), on loopback,
+# WebSocket stream benchmarks of formation-server, on loopback,
 # each scenario against a fresh server (so CPU and peak RSS are its own):
 #   1. throughput: one client, n = 100, fps and speed "max", sample interval
 #      0.001 s, stopped after $SECONDS_THROUGHPUT s (bar >= 2000 frames/s);

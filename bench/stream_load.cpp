@@ -1,5 +1,5 @@
 // stream_load: load generator for formation-server's WebSocket stream
-// (GET /api/v1/stream, issue #5). Every client runs on ONE io_context thread,
+// (GET /api/v1/stream). Every client runs on ONE io_context thread,
 // so the figures are what one modest client process can see.
 //   throughput: one client, n = 100, fps and speed "max": frames/s, bytes per
 //               frame, MB/s (bar: >= 2000 frames/s);

@@ -14,12 +14,12 @@ packages=(
   libboost-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev
   # Integration tests (Python's standard library) and the README's session.
   python3 curl
-  # WebSocket tests (issue #5)
+  # WebSocket tests
   python3-websockets
   # The sanitizer tree and the fuzzers: Debian's clang 14 with its ASan,
   # UBSan and libFuzzer runtimes, and llvm-symbolizer for their stacks.
   clang-14 libclang-rt-14-dev llvm-14
-  # The browser viewer's test (issue #6): Debian's Chromium, driven headless
+  # The browser viewer's test: Debian's Chromium, driven headless
   # by playwright-core from npm.
   chromium
 )

@@ -1,6 +1,6 @@
 #pragma once
 // formation-cli --simulate: run the closed loop with the D just found (or the
-// caller's --verify D) and print the summary (issue #3). Wall time is taken
+// caller's --verify D) and print the summary. Wall time is taken
 // here, in the client: the core has no clocks.
 #include <optional>
 #include <ostream>

@@ -1,7 +1,8 @@
 #pragma once
 // The Boost.Beast HTTP transport: accepts connections, reads requests with
-// size limits and timeouts, hands each to the API on a worker pool (never on
-// the socket threads), writes the answer back on the connection's strand.
+// size limits and timeouts, answers the instant routes (health, metrics, the
+// OpenAPI document) on the socket thread and hands every other request to
+// the API on a worker pool, writes the answer back on the connection's strand.
 // stop() is graceful: no new connections, in-flight requests are answered,
 // idle keep-alive connections are closed.
 #include <functional>

@@ -1,5 +1,5 @@
 #pragma once
-// Internal: what every WebSocket stream has in common (issue #5), whatever
+// Internal: what every WebSocket stream has in common, whatever
 // its protocol (JSON at /api/v1/stream and …/{id}/stream, Foxglove at
 // /foxglove): the upgrade, the read loop, one write at a time on the
 // connection's strand, and the bounded send queue.

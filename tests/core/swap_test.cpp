@@ -1,4 +1,4 @@
-// Swap through the centre (issue #3 acceptance): n agents on a circle, each
+// Swap through the centre (the acceptance scenario): n agents on a circle, each
 // sent to its antipode, so every straight path crosses the centre at once.
 // Distances are checked from the returned samples by the test itself.
 #include <gtest/gtest.h>

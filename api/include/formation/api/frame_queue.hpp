@@ -1,5 +1,5 @@
 #pragma once
-// The bounded send queue of one stream (issue #5's backpressure): at most
+// The bounded send queue of one stream (the backpressure): at most
 // `capacity` frames wait, and a frame joins only while the waiting ones hold
 // fewer than `max_bytes`; when a new frame finds the queue full, the oldest
 // waiting frames are dropped and counted until it fits, so a slow reader gets

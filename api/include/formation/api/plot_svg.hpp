@@ -1,5 +1,5 @@
 #pragma once
-// GET /api/v1/simulations/{id}/plot.svg (issue #6): a stored run drawn as a
+// GET /api/v1/simulations/{id}/plot.svg: a stored run drawn as a
 // self-contained SVG: the agents' paths with start and end markers, the
 // desired formation at the last sample, and two small panels over time, the
 // formation error ‖z − z_d‖ (log scale) and the minimum pair distance

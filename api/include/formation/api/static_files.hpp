@@ -1,5 +1,5 @@
 #pragma once
-// The browser viewer (clients/web) served at "/" (issue #6): GET of a file
+// The browser viewer (clients/web) served at "/": GET of a file
 // under one directory, with its content type, an ETag and Cache-Control:
 // no-cache (the names carry no version, so a browser revalidates each time
 // and gets 304 while the file is unchanged). Nothing outside the directory

@@ -1,5 +1,5 @@
 #pragma once
-// The clock of one stream (issue #5), shared by the thread that produces
+// The clock of one stream, shared by the thread that produces
 // its frames (a simulation or a replay) and the connection that controls and
 // writes them. Thread-safe.
 //

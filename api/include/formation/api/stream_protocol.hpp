@@ -1,5 +1,5 @@
 #pragma once
-// The JSON streaming protocol of GET /api/v1/stream (issue #5), without the
+// The JSON streaming protocol of GET /api/v1/stream, without the
 // socket: client messages parsed into commands (or an api_error naming the
 // field), and the server's frames and summaries encoded.
 #include <optional>

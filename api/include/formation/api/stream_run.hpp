@@ -1,5 +1,5 @@
 #pragma once
-// What a stream streams, without the socket (issue #5): a live run of a
+// What a stream streams, without the socket: a live run of a
 // simulation request, whose desired formation can be switched while it runs,
 // or the replay of a stored run. Each sample the pacer lets through is handed
 // to `emit` with the formation it was tracking; the caller turns it into

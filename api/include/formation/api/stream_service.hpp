@@ -1,5 +1,5 @@
 #pragma once
-// Streams as the service runs them (issue #5), without the socket: a live
+// Streams as the service runs them, without the socket: a live
 // stream is a simulation like a POSTed one (stored, visible at
 // GET /api/v1/simulations/{id} while it runs, cancelled by DELETE or at
 // shutdown); a replay streams a stored one. Both run on a thread of the
