@@ -13,6 +13,7 @@ add_library(formation_core
   src/potential.cpp
   src/dynamics.cpp
   src/simulation.cpp
+  src/simulation_parts.cpp
   src/simulation_report.cpp
   src/pairing.cpp
   src/verification.cpp

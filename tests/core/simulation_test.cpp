@@ -12,6 +12,7 @@
 
 #include "formation/core/double_integrator.hpp"
 #include "formation/core/stabilizer.hpp"
+#include "simulation_parts.hpp"
 #include "support/lyapunov_reference.hpp"
 #include "support/matrix_near.hpp"
 #include "support/test_support.hpp"
@@ -170,6 +171,58 @@ TEST(Simulation, DoubleIntegratorErrorIsTheMatrixExponentialOfTheLoop) {
                        1e-7 * x0.norm())
         << "t = " << sample.t;
   }
+}
+
+// The per-step scan sees a pair pass through each other between two states
+// (tunnelling), with the closest approach where the straight segments meet.
+TEST(SimulationParts, TheProximityScanCatchesAPairThatSwapsWithinOneStep) {
+  simulation_options options;
+  detail::proximity_scan scan(avoidance_radii(1.0, 0.4), options);
+  ASSERT_TRUE(scan.watching());
+  cvector from(3);
+  from << complex(-2.0, 0.0), complex(2.0, 0.1), complex(0.0, 50.0);
+  cvector to(3);
+  to << complex(2.0, 0.0), complex(-2.0, 0.1), complex(0.0, 50.0);
+  const detail::closest_approach a = scan.scan(from, to);
+  EXPECT_TRUE(a.crossed);
+  EXPECT_NEAR(a.distance, 0.1, 1e-12);
+  EXPECT_NEAR(a.fraction, 0.5, 1e-12);
+  simulation_summary summary;
+  summary.min_distance = std::numeric_limits<double>::infinity();
+  scan.commit(1.0, 1.5, a, summary);
+  EXPECT_EQ(summary.collisions, 1);
+  EXPECT_EQ(summary.avoidance_events, 1);
+  EXPECT_NEAR(summary.min_distance_time, 1.25, 1e-12);
+  // The same contact in the next step is not a new one.
+  scan.commit(1.5, 2.0, scan.scan(to, to), summary);
+  EXPECT_EQ(summary.collisions, 1);
+  // A pair that stays outside r does not cross, however close to r it comes.
+  cvector near(2);
+  near << complex(0.0, 0.0), complex(0.41, 0.0);
+  cvector base(2);
+  base << complex(0.0, 0.0), complex(0.9, 0.0);
+  EXPECT_FALSE(scan.scan(base, near).crossed);
+}
+
+// Without a radius there is nothing to watch; with collision_radius alone
+// contacts are counted but there is no barrier to cross.
+TEST(SimulationParts, TheScanWatchesOnlyWhenThereIsARadius) {
+  simulation_options options;
+  EXPECT_FALSE(detail::proximity_scan(std::nullopt, options).watching());
+  options.collision_radius = 0.5;
+  detail::proximity_scan counting(std::nullopt, options);
+  ASSERT_TRUE(counting.watching());
+  cvector from(2);
+  from << complex(-1.0, 0.0), complex(1.0, 0.0);
+  cvector to(2);
+  to << complex(1.0, 0.0), complex(-1.0, 0.0);
+  const detail::closest_approach a = counting.scan(from, to);
+  EXPECT_FALSE(a.crossed);
+  simulation_summary summary;
+  summary.min_distance = std::numeric_limits<double>::infinity();
+  counting.commit(0.0, 1.0, a, summary);
+  EXPECT_EQ(summary.collisions, 1);
+  EXPECT_EQ(summary.avoidance_events, 0);
 }
 
 TEST(Simulation, CollisionsAreReportedWithoutAvoidanceAndAvoidedWithIt) {
