@@ -13,14 +13,12 @@
 #include "formation/core/double_integrator.hpp"
 #include "formation/core/stabilizer.hpp"
 #include "simulation_parts.hpp"
-#include "support/lyapunov_reference.hpp"
 #include "support/matrix_near.hpp"
 #include "support/test_support.hpp"
 
 namespace {
 
 using namespace formation::core;
-using formation::test::gain_matrix;
 using formation::test::reference_eigenvalues;
 
 cvector stabilizer_with_rate(const transform& phi, double rate, bool polish = true) {
@@ -95,43 +93,10 @@ TEST(Simulation, ErrorDecaysAtTheSpectralRate) {
   EXPECT_NEAR(slope, -1.0, 0.25) << "errors " << e5 << " -> " << e15;
 }
 
-// Without avoidance the error obeys ė = −K_z e exactly (docs/mathematics.md
-// §2), so e(t) = e^{−K_z t} e(0) whatever z_d(t) does: the moving hexagon's
-// feed-forward cancels. Checked at every sample, in both domains, against
-// Eigen's matrix exponential of the dense gain, with the matched pairing
-// (K_z = Φ⁻¹DP) so that the pairing's bookkeeping is covered too.
-TEST(Simulation, SingleIntegratorErrorIsTheMatrixExponentialOfTheGain) {
-  const transform phi = transform::jacobi(7);
-  stabilizer_options so;
-  so.rate = 0.5;
-  so.pairing = pairing_choice::matched;
-  const auto built = stabilize_single(phi, so);
-  const auto& s = std::get<single_stabilizer>(built);
-  const formation_dynamics dyn(phi, s.d, desired_formation::regular_polygon(7, 2.0), std::nullopt,
-                               std::nullopt, s.pairing);
-  const cmatrix k = gain_matrix(phi.inverse(), s.d, s.pairing);  // Φ⁻¹DP, built by the test
-  cvector start(7);
-  for (int i = 0; i < 7; ++i) start(i) = complex(3.0 * std::cos(i), 2.0 * i - 5.0);
-  const cvector e0 = start - dyn.desired().desired(0.0).position;
-  simulation_options options;
-  options.duration = 8.0;
-  options.sample_interval = 0.5;
-  options.absolute_tolerance = options.relative_tolerance = 1e-11;
-  for (const auto domain : {simulation_domain::z, simulation_domain::xi}) {
-    options.domain = domain;
-    const simulation_result r = simulate(dyn, {start, std::nullopt}, options);
-    ASSERT_EQ(r.samples.size(), 17u);
-    for (const auto& sample : r.samples) {
-      const cvector expected = (cmatrix(-k * sample.t).exp() * e0).eval();
-      const cvector error = sample.z - dyn.desired().desired(sample.t).position;
-      EXPECT_MATRIX_NEAR(error, expected, 1e-7 * e0.norm())
-          << "t = " << sample.t << (domain == simulation_domain::xi ? " (xi)" : " (z)");
-    }
-  }
-}
-
 // The double integrator's error state [e; ė] follows e^{Mt} with
-// M = [[0, I], [−K_p, −γK_p]] (docs/mathematics.md §2).
+// M = [[0, I], [−K_p, −γK_p]] (docs/mathematics.md §2), from a start with
+// velocities, without avoidance. (The single integrator's e^{−K_z t} is
+// checked with a pairing in pairing_test.cpp.)
 TEST(Simulation, DoubleIntegratorErrorIsTheMatrixExponentialOfTheLoop) {
   const transform phi = transform::jacobi(5);
   const cvector d1 = stabilizer_with_rate(phi, 1.0, false);
