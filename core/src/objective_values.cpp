@@ -71,8 +71,15 @@ cvector decay_slope_of(const gain_schur& s, const cmatrix& a, const std::vector<
   }
   const complex overlap = w.cwiseProduct(v).sum();  // wᴴ v
   if (!(std::abs(overlap) > 1e-8 * v.norm() * w.norm())) return {};
-  const cmatrix b = v * w.transpose() / (2.0 * overlap);
-  return slope_of(s, b, a, pairing);
+  // B̃ is rank one: slope_j = (U v)_{σ(j)} · (wᴴ Uᴴ A)_j / (2 wᴴ v), in O(n²).
+  const cvector right = s.u * v;
+  const cvector left = (w.transpose() * s.u.adjoint() * a).transpose();
+  cvector slope(n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const Eigen::Index row = pairing.empty() ? j : pairing[static_cast<std::size_t>(j)];
+    slope(j) = right(row) * left(j) / (2.0 * overlap);
+  }
+  return slope;
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <utility>
 
 #include "formation/core/error.hpp"
+#include "formation/core/pairing.hpp"
 #include "chain_start.hpp"
 #include "objectives_detail.hpp"
 
@@ -197,16 +198,6 @@ scaling best_scaling(const cmatrix& inverse, const cvector& d, const std::vector
 
 namespace {
 
-// M = P·A, row k of M is row σ(k) of A: eig(A·D·P) = eig(D·P·A).
-cmatrix paired_rows(const cmatrix& a, const std::vector<int>& pairing) {
-  if (pairing.empty()) return a;
-  cmatrix m(a.rows(), a.cols());
-  for (std::size_t k = 0; k < pairing.size(); ++k) {
-    m.row(static_cast<Eigen::Index>(k)) = a.row(pairing[k]);
-  }
-  return m;
-}
-
 struct lq_descent {
   cvector d;
   double scaled_value = 0.0;  // J at the best scaling of the start
@@ -273,9 +264,12 @@ optimised_gain minimise_lq(const cmatrix& inverse, const cvector& d0,
   optimised_gain out{std::move(from_d0->d),       start.value,
                      from_d0->scaled_value,       from_d0->descent.value,
                      from_d0->descent.iterations, from_d0->descent.stopped_because, std::nullopt};
+  // The chain start is built on P·A (row k is row σ(k) of A): eig(A·D·P) = eig(D·P·A).
   const std::optional<cvector> chain =
-      options.chain_start ? detail::chain_start(paired_rows(inverse, pairing), options.stop)
-                          : std::nullopt;
+      options.chain_start
+          ? detail::chain_start(pairing.empty() ? inverse : permuted_rows(inverse, pairing),
+                                options.stop)
+          : std::nullopt;
   std::optional<lq_descent> from_chain =
       chain ? descend_lq(inverse, *chain, pairing, options, phases) : std::nullopt;
   if (from_chain) {
