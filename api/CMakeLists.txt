@@ -3,10 +3,12 @@
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(SQLite3 REQUIRED)
 
-# The OpenAPI document is a file of its own, compiled in as a string.
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json)
+# The OpenAPI and AsyncAPI documents are files of their own, compiled in as strings.
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json ${CMAKE_CURRENT_SOURCE_DIR}/asyncapi.json)
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json OPENAPI_JSON)
-configure_file(src/openapi_document.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cpp @ONLY)
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/asyncapi.json ASYNCAPI_JSON)
+configure_file(src/api_documents.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/api_documents.cpp @ONLY)
 
 add_library(formation_api
   src/http_types.cpp
@@ -14,6 +16,9 @@ add_library(formation_api
   src/problem.cpp
   src/json_codec.cpp
   src/router.cpp
+  src/route_table.cpp
+  src/stream_routes.cpp
+  src/stream_upgrade.cpp
   src/store.cpp
   src/transform_json.cpp
   src/responses.cpp
@@ -26,7 +31,9 @@ add_library(formation_api
   src/simulation_routes.cpp
   src/potential_routes.cpp
   src/metrics.cpp
+  src/admission.cpp
   src/foxglove_protocol.cpp
+  src/foxglove_session.cpp
   src/json_text.cpp
   src/plot_svg.cpp
   src/svg_drawing.cpp
@@ -38,11 +45,12 @@ add_library(formation_api
   src/stream_run.cpp
   src/trajectory_store.cpp
   src/stream_service.cpp
+  src/stream_session.cpp
   src/simulation_jobs.cpp
   src/compute_budget.cpp
   src/simulation_runner.cpp
   src/service.cpp
-  ${CMAKE_CURRENT_BINARY_DIR}/openapi_document.cpp)
+  ${CMAKE_CURRENT_BINARY_DIR}/api_documents.cpp)
 add_library(formation::api ALIAS formation_api)
 target_include_directories(formation_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

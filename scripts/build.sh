@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Configure and build: scripts/build.sh [build-dir] [extra cmake args...]
 # Ninja, Release, warnings as errors (later -D arguments override these).
-# Parallelism: $JOBS (default 2).
+# Parallelism: $JOBS (default 2). $TARGETS (space-separated) builds only
+# those targets and what they need; default: everything.
 set -euo pipefail
 
 repo_root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -17,4 +18,6 @@ cmake -S "$repo_root" -B "$build_dir" -G Ninja \
   -DCMAKE_BUILD_TYPE=Release \
   -DFORMATION_WARNINGS_AS_ERRORS=ON \
   "$@"
-cmake --build "$build_dir" -j "$jobs"
+targets=()
+for target in ${TARGETS:-}; do targets+=(--target "$target"); done
+cmake --build "$build_dir" -j "$jobs" "${targets[@]}"

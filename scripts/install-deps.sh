@@ -1,17 +1,21 @@
 #!/usr/bin/env bash
-# Install the Debian packages the build, the tests and the benchmarks need.
-# Skips apt entirely when everything is already installed, so repeated runs
-# are fast. Works as root (CI); as another user it uses sudo when available.
+# Install the Debian packages the build, the tests and the benchmarks need;
+# with --server, only what building and running the server needs
+# (scripts/run.sh). Skips apt entirely when everything is already
+# installed, so repeated runs are fast. Works as root (CI); as another user
+# it uses sudo when available.
 set -euo pipefail
 
-packages=(
+server_packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev
-  libgtest-dev libgmock-dev googletest
-  libbenchmark-dev
   libcli11-dev
   # The server's stack: Boost.Beast, JSON, logging, storage.
   libboost-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev
+)
+test_packages=(
+  libgtest-dev libgmock-dev googletest
+  libbenchmark-dev
   # Integration tests (Python's standard library) and the README's session.
   python3 curl
   # WebSocket tests
@@ -23,12 +27,17 @@ packages=(
   # by playwright-core from npm.
   chromium
 )
-# The Foxglove test's client (Node and npm): Debian's, unless a Node is
-# installed already (e.g. NodeSource's, which brings its own npm).
-if ! command -v node >/dev/null 2>&1; then
-  packages+=(nodejs npm)
-elif ! command -v npm >/dev/null 2>&1; then
-  packages+=(npm)
+packages=("${server_packages[@]}")
+if [[ "${1:-}" != "--server" ]]; then
+  packages+=("${test_packages[@]}")
+  # The npm test tools (tests/integration/package.json): Debian's Node and
+  # npm, unless a Node is installed already (e.g. NodeSource's, which brings
+  # its own npm).
+  if ! command -v node >/dev/null 2>&1; then
+    packages+=(nodejs npm)
+  elif ! command -v npm >/dev/null 2>&1; then
+    packages+=(npm)
+  fi
 fi
 
 missing=()

@@ -51,6 +51,9 @@ add_executable(formation_api_tests
   api/openapi_test.cpp
   api/frame_queue_test.cpp
   api/stream_protocol_test.cpp
+  api/stream_upgrade_test.cpp
+  api/stream_session_test.cpp
+  api/foxglove_session_test.cpp
   api/stream_pacer_test.cpp
   api/json_text_test.cpp
   api/trajectory_store_test.cpp
@@ -121,12 +124,25 @@ add_test(NAME integration.restart
           $<TARGET_FILE:formation-server>)
 set_tests_properties(integration.restart PROPERTIES LABELS integration TIMEOUT 300)
 
-# /foxglove watched by @foxglove/ws-protocol's own client (Node; the test
-# installs it from npm into a temporary directory).
+# The npm packages of the tests: one manifest, tests/integration/package.json,
+# pinned by its package-lock.json (docs/testing.md). npm.install copies both
+# into the build tree and runs npm ci there, again only when they changed; a
+# test that runs Node requires the fixture npm_tools and is told where the
+# packages are by FORMATION_NODE_MODULES (tests/integration/npm_tools.py).
+set(FORMATION_NPM_DIR ${CMAKE_CURRENT_BINARY_DIR}/npm)
+set(FORMATION_NODE_MODULES_ENV FORMATION_NODE_MODULES=${FORMATION_NPM_DIR}/node_modules)
+add_test(NAME npm.install
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/npm_ci.py ${FORMATION_NPM_DIR})
+set_tests_properties(npm.install PROPERTIES
+  FIXTURES_SETUP npm_tools LABELS integration TIMEOUT 900)
+
+# /foxglove watched by @foxglove/ws-protocol's own client (Node, beside the
+# npm_tools fixture's node_modules).
 add_test(NAME integration.foxglove
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_foxglove.py
           $<TARGET_FILE:formation-server>)
-set_tests_properties(integration.foxglove PROPERTIES LABELS integration TIMEOUT 300)
+set_tests_properties(integration.foxglove PROPERTIES LABELS integration TIMEOUT 300
+  FIXTURES_REQUIRED npm_tools ENVIRONMENT ${FORMATION_NODE_MODULES_ENV})
 
 # The WebSocket streams over real sockets. Debian's interpreter, which has
 # python3-websockets (scripts/install-deps.sh), whatever python3 is first
@@ -161,11 +177,13 @@ add_test(NAME integration.python_client
           $<TARGET_FILE:formation-server>)
 set_tests_properties(integration.python_client PROPERTIES LABELS integration TIMEOUT 300)
 
-# The browser viewer (clients/web) in Debian's Chromium, driven by playwright-core from npm.
+# The browser viewer (clients/web) in Debian's Chromium, driven by playwright-core
+# from the npm_tools fixture.
 add_test(NAME integration.web_viewer
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_web_viewer.py
           $<TARGET_FILE:formation-server>)
-set_tests_properties(integration.web_viewer PROPERTIES LABELS integration TIMEOUT 300)
+set_tests_properties(integration.web_viewer PROPERTIES LABELS integration TIMEOUT 300
+  FIXTURES_REQUIRED npm_tools ENVIRONMENT ${FORMATION_NODE_MODULES_ENV})
 
 # The runnable examples of the paper (examples/), each verdict checked, against
 # a server of their own.
@@ -185,3 +203,21 @@ add_test(NAME docs.citations
 add_test(NAME docs.citations_self_test
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_citations.py --self-test)
 set_tests_properties(docs.citations docs.citations_self_test PROPERTIES LABELS docs TIMEOUT 60)
+
+# api/asyncapi.json, the streams' description: parsed by @asyncapi/parser with
+# no error or warning, its channels the server's stream routes, its version
+# and license api/openapi.json's. The self-test shows that broken copies of
+# it are refused. api/openapi.json linted by Redocly CLI's recommended
+# rules: no error and no warning.
+set(FORMATION_NODE_RUN /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/npm_tools.py)
+add_test(NAME docs.asyncapi
+  COMMAND ${FORMATION_NODE_RUN} ${CMAKE_CURRENT_SOURCE_DIR}/docs/validate_asyncapi.mjs
+          ${CMAKE_SOURCE_DIR}/api/asyncapi.json ${CMAKE_SOURCE_DIR}/api/openapi.json)
+add_test(NAME docs.asyncapi_self_test
+  COMMAND ${FORMATION_NODE_RUN} ${CMAKE_CURRENT_SOURCE_DIR}/docs/validate_asyncapi.mjs
+          --self-test ${CMAKE_SOURCE_DIR}/api/asyncapi.json)
+add_test(NAME docs.openapi_lint
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs/openapi_lint.py
+          ${CMAKE_SOURCE_DIR}/api/openapi.json)
+set_tests_properties(docs.asyncapi docs.asyncapi_self_test docs.openapi_lint PROPERTIES
+  LABELS docs TIMEOUT 120 FIXTURES_REQUIRED npm_tools ENVIRONMENT ${FORMATION_NODE_MODULES_ENV})

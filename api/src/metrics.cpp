@@ -2,7 +2,6 @@
 
 #include <sstream>
 
-#include "formation/api/problem.hpp"
 
 namespace formation::api {
 namespace {
@@ -20,36 +19,6 @@ void metrics::observe(const std::string& route, int status, double seconds) {
   if (bucket < bucket_bounds.size()) ++h.counts[bucket];
   h.sum += seconds;
   ++h.count;
-}
-
-namespace {
-
-bool try_increment(std::atomic<int>& counter, int max) {
-  int running = counter.load();
-  while (running < max) {
-    if (counter.compare_exchange_weak(running, running + 1)) return true;
-  }
-  return false;
-}
-
-}  // namespace
-
-bool metrics::try_start_simulation(int max) { return try_increment(simulations_, max); }
-
-void metrics::finish_simulation() { --simulations_; }
-
-bool metrics::try_start_live_run(int max) { return try_increment(live_runs_, max); }
-
-void metrics::finish_live_run() { --live_runs_; }
-
-bool metrics::try_open_stream(int max) { return try_increment(streams_, max); }
-
-bool metrics::try_hold_sample_agents(long count, long max) {
-  long held = held_sample_agents_.load();
-  do {
-    if (held + count > max) return false;
-  } while (!held_sample_agents_.compare_exchange_weak(held, held + count));
-  return true;
 }
 
 std::string metrics::prometheus_text() const {
@@ -81,20 +50,20 @@ std::string metrics::prometheus_text() const {
   out << "# HELP formation_simulations_running POSTed simulations being computed now.\n"
          "# TYPE formation_simulations_running gauge\n"
          "formation_simulations_running "
-      << simulations_.load() << '\n';
+      << gauges_.simulations_running() << '\n';
   out << "# HELP formation_sample_agents_held Samples x agents the running simulations may "
          "hold.\n"
          "# TYPE formation_sample_agents_held gauge\n"
          "formation_sample_agents_held "
-      << held_sample_agents_.load() << "\n";
+      << gauges_.sample_agents_held() << "\n";
   out << "# HELP formation_live_runs_running Simulations run live by streams now.\n"
          "# TYPE formation_live_runs_running gauge\n"
          "formation_live_runs_running "
-      << live_runs_.load() << '\n';
+      << gauges_.live_runs_running() << '\n';
   out << "# HELP formation_websocket_streams_open WebSocket streams open now.\n"
          "# TYPE formation_websocket_streams_open gauge\n"
          "formation_websocket_streams_open "
-      << streams_.load() << '\n';
+      << gauges_.streams_open() << '\n';
   out << "# HELP formation_stream_producers_running Live runs and replays producing frames.\n"
          "# TYPE formation_stream_producers_running gauge\n"
          "formation_stream_producers_running "
@@ -108,40 +77,6 @@ std::string metrics::prometheus_text() const {
          "formation_stream_frames_dropped_total "
       << frames_dropped_.load() << '\n';
   return out.str();
-}
-
-simulation_slot::simulation_slot(metrics& m, int max, run_kind kind, long sample_agents,
-                                 long max_held)
-    : metrics_(m), kind_(kind) {
-  const bool live = kind == run_kind::live;
-  if (!(live ? m.try_start_live_run(max) : m.try_start_simulation(max))) {
-    api_error busy(503, "busy", "Service Unavailable",
-                   "the server is running its limit of " + std::to_string(max) +
-                       (live ? " live streamed simulations" : " simulations") +
-                       " at once; retry shortly");
-    busy.headers.emplace_back("Retry-After", "1");
-    throw busy;
-  }
-  if (sample_agents > 0 && !m.try_hold_sample_agents(sample_agents, max_held)) {
-    live ? m.finish_live_run() : m.finish_simulation();
-    api_error busy(503, "busy", "Service Unavailable",
-                   "the simulations running hold " + std::to_string(m.sample_agents_held()) +
-                       " sample-agents; this one's " + std::to_string(sample_agents) +
-                       " more would pass the limit of " + std::to_string(max_held) +
-                       " (--max-held-sample-agents); retry shortly");
-    busy.headers.emplace_back("Retry-After", "1");
-    throw busy;
-  }
-  sample_agents_ = sample_agents;
-}
-
-simulation_slot::~simulation_slot() {
-  if (sample_agents_ > 0) metrics_.release_sample_agents(sample_agents_);
-  if (kind_ == run_kind::live) {
-    metrics_.finish_live_run();
-  } else {
-    metrics_.finish_simulation();
-  }
 }
 
 }  // namespace formation::api

@@ -56,7 +56,7 @@ std::string json_pointer(const std::string& field_path) {
   return out;
 }
 
-response problem_response(const api_error& error) {
+nlohmann::json problem_document(const api_error& error) {
   nlohmann::json body = {{"type", "urn:formation:problem:" + error.slug()},
                          {"title", error.title()},
                          {"status", error.status()},
@@ -68,6 +68,11 @@ response problem_response(const api_error& error) {
     }
     body["errors"] = std::move(fields);
   }
+  return body;
+}
+
+response problem_response(const api_error& error) {
+  const nlohmann::json body = problem_document(error);
   response out;
   out.status = error.status();
   out.content_type = "application/problem+json";

@@ -65,7 +65,37 @@ void router::add(std::string method, std::string pattern, handler h,
   std::vector<std::string> segments = segments_of(pattern);
   const route_cost c = cost.value_or(method == "POST" ? route_cost::compute : route_cost::read);
   entries_.push_back(
-      {{std::move(method), std::move(pattern), c}, std::move(segments), std::move(h)});
+      {{std::move(method), std::move(pattern), c, ""}, std::move(segments), std::move(h), {}});
+}
+
+void router::add_upgrade(std::string pattern, std::string protocol, upgrade_handler h) {
+  std::vector<std::string> segments = segments_of(pattern);
+  handler plain = [](const request& r, const path_params&) -> response {
+    api_error refusal(426, "upgrade-required", "Upgrade Required",
+                      split(r.target).path +
+                          " is a WebSocket endpoint: send an Upgrade: websocket request");
+    refusal.headers = {{"Upgrade", "websocket"}, {"Connection", "Upgrade"}};
+    throw refusal;
+  };
+  // Reading the query is all an upgrade decides before the socket is handed over.
+  entries_.push_back({{"GET", std::move(pattern), route_cost::instant, std::move(protocol)},
+                      std::move(segments),
+                      std::move(plain),
+                      std::move(h)});
+}
+
+std::variant<stream::upgrade, response> router::upgrade(const request& r) const {
+  try {
+    const std::vector<std::string> path = segments_of(split(r.target).path);
+    for (const entry& e : entries_) {
+      path_params params;
+      if (!e.open || e.where.method != r.method || !matches(e.segments, path, params)) continue;
+      return e.open(r, params);
+    }
+  } catch (...) {
+    return problem_of_current_exception();
+  }
+  return handle(r);
 }
 
 std::vector<route> router::routes() const {
@@ -91,9 +121,9 @@ route router::route_of(const request& r) const {
     path_known = true;
   }
   if (!path_known && falls_back(r, target_path)) {
-    return {r.method, static_route, route_cost::read};  // reads a file
+    return {r.method, static_route, route_cost::read, ""};  // reads a file
   }
-  return {r.method, "", route_cost::instant};
+  return {r.method, "", route_cost::instant, ""};
 }
 
 response router::handle(const request& r) const {

@@ -1,8 +1,11 @@
 #pragma once
-// Internal: each resource file registers its routes.
+// Internal: the route table, built by build_route_table from the routes
+// each resource file registers.
+#include <functional>
 #include <string>
 #include <vector>
 
+#include "formation/api/admission.hpp"
 #include "formation/api/limits.hpp"
 #include "formation/api/metrics.hpp"
 #include "formation/api/simulation_jobs.hpp"
@@ -11,14 +14,30 @@
 
 namespace formation::api::detail {
 
+// What the routes answer from.
+struct route_context {
+  store& db;
+  const limits& bounds;
+  metrics& stats;
+  admission& slots;
+  simulation_jobs& jobs;
+  // Why the transport is not ready (empty: it is); the function may be set
+  // after the table is built.
+  const std::function<std::vector<std::string>()>* readiness;
+};
+
+// Every REST route and every WebSocket upgrade the API serves.
+void build_route_table(router& r, const route_context& c);
+
 void add_transform_routes(router& r, store& db, const limits& bounds);
 void add_stabilizer_routes(router& r, store& db, const limits& bounds);
 // Brings stabilizers stored in an earlier format to today's (names, pairing,
 // quality report); returns the ids of documents that cannot be read.
 std::vector<std::string> upgrade_stored_stabilizers(store& db, const limits& bounds);
 void add_formation_routes(router& r, store& db, const limits& bounds);
-void add_simulation_routes(router& r, store& db, const limits& bounds, metrics& stats,
+void add_simulation_routes(router& r, store& db, const limits& bounds, admission& slots,
                            simulation_jobs& jobs);
 void add_potential_routes(router& r, store& db, const limits& bounds);
+void add_stream_routes(router& r, const limits& bounds);
 
 }  // namespace formation::api::detail

@@ -56,11 +56,11 @@ bool wait_for_run(const simulation_jobs::job& job, const limits& bounds, const r
   }
 }
 
-response start_simulation(store& db, const limits& bounds, metrics& stats, simulation_jobs& jobs,
+response start_simulation(store& db, const limits& bounds, admission& slots, simulation_jobs& jobs,
                           const request& req) {
   const compute_budget budget(bounds, req.abandoned);
   const json body = parse_object(req.body, bounds.max_json_depth);
-  simulation_runner runner(db, bounds, stats, jobs);
+  simulation_runner runner(db, bounds, slots, jobs);
   runner.admit(body, budget);
   // Everything is checked before anything is stored: bad input is a 422 now.
   auto setup = std::make_shared<simulation_setup>(
@@ -94,11 +94,11 @@ json current(store& db, simulation_jobs& jobs, const std::string& id) {
 
 }  // namespace
 
-void add_simulation_routes(router& r, store& db, const limits& bounds, metrics& stats,
+void add_simulation_routes(router& r, store& db, const limits& bounds, admission& slots,
                            simulation_jobs& jobs) {
   r.add("POST", "/api/v1/simulations",
-        [&db, &bounds, &stats, &jobs](const request& req, const path_params&) {
-          return start_simulation(db, bounds, stats, jobs, req);
+        [&db, &bounds, &slots, &jobs](const request& req, const path_params&) {
+          return start_simulation(db, bounds, slots, jobs, req);
         });
   r.add("GET", "/api/v1/simulations/{id}", [&db, &jobs](const request&, const path_params& p) {
     return json_response(200, current(db, jobs, p.at("id")));

@@ -113,9 +113,9 @@ void simulation_runner::admit(const json& body, const compute_budget& budget) co
                                 "stabilizer_id)"));
 }
 
-simulation_runner::simulation_runner(store& db, const limits& bounds, metrics& stats,
+simulation_runner::simulation_runner(store& db, const limits& bounds, admission& slots,
                                      simulation_jobs& jobs)
-    : db_(db), bounds_(bounds), stats_(stats), jobs_(jobs) {}
+    : db_(db), bounds_(bounds), slots_(slots), jobs_(jobs) {}
 
 void simulation_runner::check_sample_agents(double duration, double sample_interval, long n) const {
   const double samples = std::ceil(duration / sample_interval) + 1.0;
@@ -152,7 +152,7 @@ simulation_runner::started_run simulation_runner::start(run_kind kind,
                                                         body_fn body, finished_fn finished) {
   const int max =
       kind == run_kind::live ? bounds_.max_live_runs : bounds_.max_concurrent_simulations;
-  auto slot = std::make_shared<simulation_slot>(stats_, max, kind, held_sample_agents(setup),
+  auto slot = std::make_shared<simulation_slot>(slots_, max, kind, held_sample_agents(setup),
                                                 bounds_.max_held_sample_agents);
   const json request = setup.description;
   json running = {{"status", "running"}, {"progress", 0.0}, {"request", request}};

@@ -10,9 +10,29 @@ pacer::clock::duration seconds(double s) {
   return std::chrono::duration_cast<pacer::clock::duration>(std::chrono::duration<double>(s));
 }
 
+class steady final : public pacer_clock {
+ public:
+  [[nodiscard]] time_point now() const override { return std::chrono::steady_clock::now(); }
+  void wait(std::condition_variable& changed, std::unique_lock<std::mutex>& lock,
+            std::optional<time_point> deadline) const override {
+    if (deadline) {
+      changed.wait_until(lock, *deadline);
+    } else {
+      changed.wait(lock);
+    }
+  }
+};
+
 }  // namespace
 
-pacer::pacer(settings s) : settings_(s) {
+std::shared_ptr<const pacer_clock> steady_pacer_clock() {
+  static const auto shared = std::make_shared<const steady>();
+  return shared;
+}
+
+pacer::pacer(settings s, std::shared_ptr<const pacer_clock> time)
+    : settings_(s), time_(std::move(time)) {
+  if (!time_) throw std::invalid_argument("a pacer needs a clock");
   if (s.window < 1 || s.paced_window < 1 || s.window_bytes < 1 || s.paced_window_bytes < 1) {
     throw std::invalid_argument("a stream needs a window of at least one frame");
   }
@@ -40,7 +60,7 @@ pacer::verdict pacer::next(double t, bool last) {
   if (!anchored_) {
     anchored_ = true;
     last_t_ = t;
-    reanchor(clock::now());
+    reanchor(time_->now());
   }
   for (;;) {
     if (stopped_) return verdict::stopped;
@@ -49,7 +69,7 @@ pacer::verdict pacer::next(double t, bool last) {
       return verdict::interrupted;
     }
     if (paused_ || window_full()) {
-      changed_.wait(lock);
+      time_->wait(changed_, lock, std::nullopt);
       continue;
     }
     std::optional<clock::time_point> wake = due(t);
@@ -64,14 +84,14 @@ pacer::verdict pacer::next(double t, bool last) {
       return verdict::skip;
     }
     if (capped && !wake) wake = next_frame;
-    if (wake && clock::now() < *wake) {
-      changed_.wait_until(lock, *wake);
+    if (wake && time_->now() < *wake) {
+      time_->wait(changed_, lock, *wake);
       continue;  // woken early or on time: look again
     }
     last_t_ = t;
     // At a finite speed the cap counts from when the frame was due, so that
     // a late wake-up does not push the next frame out.
-    last_sent_ = settings_.speed ? *wake : clock::now();
+    last_sent_ = settings_.speed ? *wake : time_->now();
     return verdict::send;
   }
 }
@@ -94,7 +114,7 @@ void pacer::done(long n, std::size_t bytes) {
 void pacer::pause() {
   {
     const std::lock_guard lock(mutex_);
-    if (!paused_) reanchor(clock::now());
+    if (!paused_) reanchor(time_->now());
     paused_ = true;
   }
   changed_.notify_all();
@@ -103,7 +123,7 @@ void pacer::pause() {
 void pacer::resume() {
   {
     const std::lock_guard lock(mutex_);
-    if (paused_) reanchor(clock::now());
+    if (paused_) reanchor(time_->now());
     paused_ = false;
   }
   changed_.notify_all();
@@ -112,7 +132,7 @@ void pacer::resume() {
 void pacer::set_speed(std::optional<double> speed) {
   {
     const std::lock_guard lock(mutex_);
-    reanchor(clock::now());
+    reanchor(time_->now());
     settings_.speed = speed;
   }
   changed_.notify_all();

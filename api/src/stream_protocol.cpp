@@ -113,4 +113,15 @@ std::string frame(long seq, const core::simulation_sample& s, int segment,
   return out;
 }
 
+void stamp_dropped(std::string& frame_text, long dropped) {
+  frame_text.pop_back();
+  frame_text += ",\"dropped\":";
+  text::append_integer(frame_text, dropped);
+  frame_text += '}';
+}
+
+json error_message(const api_error& problem) {
+  return {{"type", "error"}, {"problem", problem_document(problem)}};
+}
+
 }  // namespace formation::api::stream

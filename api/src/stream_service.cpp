@@ -8,10 +8,6 @@
 namespace formation::api::stream {
 namespace {
 
-json error_message(const api_error& e) {
-  return {{"type", "error"}, {"problem", json::parse(problem_response(e).body)}};
-}
-
 // The last message of a stream whose producer threw (in a catch block).
 ending failure() {
   const api_error problem = current_problem();
@@ -40,7 +36,7 @@ std::string replay_job_name(const std::string& id) {
 
 live_stream start_live(service& s, const start& message, std::shared_ptr<pacer> clock,
                        emit_fn emit, done_fn done) {
-  simulation_runner runner(s.db(), s.bounds(), s.metrics(), s.jobs());
+  simulation_runner runner(s.db(), s.bounds(), s.admission(), s.jobs());
   const compute_budget setup_budget(s.bounds());
   runner.admit(message.simulation, setup_budget);
   simulation_setup setup = setup_budget.run([&] {
@@ -79,7 +75,7 @@ live_stream start_live(service& s, const start& message, std::shared_ptr<pacer> 
 }
 
 void check_live(service& s, const json& simulation) {
-  const simulation_runner runner(s.db(), s.bounds(), s.metrics(), s.jobs());
+  const simulation_runner runner(s.db(), s.bounds(), s.admission(), s.jobs());
   runner.admit(simulation, compute_budget(s.bounds()));
   simulation_setup setup = simulation_from_request(simulation, s.db(), s.bounds());
   runner.apply_limits(setup);

@@ -124,6 +124,7 @@ void http_session::read_header() {
   busy_ = false;
   method_.clear();
   target_.clear();
+  route_pattern_.clear();
   parser_.emplace();
   // The body's limit is applied once the header has passed the gate (a
   // request without the token is a 401, whatever its length).
@@ -230,59 +231,34 @@ void http_session::on_body(beast::error_code ec) {
   answer();
 }
 
-// The stream endpoints: a WebSocket upgrade hands the connection over to a
-// stream; a plain request there is told to upgrade (426).
-bool http_session::upgrade_stream(http::request<http::string_body>& request) {
-  const api::split_target target = api::split(route_target_);
-  const std::string prefix = "/api/v1/simulations/";
-  const std::string suffix = "/stream";
-  std::optional<std::string> replay_id;
-  if (target.path.starts_with(prefix) && target.path.ends_with(suffix) &&
-      target.path.size() > prefix.size() + suffix.size()) {
-    replay_id =
-        target.path.substr(prefix.size(), target.path.size() - prefix.size() - suffix.size());
-  } else if (target.path != "/api/v1/stream" && target.path != "/foxglove") {
-    return false;
-  }
-  if (!websocket::is_upgrade(request)) {
-    reject(426, "upgrade-required", "Upgrade Required",
-           target.path + " is a WebSocket endpoint: send an Upgrade: websocket request",
-           {{"Upgrade", "websocket"}, {"Connection", "Upgrade"}});
+// A WebSocket upgrade of a route the table names as one: the API reads the
+// request into what it opens (or refuses it), and the socket goes to that
+// protocol. A plain request there is the API's 426.
+bool http_session::upgrade_stream(http::request<http::string_body>& request,
+                                  const api::request& call, const api::route& route) {
+  if (route.protocol.empty() || !websocket::is_upgrade(request)) return false;
+  auto opened = state_.service.routes().upgrade(call);
+  if (auto* refusal = std::get_if<api::response>(&opened)) {
+    respond(std::move(*refusal), route.pattern, request.version(), false, false);
     return true;
   }
-  if (target.path == "/foxglove") return upgrade_foxglove(request, target.query);
-  api::stream::pacer::settings pacing;
-  bool desired = false;
-  if (replay_id) {
-    try {  // ?speed=, ?fps= and ?desired= read as the start message's fields
-      api::json query = api::json::object();
-      for (const char* name : {"speed", "fps"}) {
-        if (const auto v = api::query_parameter(target.query, name)) {
-          query[name] = *v == "max" ? api::json(*v) : api::json(std::stod(*v));
-        }
-      }
-      if (const auto v = api::query_parameter(target.query, "desired")) {
-        query["desired"] = *v == "true"    ? api::json(true)
-                           : *v == "false" ? api::json(false)
-                                           : api::json(*v);
-      }
-      pacing = {api::stream::speed_of(query), api::stream::fps_of(query)};
-      desired = api::stream::desired_of(query);
-    } catch (const api::api_error& e) {  // the start message's wording, as a 400
-      reject(400, "malformed-request", "Bad Request", e.what());
-      return true;
-    } catch (const std::exception&) {  // not a number
-      reject(400, "malformed-request", "Bad Request",
-             "speed and fps are numbers or \"max\" (docs/streaming.md); desired true or false");
-      return true;
+  auto& plan = std::get<api::stream::upgrade>(opened);
+  if (auto* fox = std::get_if<api::stream::foxglove_upgrade>(&plan)) {
+    if (fox->simulation) {
+      check_foxglove_start(std::move(request), std::move(*fox));
+    } else {
+      open_foxglove(std::move(request), std::move(*fox));
     }
+    return true;
   }
   std::shared_ptr<void> held = hand_over_to_stream();
   if (!held) return true;
-  std::shared_ptr<stream_connection> stream =
-      replay_id ? std::make_shared<json_stream>(std::move(stream_), state_, std::move(*replay_id),
-                                                pacing, desired)
-                : std::make_shared<json_stream>(std::move(stream_), state_);
+  std::shared_ptr<stream_connection> stream;
+  if (auto* replay = std::get_if<api::stream::replay_upgrade>(&plan)) {
+    stream = std::make_shared<json_stream>(std::move(stream_), state_, std::move(*replay));
+  } else {
+    stream = std::make_shared<json_stream>(std::move(stream_), state_);
+  }
   stream->hold(std::move(held));
   stream->accept(std::move(request));
   return true;
@@ -302,48 +278,27 @@ std::shared_ptr<void> http_session::hand_over_to_stream() {
            {{"Retry-After", "1"}});
     return nullptr;
   }
-  if (!state_.service.metrics().try_open_stream(state_.config.max_streams)) {
+  if (!state_.service.admission().try_open_stream(state_.config.max_streams)) {
     reject(503, "busy", "Service Unavailable",
            "the server has " + std::to_string(state_.config.max_streams) +
                " streams open; try again later",
            {{"Retry-After", "1"}});
     return nullptr;
   }
-  if (state_.access_log) {
-    state_.access_log({client_, method_, target_, 101,
-                       std::chrono::duration<double>(clock::now() - started_).count()});
-  }
+  const double seconds = std::chrono::duration<double>(clock::now() - started_).count();
+  state_.service.metrics().observe(route_pattern_, 101, seconds);
+  if (state_.access_log) state_.access_log({client_, method_, target_, 101, seconds});
   stream_.expires_never();
   auto held = std::make_shared<std::pair<std::shared_ptr<void>, std::shared_ptr<void>>>(
       std::move(connection_slot_), std::move(client_slot));
   return held;
 }
 
-// The Foxglove WebSocket protocol: what to show is in the query
-// (docs/streaming.md); a bad query is a 4xx problem before the upgrade, and
-// so is a ?start= that the run's start would refuse.
-bool http_session::upgrade_foxglove(http::request<http::string_body>& request,
-                                    const std::string& query) {
-  foxglove_source source;
-  try {
-    source = foxglove_source::from_query(query, state_.service.bounds());
-  } catch (const api::api_error& e) {
-    reject(e.status(), e.slug(), e.title(), e.what());
-    return true;
-  }
-  if (source.simulation) {
-    check_foxglove_start(std::move(request), std::move(source));
-  } else {
-    open_foxglove(std::move(request), std::move(source));
-  }
-  return true;
-}
-
 // ?start= is checked as a computation (a compute slot, the worker pool):
 // its setup may compute a stabilizer. The answer to a refused one is the
 // problem start_live would have thrown, errors[] and all.
 void http_session::check_foxglove_start(http::request<http::string_body> request,
-                                        foxglove_source source) {
+                                        api::stream::foxglove_upgrade source) {
   std::shared_ptr<void> compute_slot = state_.computations.try_take("", state_.compute_capacity());
   if (!compute_slot) {
     return reject(503, "busy", "Service Unavailable",
@@ -371,13 +326,14 @@ void http_session::check_foxglove_start(http::request<http::string_body> request
       }
       if (!problem) return self->open_foxglove(std::move(request), std::move(source));
       if (self->started_ == clock::time_point{}) self->started_ = clock::now();
-      self->send(to_beast(api::problem_response(*problem), 11, false), "");
+      self->send(to_beast(api::problem_response(*problem), 11, false), self->route_pattern_);
     });
     guard.reset();
   });
 }
 
-void http_session::open_foxglove(http::request<http::string_body> request, foxglove_source source) {
+void http_session::open_foxglove(http::request<http::string_body> request,
+                                 api::stream::foxglove_upgrade source) {
   std::shared_ptr<void> held = hand_over_to_stream();
   if (!held) return;
   auto stream = std::make_shared<foxglove_stream>(std::move(stream_), state_, std::move(source));
@@ -402,9 +358,10 @@ bool http_session::admit() {
 // Liveness and the viewer's own files need no token; streams always do.
 bool http_session::is_open_path(std::string_view path) const {
   if (path == "/healthz") return true;
-  if (path == "/foxglove" || path == "/api/v1/stream" || path.starts_with("/api/")) return false;
+  if (path.starts_with("/api/")) return false;
   const api::request probe{"GET", std::string(path), "", ""};
-  return state_.service.routes().route_of(probe).pattern == api::router::static_route;
+  const api::route route = state_.service.routes().route_of(probe);
+  return route.protocol.empty() && route.pattern == api::router::static_route;
 }
 
 // CORS preflight (only when --allow-origin is set): what a cross-origin
@@ -428,17 +385,18 @@ void http_session::answer_preflight(const http::request<http::string_body>& requ
 
 void http_session::answer() {
   http::request<http::string_body> request = parser_->release();
-  if (upgrade_stream(request)) return;
   if (request.method() == http::verb::options) return answer_preflight(request);
   // HEAD is GET without the body, for every GET route (RFC 9110 §9.3.2).
   const bool head = request.method() == http::verb::head;
   api::request call{head ? "GET" : method_, route_target_,
                     std::string(request[http::field::content_type]), std::move(request.body()),
                     std::string(request[http::field::if_none_match])};
+  const api::route route = state_.service.routes().route_of(call);
+  route_pattern_ = route.pattern;
+  if (upgrade_stream(request, call, route)) return;
   const unsigned version = request.version();
   const bool keep_alive = request.keep_alive();
   auto cors = cors_headers(request[http::field::origin], state_.policy);
-  const api::route route = state_.service.routes().route_of(call);
   if (route.cost == api::route_cost::instant) {  // health, metrics: answered right here
     api::response r = state_.service.handle(call);
     r.headers.insert(r.headers.end(), cors.begin(), cors.end());
@@ -509,7 +467,7 @@ void http_session::reject(int status, const std::string& slug, const std::string
   api::api_error problem(status, slug, title, detail);
   problem.headers = std::move(extra);
   send(to_beast(api::problem_response(problem), 11, keep_alive && !closing_ && !state_.stopping),
-       "");
+       route_pattern_);
 }
 
 void http_session::respond(api::response r, const std::string& route, unsigned version,

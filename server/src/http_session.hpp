@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 
+#include "formation/api/stream_upgrade.hpp"
 #include "server_state.hpp"
 
 namespace formation::server {
@@ -16,8 +17,6 @@ namespace formation::server {
 namespace beast = boost::beast;
 namespace http = beast::http;
 using tcp = boost::asio::ip::tcp;
-
-struct foxglove_source;
 
 class http_session : public std::enable_shared_from_this<http_session>, public stoppable {
  public:
@@ -42,11 +41,13 @@ class http_session : public std::enable_shared_from_this<http_session>, public s
   void answer_preflight(const http::request<http::string_body>& request);
   [[nodiscard]] api::response handle_safely(const api::request& call) const noexcept;
   void watch_for_disconnect();
-  bool upgrade_stream(http::request<http::string_body>& request);
+  bool upgrade_stream(http::request<http::string_body>& request, const api::request& call,
+                      const api::route& route);
   std::shared_ptr<void> hand_over_to_stream();
-  bool upgrade_foxglove(http::request<http::string_body>& request, const std::string& query);
-  void check_foxglove_start(http::request<http::string_body> request, foxglove_source source);
-  void open_foxglove(http::request<http::string_body> request, foxglove_source source);
+  void check_foxglove_start(http::request<http::string_body> request,
+                            api::stream::foxglove_upgrade source);
+  void open_foxglove(http::request<http::string_body> request,
+                     api::stream::foxglove_upgrade source);
   void reject(int status, const std::string& slug, const std::string& title,
               const std::string& detail,
               std::vector<std::pair<std::string, std::string>> extra = {}, bool keep_alive = false);
@@ -72,6 +73,7 @@ class http_session : public std::enable_shared_from_this<http_session>, public s
   std::string method_;
   std::string target_;        // as logged: token= redacted
   std::string route_target_;  // origin form, what the API routes
+  std::string route_pattern_; // the route table's pattern of the request: its metrics label
   std::string peer_;          // the socket's peer address
   std::string client_;        // the peer, or whom a trusted proxy forwarded for
   std::shared_ptr<void> connection_slot_;

@@ -3,44 +3,37 @@
 #include <atomic>
 #include <boost/asio/post.hpp>
 
-#include "formation/api/formation_json.hpp"
-#include "formation/api/problem.hpp"
-
 namespace formation::server {
-namespace {
-
-std::string problem_json(const api::api_error& e) { return api::problem_response(e).body; }
-
-}  // namespace
 
 json_stream::json_stream(beast::tcp_stream&& stream, server_state& state)
-    : stream_connection(std::move(stream), state) {}
+    : stream_connection(std::move(stream), state), session_(state.service, std::nullopt) {}
 
-json_stream::json_stream(beast::tcp_stream&& stream, server_state& state, std::string replay_id,
-                         api::stream::pacer::settings pacing, bool desired)
+json_stream::json_stream(beast::tcp_stream&& stream, server_state& state,
+                         api::stream::replay_upgrade replay)
     : stream_connection(std::move(stream), state),
-      replay_id_(std::move(replay_id)),
-      replay_pacing_(pacing),
-      replay_desired_(desired) {}
+      session_(state.service, std::move(replay.simulation_id)),
+      replay_pacing_(replay.pacing),
+      replay_desired_(replay.desired) {}
 
 std::weak_ptr<json_stream> json_stream::weak_self() {
   return std::static_pointer_cast<json_stream>(shared_from_this());
 }
 
-std::string json_stream::error_text(const std::string& problem) {
-  return api::json{{"type", "error"}, {"problem", api::json::parse(problem)}}.dump();
+std::string json_stream::error_text(const api::api_error& problem) {
+  return api::stream::error_message(problem).dump();
 }
 
 void json_stream::open() {
-  if (!replay_id_) return expect_start("start message");  // a live stream waits for it
+  if (!session_.is_replay()) return expect_start("start message");  // a live stream waits for it
   auto clock = producing(replay_pacing_);  // before the producer starts: it reads pacer_
+  session_.producing(clock);
   auto self = std::static_pointer_cast<json_stream>(shared_from_this());
   off_strand([self, clock, emit = emitter(replay_desired_), done = finisher()]() mutable {
     try {
-      api::stream::start_replay(self->state_.service, *self->replay_id_, clock, std::move(emit),
-                                std::move(done));
+      api::stream::start_replay(self->state_.service, *self->session_.replay_id(), clock,
+                                std::move(emit), std::move(done));
     } catch (const std::exception&) {
-      self->on_strand([self, problem = problem_json(api::current_problem())] {
+      self->on_strand([self, problem = api::current_problem()] {
         self->fail(problem, websocket::close_code::policy_error);
       });
     }
@@ -74,32 +67,13 @@ api::stream::done_fn json_stream::finisher() {
 }
 
 void json_stream::on_text(const std::string& text) {
-  api::stream::command c;
-  try {
-    c = api::stream::parse(text, state_.service.bounds().max_json_depth);
-  } catch (const std::exception&) {
-    const std::string problem = problem_json(api::current_problem());
-    // Before the stream has started there is nothing to keep going.
-    if (!pacer_) return fail(problem, websocket::close_code::policy_error);
-    return send_now({error_text(problem)});
+  using session = api::stream::json_session;
+  session::decision d = session_.on_text(text);
+  if (auto* a = std::get_if<session::answer>(&d)) return send_now({a->message.dump()});
+  if (auto* e = std::get_if<session::end>(&d)) {
+    return fail(e->problem, websocket::close_code::policy_error);
   }
-  if (const auto* s = std::get_if<api::stream::start>(&c)) {
-    if (pacer_ || replay_id_) {
-      return send_now({error_text(problem_json(api::bad_request(
-          replay_id_ ? "a replay starts by itself: no start message"
-                     : "the stream has already started")))});
-    }
-    return start(*s);
-  }
-  if (!pacer_) {
-    return fail(problem_json(api::bad_request("the first message must be start")),
-                websocket::close_code::policy_error);
-  }
-  try {
-    control(c);
-  } catch (const std::exception&) {
-    send_now({error_text(problem_json(api::current_problem()))});
-  }
+  if (auto* b = std::get_if<session::begin>(&d)) return start(b->request);
 }
 
 // The setup (transform, stabilizer, the stored document) is computed on the
@@ -107,48 +81,25 @@ void json_stream::on_text(const std::string& text) {
 // every other stream's frames go through.
 void json_stream::start(const api::stream::start& request) {
   auto clock = producing({request.speed, request.fps});  // before the producer starts
+  session_.producing(clock);
   auto self = std::static_pointer_cast<json_stream>(shared_from_this());
   off_strand([self, request, clock, emit = emitter(request.desired),
               done = finisher()]() mutable {
     try {
       api::stream::live_stream live = api::stream::start_live(
           self->state_.service, request, clock, std::move(emit), std::move(done));
-      self->on_strand([self, live = std::move(live)] {
-        self->run_ = live.run;
-        self->agents_ = live.agents;
-      });
+      self->on_strand(
+          [self, live = std::move(live)]() mutable { self->session_.started(std::move(live)); });
     } catch (const std::exception&) {
-      self->on_strand([self, problem = problem_json(api::current_problem())] {
+      self->on_strand([self, problem = api::current_problem()] {
         self->fail(problem, websocket::close_code::policy_error);
       });
     }
   });
 }
 
-void json_stream::control(const api::stream::command& c) {
-  if (std::holds_alternative<api::stream::stop>(c)) return pacer_->stop();
-  if (std::holds_alternative<api::stream::pause>(c)) return pacer_->pause();
-  if (std::holds_alternative<api::stream::resume>(c)) return pacer_->resume();
-  if (const auto* s = std::get_if<api::stream::set_speed>(&c)) return pacer_->set_speed(s->speed);
-  if (const auto* r = std::get_if<api::stream::retarget>(&c)) {
-    if (replay_id_) throw api::bad_request("a replay cannot be retargeted");
-    if (!run_) throw api::bad_request("the run is still starting: retarget it once frames come");
-    core::desired_formation next =
-        api::formation_from_spec(r->formation, state_.service.bounds(), "/formation");
-    if (next.size() != agents_) {
-      throw api::invalid_field("/formation", "the new formation has " +
-                                                 std::to_string(next.size()) +
-                                                 " points, the stream " +
-                                                 std::to_string(agents_) + " agents");
-    }
-    run_->retarget(std::move(next), r->formation);
-  }
-}
-
 void json_stream::stamp_dropped(frame& f, long dropped) {
-  std::string& text = f.front().data;  // {…}: the count goes before the last brace
-  text.pop_back();
-  text += ",\"dropped\":" + std::to_string(dropped) + "}";
+  api::stream::stamp_dropped(f.front().data, dropped);
 }
 
 }  // namespace formation::server

@@ -10,7 +10,7 @@
 
 namespace formation::server {
 
-// The caller has counted it (try_open_stream). A frame joins the queue
+// The caller has counted it (admission::try_open_stream). A frame joins the queue
 // while less than half the stream's frame budget waits there, so that at a
 // finite speed a slow reader's frames are dropped there before the pacer's
 // window holds the producer.
@@ -21,7 +21,7 @@ stream_connection::stream_connection(beast::tcp_stream&& stream, server_state& s
 
 stream_connection::~stream_connection() {
   if (pacer_) pacer_->stop();
-  state_.service.metrics().stream_closed();
+  state_.service.admission().stream_closed();
 }
 
 void stream_connection::accept(http::request<http::string_body> upgrade, std::string subprotocol) {
@@ -98,7 +98,7 @@ void stream_connection::on_read(beast::error_code ec) {
 }
 
 void stream_connection::on_binary(const std::string&) {
-  fail(api::problem_response(api::bad_request("this stream accepts text messages only")).body,
+  fail(api::bad_request("this stream accepts text messages only"),
        websocket::close_code::unknown_data);
 }
 
@@ -144,12 +144,12 @@ void stream_connection::send_last(message m, websocket::close_code code) {
   write_next();
 }
 
-void stream_connection::fail(const std::string& problem_json, websocket::close_code code,
+void stream_connection::fail(const api::api_error& problem, websocket::close_code code,
                              std::string reason) {
   if (closing()) return;
   if (pacer_) pacer_->stop();
   clear_start_deadline();
-  std::string text = error_text(problem_json);
+  std::string text = error_text(problem);
   now_bytes_ += text.size();
   now_.push_back({std::move(text)});
   close_code_ = code;
@@ -186,7 +186,7 @@ void stream_connection::expect_start(const std::string& what) {
     const std::string reason = "no " + what + " within " + api::json(seconds).dump() + " s";
     const api::api_error problem(408, "start-timeout", "Request Timeout",
                                  reason + " of the upgrade (--stream-start-timeout)");
-    self->fail(api::problem_response(problem).body, websocket::close_code::policy_error, reason);
+    self->fail(problem, websocket::close_code::policy_error, reason);
   });
 }
 

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "formation/api/frame_queue.hpp"
+#include "formation/api/problem.hpp"
 #include "formation/api/stream_pacer.hpp"
 #include "formation/api/stream_service.hpp"
 #include "server_state.hpp"
@@ -45,7 +46,7 @@ class stream_connection : public std::enable_shared_from_this<stream_connection>
   using frame = std::vector<message>;  // what one sample becomes
   static constexpr std::size_t queue_capacity = 8;
 
-  // Made once metrics().try_open_stream() has counted it; the destructor
+  // Made once admission().try_open_stream() has counted it; the destructor
   // uncounts it.
   stream_connection(beast::tcp_stream&& stream, server_state& state);
   ~stream_connection() override;
@@ -69,13 +70,13 @@ class stream_connection : public std::enable_shared_from_this<stream_connection>
   // JSON frames say how many frames were dropped before them.
   virtual void stamp_dropped(frame& f, long dropped);
   // The text of an error message (the protocol's own form).
-  virtual std::string error_text(const std::string& problem_json) = 0;
+  virtual std::string error_text(const api::api_error& problem) = 0;
 
   // On the strand.
   void send_now(message m);  // before any frame
   void send_last(message m, websocket::close_code code);
   // `reason` goes in the close frame (at most 123 bytes).
-  void fail(const std::string& problem_json, websocket::close_code code, std::string reason = {});
+  void fail(const api::api_error& problem, websocket::close_code code, std::string reason = {});
   // A producer is starting, paced by `pacing` within this stream's frame
   // windows (--max-stream-frame-bytes): stop() waits for its last message.
   std::shared_ptr<api::stream::pacer> producing(api::stream::pacer::settings pacing);

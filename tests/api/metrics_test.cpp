@@ -1,5 +1,6 @@
-// GET /metrics: Prometheus text with the counters the transport feeds, and
-// the limit on concurrent simulations (503 with Retry-After).
+// GET /metrics: Prometheus text with the counters the transport feeds and
+// the admission gauges, and the limit on concurrent simulations (503 with
+// Retry-After).
 #include "formation/api/metrics.hpp"
 
 #include <gtest/gtest.h>
@@ -13,7 +14,8 @@ using namespace formation;
 using formation::test::api_client;
 
 TEST(Metrics, CountsRequestsAndBucketsLatencies) {
-  api::metrics m;
+  api::admission slots;
+  api::metrics m(slots);
   m.observe("/healthz", 200, 0.0002);
   m.observe("/healthz", 200, 0.003);
   m.observe("", 404, 0.001);
@@ -32,12 +34,19 @@ TEST(Metrics, CountsRequestsAndBucketsLatencies) {
   EXPECT_NE(text.find("formation_websocket_streams_open 0"), std::string::npos);
 }
 
-TEST(Metrics, SimulationSlotsAreLimited) {
-  api::metrics m;
+TEST(Metrics, SimulationSlotsAreLimitedAndReportedAsGauges) {
+  api::admission m;
+  const api::metrics stats(m);
   {
     const api::simulation_slot a(m, 2);
     const api::simulation_slot b(m, 2);
     EXPECT_EQ(m.simulations_running(), 2);
+    EXPECT_NE(stats.prometheus_text().find("formation_simulations_running 2\n"), std::string::npos);
+    ASSERT_TRUE(m.try_open_stream(1));
+    EXPECT_FALSE(m.try_open_stream(1));
+    EXPECT_NE(stats.prometheus_text().find("formation_websocket_streams_open 1\n"),
+              std::string::npos);
+    m.stream_closed();
     try {
       const api::simulation_slot c(m, 2);
       ADD_FAILURE() << "a third slot was granted";

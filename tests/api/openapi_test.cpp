@@ -1,5 +1,5 @@
-// The OpenAPI document is kept true: every route the router serves is in it,
-// with its method, and it lists nothing the router does not serve.
+// The OpenAPI and AsyncAPI documents are kept true: every route the router
+// serves is in one of them, and they list nothing the router does not serve.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -18,21 +18,43 @@ std::string lower(std::string s) {
   return s;
 }
 
-TEST(OpenApi, DocumentsExactlyTheRoutesServed) {
+// Every route of the table is in exactly one of the two documents: a REST
+// route in OpenAPI's paths with its method, a WebSocket upgrade in
+// AsyncAPI's channels by its address; neither lists what is not served.
+TEST(OpenApi, EveryRouteIsInExactlyOneOfTheTwoDocuments) {
   api_client c;
   const api::response r = c.get("/api/v1/openapi.json");
   ASSERT_EQ(r.status, 200);
-  const nlohmann::json doc = body_of(r);
-  EXPECT_EQ(doc.at("openapi"), "3.1.0");
+  const nlohmann::json openapi = body_of(r);
+  const nlohmann::json asyncapi = body_of(c.get("/api/v1/asyncapi.json"));
+  EXPECT_EQ(openapi.at("openapi"), "3.1.0");
+  EXPECT_EQ(asyncapi.at("asyncapi"), "3.0.0");
+  std::set<std::string> addresses;
+  for (const auto& [name, channel] : asyncapi.at("channels").items()) {
+    addresses.insert(channel.at("address").get<std::string>());
+  }
   std::set<std::pair<std::string, std::string>> served;
+  std::set<std::string> upgrades;
   for (const api::route& route : c.service.routes().routes()) {
+    if (!route.protocol.empty()) {
+      upgrades.insert(route.pattern);
+      EXPECT_TRUE(addresses.contains(route.pattern)) << "not in AsyncAPI: " << route.pattern;
+      EXPECT_FALSE(openapi.at("paths").contains(route.pattern))
+          << "an upgrade in OpenAPI: " << route.pattern;
+      continue;
+    }
     served.emplace(route.pattern, lower(route.method));
-    ASSERT_TRUE(doc.at("paths").contains(route.pattern)) << route.pattern;
-    EXPECT_TRUE(doc["paths"][route.pattern].contains(lower(route.method)))
+    EXPECT_FALSE(addresses.contains(route.pattern)) << "a REST route in AsyncAPI: " << route.pattern;
+    ASSERT_TRUE(openapi.at("paths").contains(route.pattern)) << route.pattern;
+    EXPECT_TRUE(openapi["paths"][route.pattern].contains(lower(route.method)))
         << route.method << " " << route.pattern;
   }
+  EXPECT_EQ(upgrades.size(), 3U);
+  for (const std::string& address : addresses) {
+    EXPECT_TRUE(upgrades.contains(address)) << "in AsyncAPI, not an upgrade: " << address;
+  }
   const std::set<std::string> methods = {"get", "post", "put", "delete", "patch"};
-  for (const auto& [path, item] : doc.at("paths").items()) {
+  for (const auto& [path, item] : openapi.at("paths").items()) {
     for (const auto& [key, operation] : item.items()) {
       if (methods.contains(key)) {
         EXPECT_TRUE(served.contains({path, key}))

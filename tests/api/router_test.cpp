@@ -131,4 +131,58 @@ TEST(Router, QueryParametersArePercentDecoded) {
   EXPECT_FALSE(api::query_parameter("a=1", "c").has_value());
 }
 
+// An upgrade route: its protocol in route_of, the handler's plan from
+// upgrade(), a 426 from handle() for a request without an Upgrade, and the
+// handler's refusal as a problem.
+api::router upgrade_router() {
+  api::router r = sample_router();
+  r.add_upgrade("/things/{id}/watch", "test.protocol",
+                [](const api::request&, const api::path_params& p) -> api::stream::upgrade {
+                  if (p.at("id") == "bad") throw api::bad_request("no such watch");
+                  return api::stream::replay_upgrade{p.at("id"), {}, false};
+                });
+  return r;
+}
+
+TEST(Router, NamesTheProtocolOfAnUpgradeRoute) {
+  const api::router r = upgrade_router();
+  const api::route watch = r.route_of({"GET", "/things/7/watch", "", ""});
+  EXPECT_EQ(watch.pattern, "/things/{id}/watch");
+  EXPECT_EQ(watch.protocol, "test.protocol");
+  EXPECT_EQ(watch.cost, api::route_cost::instant);
+  EXPECT_TRUE(r.route_of({"GET", "/things/7", "", ""}).protocol.empty());
+}
+
+TEST(Router, AnUpgradeOpensWhatItsHandlerDecides) {
+  const auto opened = upgrade_router().upgrade({"GET", "/things/7/watch?x=1", "", ""});
+  ASSERT_TRUE(std::holds_alternative<api::stream::upgrade>(opened));
+  const auto& plan = std::get<api::stream::upgrade>(opened);
+  ASSERT_TRUE(std::holds_alternative<api::stream::replay_upgrade>(plan));
+  EXPECT_EQ(std::get<api::stream::replay_upgrade>(plan).simulation_id, "7");
+}
+
+TEST(Router, AnUpgradeRefusedOrElsewhereIsAProblem) {
+  const api::router r = upgrade_router();
+  const auto refused = r.upgrade({"GET", "/things/bad/watch", "", ""});
+  ASSERT_TRUE(std::holds_alternative<api::response>(refused));
+  expect_problem(std::get<api::response>(refused), 400);
+  const auto nowhere = r.upgrade({"GET", "/elsewhere", "", ""});
+  ASSERT_TRUE(std::holds_alternative<api::response>(nowhere));
+  expect_problem(std::get<api::response>(nowhere), 404);
+  const auto rest = r.upgrade({"GET", "/things/7", "", ""});  // a REST route answers as itself
+  ASSERT_TRUE(std::holds_alternative<api::response>(rest));
+  EXPECT_EQ(std::get<api::response>(rest).status, 200);
+}
+
+TEST(Router, APlainRequestToAnUpgradeRouteIs426) {
+  const api::router r = upgrade_router();
+  const api::response plain = r.handle({"GET", "/things/7/watch", "", ""});
+  expect_problem(plain, 426);
+  EXPECT_EQ(header(plain, "Upgrade"), "websocket");
+  EXPECT_EQ(header(plain, "Connection"), "Upgrade");
+  const api::response post = r.handle({"POST", "/things/7/watch", "application/json", "{}"});
+  expect_problem(post, 405);
+  EXPECT_EQ(header(post, "Allow"), "GET");
+}
+
 }  // namespace

@@ -1,134 +1,180 @@
 // The clock of a stream: pacing, pause, stop, interrupt, the fps cap and the
-// window of outstanding frames. Only orderings and lower bounds on elapsed
-// time are asserted, never that something is fast.
+// window of outstanding frames, on a clock the test moves by hand: due
+// times are asserted exactly, and a held producer is seen waiting, never
+// inferred from a sleep.
 #include "formation/api/stream_pacer.hpp"
 
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <chrono>
 #include <future>
-#include <thread>
+#include <memory>
+#include <vector>
+
+#include "api/manual_pacer_clock.hpp"
 
 namespace {
 
 namespace st = formation::api::stream;
+using formation::test::manual_pacer_clock;
 using verdict = st::pacer::verdict;
 using namespace std::chrono_literals;
 
 st::pacer::settings max_speed(long window = 4) { return {std::nullopt, std::nullopt, window, 64}; }
 
+struct paced {
+  std::shared_ptr<manual_pacer_clock> clock = std::make_shared<manual_pacer_clock>();
+  manual_pacer_clock::time_point start = clock->now();
+  st::pacer p;
+  explicit paced(st::pacer::settings s) : p(s, clock) {}
+
+  // next(t) on a thread of its own.
+  std::future<verdict> next_async(double t, bool last = false) {
+    return std::async(std::launch::async, [this, t, last] { return p.next(t, last); });
+  }
+  // The producer is held (a wait without a deadline) and has not returned.
+  [[nodiscard]] bool held(std::future<verdict>& pending, long since = 0) const {
+    return clock->waits_with(std::nullopt, since) &&
+           pending.wait_for(0s) == std::future_status::timeout;
+  }
+};
+
+// The verdict of a pending next() once released: a producer still held 2 s
+// later is stopped (verdict::stopped), so that a failing test fails rather
+// than hangs.
+verdict released(st::pacer& p, std::future<verdict>& pending) {
+  if (pending.wait_for(2s) != std::future_status::ready) p.stop();
+  return pending.get();
+}
+
 TEST(StreamPacer, AtMaxSpeedTheWindowOfOutstandingFramesHoldsTheProducer) {
-  st::pacer p(max_speed(2));
-  EXPECT_EQ(p.next(0.0, false), verdict::send);
-  p.handed();
-  EXPECT_EQ(p.next(0.1, false), verdict::send);
-  p.handed();
-  std::atomic<bool> returned{false};
-  auto third = std::async(std::launch::async, [&] {
-    const verdict v = p.next(0.2, false);
-    returned = true;
-    return v;
-  });
-  std::this_thread::sleep_for(100ms);
-  EXPECT_FALSE(returned) << "two frames outstanding: the producer must wait";
-  p.done();  // the reader took one
-  EXPECT_EQ(third.get(), verdict::send);
+  paced s(max_speed(2));
+  EXPECT_EQ(s.p.next(0.0, false), verdict::send);
+  s.p.handed();
+  EXPECT_EQ(s.p.next(0.1, false), verdict::send);
+  s.p.handed();
+  auto third = s.next_async(0.2);
+  EXPECT_TRUE(s.held(third)) << "two frames outstanding: the producer must wait";
+  s.p.done();  // the reader took one
+  EXPECT_EQ(released(s.p, third), verdict::send);
 }
 
 TEST(StreamPacer, PauseHoldsTheProducerUntilResume) {
-  st::pacer p(max_speed());
-  ASSERT_EQ(p.next(0.0, false), verdict::send);
-  p.pause();
-  EXPECT_TRUE(p.paused());
-  std::atomic<bool> returned{false};
-  auto next = std::async(std::launch::async, [&] {
-    const verdict v = p.next(0.1, false);
-    returned = true;
-    return v;
-  });
-  std::this_thread::sleep_for(100ms);
-  EXPECT_FALSE(returned);
-  p.resume();
-  EXPECT_EQ(next.get(), verdict::send);
-  EXPECT_EQ(p.last_time(), 0.1);
+  paced s(max_speed());
+  ASSERT_EQ(s.p.next(0.0, false), verdict::send);
+  s.p.pause();
+  EXPECT_TRUE(s.p.paused());
+  auto next = s.next_async(0.1);
+  EXPECT_TRUE(s.held(next));
+  s.p.resume();
+  EXPECT_EQ(released(s.p, next), verdict::send);
+  EXPECT_EQ(s.p.last_time(), 0.1);
 }
 
 TEST(StreamPacer, StopWakesAPausedProducer) {
-  st::pacer p(max_speed());
-  ASSERT_EQ(p.next(0.0, false), verdict::send);
-  p.pause();
-  auto next = std::async(std::launch::async, [&] { return p.next(0.1, false); });
-  std::this_thread::sleep_for(20ms);
-  p.stop();
+  paced s(max_speed());
+  ASSERT_EQ(s.p.next(0.0, false), verdict::send);
+  s.p.pause();
+  auto next = s.next_async(0.1);
+  ASSERT_TRUE(s.held(next));
+  s.p.stop();
   EXPECT_EQ(next.get(), verdict::stopped);
-  EXPECT_TRUE(p.stopped());
-  EXPECT_EQ(p.next(0.2, false), verdict::stopped);  // and stays stopped
+  EXPECT_TRUE(s.p.stopped());
+  EXPECT_EQ(s.p.next(0.2, false), verdict::stopped);  // and stays stopped
 }
 
 TEST(StreamPacer, InterruptEndsOneWaitOnly) {
-  st::pacer p(max_speed());
-  p.interrupt();
-  EXPECT_EQ(p.next(0.0, false), verdict::interrupted);
-  EXPECT_EQ(p.next(0.0, false), verdict::send);
+  paced s(max_speed());
+  s.p.interrupt();
+  EXPECT_EQ(s.p.next(0.0, false), verdict::interrupted);
+  EXPECT_EQ(s.p.next(0.0, false), verdict::send);
 }
 
+// At speed 2, sample t is due 1/2·t wall seconds after the first: each
+// sample waits for exactly that time (0.125 s steps: exact in binary).
 TEST(StreamPacer, AFiniteSpeedPacesSimulatedTimeOnTheWallClock) {
-  st::pacer p({10.0, std::nullopt, 4, 64});  // 10 simulated s per wall s
-  const auto begin = std::chrono::steady_clock::now();
-  for (int k = 0; k <= 10; ++k) ASSERT_EQ(p.next(0.05 * k, false), verdict::send);
-  // 0.5 simulated seconds at speed 10: at least 50 ms of wall time
-  EXPECT_GE(std::chrono::steady_clock::now() - begin, 49ms);
+  paced s({2.0, std::nullopt, 4, 64});
+  auto producer = std::async(std::launch::async, [&] {
+    std::vector<verdict> out;
+    for (int k = 0; k <= 8; ++k) out.push_back(s.p.next(0.125 * k, false));
+    return out;
+  });
+  for (int k = 1; k <= 8; ++k) {
+    const auto due = s.start + std::chrono::microseconds(62'500) * k;
+    ASSERT_TRUE(s.clock->waits_with(due)) << "sample " << k << " does not wait for its due time";
+    s.clock->set(due);
+  }
+  EXPECT_EQ(producer.get(), std::vector<verdict>(9, verdict::send));
+}
+
+// Paused for 5 wall seconds, the clock re-anchors: the next sample is due
+// its own interval after the resume, not at once.
+TEST(StreamPacer, ResumeReanchorsTheClockWhereTheStreamIs) {
+  paced s({1.0, std::nullopt, 4, 64});
+  ASSERT_EQ(s.p.next(0.0, false), verdict::send);
+  s.p.pause();
+  s.clock->set(s.start + 5s);
+  s.p.resume();
+  auto next = s.next_async(0.25);
+  EXPECT_TRUE(s.clock->waits_with(s.start + 5s + 250ms));
+  s.clock->set(s.start + 5s + 250ms);
+  EXPECT_EQ(released(s.p, next), verdict::send);
 }
 
 TEST(StreamPacer, TheFpsCapSkipsSamplesAtAFiniteSpeedButNeverTheLast) {
   // 1000 samples due within 10 ms, at most one frame a second: the first
   // and the last go, everything between is skipped without waiting
-  st::pacer p({100.0, 1.0, 4, 64});
+  paced s({100.0, 1.0, 4, 64});
   int sent = 0;
   int skipped = 0;
-  for (int k = 0; k < 1000; ++k) {
-    const verdict v = p.next(0.001 * k, k == 999);
+  for (int k = 0; k < 999; ++k) {
+    const verdict v = s.p.next(0.001 * k, false);
     sent += v == verdict::send;
     skipped += v == verdict::skip;
   }
-  EXPECT_EQ(sent, 2);
+  EXPECT_EQ(s.clock->waits(), 0) << "a skipped sample does not wait";
+  s.clock->set(s.start + 10ms);
+  EXPECT_EQ(s.p.next(0.999, true), verdict::send);
+  EXPECT_EQ(sent, 1);
   EXPECT_EQ(skipped, 998);
 }
 
 TEST(StreamPacer, SamplesExactlyOneFrameApartAreAllSent) {
-  // 20 frames a second of simulated time at speed 1, fps 20
-  st::pacer p({1.0, 20.0, 4, 64});
-  int sent = 0;
-  for (int k = 0; k <= 10; ++k) sent += p.next(0.05 * k, false) == verdict::send;
-  EXPECT_EQ(sent, 11);
+  // 20 frames a second of simulated time at speed 1, fps 20: 0.05 is not
+  // exact in binary, and no sample may be lost to its rounding
+  paced s({1.0, 20.0, 4, 64});
+  auto producer = std::async(std::launch::async, [&] {
+    int sent = 0;
+    for (int k = 0; k <= 10; ++k) sent += s.p.next(0.05 * k, false) == verdict::send;
+    return sent;
+  });
+  for (int k = 1; k <= 10; ++k) {
+    ASSERT_TRUE(s.clock->advance_to_next_deadline(s.clock->waits())) << "sample " << k;
+  }
+  EXPECT_EQ(producer.get(), 11);
 }
 
 TEST(StreamPacer, AtMaxSpeedTheFpsCapIsWaitedFor) {
-  st::pacer p({std::nullopt, 50.0, 4, 64});
-  const auto begin = std::chrono::steady_clock::now();
-  for (int k = 0; k < 6; ++k) ASSERT_EQ(p.next(1.0 * k, false), verdict::send);
-  EXPECT_GE(std::chrono::steady_clock::now() - begin, 99ms);  // 5 gaps of 20 ms
+  paced s({std::nullopt, 50.0, 4, 64});
+  auto producer = std::async(std::launch::async, [&] {
+    for (int k = 0; k < 6; ++k) {
+      if (s.p.next(1.0 * k, false) != verdict::send) return false;
+    }
+    return true;
+  });
+  for (int k = 1; k < 6; ++k) {
+    const auto due = s.start + 20ms * k;  // one frame per 1/50 s
+    ASSERT_TRUE(s.clock->waits_with(due)) << "frame " << k;
+    s.clock->set(due);
+  }
+  EXPECT_TRUE(producer.get());
 }
 
-TEST(StreamPacer, RejectsAnEmptyWindow) {
+TEST(StreamPacer, RejectsAnEmptyWindowOrNoClock) {
   EXPECT_THROW(st::pacer({1.0, 30.0, 0, 64}), std::invalid_argument);
   EXPECT_THROW(st::pacer({1.0, 30.0, 4, 64, 0, 1000}), std::invalid_argument);
   EXPECT_THROW(st::pacer({1.0, 30.0, 4, 64, 1000, 0}), std::invalid_argument);
-}
-
-// Whether next() returns within 100 ms (it is left to finish on `pending`).
-bool returns_soon(st::pacer& p, double t, std::future<verdict>& pending) {
-  pending = std::async(std::launch::async, [&p, t] { return p.next(t, false); });
-  return pending.wait_for(100ms) == std::future_status::ready;
-}
-
-// The verdict of a pending next() once it should have been released: a
-// producer still held 2 s later is stopped (verdict::stopped), so that a
-// failing test fails rather than hangs.
-verdict released(st::pacer& p, std::future<verdict>& pending) {
-  if (pending.wait_for(2s) != std::future_status::ready) p.stop();
-  return pending.get();
+  EXPECT_THROW(st::pacer({1.0, 30.0, 4, 64}, nullptr), std::invalid_argument);
 }
 
 TEST(StreamPacer, TheBytesOutstandingHoldTheProducerBeforeTheFrameWindowDoes) {
@@ -136,54 +182,60 @@ TEST(StreamPacer, TheBytesOutstandingHoldTheProducerBeforeTheFrameWindowDoes) {
   // let through while fewer than 1000 bytes are outstanding, so four go (the
   // fourth at 900) and the fifth waits at 1200, although the frame window
   // (64) is far off, until the reader has taken one.
-  st::pacer p({1000.0, std::nullopt, 4, 64, 100, 1000});
-  std::future<verdict> pending;
-  for (int k = 0; k < 4; ++k) {
-    ASSERT_EQ(p.next(0.001 * k, false), verdict::send) << "frame " << k;
-    p.handed(300);
+  paced s({1000.0, std::nullopt, 4, 64, 100, 1000});
+  ASSERT_EQ(s.p.next(0.0, false), verdict::send);
+  s.p.handed(300);
+  s.clock->set(s.start + 1s);  // every later sample is overdue
+  for (int k = 1; k < 4; ++k) {
+    ASSERT_EQ(s.p.next(0.001 * k, false), verdict::send) << "frame " << k;
+    s.p.handed(300);
   }
-  EXPECT_FALSE(returns_soon(p, 0.004, pending)) << "1200 bytes outstanding: the producer waits";
-  p.done(1, 300);  // 900 left
-  EXPECT_EQ(released(p, pending), verdict::send);
+  auto pending = s.next_async(0.004);
+  EXPECT_TRUE(s.held(pending)) << "1200 bytes outstanding: the producer waits";
+  s.p.done(1, 300);  // 900 left
+  EXPECT_EQ(released(s.p, pending), verdict::send);
 }
 
 TEST(StreamPacer, AtMaxSpeedTheSmallerByteWindowHolds) {
-  st::pacer p({std::nullopt, std::nullopt, 4, 64, 500, 100000});
-  ASSERT_EQ(p.next(0.0, false), verdict::send);
-  p.handed(400);
-  ASSERT_EQ(p.next(0.1, false), verdict::send);  // 400 < 500
-  p.handed(400);
-  std::future<verdict> pending;
-  EXPECT_FALSE(returns_soon(p, 0.2, pending)) << "800 of 500 bytes: two frames are enough";
-  p.done(2, 800);
-  EXPECT_EQ(released(p, pending), verdict::send);
+  paced s({std::nullopt, std::nullopt, 4, 64, 500, 100000});
+  ASSERT_EQ(s.p.next(0.0, false), verdict::send);
+  s.p.handed(400);
+  ASSERT_EQ(s.p.next(0.1, false), verdict::send);  // 400 < 500
+  s.p.handed(400);
+  auto pending = s.next_async(0.2);
+  EXPECT_TRUE(s.held(pending)) << "800 of 500 bytes: two frames are enough";
+  s.p.done(2, 800);
+  EXPECT_EQ(released(s.p, pending), verdict::send);
 }
 
 TEST(StreamPacer, AFrameLargerThanTheByteWindowStillStreamsOneAtATime) {
-  st::pacer p({std::nullopt, std::nullopt, 4, 64, 1000, 1000});
-  ASSERT_EQ(p.next(0.0, false), verdict::send);  // nothing outstanding: always one
-  p.handed(1 << 20);
-  std::future<verdict> pending;
-  EXPECT_FALSE(returns_soon(p, 0.1, pending)) << "a second frame waits for the first";
-  p.done(1, 1 << 20);
-  EXPECT_EQ(released(p, pending), verdict::send);  // and the next huge one goes too
-  p.handed(1 << 20);
-  p.done(1, 1 << 20);
-  EXPECT_EQ(p.next(0.2, false), verdict::send);
+  paced s({std::nullopt, std::nullopt, 4, 64, 1000, 1000});
+  ASSERT_EQ(s.p.next(0.0, false), verdict::send);  // nothing outstanding: always one
+  s.p.handed(1 << 20);
+  auto pending = s.next_async(0.1);
+  EXPECT_TRUE(s.held(pending)) << "a second frame waits for the first";
+  s.p.done(1, 1 << 20);
+  EXPECT_EQ(released(s.p, pending), verdict::send);  // and the next huge one goes too
+  s.p.handed(1 << 20);
+  s.p.done(1, 1 << 20);
+  EXPECT_EQ(s.p.next(0.2, false), verdict::send);
 }
 
 TEST(StreamPacer, SmallFramesAreHeldByTheFrameWindowAsBefore) {
   // 64 frames of 10 bytes are 640 bytes, far under the default byte
   // windows: the frame count is what holds the producer.
-  st::pacer p({1000.0, std::nullopt, 4, 64});
-  for (int k = 0; k < 64; ++k) {
-    ASSERT_EQ(p.next(0.001 * k, false), verdict::send);
-    p.handed(10);
+  paced s({1000.0, std::nullopt, 4, 64});
+  ASSERT_EQ(s.p.next(0.0, false), verdict::send);
+  s.p.handed(10);
+  s.clock->set(s.start + 1s);
+  for (int k = 1; k < 64; ++k) {
+    ASSERT_EQ(s.p.next(0.001 * k, false), verdict::send);
+    s.p.handed(10);
   }
-  std::future<verdict> pending;
-  EXPECT_FALSE(returns_soon(p, 0.064, pending));
-  p.done(1, 10);
-  EXPECT_EQ(released(p, pending), verdict::send);
+  auto pending = s.next_async(0.064);
+  EXPECT_TRUE(s.held(pending));
+  s.p.done(1, 10);
+  EXPECT_EQ(released(s.p, pending), verdict::send);
 }
 
 }  // namespace

@@ -258,7 +258,7 @@ TEST(StreamService, CheckLiveRefusesWhatAStartWouldAndStoresNothing) {
       ADD_FAILURE() << "accepted: " << body.dump();
     } catch (const api::api_error& e) {
       EXPECT_EQ(e.status(), status) << e.what();
-      const json problem = json::parse(api::problem_response(e).body);
+      const json problem = api::problem_document(e);
       if (*pointer) {
         EXPECT_NE(problem.dump().find(pointer), std::string::npos) << problem.dump();
       }

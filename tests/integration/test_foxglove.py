@@ -2,7 +2,8 @@
 """Integration test of formation-server's Foxglove WebSocket endpoint
 (GET /foxglove, subprotocol foxglove.websocket.v1), spoken to by a client
 nobody here wrote: @foxglove/ws-protocol's FoxgloveClient over ws, in
-foxglove/client.mjs (installed from npm into a temporary directory).
+foxglove/client.mjs (run beside the node_modules that FORMATION_NODE_MODULES
+names, which ctest's fixture npm_tools installs: npm_tools.py).
 Standard library only. Run: test_foxglove.py PATH/TO/formation-server"""
 import json
 import os
@@ -17,10 +18,10 @@ import urllib.request
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from server_process import Server  # noqa: E402
+from npm_tools import NodeScript  # noqa: E402
 
 SERVER = None  # path to the binary, from argv
 CLIENT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "foxglove", "client.mjs")
-PACKAGES = ["@foxglove/ws-protocol@0.8.0", "ws@8"]
 TOPICS = ["/formation/agents", "/formation/desired", "/formation/metrics", "/formation/poses"]
 N = 6
 RUN = {"transform": {"kind": "paper_hexagon"},
@@ -60,11 +61,9 @@ def upgrade_status(port, target):
 class FoxgloveTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
-        for tool in ("node", "npm"):
-            if shutil.which(tool) is None:
-                raise RuntimeError("%s is missing: scripts/install-deps.sh installs it" % tool)
         cls.tmp = tempfile.mkdtemp(prefix="formation-foxglove-")
         cls.server = None
+        cls.script = None
         try:
             cls.prepare()
         except BaseException:  # unittest skips tearDownClass then: no server left behind
@@ -74,11 +73,8 @@ class FoxgloveTest(unittest.TestCase):
     @classmethod
     def prepare(cls):
         # ESM imports resolve from the script's directory, not NODE_PATH:
-        # the client runs next to its node_modules.
-        subprocess.run(["npm", "install", "--no-audit", "--no-fund", "--prefix", cls.tmp, *PACKAGES],
-                       check=True, stdout=subprocess.DEVNULL, timeout=600)
-        cls.client = os.path.join(cls.tmp, "client.mjs")
-        shutil.copy(CLIENT, cls.client)
+        # the client runs from a copy beside the fixture's node_modules.
+        cls.script = NodeScript(CLIENT)
         data = os.path.join(cls.tmp, "data")
         os.mkdir(data)
         cls.server = Server(SERVER, data_dir=data)
@@ -94,12 +90,14 @@ class FoxgloveTest(unittest.TestCase):
                 code, log = cls.server.stop()
                 assert code == 0, log
         finally:
+            if cls.script is not None:
+                cls.script.close()
             shutil.rmtree(cls.tmp, ignore_errors=True)
 
     def watch(self, query, *flags):
         """What the client saw of ws://…/foxglove?query."""
         url = "ws://127.0.0.1:%d/foxglove?%s" % (self.server.port, query)
-        done = subprocess.run(["node", self.client, url, *flags], capture_output=True, text=True,
+        done = subprocess.run(self.script.command(url, *flags), capture_output=True, text=True,
                               timeout=120)
         self.assertEqual(done.returncode, 0, done.stdout + done.stderr)
         return json.loads(done.stdout)

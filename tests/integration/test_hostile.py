@@ -1303,6 +1303,9 @@ class StreamsTest(Hostile):
             ("replay ?fps=-1", "?fps=-1", 400),
             ("replay ?fps=abc", "?fps=abc", 400),
             ("replay ?desired=yes", "?desired=yes", 400),
+            ("replay ?speed=2x (a number, then more)", "?speed=2x", 400),
+            ("replay ?fps=30abc", "?fps=30abc", 400),
+            ("replay ?speed=0x10", "?speed=0x10", 400),
         ], check)
 
     def test_foxglove_queries(self):
@@ -1322,6 +1325,7 @@ class StreamsTest(Hostile):
             ("foxglove ?start= nested 2,000 deep", "?start=" + "%5B" * 2000 + "%5D" * 2000, 400),
             ("foxglove replay at speed 1e-12", "?simulation=%s&speed=1e-12" % self.sid, 400),
             ("foxglove replay at fps 0", "?simulation=%s&fps=0" % self.sid, 400),
+            ("foxglove replay at speed 2x", "?simulation=%s&speed=2x" % self.sid, 400),
         ], check)
 
     def test_unknown_replays(self):

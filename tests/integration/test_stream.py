@@ -423,9 +423,33 @@ class StreamTest(unittest.TestCase):
                 return e.status_code
             await ws.close()
             return "upgraded"
-        for query in ("?speed=1e-12", "?speed=5000", "?fps=0.01", "?fps=20000"):
+        for query in ("?speed=1e-12", "?speed=5000", "?fps=0.01", "?fps=20000", "?speed=2x"):
             with self.subTest(query=query):
                 self.assertEqual(run(refused(query)), 400)
+
+    def test_route_metrics_count_the_upgrades(self):
+        _, doc = self.server.post("/api/v1/simulations", hexagon_run(duration=1, sample_interval=0.1))
+        replay = "/api/v1/simulations/{id}/stream"
+        def count(route, status):
+            try:
+                return self.server.metric('formation_http_requests_total{route="%s",status="%d"}'
+                                          % (route, status))
+            except KeyError:
+                return 0.0
+        before = (count(replay, 101), count(replay, 400), count("/api/v1/stream", 426))
+        async def go():
+            async with websockets.connect("%s/api/v1/simulations/%s/stream?speed=max&fps=max"
+                                          % (self.server.ws, doc["id"])) as ws:
+                await read_to_end(ws)
+            try:
+                await websockets.connect("%s/api/v1/simulations/%s/stream?speed=2x"
+                                         % (self.server.ws, doc["id"]))
+            except websockets.exceptions.InvalidStatusCode as e:
+                self.assertEqual(e.status_code, 400)
+        run(go())
+        self.assertEqual(self.server.get("/api/v1/stream")[0], 426)
+        after = (count(replay, 101), count(replay, 400), count("/api/v1/stream", 426))
+        self.assertEqual([b + 1 for b in before], list(after))
 
     def test_replay_of_an_unknown_run_is_a_404_problem_then_close_1008(self):
         async def go():

@@ -3,7 +3,9 @@
 formation-server at /: the static serving checked with raw HTTP requests
 (content types, caching headers, every module the page imports, traversal
 refused), then the page itself in Debian's Chromium driven by the npm package
-playwright-core (web/viewer_test.mjs, installed into a temporary directory):
+playwright-core (web/viewer_test.mjs, run beside the node_modules that
+FORMATION_NODE_MODULES names, which ctest's fixture npm_tools installs:
+npm_tools.py):
 analysis, stabilizer and eigenvalue plot, a live stream drawn on the canvas,
 pause/resume, retarget, speed, stop, and server errors next to their fields;
 the stream's frames, taken off the wire, checked against what the page drew
@@ -17,15 +19,14 @@ import http.client
 import json
 import os
 import re
-import shutil
 import subprocess
 import sys
-import tempfile
 import unittest
 
 sys.dont_write_bytecode = True  # no __pycache__ in the source tree
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from server_process import Server  # noqa: E402
+from npm_tools import NodeScript  # noqa: E402
 
 SERVER = None  # path to the binary, from argv
 TOKEN = "viewer-test-token-0123456789"  # the server is started with it
@@ -33,9 +34,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 WEB_ROOT = os.path.abspath(os.environ.get("VIEWER_WEB_ROOT")
                            or os.path.join(HERE, "..", "..", "clients", "web"))
 SCRIPT = os.path.join(HERE, "web", "viewer_test.mjs")
+# playwright-core 1.66 (package.json) drives Chromium 156 (Debian 12's) over CDP.
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
-# playwright-core 1.66 drives Chromium 156 (Debian 12's) over CDP.
-PACKAGES = ["playwright-core@1.66.0"]
 
 
 def raw_get(port, target, headers=None):
@@ -125,22 +125,13 @@ class WebViewerTest(unittest.TestCase):
     def test_viewer_in_chromium(self):
         if not os.path.exists(CHROMIUM):
             self.skipTest("%s is missing: apt-get install chromium (CI installs it)" % CHROMIUM)
-        for tool in ("node", "npm"):
-            if shutil.which(tool) is None:
-                raise RuntimeError("%s is missing: scripts/install-deps.sh installs it" % tool)
-        tmp = tempfile.mkdtemp(prefix="formation-web-")
-        try:
-            # ESM imports resolve from the script's directory: it runs next to its node_modules.
-            subprocess.run(["npm", "install", "--no-audit", "--no-fund", "--prefix", tmp, *PACKAGES],
-                           check=True, stdout=subprocess.DEVNULL, timeout=600)
-            script = os.path.join(tmp, "viewer_test.mjs")
-            shutil.copy(SCRIPT, script)
+        # ESM imports resolve from the script's directory: it runs from a copy
+        # beside the fixture's node_modules.
+        with NodeScript(SCRIPT) as script:
             env = dict(os.environ, CHROMIUM=CHROMIUM, VIEWER_TOKEN=TOKEN,
                        VIEWER_SCREENSHOT=os.path.abspath(os.environ.get("VIEWER_SCREENSHOT", "viewer.png")))
-            done = subprocess.run(["node", script, self.server.base], capture_output=True, text=True,
+            done = subprocess.run(script.command(self.server.base), capture_output=True, text=True,
                                   timeout=180, env=env)
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
         lines = done.stdout.strip().splitlines()
         seen = json.loads(lines[-1]) if lines else {}
         self.assertEqual(done.returncode, 0, "%s\n%s\n%s" % (seen.get("failure"), done.stdout, done.stderr))

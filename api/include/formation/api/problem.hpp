@@ -1,6 +1,7 @@
 #pragma once
 // RFC 9457 problem details: every error the API answers is one of these, made
 // in one place (router.cpp) from the exception that carried it.
+#include <nlohmann/json_fwd.hpp>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -43,8 +44,11 @@ class api_error : public std::runtime_error {
 // anything else a 500 that says nothing of the server's insides.
 [[nodiscard]] api_error current_problem();
 
-// `type` is "urn:formation:problem:<slug>"; the catalogue of slugs is in the
-// OpenAPI document.
+// {"type":"urn:formation:problem:<slug>","title","status","detail"[,"errors"]};
+// the catalogue of slugs is in the OpenAPI document. The stream protocols
+// carry it as a JSON value.
+[[nodiscard]] nlohmann::json problem_document(const api_error& error);
+// The same, as an application/problem+json response.
 [[nodiscard]] response problem_response(const api_error& error);
 
 // "masses/2" (a core precondition_error's field) → "/masses/2".

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "formation/api/admission.hpp"
 #include "formation/api/limits.hpp"
 #include "formation/api/metrics.hpp"
 #include "formation/api/router.hpp"
@@ -28,6 +29,7 @@ class service {
   [[nodiscard]] const router& routes() const noexcept { return router_; }
   router& routes() noexcept { return router_; }
   [[nodiscard]] api::metrics& metrics() noexcept { return metrics_; }
+  [[nodiscard]] api::admission& admission() noexcept { return admission_; }
   [[nodiscard]] const limits& bounds() const noexcept { return bounds_; }
   [[nodiscard]] store& db() noexcept { return db_; }
   [[nodiscard]] simulation_jobs& jobs() noexcept { return jobs_; }
@@ -52,7 +54,8 @@ class service {
 
   store& db_;
   limits bounds_;
-  api::metrics metrics_;
+  api::admission admission_;
+  api::metrics metrics_{admission_};
   router router_;
   std::optional<static_files> files_;
   std::vector<std::string> startup_warnings_;

@@ -17,7 +17,7 @@
 #include "formation/api/compute_budget.hpp"
 #include "formation/api/json_codec.hpp"
 #include "formation/api/limits.hpp"
-#include "formation/api/metrics.hpp"
+#include "formation/api/admission.hpp"
 #include "formation/api/simulation_jobs.hpp"
 #include "formation/api/simulation_json.hpp"
 #include "formation/api/store.hpp"
@@ -58,7 +58,7 @@ class simulation_runner {
   // The stored document, and the problem when the run failed.
   using finished_fn = std::function<void(const json& document, const std::optional<api_error>&)>;
 
-  simulation_runner(store& db, const limits& bounds, metrics& stats, simulation_jobs& jobs);
+  simulation_runner(store& db, const limits& bounds, admission& slots, simulation_jobs& jobs);
 
   // Admission of a simulation request before its setup is built (reading
   // n from the body or the stored transform): samples × agents over
@@ -93,7 +93,7 @@ class simulation_runner {
 
   store& db_;
   const limits& bounds_;
-  metrics& stats_;
+  admission& slots_;
   simulation_jobs& jobs_;
 };
 

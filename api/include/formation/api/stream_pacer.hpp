@@ -21,10 +21,28 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstddef>
+#include <memory>
 #include <mutex>
 #include <optional>
 
 namespace formation::api::stream {
+
+// The time a pacer reads and waits on: the steady clock, or one a test
+// sets by hand.
+class pacer_clock {
+ public:
+  using time_point = std::chrono::steady_clock::time_point;
+  virtual ~pacer_clock() = default;
+  [[nodiscard]] virtual time_point now() const = 0;
+  // Waits on `changed`, `lock` released meanwhile, until it is notified or,
+  // with a deadline, until then on this clock. It may return early: the
+  // caller looks again.
+  virtual void wait(std::condition_variable& changed, std::unique_lock<std::mutex>& lock,
+                    std::optional<time_point> deadline) const = 0;
+};
+
+// std::chrono::steady_clock, shared by every pacer that is given no clock.
+[[nodiscard]] std::shared_ptr<const pacer_clock> steady_pacer_clock();
 
 class pacer {
  public:
@@ -39,7 +57,7 @@ class pacer {
     std::size_t window_bytes = std::size_t{512} << 10;      // speed "max"
     std::size_t paced_window_bytes = std::size_t{2} << 20;  // finite speed
   };
-  explicit pacer(settings s);
+  explicit pacer(settings s, std::shared_ptr<const pacer_clock> time = steady_pacer_clock());
 
   enum class verdict {
     send,         // stream the sample now
@@ -75,6 +93,7 @@ class pacer {
   mutable std::mutex mutex_;
   std::condition_variable changed_;
   settings settings_;
+  std::shared_ptr<const pacer_clock> time_;
   bool anchored_ = false;
   double sim_anchor_ = 0.0;
   clock::time_point wall_anchor_;

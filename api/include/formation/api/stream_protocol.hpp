@@ -7,6 +7,7 @@
 #include <variant>
 
 #include "formation/api/json_codec.hpp"
+#include "formation/api/problem.hpp"
 #include "formation/core/simulation.hpp"
 
 namespace formation::api::stream {
@@ -56,5 +57,12 @@ inline constexpr double max_fps = 10000.0;
 // `segment` counts retargets (emit_fn); `desired`, when given, is z_d(t).
 [[nodiscard]] std::string frame(long seq, const core::simulation_sample& s, int segment = 0,
                                 const core::cvector* desired = nullptr, long dropped = 0);
+
+// A frame written after `dropped` frames were dropped for a slow reader
+// says so: ,"dropped":k before its closing brace.
+void stamp_dropped(std::string& frame_text, long dropped);
+
+// {"type":"error","problem":{…}}: the problem as a JSON value (RFC 9457).
+[[nodiscard]] json error_message(const api_error& problem);
 
 }  // namespace formation::api::stream
