@@ -12,6 +12,14 @@
 namespace formation::api {
 namespace {
 
+// A field of a body not yet validated, read only when it is a string: the
+// admission estimate looks before the body's checks run, and a field of
+// another type is left to them (a 422 naming it).
+std::string text_or_empty(const json& object, const char* key) {
+  const auto found = object.find(key);
+  return found != object.end() && found->is_string() ? found->get<std::string>() : std::string();
+}
+
 using clock = std::chrono::steady_clock;
 
 // The finished run's document, stored once its trajectory is whole, so
@@ -52,7 +60,7 @@ std::optional<int> declared_agents(const json& body, store& db) {
   }
   if (body.contains("transform") && body["transform"].is_object()) spec = &body["transform"];
   if (!spec) return std::nullopt;
-  const std::string kind = spec->value("kind", std::string());
+  const std::string kind = text_or_empty(*spec, "kind");
   if (kind == "paper_hexagon") return 6;
   if (kind == "jacobi" && spec->contains("n") && (*spec)["n"].is_number_integer()) {
     return (*spec)["n"].get<int>();
@@ -69,7 +77,7 @@ std::optional<int> declared_agents(const json& body, store& db) {
 bool last_agent_first_chain(const json& body, int n) {
   if (!body.contains("transform") || !body["transform"].is_object()) return false;
   const json& spec = body["transform"];
-  if (spec.value("kind", std::string()) != "jacobi" || !spec.contains("order")) return false;
+  if (text_or_empty(spec, "kind") != "jacobi" || !spec.contains("order")) return false;
   const json& order = spec["order"];
   if (!order.is_array() || order.size() != static_cast<std::size_t>(n)) return false;
   for (int k = 0; k < n; ++k) {
@@ -101,7 +109,7 @@ void simulation_runner::admit(const json& body, const compute_budget& budget) co
     check_sample_agents(duration.get<double>(), interval.get<double>(), *n);
   }
   if (body.contains("d") || body.contains("stabilizer_id")) return;
-  const bool second_order = body.value("dynamics", std::string()) == "double";
+  const bool second_order = text_or_empty(body, "dynamics") == "double";
   const bool unit_step = *n > core::unit_step_first_above && last_agent_first_chain(body, *n);
   const double first_try =
       unit_step ? cost::stabilizer_first_try(*n, true) : cost::greedy_search(*n, true);

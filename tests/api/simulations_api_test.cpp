@@ -272,6 +272,17 @@ TEST(SimulationsApi, BadRequestsNameTheField) {
   b = ok;
   b.erase("formation");
   EXPECT_EQ(pointer_of(b), "/formation");
+  // fields of the wrong type that the admission estimate reads first
+  b = ok;
+  b["dynamics"] = {{"kind", "double"}};
+  EXPECT_EQ(pointer_of(b), "/dynamics");
+  b = ok;
+  b["transform"]["kind"] = 5;
+  EXPECT_EQ(pointer_of(b), "/transform/kind");
+  b = ok;
+  b["transform"] = {{"kind", "jacobi"}, {"n", 6}, {"order", {5, 0, 1, 2, 3, 4}}};
+  b["transform"]["kind"] = json::array({"jacobi"});
+  EXPECT_EQ(pointer_of(b), "/transform/kind");
 }
 
 TEST(PotentialApi, MatrixOfPotentialInBothDomains) {
