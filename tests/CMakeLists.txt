@@ -54,6 +54,7 @@ add_executable(formation_api_tests
   api/stream_upgrade_test.cpp
   api/stream_session_test.cpp
   api/foxglove_session_test.cpp
+  api/simulation_jobs_test.cpp
   api/stream_pacer_test.cpp
   api/json_text_test.cpp
   api/trajectory_store_test.cpp

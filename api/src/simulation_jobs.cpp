@@ -4,8 +4,6 @@
 
 namespace formation::api {
 
-simulation_jobs::~simulation_jobs() { cancel_all_and_join(stop_cause::shutdown); }
-
 void simulation_jobs::job::request_cancel(stop_cause cause) {
   stop_cause none = stop_cause::none;
   cause_.compare_exchange_strong(none, cause);  // before cancel: whoever sees cancel sees why
@@ -26,30 +24,53 @@ void simulation_jobs::job::set_waker(std::function<void()> wake) {
 std::shared_ptr<simulation_jobs::job> simulation_jobs::start(const std::string& id,
                                                              std::function<void(job&)> work) {
   auto j = std::make_shared<job>();
-  auto promise = std::make_shared<std::promise<void>>();
-  j->finished = promise->get_future().share();
+  auto done = std::make_shared<std::promise<void>>();
+  j->finished = done->get_future().share();
   const std::lock_guard lock(mutex_);
-  // Threads of finished jobs are joined here, as new ones start.
-  for (auto it = threads_.begin(); it != threads_.end();) {
-    if (!running_.contains(it->first)) {
-      it->second.join();
-      it = threads_.erase(it);
-    } else {
-      ++it;
-    }
-  }
+  join_exited();
   j->server_stopping_ = shutting_down_;
   if (stopping_ == stop_cause::shutdown) j->request_cancel(stop_cause::shutdown);
   running_[id] = j;
-  threads_[id] = std::thread([this, id, j, promise, work = std::move(work)] {
-    work(*j);  // work catches its own failures
-    {
-      const std::lock_guard inner(mutex_);
-      running_.erase(id);
-    }
-    promise->set_value();
-  });
+  pending_.push_back({id, j, std::move(done), std::move(work)});
+  // Each task waiting needs a thread of its own waiting for it.
+  if (static_cast<int>(pending_.size()) > idle_) {
+    std::thread t([this] { serve(); });
+    const std::thread::id key = t.get_id();
+    threads_.emplace(key, std::move(t));
+  } else {
+    changed_.notify_all();
+  }
   return j;
+}
+
+void simulation_jobs::serve() {
+  std::unique_lock lock(mutex_);
+  for (;;) {
+    ++idle_;
+    changed_.wait(lock, [this] { return !pending_.empty() || closing_; });
+    --idle_;
+    if (pending_.empty()) break;  // closing
+    task next = std::move(pending_.front());
+    pending_.pop_front();
+    lock.unlock();
+    next.work(*next.j);  // work catches its own failures
+    lock.lock();
+    running_.erase(next.id);
+    next.done->set_value();
+    changed_.notify_all();
+    if (idle_ >= max_idle) break;
+  }
+  exited_.push_back(std::this_thread::get_id());
+}
+
+void simulation_jobs::join_exited() {
+  for (const std::thread::id& id : exited_) {
+    const auto found = threads_.find(id);
+    if (found == threads_.end()) continue;
+    found->second.join();  // it has ended, or is about to return
+    threads_.erase(found);
+  }
+  exited_.clear();
 }
 
 std::shared_ptr<simulation_jobs::job> simulation_jobs::find(const std::string& id) {
@@ -71,22 +92,25 @@ void simulation_jobs::cancel_all(stop_cause cause) {
 }
 
 void simulation_jobs::join_all() {
-  std::map<std::string, std::thread> threads;
-  {
-    const std::lock_guard lock(mutex_);
-    threads.swap(threads_);
-  }
-  for (auto& [id, t] : threads) t.join();
+  std::unique_lock lock(mutex_);
+  changed_.wait(lock, [this] { return running_.empty(); });
 }
 
 void simulation_jobs::cancel_all_and_join(stop_cause cause) {
-  std::map<std::string, std::thread> threads;
+  cancel_all(cause);
+  join_all();
+}
+
+simulation_jobs::~simulation_jobs() {
+  cancel_all_and_join(stop_cause::shutdown);
+  std::map<std::thread::id, std::thread> threads;
   {
     const std::lock_guard lock(mutex_);
-    if (cause == stop_cause::shutdown) stopping_ = cause;
-    for (auto& [id, j] : running_) j->request_cancel(cause);
+    closing_ = true;
     threads.swap(threads_);
+    exited_.clear();
   }
+  changed_.notify_all();
   for (auto& [id, t] : threads) t.join();
 }
 

@@ -78,6 +78,7 @@ response start_simulation(store& db, const limits& bounds, admission& slots, sim
     return problem_response(api_error(499, "client-disconnected", "Client disconnected",
                                       "the client disconnected: the simulation was cancelled"));
   }
+  db.sync();  // a 202 promises the running document, as a 201 the finished one
   response out = json_response(
       202, {{"id", run.id}, {"status", "running"}, {"progress", run.job->progress.load()}});
   out.headers.emplace_back("Location", "/api/v1/simulations/" + run.id);

@@ -24,15 +24,21 @@ using clock = std::chrono::steady_clock;
 
 // The finished run's document, stored once its trajectory is whole, so
 // that a finished status always has one.
+// The final document, committed with the trajectory's last chunk.
 json store_result(store& db, const std::string& id, core::stop_reason stop, std::size_t samples,
-                  double progress, json summary, const json& request, const json& extra) {
+                  double progress, json summary, const json& request, const json& extra,
+                  std::optional<trajectory_writer::last_chunk> last) {
   json doc = {{"status", std::string(core::to_string(stop))},
               {"progress", progress},
               {"summary", std::move(summary)},
               {"samples", samples},
               {"request", request}};
   doc.update(extra);
-  db.replace("simulations", id, doc);
+  if (last) {
+    db.replace_with_last_chunk("simulations", id, doc, last->index, last->chunk);
+  } else {
+    db.replace("simulations", id, doc);
+  }
   return doc;
 }
 
@@ -165,7 +171,10 @@ simulation_runner::started_run simulation_runner::start(run_kind kind,
   const json request = setup.description;
   json running = {{"status", "running"}, {"progress", 0.0}, {"request", request}};
   running.update(extra);
-  const std::string id = db_.create("simulations", running);
+  // On disk with the run's first durable commit (a trajectory chunk, its
+  // end) or its 202 (store::durability).
+  const std::string id =
+      db_.create("simulations", running, std::nullopt, store::durability::with_next_sync);
   const double duration = setup.options.duration;
   const long step_cap = setup.options.max_steps;
   const int n = setup.dynamics.size();
@@ -193,7 +202,7 @@ simulation_runner::started_run simulation_runner::start(run_kind kind,
       summary["wall_time_ms"] =
           std::chrono::duration<double, std::milli>(clock::now() - begin).count();
       std::vector<core::simulation_sample>& samples = out.result.samples;
-      trajectory.finish();
+      std::optional<trajectory_writer::last_chunk> last = trajectory.take_last();
       const std::size_t count = samples.size();
       const double progress = samples.empty() ? 0.0 : samples.back().t / duration;
       std::vector<core::simulation_sample>().swap(samples);  // what the slot held is freed
@@ -205,7 +214,7 @@ simulation_runner::started_run simulation_runner::start(run_kind kind,
       explain_step_limit(out.result.summary, step_cap, n, bounds, fields);
       explain_shutdown(out.result.summary, job, fields);
       doc = store_result(db, id, out.result.summary.stop, count, progress, std::move(summary),
-                         request, fields);
+                         request, fields, std::move(last));
     } catch (const std::exception& e) {
       trajectory.abandon();
       const bool stopped = dynamic_cast<const core::interrupted*>(&e) != nullptr;

@@ -237,7 +237,7 @@ std::string store::new_id(const std::string& kind) {
 }
 
 std::string store::create(const std::string& kind, const nlohmann::json& body,
-                          const std::optional<nlohmann::json>& summary) {
+                          const std::optional<nlohmann::json>& summary, durability when) {
   const std::string text = body.dump();
   const std::optional<std::string> summary_text =
       summary ? std::optional<std::string>(summary->dump()) : std::nullopt;
@@ -248,8 +248,30 @@ std::string store::create(const std::string& kind, const nlohmann::json& body,
                    "INSERT INTO resources(kind, id, body, status, summary) VALUES(?, ?, ?, ?, ?)");
   insert.bind(1, kind).bind(2, id).bind_unowned(3, text).bind(4, status_of(body));
   insert.bind(5, summary_text);
-  insert.step();
+  if (when == durability::at_commit) {
+    insert.step();
+    return id;
+  }
+  // In WAL mode a commit at synchronous=NORMAL does not wait for the disk;
+  // the next one at FULL syncs the log, this commit's pages with it.
+  execute("PRAGMA synchronous=NORMAL");
+  try {
+    insert.step();
+  } catch (...) {
+    execute("PRAGMA synchronous=FULL");
+    throw;
+  }
+  execute("PRAGMA synchronous=FULL");
   return id;
+}
+
+// A commit at synchronous=FULL syncs the whole log, every earlier commit's
+// pages with its own.
+void store::sync() {
+  const std::lock_guard lock(mutex_);
+  statement write(db_, "INSERT OR REPLACE INTO write_probe(id, at) VALUES(1, ?)");
+  write.bind(1, static_cast<std::int64_t>(++probes_));
+  write.step();
 }
 
 void store::replace(const std::string& kind, const std::string& id, const nlohmann::json& body) {
@@ -457,6 +479,26 @@ void store::put_trajectory_chunk(const std::string& id, std::int64_t index,
   const std::lock_guard lock(mutex_);
   reserve_locked(chunk.bytes());
   insert_chunk(id, index, chunk);
+}
+
+void store::replace_with_last_chunk(const std::string& kind, const std::string& id,
+                                    const nlohmann::json& body, std::int64_t index,
+                                    const trajectory_chunk& chunk) {
+  const std::lock_guard lock(mutex_);
+  reserve_locked(chunk.bytes());
+  execute("BEGIN;");
+  try {
+    insert_chunk(id, index, chunk);
+    {
+      statement update(db_, "UPDATE resources SET body = ?, status = ? WHERE kind = ? AND id = ?");
+      update.bind(1, body.dump()).bind(2, status_of(body)).bind(3, kind).bind(4, id);
+      update.step();
+    }  // finalized before the commit
+    execute("COMMIT;");
+  } catch (...) {
+    rollback();
+    throw;
+  }
 }
 
 std::optional<trajectory_chunk> store::trajectory_chunk_at(const std::string& id,

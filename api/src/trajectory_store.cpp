@@ -177,6 +177,16 @@ void trajectory_writer::finish() {
   if (pending_samples_ > 0 || next_index_ == 0) flush();
 }
 
+std::optional<trajectory_writer::last_chunk> trajectory_writer::take_last() {
+  if (per_chunk_ == 0) db_.remove_trajectory(id_);
+  if (pending_samples_ == 0 && next_index_ > 0) return std::nullopt;
+  last_chunk out{next_index_, std::move(pending_)};
+  ++next_index_;
+  pending_ = {};
+  pending_samples_ = 0;
+  return out;
+}
+
 void trajectory_writer::abandon() noexcept {
   try {
     db_.remove_trajectory(id_);

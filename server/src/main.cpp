@@ -296,10 +296,12 @@ std::shared_ptr<spdlog::logger> make_log() {
   // given a buffer, flushed every second, at warnings and at exit.
   static char stderr_buffer[1 << 16];
   std::setvbuf(stderr, stderr_buffer, _IOFBF, sizeof stderr_buffer);
-  // The access log is written by a thread of its own (queue of 8192 lines;
-  // a full queue blocks rather than drops), off the socket threads.
-  spdlog::init_thread_pool(8192, 1);
-  auto log = spdlog::create_async<fs::buffered_stderr_sink>("formation");
+  // The lines are written where they are logged, into that buffer (a copy
+  // under the sink's mutex): a logging thread would cost a wake-up and a
+  // context switch per request, more than the line itself.
+  auto log = std::make_shared<spdlog::logger>("formation",
+                                              std::make_shared<fs::buffered_stderr_sink>());
+  spdlog::register_logger(log);
   log->flush_on(spdlog::level::warn);
   spdlog::flush_every(std::chrono::seconds(1));
   log->set_pattern("%Y-%m-%dT%H:%M:%S.%e %l %v");

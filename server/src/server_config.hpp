@@ -11,7 +11,7 @@ namespace formation::server {
 struct server_config {
   std::string host = "127.0.0.1";
   unsigned short port = 8080;  // 0: any free port
-  int io_threads = 1;          // threads running the sockets
+  int io_threads = 2;          // threads running the sockets
   int worker_threads = 2;      // threads computing (analyses, stabilizers, simulations)
   int reader_threads = 2;      // threads answering reads (stored documents, files)
   int compute_queue = 16;      // computations waiting for a worker (more: 503)

@@ -1,6 +1,6 @@
 // The SQLite store: documents survive reopening the file, ids are distinct,
-// lists are ordered, paginated and read from the summaries; a removal is
-// all or nothing, and a refused file is closed again.
+// lists are ordered, paginated and read from the summaries; a removal and a
+// run's final write are all or nothing, and a refused file is closed again.
 #include "formation/api/store.hpp"
 
 #include <gtest/gtest.h>
@@ -72,6 +72,64 @@ TEST(Store, ARemovalThatFailsHalfwayRemovesNothing) {
   execute_directly(path, "DROP TRIGGER refuse;");
   EXPECT_TRUE(db.remove("simulations", id));  // the store is usable after the rollback
   EXPECT_FALSE(db.get("simulations", id).has_value());
+  std::filesystem::remove_all(path.parent_path());
+}
+
+// The last chunk and the final document are one commit: when the document's
+// update fails, the chunk is not there either; when the chunk would pass
+// the limit, neither is written.
+TEST(Store, TheLastChunkAndTheFinalDocumentGoTogether) {
+  const auto path = temp_database();
+  store db(path.string());
+  const std::string id = db.create("simulations", {{"status", "running"}});
+  const formation::api::trajectory_chunk chunk{"0.0", "[[1.0,2.0]]", "[[0.0,0.0]]", "", "0.5",
+                                               "null"};
+  execute_directly(path, "CREATE TRIGGER refuse BEFORE UPDATE ON resources "
+                         "BEGIN SELECT RAISE(ABORT, 'refused by the test'); END;");
+  EXPECT_THROW(db.replace_with_last_chunk("simulations", id, {{"status", "completed"}}, 0, chunk),
+               std::runtime_error);
+  EXPECT_EQ(db.get("simulations", id), json({{"status", "running"}}));
+  EXPECT_FALSE(db.trajectory_chunk_at(id, 0).has_value());
+  execute_directly(path, "DROP TRIGGER refuse;");
+  db.replace_with_last_chunk("simulations", id, {{"status", "completed"}}, 0, chunk);
+  EXPECT_EQ(db.get("simulations", id), json({{"status", "completed"}}));
+  ASSERT_TRUE(db.trajectory_chunk_at(id, 0).has_value());
+
+  db.set_max_bytes(db.used_bytes() + 10);
+  const formation::api::trajectory_chunk big{"0.0", std::string(100000, '1'), "", "", "", ""};
+  EXPECT_THROW(db.replace_with_last_chunk("simulations", id, {{"status", "failed"}}, 1, big),
+               formation::api::store_full);
+  EXPECT_EQ(db.get("simulations", id), json({{"status", "completed"}}));
+  EXPECT_FALSE(db.trajectory_chunk_at(id, 1).has_value());
+  std::filesystem::remove_all(path.parent_path());
+}
+
+// A document written to be synced later is stored like any other: another
+// connection reads it at once, it survives reopening, and the store's
+// later commits are as durable as before (the next one syncs it).
+TEST(Store, ADocumentSyncedLaterIsReadAtOnceAndSurvivesReopening) {
+  const auto path = temp_database();
+  std::string id;
+  {
+    store db(path.string());
+    id = db.create("simulations", {{"status", "running"}}, std::nullopt,
+                   store::durability::with_next_sync);
+    sqlite3* other = nullptr;
+    ASSERT_EQ(sqlite3_open(path.string().c_str(), &other), SQLITE_OK);
+    sqlite3_stmt* select = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(other, "SELECT count(*) FROM resources WHERE id = ?", -1, &select,
+                                 nullptr),
+              SQLITE_OK);
+    sqlite3_bind_text(select, 1, id.c_str(), -1, SQLITE_TRANSIENT);
+    ASSERT_EQ(sqlite3_step(select), SQLITE_ROW);
+    EXPECT_EQ(sqlite3_column_int(select, 0), 1);
+    sqlite3_finalize(select);
+    sqlite3_close(other);
+    db.sync();
+    db.replace("simulations", id, {{"status", "completed"}});
+  }
+  store reopened(path.string());
+  EXPECT_EQ(reopened.get("simulations", id), json({{"status", "completed"}}));
   std::filesystem::remove_all(path.parent_path());
 }
 

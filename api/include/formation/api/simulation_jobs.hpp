@@ -1,8 +1,12 @@
 #pragma once
 // Simulations run on threads of their own, so that a long run can answer
-// 202 and be watched (progress) or cancelled while it computes. The service
-// owns one registry; its destructor cancels and joins every job.
+// 202 and be watched (progress) or cancelled while it computes. A thread
+// that has finished its job waits for the next one (up to max_idle of them
+// wait), so that a short run does not pay for a thread's creation. The
+// service owns one registry; its destructor cancels and joins every job.
 #include <atomic>
+#include <condition_variable>
+#include <deque>
 #include <functional>
 #include <future>
 #include <map>
@@ -10,6 +14,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "formation/api/json_codec.hpp"
 
@@ -55,7 +60,8 @@ class simulation_jobs {
   simulation_jobs(const simulation_jobs&) = delete;
   simulation_jobs& operator=(const simulation_jobs&) = delete;
 
-  // Runs work(job) on a new thread; the job is findable until it finishes.
+  // Runs work(job) on a thread of its own (an idle one, or a new one); the
+  // job is findable until it finishes.
   std::shared_ptr<job> start(const std::string& id, std::function<void(job&)> work);
   [[nodiscard]] std::shared_ptr<job> find(const std::string& id);
   // The server has begun to stop (its grace): jobs running and started from
@@ -66,13 +72,31 @@ class simulation_jobs {
   void cancel_all(stop_cause cause = stop_cause::client);
   // The same, and waits; the destructor's, with stop_cause::shutdown.
   void cancel_all_and_join(stop_cause cause = stop_cause::client);
-  // Waits for every job (started before the call) to finish.
+  // Waits until no job runs.
   void join_all();
 
+  // Threads that wait for a job at most; one that finishes a job beyond
+  // them ends.
+  static constexpr int max_idle = 8;
+
  private:
+  struct task {
+    std::string id;
+    std::shared_ptr<job> j;
+    std::shared_ptr<std::promise<void>> done;
+    std::function<void(job&)> work;
+  };
+  void serve();  // a thread's loop: the tasks handed to it, one at a time
+  void join_exited();  // with mutex_ held
+
   std::mutex mutex_;
+  std::condition_variable changed_;  // a task was handed over, a job ended, or closing
   std::map<std::string, std::shared_ptr<job>> running_;
-  std::map<std::string, std::thread> threads_;
+  std::deque<task> pending_;                      // handed over, not yet taken
+  std::map<std::thread::id, std::thread> threads_;
+  std::vector<std::thread::id> exited_;           // threads that ended, to join
+  int idle_ = 0;                                  // threads waiting for a task
+  bool closing_ = false;                          // the destructor: threads end
   bool shutting_down_ = false;              // begin_shutdown() was called
   stop_cause stopping_ = stop_cause::none;  // set by a shutdown
 };

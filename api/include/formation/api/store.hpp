@@ -47,11 +47,21 @@ class store {
   store(const store&) = delete;
   store& operator=(const store&) = delete;
 
+  // When a write must be on disk: as its commit returns (synchronous=FULL:
+  // every write the API answers for), or with the next commit that waits for
+  // the disk, or sync(). The latter is for a document that only says a run
+  // has started: a crash of the machine before then loses it, a crash of
+  // the server does not, and the run's end or its 202 syncs it.
+  enum class durability { at_commit, with_next_sync };
+
   // Stores body under a new id, which is returned (and not inside body),
   // with the summary that list() gives for it. store_full when the limit is
   // reached.
   std::string create(const std::string& kind, const nlohmann::json& body,
-                     const std::optional<nlohmann::json>& summary = std::nullopt);
+                     const std::optional<nlohmann::json>& summary = std::nullopt,
+                     durability when = durability::at_commit);
+  // Every commit so far is on disk when it returns.
+  void sync();
   void replace(const std::string& kind, const std::string& id, const nlohmann::json& body);
   [[nodiscard]] std::optional<nlohmann::json> get(const std::string& kind, const std::string& id);
   // The document's text as stored (JSON, unless the row was damaged).
@@ -112,6 +122,13 @@ class store {
                                                                 const std::string& column);
   void remove_trajectory(const std::string& id);
   [[nodiscard]] bool has_trajectory(const std::string& id);
+  // The last chunk of id's trajectory and the document that says how its
+  // run ended, in one transaction: one commit to wait for, and no reader
+  // sees the one without the other. store_full (nothing written) when the
+  // chunk would pass the limit.
+  void replace_with_last_chunk(const std::string& kind, const std::string& id,
+                               const nlohmann::json& body, std::int64_t index,
+                               const trajectory_chunk& chunk);
 
   // Writes that would grow the database past max_bytes (its pages in use,
   // documents and trajectories alike) throw store_full; 0: no limit. Status

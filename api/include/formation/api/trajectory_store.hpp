@@ -39,6 +39,13 @@ class trajectory_writer {
   void append(const core::simulation_sample& s);
   // The last chunk (an empty one for a run without samples).
   void finish();
+  // The same chunk, not stored, for store::replace_with_last_chunk (none
+  // when every sample is stored already).
+  struct last_chunk {
+    std::int64_t index = 0;
+    trajectory_chunk chunk;
+  };
+  [[nodiscard]] std::optional<last_chunk> take_last();
   // What was stored is removed (a failed run has no trajectory).
   void abandon() noexcept;
 
