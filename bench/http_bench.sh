@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # HTTP benchmarks of formation-server, on loopback, in one run:
 #   1. GET /healthz with wrk -t2 -c64, against Debian's nginx serving a file
-#      of the same 15 bytes, started here with 2 worker processes;
+#      of the same 15 bytes, started here with 2 worker processes (its access
+#      log off, or on with NGINX_ACCESS_LOG=1);
 #   2. POST /api/v1/stabilizers/verify for the Jacobi transform n = 6 with
 #      its stabilizer, with wrk's latency distribution.
 # Usage: bench/http_bench.sh [DURATION]   (default 10s; SERVER=path overrides
@@ -34,20 +35,27 @@ trap cleanup EXIT
 
 free_port() { python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])'; }
 
-# formation-server: its defaults, 1 socket thread and 2 workers (IO_THREADS=2 to
-# compare: on this 2-core machine, with wrk on the same cores, 1 is faster)
+# formation-server: its defaults (2 socket threads, 2 workers, the access
+# log on; IO_THREADS=1 to compare one socket thread)
 # --compute-queue 128: the 64 connections of wrk are all served, not turned
 # away with 503 (the default queue of 16 is admission control, not throughput)
-"$server" --port 0 --data-dir "$work/data" --io-threads "${IO_THREADS:-1}" --threads 2 \
-  --compute-queue 128 \
+# shellcheck disable=SC2046  # the optional flag is two words or none
+"$server" --port 0 --data-dir "$work/data" $([[ -n "${IO_THREADS:-}" ]] && echo --io-threads "$IO_THREADS") \
+  --threads 2 --compute-queue 128 \
   >"$work/server.out" 2>"$work/server.log" &
 pids+=($!)
 for _ in $(seq 100); do grep -q listening "$work/server.out" 2>/dev/null && break; sleep 0.05; done
 port=$(sed -n 's/^listening on http:\/\/127.0.0.1:\([0-9]*\)$/\1/p' "$work/server.out")
 [[ -n "$port" ]] || { echo "the server did not start"; cat "$work/server.log"; exit 1; }
 
-# nginx serving the same body as a static file
+# nginx serving the same body as a static file; NGINX_ACCESS_LOG=1 logs
+# every request as formation-server does (buffered, as its access log is)
 mkdir -p "$work/www" "$work/nginx"
+if [[ -n "${NGINX_ACCESS_LOG:-}" ]]; then
+  nginx_access_log="access_log $work/nginx/access.log combined buffer=64k flush=1s;"
+else
+  nginx_access_log="access_log off;"
+fi
 printf '{"status":"ok"}' >"$work/www/healthz"
 nginx_port=$(free_port)
 cat >"$work/nginx.conf" <<CONF
@@ -57,7 +65,7 @@ pid $work/nginx/nginx.pid;
 error_log $work/nginx/error.log;
 events { worker_connections 1024; }
 http {
-  access_log off;
+  $nginx_access_log
   client_body_temp_path $work/nginx;
   server {
     listen 127.0.0.1:$nginx_port;
@@ -105,7 +113,7 @@ echo "summary:"
 python3 - "$ours" "$theirs" "$verify" <<'PY'
 import sys
 ours, theirs, verify = map(float, sys.argv[1:])
-print(f"  /healthz: formation-server {ours:,.0f} req/s, nginx {theirs:,.0f} req/s, ratio {ours / theirs:.2f} (target >= 0.8)")
+print(f"  /healthz: formation-server {ours:,.0f} req/s, nginx {theirs:,.0f} req/s, ratio {ours / theirs:.2f} (target >= 1.0)")
 print(f"  /api/v1/stabilizers/verify n = 6: {verify:,.0f} req/s (target >= 10,000)")
 PY
 grep -c ' 200 ' "$work/server.log" | sed 's/^/  access-log lines with status 200: /'

@@ -55,10 +55,11 @@ stop_server() {
 status=0
 for scenario in "${scenarios[@]}"; do
   case $scenario in
-    # one run of n = 100 and 100,001 samples: 1e7 samples x agents, over
-    # the default --max-sample-agents (docs/security.md)
-    throughput) args=(--seconds "$seconds_throughput"); server_args=(--max-sample-agents 10000000) ;;
-    fanout) args=(--clients "$clients"); server_args=() ;;
+    # one run of n = 100 and 100,001 samples (t = 0 to 100 s): 10,000,100
+    # samples x agents, over the default --max-sample-agents (docs/security.md)
+    throughput) args=(--seconds "$seconds_throughput"); server_args=(--max-sample-agents 10000100) ;;
+    # every client is 127.0.0.1: over the default --max-streams-per-client
+    fanout) args=(--clients "$clients"); server_args=(--max-streams-per-client "$clients") ;;
     *) echo "unknown scenario $scenario (throughput or fanout)" >&2; exit 2 ;;
   esac
   start_server "${server_args[@]}"

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Install what is missing, then:
+#   0. check the C++ sources' format (clang-format 14, scripts/check-format.sh),
 #   1. build build/release (GCC, Release, warnings as errors) and run all tests,
 #   2. run every benchmark binary once, briefly, as a smoke test,
 #   3. build build/sanitize-clang (clang 14, ASan + UBSan, RelWithDebInfo, with
@@ -45,7 +46,7 @@ on_exit() {
   summary
   if [[ $rc -eq 0 ]]; then
     echo
-    echo "test.sh: ALL PASSED (release tests, benchmark smoke run, sanitizer tests, fuzzing)"
+    echo "test.sh: ALL PASSED (format, release tests, benchmark smoke run, sanitizer tests, fuzzing)"
   else
     echo
     echo "test.sh: FAILED (exit code $rc) during: ${current_step:-setup}" >&2
@@ -155,6 +156,7 @@ fuzzing() {
 }
 
 run_step "install dependencies" ./scripts/install-deps.sh
+run_step "format check" ./scripts/check-format.sh
 run_step "release build" ./scripts/build.sh build/release \
   -DFORMATION_BUILD_TESTS=ON -DFORMATION_BUILD_BENCHMARKS=ON
 run_step "release tests" ctest --test-dir build/release --output-on-failure -j "$jobs"
