@@ -65,12 +65,15 @@ std::vector<scenario> scenarios() {
   std::vector<scenario> list;
   fc::cvector line(6);
   for (int i = 0; i < 6; ++i) line[i] = fc::complex(-3.0 + 1.5 * i, -4.0);
-  list.push_back({"README (paper's Φ)", fc::transform::paper_hexagon(),
-                  fc::desired_formation::paper_hexagon(2.0), {line}, 20.0});
+  list.push_back({"README (paper's Φ)",
+                  fc::transform::paper_hexagon(),
+                  fc::desired_formation::paper_hexagon(2.0),
+                  {line},
+                  20.0});
   for (int n : {6, 12, 20}) {
     list.push_back({"Jacobi " + std::to_string(n), fc::transform::jacobi(n),
-                    fc::desired_formation::regular_polygon(n, 2.0),
-                    random_starts(n, 2.0 * n, 5), 20.0});
+                    fc::desired_formation::regular_polygon(n, 2.0), random_starts(n, 2.0 * n, 5),
+                    20.0});
   }
   return list;
 }
@@ -91,7 +94,8 @@ run_figures run(const scenario& sc, const fc::single_stabilizer& gain, const fc:
   const auto begin = std::chrono::steady_clock::now();
   const fc::simulation_result r = fc::simulate(dynamics, {start, std::nullopt}, options);
   f.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
-  for (const auto& s : r.samples) f.excursion = std::max(f.excursion, worst_excursion(s, sc.formation));
+  for (const auto& s : r.samples)
+    f.excursion = std::max(f.excursion, worst_excursion(s, sc.formation));
   f.start_excursion = worst_excursion(r.samples.front(), sc.formation);
   f.final_error = r.summary.final_error;
   f.steps = r.summary.steps + r.summary.rejected_steps;
@@ -116,10 +120,10 @@ void row(const scenario& sc, const candidate& c) {
   const auto result = fc::design_single(sc.t, options);
   const double design_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
-  const std::string objective = std::string(fc::to_string(c.objective)) +
-                                (c.objective == fc::design_objective::margin
-                                     ? (c.polish ? " (polished)" : " (unpolished)")
-                                     : "");
+  const std::string objective =
+      std::string(fc::to_string(c.objective)) + (c.objective == fc::design_objective::margin
+                                                     ? (c.polish ? " (polished)" : " (unpolished)")
+                                                     : "");
   std::printf("| %s | %s | %s | ", sc.name.c_str(), c.pairing_name, objective.c_str());
   if (const auto* none = std::get_if<fc::no_stabilizer>(&result)) {
     std::printf("not found: %s |\n", none->reason.c_str());
@@ -162,9 +166,10 @@ int main() {
       {"matched", fc::pairing_choice::matched, fc::design_objective::lq, false},
       {"matched", fc::pairing_choice::matched, fc::design_objective::transient, false},
   };
-  std::printf("| scenario | pairing | objective | worst excursion | excursion / start (median / worst) | "
-              "steps (median / worst) | final error (worst) | min distance | collisions | "
-              "design s | run s (median) |\n");
+  std::printf(
+      "| scenario | pairing | objective | worst excursion | excursion / start (median / worst) | "
+      "steps (median / worst) | final error (worst) | min distance | collisions | "
+      "design s | run s (median) |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const scenario& sc : scenarios()) {
     for (const candidate& c : candidates) {

@@ -44,8 +44,12 @@ void BM_frame_nlohmann_dom(benchmark::State& state) {
   const core::simulation_sample s = random_sample(static_cast<int>(state.range(0)));
   std::size_t bytes = 0;
   for (auto _ : state) {
-    const nlohmann::json f = {{"type", "frame"},       {"seq", 42},       {"t", s.t},
-                              {"z", s.z},              {"xi", s.xi},      {"error", s.error},
+    const nlohmann::json f = {{"type", "frame"},
+                              {"seq", 42},
+                              {"t", s.t},
+                              {"z", s.z},
+                              {"xi", s.xi},
+                              {"error", s.error},
                               {"min_distance", s.min_distance}};
     std::string text = f.dump();
     bytes = text.size();

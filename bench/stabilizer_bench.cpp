@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <cmath>
-
 #include <cstdint>
 #include <cstdlib>
 #include <exception>
@@ -54,8 +53,8 @@ void run_single(benchmark::State& state, const fc::transform& t,
     const auto result = fc::stabilize_single(t, options);
     const auto* found = std::get_if<fc::single_stabilizer>(&result);
     if (found == nullptr) {
-      state.SkipWithError(("no stabilizer found: " +
-                           std::get<fc::no_stabilizer>(result).reason).c_str());
+      state.SkipWithError(
+          ("no stabilizer found: " + std::get<fc::no_stabilizer>(result).reason).c_str());
       break;
     }
     const auto verified = fc::verify_single(inverse, found->d);
@@ -103,9 +102,8 @@ BENCHMARK(BM_single_random_complex_gaussian_40)->Unit(benchmark::kMillisecond);
 void BM_single_random_complex_gaussian_40_unpolished(benchmark::State& state) {
   fc::stabilizer_options options;
   options.polish = false;
-  guarded(state, [&] {
-    run_single(state, random_gaussian_transform(40, 20240601U, true), options);
-  });
+  guarded(state,
+          [&] { run_single(state, random_gaussian_transform(40, 20240601U, true), options); });
 }
 BENCHMARK(BM_single_random_complex_gaussian_40_unpolished)->Unit(benchmark::kMillisecond);
 

@@ -33,7 +33,8 @@ fc::transform gaussian(int n, std::uint64_t seed, bool complex_entries) {
   fc::cmatrix phi(n, n);
   for (int i = 0; i < n; ++i) {
     for (int j = 0; j < n; ++j) {
-      phi(i, j) = complex_entries ? fc::complex(normal(rng), normal(rng)) : fc::complex(normal(rng));
+      phi(i, j) =
+          complex_entries ? fc::complex(normal(rng), normal(rng)) : fc::complex(normal(rng));
     }
   }
   return fc::transform::from_matrix(phi);
@@ -70,7 +71,8 @@ int main() {
                                         {"complex Gaussian 20", gaussian(20, 20240601U, true)},
                                         {"Jacobi 40", fc::transform::jacobi(40)},
                                         {"Jacobi 100", fc::transform::jacobi(100)}};
-  std::printf("| transform | pairing | objective | J/J_opt | peak | decay | radius/‖K‖ | seconds |\n");
+  std::printf(
+      "| transform | pairing | objective | J/J_opt | peak | decay | radius/‖K‖ | seconds |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   for (const case_spec& c : cases) {
     const int n = c.t.size();

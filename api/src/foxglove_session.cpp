@@ -85,9 +85,9 @@ void subscription_table::add(const json& entry, const std::string& at) {
       throw invalid_field(at + "/id", "subscription " + std::to_string(id) + " is in use");
     }
     if (s.channel == c) {
-      throw invalid_field(at + "/channelId", "channel " + std::to_string(c) +
-                                                 " already has subscription " +
-                                                 std::to_string(s.id));
+      throw invalid_field(
+          at + "/channelId",
+          "channel " + std::to_string(c) + " already has subscription " + std::to_string(s.id));
     }
   }
   list_.push_back({id, c});
@@ -106,8 +106,8 @@ void subscription_table::unsubscribe(const json& request, outcome& out) {
       removed = std::erase_if(list_, [&id](const subscription& s) { return id == s.id; });
     }
     if (removed == 0) {
-      out.replies.push_back(status_json(1, "no subscription " + id.dump() + " to unsubscribe",
-                                        "unsubscribe"));
+      out.replies.push_back(
+          status_json(1, "no subscription " + id.dump() + " to unsubscribe", "unsubscribe"));
     }
   }
 }

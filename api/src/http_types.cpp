@@ -44,7 +44,8 @@ std::optional<std::string> query_parameter(const std::string& query, const std::
     const std::string_view pair = rest.substr(0, amp);
     const std::size_t eq = pair.find('=');
     if (percent_decode(pair.substr(0, eq), true) == key) {
-      return eq == std::string_view::npos ? std::string() : percent_decode(pair.substr(eq + 1), true);
+      return eq == std::string_view::npos ? std::string()
+                                          : percent_decode(pair.substr(eq + 1), true);
     }
     if (amp == std::string_view::npos) break;
     rest.remove_prefix(amp + 1);

@@ -33,10 +33,9 @@ json parse_object(std::string_view text, int max_depth, const std::string& what)
   // and the callback sees each array or object start with the number of
   // containers around it, before the value is made.
   const json::parser_callback_t refuse_deep = [max_depth, &what](int depth,
-                                                                 json::parse_event_t event,
-                                                                 json&) {
-    const bool opens = event == json::parse_event_t::object_start ||
-                       event == json::parse_event_t::array_start;
+                                                                 json::parse_event_t event, json&) {
+    const bool opens =
+        event == json::parse_event_t::object_start || event == json::parse_event_t::array_start;
     if (opens && depth >= max_depth) {
       throw bad_request(what + " nests deeper than " + std::to_string(max_depth) + " levels");
     }
@@ -79,7 +78,8 @@ void allow_only(const json& object, std::initializer_list<std::string_view> know
   }
   if (unknown.size() > 5) detail += " and " + std::to_string(unknown.size() - 5) + " more";
   std::string accepted;
-  for (const std::string_view k : known) accepted += (accepted.empty() ? "" : ", ") + std::string(k);
+  for (const std::string_view k : known)
+    accepted += (accepted.empty() ? "" : ", ") + std::string(k);
   detail += " (known here: " + accepted + ")";
   throw api_error(422, "unknown-field", "Unknown field", detail, std::move(unknown));
 }

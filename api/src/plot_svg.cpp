@@ -76,7 +76,8 @@ void paths_panel(std::string& out, const trajectory_plot& p) {
   const axis_map x{centre_x - span / 2, centre_x + span / 2, paths_box.left, paths_box.right()};
   x_ticks(out, paths_box, x, "x");
   const axis_map y{centre_y - span / 2, centre_y + span / 2, paths_box.bottom(), paths_box.top};
-  for (const double v : nice_ticks(y.from_low, y.from_high)) y_tick(out, paths_box, y(v), tick_label(v));
+  for (const double v : nice_ticks(y.from_low, y.from_high))
+    y_tick(out, paths_box, y(v), tick_label(v));
   out += "</g>\n";
 
   const Eigen::Index n = p.z.empty() ? 0 : p.z.front().size();
@@ -85,12 +86,12 @@ void paths_panel(std::string& out, const trajectory_plot& p) {
   // other non-browser renderers ignore it).
   const std::string marker = world(4.5 / scale);
   const std::string line = world(1.5 / scale), thin = world(1.0 / scale);
-  out += "<g id=\"trajectories\" data-agents=\"" + std::to_string(n) + "\" transform=\"" +
-         to_page + "\">\n";
+  out += "<g id=\"trajectories\" data-agents=\"" + std::to_string(n) + "\" transform=\"" + to_page +
+         "\">\n";
   for (Eigen::Index i = 0; i < n; ++i) {
     const char* colour = palette[static_cast<std::size_t>(i) % palette.size()];
-    out += "<polyline data-agent=\"" + std::to_string(i) + "\" fill=\"none\" stroke=\"" +
-           colour + "\" stroke-width=\"" + line + "\" points=\"";
+    out += "<polyline data-agent=\"" + std::to_string(i) + "\" fill=\"none\" stroke=\"" + colour +
+           "\" stroke-width=\"" + line + "\" points=\"";
     bool first = true;
     for (const std::size_t k : drawn) {
       const std::complex<double> q = p.z[k][i];
@@ -108,8 +109,8 @@ void paths_panel(std::string& out, const trajectory_plot& p) {
            world(start.real()) + "\" cy=\"" + world(start.imag()) + "\" r=\"" + marker +
            "\" fill=\"white\" stroke=\"" + colour + "\" stroke-width=\"" + line + "\"/>\n";
     out += "<circle class=\"end\" data-agent=\"" + std::to_string(i) + "\" cx=\"" +
-           world(end.real()) + "\" cy=\"" + world(end.imag()) + "\" r=\"" + marker +
-           "\" fill=\"" + colour + "\"/>\n";
+           world(end.real()) + "\" cy=\"" + world(end.imag()) + "\" r=\"" + marker + "\" fill=\"" +
+           colour + "\"/>\n";
   }
   out += "</g>\n";
 
@@ -120,16 +121,16 @@ void paths_panel(std::string& out, const trajectory_plot& p) {
     const std::complex<double> q = p.desired_final[i];
     if (!std::isfinite(q.real()) || !std::isfinite(q.imag())) continue;
     out += "<rect data-agent=\"" + std::to_string(i) + "\" x=\"" + world(q.real() - half) +
-           "\" y=\"" + world(q.imag() - half) + "\" width=\"" + world(2 * half) +
-           "\" height=\"" + world(2 * half) +
-           "\" fill=\"none\" stroke=\"#222\" stroke-width=\"" + thin + "\"/>\n";
+           "\" y=\"" + world(q.imag() - half) + "\" width=\"" + world(2 * half) + "\" height=\"" +
+           world(2 * half) + "\" fill=\"none\" stroke=\"#222\" stroke-width=\"" + thin + "\"/>\n";
   }
   out += "</g>\n";
 
   const double legend_y = paths_box.bottom() + 44;
   out += "<g id=\"legend\"><circle cx=\"" + fixed(paths_box.left + 6) + "\" cy=\"" +
          fixed(legend_y - 4) + "\" r=\"4.5\" fill=\"white\" stroke=\"#444\"/>";
-  out += "<text x=\"" + fixed(paths_box.left + 16) + "\" y=\"" + fixed(legend_y) + "\">start</text>";
+  out +=
+      "<text x=\"" + fixed(paths_box.left + 16) + "\" y=\"" + fixed(legend_y) + "\">start</text>";
   out += "<circle cx=\"" + fixed(paths_box.left + 76) + "\" cy=\"" + fixed(legend_y - 4) +
          "\" r=\"4.5\" fill=\"#444\"/>";
   out += "<text x=\"" + fixed(paths_box.left + 86) + "\" y=\"" + fixed(legend_y) + "\">end</text>";
@@ -149,7 +150,8 @@ void error_panel(std::string& out, const trajectory_plot& p) {
   // Decades from the smallest positive error shown (at least 1e-16 of the
   // largest, so a zero does not stretch the axis) to the largest.
   const svg::decade_axis y = svg::decade_axis_of(p.error, error_box);
-  frame(out, error_box, "error-panel", "formation error \xe2\x80\x96z \xe2\x88\x92 z_d\xe2\x80\x96 (log)");
+  frame(out, error_box, "error-panel",
+        "formation error \xe2\x80\x96z \xe2\x88\x92 z_d\xe2\x80\x96 (log)");
   const axis_map x = time_axis(p, error_box);
   x_ticks(out, error_box, x, "t");
   svg::decade_ticks(out, error_box, y);
@@ -191,8 +193,8 @@ std::string svg_of(const trajectory_plot& p) {
   const std::size_t n = p.z.empty() ? 0 : static_cast<std::size_t>(p.z.front().size());
   out.reserve(8192 + std::min(p.z.size(), plot_max_points + 1) * (n + 2) * 24);
   out += svg::document_open(page_width, page_height, p.title);
-  out += "<text x=\"" + fixed(paths_box.left) + "\" y=\"22\" font-size=\"15\">" +
-         escaped(p.title) + "</text>\n";
+  out += "<text x=\"" + fixed(paths_box.left) + "\" y=\"22\" font-size=\"15\">" + escaped(p.title) +
+         "</text>\n";
   paths_panel(out, p);
   error_panel(out, p);
   distance_panel(out, p);

@@ -1,5 +1,6 @@
 // POST /api/v1/potential: the matrix of potential at one configuration
 // (docs/mathematics.md §4) in both domains.
+#include "formation/api/simulation_json.hpp"
 #include "formation/core/potential.hpp"
 #include "responses.hpp"
 #include "routes.hpp"
@@ -16,11 +17,8 @@ void add_potential_routes(router& r, store& db, const limits& bounds) {
       throw invalid_field("/positions", "expected " + std::to_string(t.transform.size()) +
                                             " positions, got " + std::to_string(positions.size()));
     }
-    const json avoidance = field<json>(body, "avoidance");
-    if (!avoidance.is_object()) throw invalid_field("/avoidance", "avoidance is a JSON object");
-    allow_only(avoidance, {"detection_radius", "avoidance_radius"}, "/avoidance");
-    const core::avoidance_radii radii(field<double>(avoidance, "detection_radius", "/avoidance"),
-                                      field<double>(avoidance, "avoidance_radius", "/avoidance"));
+    const core::avoidance_radii radii =
+        avoidance_from_json(field<json>(body, "avoidance"), "/avoidance");
     const core::potential_report in_z = core::potential_matrix(positions, radii);
     const core::transformed_potential in_xi = core::transform_potential(t.transform, in_z);
     json collisions = json::array();

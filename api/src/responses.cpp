@@ -10,8 +10,8 @@ api_error no_stabilizer_error(const core::no_stabilizer& failure) {
       return {422, "proved-impossible", "No stabilizer exists", failure.reason};
     case core::failure_kind::gamma_too_small:
       // Only a γ the caller gave can be too small: it is the field at fault.
-      return {422, "gamma-too-small", "Gamma too small", failure.reason,
-              {{"/gamma", failure.reason}}};
+      return {
+          422, "gamma-too-small", "Gamma too small", failure.reason, {{"/gamma", failure.reason}}};
     case core::failure_kind::not_found:
       break;
   }

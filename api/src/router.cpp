@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cctype>
-#include <string_view>
 #include <exception>
+#include <string_view>
 #include <utility>
 
 #include "formation/api/problem.hpp"
@@ -71,9 +71,9 @@ void router::add(std::string method, std::string pattern, handler h,
 void router::add_upgrade(std::string pattern, std::string protocol, upgrade_handler h) {
   std::vector<std::string> segments = segments_of(pattern);
   handler plain = [](const request& r, const path_params&) -> response {
-    api_error refusal(426, "upgrade-required", "Upgrade Required",
-                      split(r.target).path +
-                          " is a WebSocket endpoint: send an Upgrade: websocket request");
+    api_error refusal(
+        426, "upgrade-required", "Upgrade Required",
+        split(r.target).path + " is a WebSocket endpoint: send an Upgrade: websocket request");
     refusal.headers = {{"Upgrade", "websocket"}, {"Connection", "Upgrade"}};
     throw refusal;
   };

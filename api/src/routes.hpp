@@ -8,8 +8,8 @@
 #include "formation/api/admission.hpp"
 #include "formation/api/limits.hpp"
 #include "formation/api/metrics.hpp"
-#include "formation/api/simulation_jobs.hpp"
 #include "formation/api/router.hpp"
+#include "formation/api/simulation_jobs.hpp"
 #include "formation/api/store.hpp"
 
 namespace formation::api::detail {

@@ -22,8 +22,7 @@ void service::set_readiness_probe(std::function<std::vector<std::string>()> prob
 
 void service::serve_files(const std::filesystem::path& root) {
   files_ = static_files(root);  // a bad root throws here, leaving the old one
-  router_.set_fallback(
-      [this](const request& r, const path_params&) { return files_->serve(r); });
+  router_.set_fallback([this](const request& r, const path_params&) { return files_->serve(r); });
 }
 
 // A run that was computing when the server last stopped cannot finish: say so.
@@ -38,8 +37,7 @@ void service::mark_interrupted_runs() {
 // Transforms stored before listings had summaries get theirs.
 void service::summarize_transforms() {
   for (const std::string& id : db_.fill_summaries("transforms", transform_summary)) {
-    startup_warnings_.push_back("transform " + id +
-                                " cannot be read; it is left out of listings");
+    startup_warnings_.push_back("transform " + id + " cannot be read; it is left out of listings");
   }
 }
 

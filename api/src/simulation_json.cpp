@@ -41,8 +41,9 @@ gains callers_gains(const json& body, const core::transform& t, bool second_orde
   // These shape a stabilizer the server computes only.
   for (const char* key : {"rate", "polish", "objective", "effort_weight"}) {
     if (body.contains(key)) {
-      throw invalid_field(std::string("/") + key,
-                          std::string(key) + " is for a stabilizer the server computes; d is run as given");
+      throw invalid_field(
+          std::string("/") + key,
+          std::string(key) + " is for a stabilizer the server computes; d is run as given");
     }
   }
   const core::cvector d = field<core::cvector>(body, "d");
@@ -58,9 +59,9 @@ gains callers_gains(const json& body, const core::transform& t, bool second_orde
   if (!pairing.empty()) description["pairing"] = pairing;
   if (!second_order) {
     if (body.contains("d2")) throw invalid_field("/d2", "d2 is for double integrators");
-    const core::single_verification v =
-        pairing.empty() ? core::verify_single(t.inverse(), d, stop)
-                        : core::verify_single(t.inverse(), d, pairing, stop);
+    const core::single_verification v = pairing.empty()
+                                            ? core::verify_single(t.inverse(), d, stop)
+                                            : core::verify_single(t.inverse(), d, pairing, stop);
     description["stable"] = v.stable;
     return {d, std::nullopt, v.min_real_part, pairing};
   }
@@ -123,8 +124,9 @@ gains gains_for(const json& body, const core::transform& t, bool second_order,
   detail::read_pairing_choice(body, t.size(), options);
   detail::read_objective(body, design);
   if (design.objective == core::design_objective::assign) {
-    throw invalid_field("/objective", "a simulation's own stabilizer is designed for margin, lq "
-                                      "or transient; assign a spectrum through /stabilizers");
+    throw invalid_field("/objective",
+                        "a simulation's own stabilizer is designed for margin, lq "
+                        "or transient; assign a spectrum through /stabilizers");
   }
   if (second_order && design.objective != core::design_objective::margin) {
     throw invalid_field("/objective", "a double integrator's D1 uses the margin objective");
@@ -169,7 +171,13 @@ core::initial_condition initial_of(const json& body, int n, double min_separatio
   const auto seed = field<std::optional<std::uint64_t>>(random, "seed", "/initial/random");
   const double radius = field<std::optional<double>>(random, "radius", "/initial/random")
                             .value_or(std::max(3.0, std::sqrt(static_cast<double>(n))));
-  return {core::random_positions(n, seed.value_or(1), radius, min_separation), std::nullopt};
+  try {
+    return {core::random_positions(n, seed.value_or(1), radius, min_separation), std::nullopt};
+  } catch (const core::precondition_error& e) {
+    // min_separation comes from the avoidance radius, not from the request
+    throw invalid_field(e.field() == "radius" ? "/initial/random/radius" : "/initial/random",
+                        e.what());
+  }
 }
 
 }  // namespace
@@ -177,11 +185,29 @@ core::initial_condition initial_of(const json& body, int n, double min_separatio
 simulation_setup simulation_from_request(const json& body, store& db, const limits& bounds,
                                          const core::interrupt& stop) {
   if (!body.is_object()) throw invalid_field("", "a simulation request is a JSON object");
-  allow_only(body, {"transform", "transform_id", "formation", "formation_id", "stabilizer_id",
-                    "dynamics", "avoidance", "d", "d2", "gamma", "rate", "polish", "pairing",
-                    "objective", "effort_weight", "domain",
-                    "method", "duration", "sample_interval", "tolerance", "fixed_step",
-                    "collision_radius", "initial"});
+  allow_only(body, {"transform",
+                    "transform_id",
+                    "formation",
+                    "formation_id",
+                    "stabilizer_id",
+                    "dynamics",
+                    "avoidance",
+                    "d",
+                    "d2",
+                    "gamma",
+                    "rate",
+                    "polish",
+                    "pairing",
+                    "objective",
+                    "effort_weight",
+                    "domain",
+                    "method",
+                    "duration",
+                    "sample_interval",
+                    "tolerance",
+                    "fixed_step",
+                    "collision_radius",
+                    "initial"});
   json description;
   // The stabilizer's own transform when only stabilizer_id is given.
   std::optional<json> stored_stabilizer;
@@ -221,10 +247,7 @@ simulation_setup simulation_from_request(const json& body, store& db, const limi
   std::optional<core::avoidance_radii> radii;
   if (body.contains("avoidance") && !body["avoidance"].is_null()) {
     const json& a = body["avoidance"];
-    if (!a.is_object()) throw invalid_field("/avoidance", "avoidance is a JSON object");
-    allow_only(a, {"detection_radius", "avoidance_radius"}, "/avoidance");
-    radii.emplace(field<double>(a, "detection_radius", "/avoidance"),
-                  field<double>(a, "avoidance_radius", "/avoidance"));
+    radii.emplace(avoidance_from_json(a, "/avoidance"));
     description["avoidance"] = a;
   }
   const gains g = gains_for(body, t.transform, second_order, stored_stabilizer, stop, description);
@@ -261,6 +284,22 @@ simulation_setup simulation_from_request(const json& body, store& db, const limi
     return setup;
   } catch (const core::precondition_error& e) {
     throw invalid_field(json_pointer(e.field()), e.what());
+  }
+}
+
+core::avoidance_radii avoidance_from_json(const json& avoidance, const std::string& base) {
+  if (!avoidance.is_object()) throw invalid_field(base, "avoidance is a JSON object");
+  allow_only(avoidance, {"detection_radius", "avoidance_radius"}, base);
+  const auto detection = field<double>(avoidance, "detection_radius", base);
+  const auto radius = field<double>(avoidance, "avoidance_radius", base);
+  try {
+    return core::avoidance_radii(detection, radius);
+  } catch (const core::precondition_error& e) {
+    const std::string& name = e.field();
+    throw invalid_field(name == "detection"   ? base + "/detection_radius"
+                        : name == "avoidance" ? base + "/avoidance_radius"
+                                              : base,
+                        e.what());
   }
 }
 

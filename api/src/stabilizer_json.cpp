@@ -101,25 +101,24 @@ void read_objective(const json& body, core::design_options& options) {
 }
 
 json quality_json(const core::quality_report& q, double effort_weight) {
-  json out = {
-      {"decay_rate", q.decay_rate},
-      {"certified_decay_rate", finite_or_null(q.certified_decay_rate)},
-      {"transient_peak",
-       {{"lower", q.peak.lower},
-        {"upper", finite_or_null(q.peak.upper)},
-        {"time", q.peak.time},
-        {"bound", finite_or_null(q.peak.bound)},
-        {"bound_rate", q.peak.bound_rate}}},
-      {"effort_weight", effort_weight},
-      {"lq_cost", finite_or_null(q.lq_cost)},
-      {"lq_optimum", q.lq_optimum},
-      {"lq_ratio", finite_or_null(q.lq_ratio)},
-      {"stability_radius", q.stability_radius},
-      {"relative_stability_radius", q.relative_stability_radius},
-      {"delay_margin", q.delay_margin ? json(*q.delay_margin) : json(nullptr)},
-      {"sampling_limit", q.sampling_limit ? json(*q.sampling_limit) : json(nullptr)},
-      {"gain_norm", q.gain_norm},
-      {"gain_spread", finite_or_null(q.gain_spread)}};
+  json out = {{"decay_rate", q.decay_rate},
+              {"certified_decay_rate", finite_or_null(q.certified_decay_rate)},
+              {"transient_peak",
+               {{"lower", q.peak.lower},
+                {"upper", finite_or_null(q.peak.upper)},
+                {"time", q.peak.time},
+                {"bound", finite_or_null(q.peak.bound)},
+                {"bound_rate", q.peak.bound_rate}}},
+              {"effort_weight", effort_weight},
+              {"lq_cost", finite_or_null(q.lq_cost)},
+              {"lq_optimum", q.lq_optimum},
+              {"lq_ratio", finite_or_null(q.lq_ratio)},
+              {"stability_radius", q.stability_radius},
+              {"relative_stability_radius", q.relative_stability_radius},
+              {"delay_margin", q.delay_margin ? json(*q.delay_margin) : json(nullptr)},
+              {"sampling_limit", q.sampling_limit ? json(*q.sampling_limit) : json(nullptr)},
+              {"gain_norm", q.gain_norm},
+              {"gain_spread", finite_or_null(q.gain_spread)}};
   if (!q.delay_margin) out["delay_margin_reason"] = q.delay_margin_reason;
   if (!q.sampling_limit) out["sampling_limit_reason"] = q.sampling_limit_reason;
   return out;

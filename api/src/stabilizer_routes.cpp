@@ -3,10 +3,10 @@
 #include "formation/api/compute_budget.hpp"
 #include "formation/api/transform_json.hpp"
 #include "formation/core/double_integrator.hpp"
-#include "formation/core/spectrum.hpp"
-#include "formation/core/stabilizer.hpp"
 #include "formation/core/pairing.hpp"
 #include "formation/core/quality.hpp"
+#include "formation/core/spectrum.hpp"
+#include "formation/core/stabilizer.hpp"
 #include "formation/core/stabilizer_design.hpp"
 #include "formation/core/verification.hpp"
 #include "responses.hpp"
@@ -84,8 +84,8 @@ void describe_design(const core::single_stabilizer& s, const core::design_option
   doc["d"] = s.d;
   doc["ordering"] = s.ordering;
   doc["real"] = s.real;
-  doc["pairing"] = s.pairing.empty() ? core::identity_pairing(static_cast<int>(s.d.size()))
-                                     : s.pairing;
+  doc["pairing"] =
+      s.pairing.empty() ? core::identity_pairing(static_cast<int>(s.d.size())) : s.pairing;
   doc["objective"] = std::string(core::to_string(options.objective));
 }
 
@@ -149,7 +149,8 @@ core::design_options design_options_of(const json& body, int n, bool second_orde
   read_objective(body, options);
   const bool assigning = options.objective == core::design_objective::assign;
   if (body.contains("spectrum") != assigning) {
-    throw invalid_field("/spectrum", "spectrum goes with \"objective\": \"assign\", and only there");
+    throw invalid_field("/spectrum",
+                        "spectrum goes with \"objective\": \"assign\", and only there");
   }
   if (assigning) {
     if (body.contains("rate")) {
@@ -221,8 +222,9 @@ response verify(store& db, const limits& bounds, const request& req) {
   const double effort_weight = effort_weight_of(body);
   const bool report = field<std::optional<bool>>(body, "report").value_or(false);
   if (body.contains("effort_weight") && !report) {
-    throw invalid_field("/effort_weight", "effort_weight weighs the report's LQ cost: it needs "
-                                          "\"report\": true");
+    throw invalid_field("/effort_weight",
+                        "effort_weight weighs the report's LQ cost: it needs "
+                        "\"report\": true");
   }
   const auto d = field<core::cvector>(body, "d");
   if (d.size() != t.transform.size()) {
@@ -278,9 +280,9 @@ response verify(store& db, const limits& bounds, const request& req) {
   json out = budget.run([&] {
     json v = double_json(core::verify_double(inverse, d, *d2, pairing, budget.interrupt()));
     if (report) {
-      v["quality"] = quality_json(core::assess_paired_double(inverse, d, *d2, pairing,
-                                                             {effort_weight, budget.interrupt()}),
-                                  effort_weight);
+      v["quality"] = quality_json(
+          core::assess_paired_double(inverse, d, *d2, pairing, {effort_weight, budget.interrupt()}),
+          effort_weight);
     }
     return v;
   });
@@ -316,11 +318,10 @@ std::optional<json> upgraded_stabilizer(const json& doc, const limits& bounds) {
     const core::transform t = transform_from_spec(doc.at("transform"), bounds);
     const auto d = doc.at("d").get<core::cvector>();
     out["pairing"] = core::identity_pairing(t.size());
-    out["quality"] =
-        quality_json(second_order
-                         ? core::assess_double(t.inverse(), d, doc.at("d2").get<core::cvector>())
-                         : core::assess_single(t.inverse(), d),
-                     1.0);
+    out["quality"] = quality_json(
+        second_order ? core::assess_double(t.inverse(), d, doc.at("d2").get<core::cvector>())
+                     : core::assess_single(t.inverse(), d),
+        1.0);
   } catch (const std::exception&) {
     // Left without a report; the renamed fields still serve every reader.
   }

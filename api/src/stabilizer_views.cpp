@@ -2,6 +2,8 @@
 //   GET /api/v1/stabilizers/{id}/gain            K_z = Φ⁻¹DP and K_ξ = DPΦ⁻¹
 //   GET /api/v1/stabilizers/{id}/transient       ‖e^{Ft}‖₂ over a time grid
 //   GET /api/v1/stabilizers/{id}/transient.svg   the same, drawn (with ?compare=)
+#include "stabilizer_views.hpp"
+
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -17,7 +19,6 @@
 #include "formation/core/quality.hpp"
 #include "responses.hpp"
 #include "routes.hpp"
-#include "stabilizer_views.hpp"
 
 namespace formation::api::detail {
 namespace {
@@ -97,8 +98,8 @@ transient_request transient_request_of(const json& doc, const std::string& query
     throw bad_request("horizon must be > 0 and at most 1e6");
   }
   const double points = query_number(query, "points", default_points);
-  const double most = static_cast<double>(
-      std::min<long>(bounds.max_samples, core::max_transient_points));
+  const double most =
+      static_cast<double>(std::min<long>(bounds.max_samples, core::max_transient_points));
   if (!(points >= 2.0 && points <= most) || points != std::floor(points)) {
     throw bad_request("points must be a whole number from 2 to " +
                       std::to_string(static_cast<long>(most)) + " (--max-samples)");
@@ -109,11 +110,11 @@ transient_request transient_request_of(const json& doc, const std::string& query
 
 core::transient_curve curve_of(const stored_gain& g, const transient_request& r,
                                const compute_budget& budget) {
-  const bool real = g.inverse.imag().cwiseAbs().maxCoeff() == 0.0 &&
-                    g.d.imag().cwiseAbs().maxCoeff() == 0.0;
+  const bool real =
+      g.inverse.imag().cwiseAbs().maxCoeff() == 0.0 && g.d.imag().cwiseAbs().maxCoeff() == 0.0;
   budget.admit(cost::transient_curve(g.n, g.second_order, real, r.points),
-               "the transient curve of " + std::to_string(r.points) + " points at n = " +
-                   std::to_string(g.n));
+               "the transient curve of " + std::to_string(r.points) +
+                   " points at n = " + std::to_string(g.n));
   return budget.run([&] {
     const core::cmatrix k = core::paired_gain(g.inverse, g.d, g.pairing);
     if (!g.second_order) {
@@ -159,26 +160,29 @@ json curve_json(const core::transient_curve& c, const transient_request& r) {
 }
 
 void add_stabilizer_view_routes(router& r, store& db, const limits& bounds) {
-  r.add("GET", "/api/v1/stabilizers/{id}/gain",
-        [&db, &bounds](const request&, const path_params& p) {
-          return gain_response(stored_gain_of(load(db, "stabilizers", p.at("id")), bounds));
-        },
-        route_cost::compute);
-  r.add("GET", "/api/v1/stabilizers/{id}/transient",
-        [&db, &bounds](const request& req, const path_params& p) {
-          const compute_budget budget(bounds, req.abandoned);
-          const json doc = load(db, "stabilizers", p.at("id"));
-          const transient_request t = transient_request_of(doc, split(req.target).query, bounds);
-          json out = curve_json(curve_of(stored_gain_of(doc, bounds), t, budget), t);
-          out["dynamics"] = doc.value("dynamics", std::string("single"));
-          return json_response(200, out);
-        },
-        route_cost::compute);
-  r.add("GET", "/api/v1/stabilizers/{id}/transient.svg",
-        [&db, &bounds](const request& req, const path_params& p) {
-          return transient_svg_response(db, bounds, req, p.at("id"));
-        },
-        route_cost::compute);
+  r.add(
+      "GET", "/api/v1/stabilizers/{id}/gain",
+      [&db, &bounds](const request&, const path_params& p) {
+        return gain_response(stored_gain_of(load(db, "stabilizers", p.at("id")), bounds));
+      },
+      route_cost::compute);
+  r.add(
+      "GET", "/api/v1/stabilizers/{id}/transient",
+      [&db, &bounds](const request& req, const path_params& p) {
+        const compute_budget budget(bounds, req.abandoned);
+        const json doc = load(db, "stabilizers", p.at("id"));
+        const transient_request t = transient_request_of(doc, split(req.target).query, bounds);
+        json out = curve_json(curve_of(stored_gain_of(doc, bounds), t, budget), t);
+        out["dynamics"] = doc.value("dynamics", std::string("single"));
+        return json_response(200, out);
+      },
+      route_cost::compute);
+  r.add(
+      "GET", "/api/v1/stabilizers/{id}/transient.svg",
+      [&db, &bounds](const request& req, const path_params& p) {
+        return transient_svg_response(db, bounds, req, p.at("id"));
+      },
+      route_cost::compute);
 }
 
 }  // namespace formation::api::detail

@@ -20,12 +20,12 @@ std::optional<double> pace_of(const json& message, const char* key, double fallb
   const auto found = message.find(key);
   if (found == message.end()) return fallback;
   if (*found == "max") return std::nullopt;
-  const bool within = found->is_number() && found->get<double>() >= low &&
-                      found->get<double>() <= high;
+  const bool within =
+      found->is_number() && found->get<double>() >= low && found->get<double>() <= high;
   if (!within) {
     throw invalid_field(std::string("/") + key, std::string(key) + " is a number in [" +
-                                                    bound_text(low) + ", " +
-                                                    bound_text(high) + "] or \"max\"");
+                                                    bound_text(low) + ", " + bound_text(high) +
+                                                    "] or \"max\"");
   }
   return found->get<double>();
 }

@@ -23,8 +23,9 @@ stream::upgrade open_foxglove(const request& r, const limits& bounds) {
 void add_stream_routes(router& r, const limits& bounds) {
   r.add_upgrade("/api/v1/stream", stream::json_protocol, open_live);
   r.add_upgrade("/api/v1/simulations/{id}/stream", stream::json_protocol, open_replay);
-  r.add_upgrade("/foxglove", stream::foxglove_protocol,
-                [&bounds](const request& q, const path_params&) { return open_foxglove(q, bounds); });
+  r.add_upgrade(
+      "/foxglove", stream::foxglove_protocol,
+      [&bounds](const request& q, const path_params&) { return open_foxglove(q, bounds); });
 }
 
 }  // namespace formation::api::detail

@@ -34,8 +34,8 @@ std::string replay_job_name(const std::string& id) {
 
 }  // namespace
 
-live_stream start_live(service& s, const start& message, std::shared_ptr<pacer> clock,
-                       emit_fn emit, done_fn done) {
+live_stream start_live(service& s, const start& message, std::shared_ptr<pacer> clock, emit_fn emit,
+                       done_fn done) {
   simulation_runner runner(s.db(), s.bounds(), s.admission(), s.jobs());
   const compute_budget setup_budget(s.bounds());
   runner.admit(message.simulation, setup_budget);
@@ -83,25 +83,23 @@ void check_live(service& s, const json& simulation) {
 
 void start_replay(service& s, const std::string& id, std::shared_ptr<pacer> clock, emit_fn emit,
                   done_fn done) {
-  auto stored = std::make_shared<stored_run>(
-      load_stored_run(s.db(), id).value_or(stored_run{}));
+  auto stored = std::make_shared<stored_run>(load_stored_run(s.db(), id).value_or(stored_run{}));
   if (stored->id.empty()) throw not_found("no stored trajectory for simulation \"" + id + "\"");
   const limits bounds = s.bounds();
   metrics& stats = s.metrics();
-  const auto job = s.jobs().start(replay_job_name(id), [stored, bounds, clock, &stats,
-                                                        emit = std::move(emit),
-                                                        done = std::move(done)](
-                                                           simulation_jobs::job&) {
-    const producer_count counted(stats);
-    try {
-      (void)replay(*stored, bounds, *clock, emit);
-      done({{{"type", "summary"},
-             {"simulation_id", stored->id},
-             {"summary", stored->document.value("summary", json::object())}}});
-    } catch (const std::exception&) {
-      done(failure());
-    }
-  });
+  const auto job =
+      s.jobs().start(replay_job_name(id), [stored, bounds, clock, &stats, emit = std::move(emit),
+                                           done = std::move(done)](simulation_jobs::job&) {
+        const producer_count counted(stats);
+        try {
+          (void)replay(*stored, bounds, *clock, emit);
+          done({{{"type", "summary"},
+                 {"simulation_id", stored->id},
+                 {"summary", stored->document.value("summary", json::object())}}});
+        } catch (const std::exception&) {
+          done(failure());
+        }
+      });
   job->set_waker([clock] { clock->stop(); });
   if (job->cancel) clock->stop();
 }

@@ -22,9 +22,9 @@ json_session::decision json_session::on_text(const std::string& text) {
   }
   if (auto* s = std::get_if<start>(&c)) {
     if (pacer_ || replay_id_) {
-      return answer{error_message(bad_request(
-          replay_id_ ? "a replay starts by itself: no start message"
-                     : "the stream has already started"))};
+      return answer{
+          error_message(bad_request(replay_id_ ? "a replay starts by itself: no start message"
+                                               : "the stream has already started"))};
     }
     return begin{std::move(*s)};
   }
@@ -53,8 +53,8 @@ void json_session::retarget_run(const retarget& r) {
   core::desired_formation next = formation_from_spec(r.formation, service_.bounds(), "/formation");
   if (next.size() != live_->agents) {
     throw invalid_field("/formation", "the new formation has " + std::to_string(next.size()) +
-                                          " points, the stream " +
-                                          std::to_string(live_->agents) + " agents");
+                                          " points, the stream " + std::to_string(live_->agents) +
+                                          " agents");
   }
   live_->run->retarget(std::move(next), r.formation);
 }

@@ -22,11 +22,20 @@ std::string escaped(const std::string& text) {
   std::string out;
   for (const char c : text) {
     switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -46,7 +55,10 @@ std::vector<double> nice_ticks(double low, double high, int target) {
   const double raw = (high - low) / target;
   const double magnitude = std::pow(10.0, std::floor(std::log10(raw)));
   const double fraction = raw / magnitude;
-  const double step = (fraction < 1.5 ? 1 : fraction < 3.5 ? 2 : fraction < 7.5 ? 5 : 10) *
+  const double step = (fraction < 1.5   ? 1
+                       : fraction < 3.5 ? 2
+                       : fraction < 7.5 ? 5
+                                        : 10) *
                       magnitude;
   std::vector<double> out;
   for (double v = std::ceil(low / step) * step; v <= high + step * 1e-9; v += step) {
@@ -61,8 +73,7 @@ std::string tick_label(double v) {
   return buffer;
 }
 
-decade_axis decade_axis_of(const std::vector<double>& values, const box& b,
-                           double dynamic_range) {
+decade_axis decade_axis_of(const std::vector<double>& values, const box& b, double dynamic_range) {
   double largest = 0.0;
   for (const double v : values) {
     if (std::isfinite(v)) largest = std::max(largest, v);
@@ -91,11 +102,10 @@ void decade_ticks(std::string& out, const box& b, const decade_axis& y) {
 
 void frame(std::string& out, const box& b, const std::string& id, const std::string& title) {
   out += "<g id=\"" + id + "\">\n";
-  out += "<text x=\"" + fixed(b.left) + "\" y=\"" + fixed(b.top - 10) +
-         "\" font-weight=\"bold\">" + escaped(title) + "</text>\n";
-  out += "<rect x=\"" + fixed(b.left) + "\" y=\"" + fixed(b.top) + "\" width=\"" +
-         fixed(b.width) + "\" height=\"" + fixed(b.height) +
-         "\" fill=\"none\" stroke=\"#444\"/>\n";
+  out += "<text x=\"" + fixed(b.left) + "\" y=\"" + fixed(b.top - 10) + "\" font-weight=\"bold\">" +
+         escaped(title) + "</text>\n";
+  out += "<rect x=\"" + fixed(b.left) + "\" y=\"" + fixed(b.top) + "\" width=\"" + fixed(b.width) +
+         "\" height=\"" + fixed(b.height) + "\" fill=\"none\" stroke=\"#444\"/>\n";
 }
 
 void x_ticks(std::string& out, const box& b, const axis_map& x, const std::string& label) {
@@ -111,10 +121,10 @@ void x_ticks(std::string& out, const box& b, const axis_map& x, const std::strin
 }
 
 void y_tick(std::string& out, const box& b, double py, const std::string& label) {
-  out += "<line x1=\"" + fixed(b.left - 4) + "\" y1=\"" + fixed(py) + "\" x2=\"" +
-         fixed(b.left) + "\" y2=\"" + fixed(py) + "\" stroke=\"#444\"/>";
-  out += "<text x=\"" + fixed(b.left - 6) + "\" y=\"" + fixed(py + 4) +
-         "\" text-anchor=\"end\">" + label + "</text>\n";
+  out += "<line x1=\"" + fixed(b.left - 4) + "\" y1=\"" + fixed(py) + "\" x2=\"" + fixed(b.left) +
+         "\" y2=\"" + fixed(py) + "\" stroke=\"#444\"/>";
+  out += "<text x=\"" + fixed(b.left - 6) + "\" y=\"" + fixed(py + 4) + "\" text-anchor=\"end\">" +
+         label + "</text>\n";
 }
 
 void horizontal_line(std::string& out, const box& b, double py, const std::string& id,
@@ -128,9 +138,8 @@ void horizontal_line(std::string& out, const box& b, double py, const std::strin
 
 std::string document_open(double width, double height, const std::string& title) {
   std::string out = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
-  out += "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + fixed(width, 0) +
-         "\" height=\"" + fixed(height, 0) + "\" viewBox=\"0 0 " + fixed(width, 0) + " " +
-         fixed(height, 0) +
+  out += "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + fixed(width, 0) + "\" height=\"" +
+         fixed(height, 0) + "\" viewBox=\"0 0 " + fixed(width, 0) + " " + fixed(height, 0) +
          "\" font-family=\"DejaVu Sans, Helvetica, Arial, sans-serif\" font-size=\"12\">\n";
   out += "<title>" + escaped(title) + "</title>\n";
   out += "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";

@@ -38,8 +38,7 @@ std::vector<std::string> compared_ids(const std::string& query) {
     if (id.empty()) throw bad_request("compare is a comma-separated list of stabilizer ids");
     ids.push_back(id);
     if (ids.size() > max_compared) {
-      throw bad_request("compare names at most " + std::to_string(max_compared) +
-                        " stabilizers");
+      throw bad_request("compare names at most " + std::to_string(max_compared) + " stabilizers");
     }
     from = comma + 1;
   }
@@ -48,7 +47,8 @@ std::vector<std::string> compared_ids(const std::string& query) {
 
 std::string label_of(const json& doc, const std::string& id, const core::transient_curve& c) {
   const auto pairing = doc.value("pairing", std::vector<int>{});
-  const bool given = pairing.empty() || pairing == core::identity_pairing(static_cast<int>(pairing.size()));
+  const bool given =
+      pairing.empty() || pairing == core::identity_pairing(static_cast<int>(pairing.size()));
   const double peak = *std::max_element(c.norms.begin(), c.norms.end());
   return id + ": " + doc.value("objective", std::string("margin")) + ", " +
          (given ? "given" : "permuted") + " pairing, peak " + svg::world(peak);
@@ -61,15 +61,17 @@ void draw(std::string& out, const std::vector<labelled_curve>& curves, bool seco
   const auto& times = curves.front().curve.times;
   const svg::axis_map x{times.front(), times.back(), panel.left, panel.right()};
   svg::frame(out, panel, "transient-panel",
-             second_order ? "\xe2\x80\x96" "e^{Mt}\xe2\x80\x96\xe2\x82\x82 (log)"
-                          : "\xe2\x80\x96" "e^{\xe2\x88\x92Kt}\xe2\x80\x96\xe2\x82\x82 (log)");
+             second_order ? "\xe2\x80\x96"
+                            "e^{Mt}\xe2\x80\x96\xe2\x82\x82 (log)"
+                          : "\xe2\x80\x96"
+                            "e^{\xe2\x88\x92Kt}\xe2\x80\x96\xe2\x82\x82 (log)");
   svg::x_ticks(out, panel, x, "t");
   svg::decade_ticks(out, panel, y);
   svg::horizontal_line(out, panel, y(1.0), "unit-line", "#888", "2 3", "1");
   for (std::size_t i = 0; i < curves.size(); ++i) {
     const char* colour = svg::palette[i % svg::palette.size()];
-    svg::series(out, "curve-" + std::to_string(i), curves[i].curve.times, curves[i].curve.norms,
-                x, y, max_drawn_points, colour, dash_patterns[i % dash_patterns.size()]);
+    svg::series(out, "curve-" + std::to_string(i), curves[i].curve.times, curves[i].curve.norms, x,
+                y, max_drawn_points, colour, dash_patterns[i % dash_patterns.size()]);
   }
   out += "</g>\n<g id=\"legend\">\n";
   for (std::size_t i = 0; i < curves.size(); ++i) {
@@ -78,10 +80,9 @@ void draw(std::string& out, const std::vector<labelled_curve>& curves, bool seco
     out += "<line x1=\"" + svg::fixed(left) + "\" y1=\"" + svg::fixed(line_y) + "\" x2=\"" +
            svg::fixed(left + 28) + "\" y2=\"" + svg::fixed(line_y) + "\" stroke=\"" +
            svg::palette[i % svg::palette.size()] + "\" stroke-width=\"2\"" +
-           (i % dash_patterns.size() == 0
-                ? std::string()
-                : std::string(" stroke-dasharray=\"") + dash_patterns[i % dash_patterns.size()] +
-                      "\"") +
+           (i % dash_patterns.size() == 0 ? std::string()
+                                          : std::string(" stroke-dasharray=\"") +
+                                                dash_patterns[i % dash_patterns.size()] + "\"") +
            "/>";
     out += "<text x=\"" + svg::fixed(left + 36) + "\" y=\"" + svg::fixed(line_y + 4) +
            "\" font-size=\"11\">" + svg::escaped(curves[i].label) + "</text>\n";

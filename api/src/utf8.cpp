@@ -20,7 +20,7 @@ std::size_t sequence_length(std::string_view s, std::size_t& bad) noexcept {
     length = 2;
   } else if (lead >= 0xE0 && lead <= 0xEF) {
     length = 3;
-    if (lead == 0xE0) low = 0xA0;  // no overlongs
+    if (lead == 0xE0) low = 0xA0;   // no overlongs
     if (lead == 0xED) high = 0x9F;  // no surrogates
   } else if (lead >= 0xF0 && lead <= 0xF4) {
     length = 4;
@@ -58,8 +58,8 @@ std::string printable_utf8(std::string_view s, std::size_t max_bytes) {
   while (!s.empty()) {
     std::size_t bad = 0;
     const std::size_t n = sequence_length(s, bad);
-    const bool control = n == 1 && (static_cast<unsigned char>(s[0]) < 0x20 || s[0] == 0x7F) &&
-                         s[0] != '\t';
+    const bool control =
+        n == 1 && (static_cast<unsigned char>(s[0]) < 0x20 || s[0] == 0x7F) && s[0] != '\t';
     const std::string_view piece = n == 0 || control ? replacement : s.substr(0, n);
     if (out.size() + piece.size() > max_bytes) {
       out += ellipsis;

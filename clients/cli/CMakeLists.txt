@@ -70,7 +70,7 @@ if(FORMATION_BUILD_TESTS)
     COMMAND ${check} 0 "double integrator" "stopped: completed"
             -- ${cli} --dynamics double --simulate 60 --start line)
   add_test(NAME cli.simulate_bad_radii
-    COMMAND ${check} 2 "field: avoidance/detection_radius" -- ${cli} --simulate 5 --avoidance 0.4,1)
+    COMMAND ${check} 2 "field: avoidance[)]" -- ${cli} --simulate 5 --avoidance 0.4,1)
   add_test(NAME cli.simulate_bad_duration
     COMMAND ${check} 2 "field: simulate" -- ${cli} --simulate -1)
   add_test(NAME cli.simulate_paper_formation_needs_six

@@ -637,7 +637,11 @@ int run(const cli_options& o) {
     if (radii.size() != 2) {
       throw fc::precondition_error("avoidance", "expected R,r (two numbers)");
     }
-    (void)fc::avoidance_radii(radii[0], radii[1]);  // checked before anything is printed
+    try {  // checked before anything is printed
+      (void)fc::avoidance_radii(radii[0], radii[1]);
+    } catch (const fc::precondition_error& e) {  // both radii come from --avoidance R,r
+      throw fc::precondition_error("avoidance", e.what());
+    }
     simulation.avoidance.emplace(radii[0], radii[1]);
   }
   std::ostream& out = std::cout;

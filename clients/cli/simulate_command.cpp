@@ -73,7 +73,13 @@ int run_simulation(std::ostream& out, const fc::transform& phi, const fc::cvecto
   }
   const int n = phi.size();
   std::optional<fc::avoidance_radii> radii;
-  if (request.avoidance) radii.emplace(request.avoidance->first, request.avoidance->second);
+  if (request.avoidance) {
+    try {
+      radii.emplace(request.avoidance->first, request.avoidance->second);
+    } catch (const fc::precondition_error& e) {  // both radii come from --avoidance R,r
+      throw fc::precondition_error("avoidance", e.what());
+    }
+  }
   const fc::desired_formation goal = make_formation(request, n);
   const fc::formation_dynamics dynamics(phi, d, goal, radii, d2);
   fc::simulation_options options;

@@ -55,8 +55,8 @@ struct secular_terms {
       const double inv_im = -q_im / distance;
       const double t_re = weight_re(i) * inv_re - weight_im(i) * inv_im;
       const double t_im = weight_re(i) * inv_im + weight_im(i) * inv_re;
-      double term[6] = {t_re, t_im, t_re * inv_re - t_im * inv_im,
-                        t_re * inv_im + t_im * inv_re, inv_re, inv_im};
+      double term[6] = {t_re,   t_im,  t_re * inv_re - t_im * inv_im, t_re * inv_im + t_im * inv_re,
+                        inv_re, inv_im};
       if (distance < nearest_distance) {
         nearest_distance = distance;
         nearest = i;

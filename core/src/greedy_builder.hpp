@@ -55,8 +55,7 @@ class greedy_builder {
   using vector = typename k::vector;
 
  public:
-  greedy_builder(const cmatrix& inverse, int screened, const interrupt& stop,
-                 trial_method method)
+  greedy_builder(const cmatrix& inverse, int screened, const interrupt& stop, trial_method method)
       : a_(k::from(inverse)),
         screened_(std::max(1, screened)),
         stop_(stop),
@@ -165,7 +164,7 @@ class greedy_builder {
     std::vector<int> banned;     // indices not to be chosen next (after a backtrack)
     vector d;                    // d over S, in the order of `chosen`
     matrix schur;                // Schur complement of A_SS over `remaining`
-    double ratio = 1.0;         // ρ of D_S A_SS
+    double ratio = 1.0;          // ρ of D_S A_SS
     // D_S A_SS = x diag(lambda) y with y = x⁻¹, when `spectral` is set.
     cvector lambda;
     cmatrix x;
@@ -314,8 +313,8 @@ class greedy_builder {
     }
     const double size = closed_loop.norm();
     const cvector xp = x * test_vector;
-    const cvector right = closed_loop.template cast<complex>() * xp -
-                          x * chosen.roots.cwiseProduct(test_vector);
+    const cvector right =
+        closed_loop.template cast<complex>() * xp - x * chosen.roots.cwiseProduct(test_vector);
     const cvector yp = y.transpose() * test_vector;
     const cvector left = closed_loop.transpose().template cast<complex>() * yp -
                          y.transpose() * chosen.roots.cwiseProduct(test_vector);
@@ -408,7 +407,6 @@ class greedy_builder {
   double tol_;
   builder_state state_;
 };
-
 
 // Candidate first indices: largest |a_jj| first.
 inline std::vector<int> first_indices(const cmatrix& a, std::size_t how_many) {

@@ -100,8 +100,9 @@ descent_result minimise_bfgs(const objective_function& f, rvector x0, evaluation
     at = std::move(step->at);
     out.value = at.value;
     ++out.iterations;
-    small_decreases =
-        decrease <= decrease_tolerance * std::max(1.0, std::abs(at.value)) ? small_decreases + 1 : 0;
+    small_decreases = decrease <= decrease_tolerance * std::max(1.0, std::abs(at.value))
+                          ? small_decreases + 1
+                          : 0;
     if (small_decreases >= 2) {
       out.stopped_because = "relative decrease below tolerance";
       break;

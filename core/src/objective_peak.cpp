@@ -10,8 +10,8 @@ namespace formation::core::detail {
 namespace {
 
 constexpr double infinity = std::numeric_limits<double>::infinity();
-constexpr int schatten_half = 4;  // m: ‖E‖₂ ≤ (tr (EᴴE)^m)^{1/2m} ≤ n^{1/2m}‖E‖₂
-constexpr double softness = 16.0; // p of the soft maximum over the samples
+constexpr int schatten_half = 4;   // m: ‖E‖₂ ≤ (tr (EᴴE)^m)^{1/2m} ≤ n^{1/2m}‖E‖₂
+constexpr double softness = 16.0;  // p of the soft maximum over the samples
 
 // (EᴴE)^{m−1}
 cmatrix gram_power(const cmatrix& gram, int power) {
@@ -54,7 +54,8 @@ loop_value sampled_peak_value(const cmatrix& a, const cvector& d, const std::vec
   const gain_schur schur = schur_of_gain(k);
   const double n = static_cast<double>(a.rows());
   const double s = k.trace().real() / n;
-  if (!(schur.decay_rate > 0.0) || !(s > 0.0)) return {infinity, cvector(), schur.decay_rate, cvector()};
+  if (!(schur.decay_rate > 0.0) || !(s > 0.0))
+    return {infinity, cvector(), schur.decay_rate, cvector()};
   // Outside the window's reach (time scales of K̂ within a decade of its ends)
   // the samples would miss the dynamics: not in the domain.
   const double fast = schur.t.diagonal().cwiseAbs().maxCoeff() / s;

@@ -21,8 +21,8 @@ loop_value unstable(double decay_rate) { return {infinity, cvector(), decay_rate
 // and (P M)_{jj} = M_{σ(j), j}.
 cvector slope_of(const gain_schur& s, const cmatrix& b_schur, const cmatrix& a,
                  const std::vector<int>& pairing) {
-  const cmatrix left = s.u * b_schur;        // U B̃
-  const cmatrix right = s.u.adjoint() * a;   // Uᴴ A
+  const cmatrix left = s.u * b_schur;       // U B̃
+  const cmatrix right = s.u.adjoint() * a;  // Uᴴ A
   const Eigen::Index n = a.rows();
   cvector slope(n);
   for (Eigen::Index j = 0; j < n; ++j) {
@@ -160,8 +160,8 @@ loop_value transient_value(const cmatrix& a, const cvector& d, const std::vector
   const double smallest = lambda(0);
   const double largest = lambda(n - 1);
   if (!(smallest > 0.0) || !std::isfinite(largest)) return unstable(s.decay_rate);
-  const rvector up = (lambda.array() / largest).pow(power);       // (λ/λ_max)^p
-  const rvector down = (smallest / lambda.array()).pow(power);    // (λ_min/λ)^p
+  const rvector up = (lambda.array() / largest).pow(power);     // (λ/λ_max)^p
+  const rvector down = (smallest / lambda.array()).pow(power);  // (λ_min/λ)^p
   const double up_sum = up.sum();
   const double down_sum = down.sum();
   const double value =
@@ -170,8 +170,8 @@ loop_value transient_value(const cmatrix& a, const cvector& d, const std::vector
   loop_value out{value, cvector(), s.decay_rate, cvector()};
   if (!with_slope) return out;
   // W in the eigenbasis of P: λ^{p−1}/Σλ^p − λ^{−p−1}/Σλ^{−p}.
-  const rvector w_diagonal = (up.array() / lambda.array()) / up_sum -
-                             (down.array() / lambda.array()) / down_sum;
+  const rvector w_diagonal =
+      (up.array() / lambda.array()) / up_sum - (down.array() / lambda.array()) / down_sum;
   const cmatrix& v = eigen.eigenvectors();
   const cmatrix w = v * w_diagonal.cast<complex>().asDiagonal() * v.adjoint();
   const auto z = solve_schur_dual_lyapunov(s, cmatrix(0.5 * (w + w.adjoint())));

@@ -8,9 +8,9 @@
 #include <string>
 #include <utility>
 
+#include "chain_start.hpp"
 #include "formation/core/error.hpp"
 #include "formation/core/pairing.hpp"
-#include "chain_start.hpp"
 #include "objectives_detail.hpp"
 
 namespace formation::core {
@@ -154,14 +154,16 @@ detail::peak_window grid_for(const cmatrix& inverse, const cvector& d,
 double sampled_peak(const cmatrix& inverse, const cvector& d, const std::vector<int>& pairing,
                     const cvector& grid_of) {
   require_loop(inverse, d, pairing);
-  return detail::sampled_peak_value(inverse, d, pairing, grid_for(inverse, d, pairing, grid_of), false).value;
+  return detail::sampled_peak_value(inverse, d, pairing, grid_for(inverse, d, pairing, grid_of),
+                                    false)
+      .value;
 }
 
 objective_slope sampled_peak_slope(const cmatrix& inverse, const cvector& d,
                                    const std::vector<int>& pairing, const cvector& grid_of) {
   require_loop(inverse, d, pairing);
-  auto v = detail::sampled_peak_value(inverse, d, pairing, grid_for(inverse, d, pairing, grid_of),
-                                      true);
+  auto v =
+      detail::sampled_peak_value(inverse, d, pairing, grid_for(inverse, d, pairing, grid_of), true);
   return {v.value, std::move(v.slope)};
 }
 
@@ -208,8 +210,8 @@ struct lq_descent {
 // parameters of `phases` (signs of a real start kept); nullopt when J is not
 // finite there (a start whose P is not numerically positive definite).
 std::optional<lq_descent> descend_lq(const cmatrix& inverse, const cvector& start,
-                      const std::vector<int>& pairing, const objective_options& options,
-                      bool phases) {
+                                     const std::vector<int>& pairing,
+                                     const objective_options& options, bool phases) {
   const double r = options.effort_weight;
   const Eigen::Index n = start.size();
   const gain_parameters parameters(start, phases);
@@ -261,9 +263,13 @@ optimised_gain minimise_lq(const cmatrix& inverse, const cvector& d0,
   const bool phases = needs_phases(inverse, d0);
   std::optional<lq_descent> from_d0 = descend_lq(inverse, d0, pairing, options, phases);
   if (!from_d0) not_stabilizing();  // c·d₀ is as stable as d₀
-  optimised_gain out{std::move(from_d0->d),       start.value,
-                     from_d0->scaled_value,       from_d0->descent.value,
-                     from_d0->descent.iterations, from_d0->descent.stopped_because, std::nullopt};
+  optimised_gain out{std::move(from_d0->d),
+                     start.value,
+                     from_d0->scaled_value,
+                     from_d0->descent.value,
+                     from_d0->descent.iterations,
+                     from_d0->descent.stopped_because,
+                     std::nullopt};
   // The chain start is built on P·A (row k is row σ(k) of A): eig(A·D·P) = eig(D·P·A).
   const std::optional<cvector> chain =
       options.chain_start
@@ -323,11 +329,11 @@ optimised_gain minimise_transient(const cmatrix& inverse, const cvector& d0,
   // The measure is scale-free: scale to the rate, or back to the start's decay rate.
   cvector d = parameters.gain(descent.x);
   const double decay = detail::schur_of_gain(detail::paired_gain(inverse, d, pairing)).decay_rate;
-  const double c = options.rate ? *options.rate / decay * (1.0 + rate_margin)
-                                : start.decay_rate / decay;
+  const double c =
+      options.rate ? *options.rate / decay * (1.0 + rate_margin) : start.decay_rate / decay;
   d *= c;
-  return {std::move(d),     start.value,          start.value,
-          descent.value,    descent.iterations,   descent.stopped_because,
+  return {std::move(d),  start.value,        start.value,
+          descent.value, descent.iterations, descent.stopped_because,
           std::nullopt};
 }
 

@@ -20,14 +20,13 @@ inline double ring_weight(double d2, double r2, double big_r2) {
 avoidance_radii::avoidance_radii(double detection, double avoidance)
     : detection_(detection), avoidance_(avoidance) {
   if (!std::isfinite(detection) || !std::isfinite(avoidance)) {
-    throw precondition_error("avoidance", "detection and avoidance radii must be finite");
+    throw precondition_error("radii", "detection and avoidance radii must be finite");
   }
   if (!(avoidance > 0.0)) {
-    throw precondition_error("avoidance/avoidance_radius", "avoidance radius r must be > 0");
+    throw precondition_error("avoidance", "avoidance radius r must be > 0");
   }
   if (!(detection > avoidance)) {
-    throw precondition_error("avoidance/detection_radius",
-                             "detection radius R must exceed the avoidance radius r");
+    throw precondition_error("detection", "detection radius R must exceed the avoidance radius r");
   }
 }
 

@@ -1,6 +1,5 @@
 // The quality report of a diagonal stabilizer (docs/stabilizers.md).
 #include "formation/core/quality.hpp"
-#include "formation/core/verification.hpp"
 
 #include <cmath>
 #include <limits>
@@ -9,6 +8,7 @@
 
 #include "formation/core/error.hpp"
 #include "formation/core/spectrum.hpp"
+#include "formation/core/verification.hpp"
 #include "quality_detail.hpp"
 
 namespace formation::core {
@@ -17,7 +17,6 @@ namespace {
 constexpr double infinity = std::numeric_limits<double>::infinity();
 constexpr double radius_tolerance = 1e-4;
 const char* const unstable_reason = "the loop is not stable";
-
 
 void require_options(const quality_options& options) {
   if (!std::isfinite(options.effort_weight) || !(options.effort_weight > 0.0)) {
@@ -57,8 +56,8 @@ double double_delay_margin(const cvector& sigma, double gamma) {
   double tau = infinity;
   for (const complex& s : sigma) {
     const double a = std::norm(s);
-    const double w2 = 0.5 * (a * gamma * gamma + std::sqrt(a * a * gamma * gamma * gamma * gamma +
-                                                           4.0 * a));
+    const double w2 =
+        0.5 * (a * gamma * gamma + std::sqrt(a * a * gamma * gamma * gamma * gamma + 4.0 * a));
     const double omega = std::sqrt(w2);
     for (const double w : {omega, -omega}) {
       // −wτ ≡ φ (mod 2π) with φ = arg(w²/(σ(1 + iγw))).

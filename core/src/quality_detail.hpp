@@ -38,9 +38,9 @@ struct loop_schur {
 [[nodiscard]] std::optional<cmatrix> certify_rate(const loop_schur& s, double alpha);
 
 struct decay_certificate {
-  double rate = 0.0;         // the largest certified α found (−∞: none)
-  double tail_rate = 0.0;    // α of the a-priori bound used by the peak
-  double tail_bound = 0.0;   // √cond(P) at tail_rate (+∞: none)
+  double rate = 0.0;        // the largest certified α found (−∞: none)
+  double tail_rate = 0.0;   // α of the a-priori bound used by the peak
+  double tail_bound = 0.0;  // √cond(P) at tail_rate (+∞: none)
 };
 // Bisection on α ∈ [0, decay_rate] to 0.1 % of decay_rate; tail at rate/2.
 [[nodiscard]] decay_certificate certify_decay(const loop_schur& s, double decay_rate,

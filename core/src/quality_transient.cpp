@@ -83,7 +83,10 @@ class peak_march {
   using vector = column_of<M>;
 
   peak_march(const M& f, double mu, const decay_certificate& c)
-      : f_(f), mu_(mu), c_(c), n_(f.rows()),
+      : f_(f),
+        mu_(mu),
+        c_(c),
+        n_(f.rows()),
         slack_(1.0 + 64.0 * static_cast<double>(f.rows()) * eps),
         h0_(std::log(growth_) / mu) {
     steps_.push_back(exponential(M(f * h0_)));
@@ -270,8 +273,8 @@ void require_curve(const cmatrix& gain, const char* field, double horizon, int p
     throw precondition_error("horizon", "horizon must be finite and > 0");
   }
   if (points < 2 || points > max_transient_points) {
-    throw precondition_error("points", "points must be 2 to " +
-                                           std::to_string(max_transient_points));
+    throw precondition_error("points",
+                             "points must be 2 to " + std::to_string(max_transient_points));
   }
 }
 
@@ -283,8 +286,8 @@ transient_curve curve_of(const M& f, double horizon, int points, const interrupt
   out.times.reserve(static_cast<std::size_t>(points));
   out.norms.reserve(static_cast<std::size_t>(points));
   M e = M::Identity(f.rows(), f.cols());
-  detail::column_of<M> v = detail::column_of<M>::Ones(f.rows()) /
-                           std::sqrt(static_cast<double>(f.rows()));
+  detail::column_of<M> v =
+      detail::column_of<M>::Ones(f.rows()) / std::sqrt(static_cast<double>(f.rows()));
   for (int k = 0; k < points; ++k) {
     stop.check_every(k, 16, "the transient curve");
     if (k > 0) e = (e * step).eval();
@@ -295,7 +298,8 @@ transient_curve curve_of(const M& f, double horizon, int points, const interrupt
 }
 
 transient_curve curve_of(const cmatrix& f, double horizon, int points, const interrupt& stop) {
-  if (f.imag().cwiseAbs().maxCoeff() == 0.0) return curve_of<rmatrix>(f.real(), horizon, points, stop);
+  if (f.imag().cwiseAbs().maxCoeff() == 0.0)
+    return curve_of<rmatrix>(f.real(), horizon, points, stop);
   return curve_of<cmatrix>(f, horizon, points, stop);
 }
 

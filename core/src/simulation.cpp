@@ -68,8 +68,8 @@ void warn_if_desired_distance_below(const formation_dynamics& dynamics,
     const double d = min_pair_distance(goal, detail::typical_spacing(goal), grid);
     if (d < detection) {
       std::ostringstream msg;
-      msg << "the desired formation brings two agents to distance " << d
-          << " < detection radius " << detection << " at t = " << t
+      msg << "the desired formation brings two agents to distance " << d << " < detection radius "
+          << detection << " at t = " << t
           << ": the avoidance potential acts there, so tracking and collision avoidance "
              "conflict and the formation is not an equilibrium";
       summary.warnings.push_back(msg.str());
@@ -94,8 +94,7 @@ class integrator {
         x_(std::move(start)),
         t_(options.start_time),
         here_(mapping.positions(x_)),
-        controlled_(odeint::make_controlled(options.absolute_tolerance,
-                                            options.relative_tolerance,
+        controlled_(odeint::make_controlled(options.absolute_tolerance, options.relative_tolerance,
                                             odeint::runge_kutta_dopri5<state_type>())),
         dt_(options.method == integration_method::rk4
                 ? options.fixed_step
@@ -210,10 +209,10 @@ cvector random_positions(int n, std::uint64_t seed, double radius, double min_se
                          complex center, const interrupt& stop) {
   if (n < 1) throw precondition_error("n", "need at least one agent");
   if (!(std::isfinite(radius) && radius > 0.0)) {
-    throw precondition_error("initial/random/radius", "radius must be a finite positive number");
+    throw precondition_error("radius", "radius must be a finite positive number");
   }
   if (!(std::isfinite(min_separation) && min_separation >= 0.0)) {
-    throw precondition_error("initial/random/min_separation", "min_separation must be >= 0");
+    throw precondition_error("min_separation", "min_separation must be >= 0");
   }
   std::mt19937_64 engine(seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -234,7 +233,7 @@ cvector random_positions(int n, std::uint64_t seed, double radius, double min_se
       std::ostringstream msg;
       msg << "could not place " << n << " agents " << min_separation
           << " apart in a disc of radius " << radius << " (agent " << i << " failed)";
-      throw precondition_error("initial/random/radius", msg.str());
+      throw precondition_error("radius", msg.str());
     }
   }
   return z;
@@ -278,7 +277,8 @@ simulation_result simulate(const formation_dynamics& dynamics, const initial_con
   const auto sample_count =
       static_cast<long>(std::ceil(options.duration / options.sample_interval - 1e-9));
   for (long k = 1; k <= sample_count && go_on; ++k) {
-    const double offset = std::min(options.duration, static_cast<double>(k) * options.sample_interval);
+    const double offset =
+        std::min(options.duration, static_cast<double>(k) * options.sample_interval);
     const double target = options.start_time + offset;
     go_on = run.advance_to(target);
     // A sample at the reached time, also when the run stops between samples.

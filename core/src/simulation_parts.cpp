@@ -97,8 +97,8 @@ closest_approach proximity_scan::scan(const cvector& from, const cvector& to) {
     // min over s ∈ [0, 1] of |gap + s·change|²
     const double s =
         change2 > 0.0
-            ? std::clamp(-(gap.real() * change.real() + gap.imag() * change.imag()) / change2,
-                         0.0, 1.0)
+            ? std::clamp(-(gap.real() * change.real() + gap.imag() * change.imag()) / change2, 0.0,
+                         1.0)
             : 0.0;
     const double d2 = std::norm(gap + s * change);
     if (d2 < best2) {

@@ -169,7 +169,8 @@ stabilization<single_stabilizer> construct(const cmatrix& inverse,
             ? detail::build<double>(inverse, options.screened_candidates, options.stop, reason)
             : detail::build<complex>(inverse, options.screened_candidates, options.stop, reason);
   }
-  if (!built) return no_stabilizer{failure_kind::not_found, reason + tiny_diagonal_finding(inverse)};
+  if (!built)
+    return no_stabilizer{failure_kind::not_found, reason + tiny_diagonal_finding(inverse)};
 
   // The verified result for a diagonal: scaled to the requested rate, then
   // checked from scratch (eigenvalues and a Lyapunov certificate). The

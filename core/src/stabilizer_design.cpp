@@ -104,8 +104,7 @@ stabilization<designed_single> assign_spectrum(const transform& t, const design_
                                              " finite eigenvalues, each with Re > 0");
   }
   std::string reason;
-  const std::optional<std::vector<int>> sigma =
-      assignment_pairing(a, options.construction, reason);
+  const std::optional<std::vector<int>> sigma = assignment_pairing(a, options.construction, reason);
   if (!sigma) return no_stabilizer{failure_kind::proved_impossible, reason};
   assignment_options how;
   how.stop = options.construction.stop;

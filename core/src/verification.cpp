@@ -20,7 +20,6 @@ void require_diagonal(const cmatrix& inverse, const cvector& d, const char* fiel
   require_finite(d, field);
 }
 
-
 std::optional<double> proportionality(const cvector& d1, const cvector& d2) {
   std::optional<complex> ratio;
   for (Eigen::Index i = 0; i < d1.size(); ++i) {

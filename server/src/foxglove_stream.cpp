@@ -81,8 +81,7 @@ void foxglove_stream::start_producer() {
           std::move(emit), std::move(done));
       self->on_strand([self, id = live.simulation_id, n = live.agents] {
         self->send_now({api::foxglove::status_json(
-            0, "simulation " + id + " started with " + std::to_string(n) + " agents",
-            "started")});
+            0, "simulation " + id + " started with " + std::to_string(n) + " agents", "started")});
       });
     } catch (const std::exception&) {
       const api::api_error problem = api::current_problem();

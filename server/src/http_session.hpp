@@ -71,11 +71,11 @@ class http_session : public std::enable_shared_from_this<http_session>, public s
   std::shared_ptr<http::response<http::empty_body>> continue_;
   std::chrono::steady_clock::time_point started_;
   std::string method_;
-  std::string target_;        // as logged: token= redacted
-  std::string route_target_;  // origin form, what the API routes
-  std::string route_pattern_; // the route table's pattern of the request: its metrics label
-  std::string peer_;          // the socket's peer address
-  std::string client_;        // the peer, or whom a trusted proxy forwarded for
+  std::string target_;         // as logged: token= redacted
+  std::string route_target_;   // origin form, what the API routes
+  std::string route_pattern_;  // the route table's pattern of the request: its metrics label
+  std::string peer_;           // the socket's peer address
+  std::string client_;         // the peer, or whom a trusted proxy forwarded for
   std::shared_ptr<void> connection_slot_;
   // What this connection holds of --max-buffered-bytes: the request body
   // until it is answered, the response until it is written.

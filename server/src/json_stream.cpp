@@ -83,11 +83,10 @@ void json_stream::start(const api::stream::start& request) {
   auto clock = producing({request.speed, request.fps});  // before the producer starts
   session_.producing(clock);
   auto self = std::static_pointer_cast<json_stream>(shared_from_this());
-  off_strand([self, request, clock, emit = emitter(request.desired),
-              done = finisher()]() mutable {
+  off_strand([self, request, clock, emit = emitter(request.desired), done = finisher()]() mutable {
     try {
-      api::stream::live_stream live = api::stream::start_live(
-          self->state_.service, request, clock, std::move(emit), std::move(done));
+      api::stream::live_stream live = api::stream::start_live(self->state_.service, request, clock,
+                                                              std::move(emit), std::move(done));
       self->on_strand(
           [self, live = std::move(live)]() mutable { self->session_.started(std::move(live)); });
     } catch (const std::exception&) {

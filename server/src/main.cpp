@@ -122,9 +122,8 @@ std::string read_token(const std::string& file) {
   const auto blank = [](char c) { return std::isspace(static_cast<unsigned char>(c)) != 0; };
   while (!token.empty() && blank(token.back())) token.pop_back();
   while (!token.empty() && blank(token.front())) token.erase(token.begin());
-  if (token.size() < 16 || !std::all_of(token.begin(), token.end(), [](unsigned char c) {
-        return c > 0x20 && c < 0x7F;
-      })) {
+  if (token.size() < 16 || !std::all_of(token.begin(), token.end(),
+                                        [](unsigned char c) { return c > 0x20 && c < 0x7F; })) {
     throw std::runtime_error("the token must be at least 16 printable characters without spaces");
   }
   return token;
@@ -172,7 +171,8 @@ void define(CLI::App& app, options& o) {
   app.add_option("--idle-timeout", o.idle_timeout, "seconds a kept-alive connection may idle")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  app.add_option("--max-streams", o.server.max_streams, "WebSocket streams open at once (more: 503)")
+  app.add_option("--max-streams", o.server.max_streams,
+                 "WebSocket streams open at once (more: 503)")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   app.add_option("--max-stream-message", o.server.max_stream_message_bytes,
@@ -299,8 +299,8 @@ std::shared_ptr<spdlog::logger> make_log() {
   // The lines are written where they are logged, into that buffer (a copy
   // under the sink's mutex): a logging thread would cost a wake-up and a
   // context switch per request, more than the line itself.
-  auto log = std::make_shared<spdlog::logger>("formation",
-                                              std::make_shared<fs::buffered_stderr_sink>());
+  auto log =
+      std::make_shared<spdlog::logger>("formation", std::make_shared<fs::buffered_stderr_sink>());
   spdlog::register_logger(log);
   log->flush_on(spdlog::level::warn);
   spdlog::flush_every(std::chrono::seconds(1));
@@ -340,8 +340,8 @@ void serve(options& o, const std::shared_ptr<spdlog::logger>& log) {
   shutdown_watch watch(server, service, std::chrono::seconds(o.shutdown_grace), log);
   std::cout << "listening on http://" << o.server.host << ":" << port << std::endl;
   server.run();
-  server.join();               // the requests computing
-  service.jobs().join_all();   // the runs in the background (cancelled after the grace)
+  server.join();              // the requests computing
+  service.jobs().join_all();  // the runs in the background (cancelled after the grace)
 }
 
 }  // namespace

@@ -115,8 +115,7 @@ std::optional<refusal> check_framing(const request_header& h) {
     return bad_request("Transfer-Encoding is not allowed in an HTTP/1.0 request");
   }
   if (codings.back() != "chunked") {
-    return bad_request("the final transfer coding must be chunked, got \"" + codings.back() +
-                       "\"");
+    return bad_request("the final transfer coding must be chunked, got \"" + codings.back() + "\"");
   }
   if (std::count(codings.begin(), codings.end(), "chunked") > 1) {
     return bad_request("chunked is applied more than once");
@@ -162,10 +161,11 @@ std::optional<refusal> check_method(const request_header& h, const access_policy
   const std::string_view method = h.method_string();
   if (policy.implemented_methods.contains(method)) return std::nullopt;
   std::string allowed;
-  for (const std::string& m : policy.implemented_methods) allowed += (allowed.empty() ? "" : ", ") + m;
-  return refusal{501, "not-implemented", "Not Implemented",
-                 "the method " + std::string(method) + " is not implemented here; methods: " +
-                     allowed};
+  for (const std::string& m : policy.implemented_methods)
+    allowed += (allowed.empty() ? "" : ", ") + m;
+  return refusal{
+      501, "not-implemented", "Not Implemented",
+      "the method " + std::string(method) + " is not implemented here; methods: " + allowed};
 }
 
 std::string host_of(std::string_view authority) {
@@ -195,13 +195,14 @@ std::optional<refusal> check_token(const request_header& h, const admitted& a,
     given = api::query_parameter(api::split(a.target).query, "token");
   }
   if (given && constant_time_equal(*given, policy.token)) return std::nullopt;
-  const std::string challenge =
-      given ? "Bearer realm=\"formation-server\", error=\"invalid_token\""
-            : "Bearer realm=\"formation-server\"";
-  return refusal{401, "unauthorized", "Unauthorized",
-                 given ? "the bearer token is not valid"
-                       : "this server needs Authorization: Bearer <token>",
-                 {{"WWW-Authenticate", challenge}}};
+  const std::string challenge = given ? "Bearer realm=\"formation-server\", error=\"invalid_token\""
+                                      : "Bearer realm=\"formation-server\"";
+  return refusal{
+      401,
+      "unauthorized",
+      "Unauthorized",
+      given ? "the bearer token is not valid" : "this server needs Authorization: Bearer <token>",
+      {{"WWW-Authenticate", challenge}}};
 }
 
 std::optional<refusal> check_origin(const request_header& h, const admitted& a,
@@ -217,9 +218,9 @@ std::optional<refusal> check_origin(const request_header& h, const admitted& a,
       return std::nullopt;  // same origin: the viewer served by this server
     }
   }
-  return refusal{403, "forbidden-origin", "Forbidden",
-                 "WebSockets from the origin \"" + origin +
-                     "\" are not allowed (see --allow-origin)"};
+  return refusal{
+      403, "forbidden-origin", "Forbidden",
+      "WebSockets from the origin \"" + origin + "\" are not allowed (see --allow-origin)"};
 }
 
 std::variant<admitted, refusal> admit(const request_header& h, const access_policy& policy,

@@ -25,13 +25,13 @@ struct server_config {
   // replaced by a 503 (docs/security.md, "Memory").
   std::size_t max_buffered_bytes = std::size_t{1} << 30;
   // WebSocket streams
-  int max_streams = 512;                          // open at once (more: 503)
-  std::size_t max_stream_message_bytes = 64 << 10;  // from the client (more: close 1009)
-  std::chrono::seconds stream_idle_timeout{30};   // silence (pings unanswered) before closing
+  int max_streams = 512;                             // open at once (more: 503)
+  std::size_t max_stream_message_bytes = 64 << 10;   // from the client (more: close 1009)
+  std::chrono::seconds stream_idle_timeout{30};      // silence (pings unanswered) before closing
   std::size_t stream_send_buffer_bytes = 128 << 10;  // SO_SNDBUF of a stream's socket
   // Replies (and errors) waiting to be written to one stream; more: close 1008.
   std::size_t max_stream_reply_bytes = 1 << 20;
-  int max_streams_per_client = 32;                   // open at once from one address (more: 503)
+  int max_streams_per_client = 32;  // open at once from one address (more: 503)
   // A stream that has not started a run this long after its upgrade (a
   // start message at /api/v1/stream, a subscribe at /foxglove) is closed
   // with 1008, and its slot freed.
@@ -45,9 +45,9 @@ struct server_config {
   // closed as they are accepted.
   int max_connections = 1024;
   // Access control (docs/security.md).
-  std::string auth_token;                   // empty: no authentication
-  std::vector<std::string> allow_hosts;     // added to the loopback names and the bound address
-  std::vector<std::string> allow_origins;   // cross-origin WebSockets and CORS; "*": any
+  std::string auth_token;                    // empty: no authentication
+  std::vector<std::string> allow_hosts;      // added to the loopback names and the bound address
+  std::vector<std::string> allow_origins;    // cross-origin WebSockets and CORS; "*": any
   std::vector<std::string> trusted_proxies;  // peers whose X-Forwarded-For/-Proto are believed
 };
 

@@ -36,12 +36,11 @@ void stream_connection::accept(http::request<http::string_body> upgrade, std::st
   // A small kernel send buffer: frames wait in the newest-wins queue, not in
   // megabytes of socket buffer that a slow reader would see minutes late.
   beast::error_code ignored;
-  ws_.next_layer().socket().set_option(
-      boost::asio::socket_base::send_buffer_size(
-          static_cast<int>(state_.config.stream_send_buffer_bytes)),
-      ignored);
-  ws_.set_option(websocket::stream_base::decorator(
-      [subprotocol](websocket::response_type& response) {
+  ws_.next_layer().socket().set_option(boost::asio::socket_base::send_buffer_size(static_cast<int>(
+                                           state_.config.stream_send_buffer_bytes)),
+                                       ignored);
+  ws_.set_option(
+      websocket::stream_base::decorator([subprotocol](websocket::response_type& response) {
         response.set(http::field::server, "formation-server");
         if (!subprotocol.empty()) response.set(http::field::sec_websocket_protocol, subprotocol);
       }));
@@ -249,10 +248,9 @@ void stream_connection::write_next() {
   write_in_flight_ = true;
   const message& m = writing_[writing_index_];
   ws_.binary(m.binary);
-  ws_.async_write(boost::asio::buffer(m.data),
-                  [self = shared_from_this()](beast::error_code ec, std::size_t) {
-                    self->on_write(ec);
-                  });
+  ws_.async_write(
+      boost::asio::buffer(m.data),
+      [self = shared_from_this()](beast::error_code ec, std::size_t) { self->on_write(ec); });
 }
 
 void stream_connection::on_write(beast::error_code ec) {

@@ -36,8 +36,7 @@ namespace http = beast::http;
 namespace websocket = beast::websocket;
 using tcp = boost::asio::ip::tcp;
 
-class stream_connection : public std::enable_shared_from_this<stream_connection>,
-                          public stoppable {
+class stream_connection : public std::enable_shared_from_this<stream_connection>, public stoppable {
  public:
   struct message {
     std::string data;

@@ -59,9 +59,7 @@ std::string slug_of(const api::response& r) {
 // The paper's chain order (the given pairing): the costly construction
 // these tests need; the matched pairing stabilizes Jacobi n = 150 in a
 // fraction of a second.
-json jacobi(int n) {
-  return {{"transform", {{"kind", "jacobi"}, {"n", n}}}, {"pairing", "given"}};
-}
+json jacobi(int n) { return {{"transform", {{"kind", "jacobi"}, {"n", n}}}, {"pairing", "given"}}; }
 
 json hexagon_run(double duration, double sample_interval) {
   json z = json::array();

@@ -15,8 +15,8 @@ namespace fox = api::foxglove;
 
 TEST(FoxgloveProtocol, MessageDataIsOpcodeLittleEndianIdAndTimestampThenPayload) {
   const std::string m = fox::message_data(0x01020304u, 0x1122334455667788ull, "{}");
-  const std::string expected = std::string("\x01", 1) + "\x04\x03\x02\x01" +
-                               "\x88\x77\x66\x55\x44\x33\x22\x11" + "{}";
+  const std::string expected =
+      std::string("\x01", 1) + "\x04\x03\x02\x01" + "\x88\x77\x66\x55\x44\x33\x22\x11" + "{}";
   EXPECT_EQ(m, expected);
 }
 
@@ -83,8 +83,10 @@ TEST(FoxgloveProtocol, StatusMessages) {
                         {"errors", {{{"pointer", "/subscriptions/0/channelId"}}}}};
   EXPECT_EQ(fox::problem_message(problem),
             "Invalid field: no such channel (/subscriptions/0/channelId)");
-  const json end = json::parse(fox::ending_status(
-      {{"type", "summary"}, {"simulation_id", "si_1"}, {"summary", {{"stop", "completed"}, {"final_error", 0.25}}}}));
+  const json end = json::parse(
+      fox::ending_status({{"type", "summary"},
+                          {"simulation_id", "si_1"},
+                          {"summary", {{"stop", "completed"}, {"final_error", 0.25}}}}));
   EXPECT_EQ(end.at("level"), 0);
   EXPECT_EQ(end.at("id"), "summary");
   EXPECT_EQ(end.at("message"), "simulation si_1 ended: stop completed, final error 0.25");

@@ -103,14 +103,14 @@ TEST(ParseObject, DepthCountsEveryArrayAndObjectFromTheTopLevel) {
 // without recursion over the depth (which would overflow the stack).
 TEST(ParseObject, HostileNestingIsRefusedQuicklyAndWithoutRecursion) {
   const auto begin = std::chrono::steady_clock::now();
-  const api::api_error arrays =
-      parse_error("{\"colour\":" + nested_arrays(100'000) + "}", 64);
+  const api::api_error arrays = parse_error("{\"colour\":" + nested_arrays(100'000) + "}", 64);
   EXPECT_EQ(arrays.status(), 400);
   std::string sum;
   for (int i = 0; i < 50'000; ++i) sum += R"({"kind":"sum","terms":[)";
   sum += "1";
   for (int i = 0; i < 50'000; ++i) sum += "]}";
-  const api::api_error sums = parse_error(R"({"formation":{"points":[0,1],"scale":)" + sum + "}}", 64);
+  const api::api_error sums =
+      parse_error(R"({"formation":{"points":[0,1],"scale":)" + sum + "}}", 64);
   EXPECT_EQ(sums.status(), 400);
   EXPECT_STREQ(sums.what(), "the request body nests deeper than 64 levels");
   EXPECT_LT(std::chrono::steady_clock::now() - begin, std::chrono::seconds(1));
@@ -142,21 +142,26 @@ TEST(StrictField, IntegersAreWholeNumbersWithinTheirType) {
   EXPECT_EQ(api::field<int>(json::parse(R"({"n": 6.0})"), "n"), 6);
   EXPECT_EQ(api::field<int>(json::parse(R"({"n": -2147483648})"), "n"), -2147483648);
   EXPECT_EQ(api::field<int>(json::parse(R"({"n": 2147483647})"), "n"), 2147483647);
-  EXPECT_EQ(refusal<int>("2147483648"), "expected an integer in [-2147483648, 2147483647], got 2147483648");
-  EXPECT_EQ(refusal<int>("-2147483649"), "expected an integer in [-2147483648, 2147483647], got -2147483649");
+  EXPECT_EQ(refusal<int>("2147483648"),
+            "expected an integer in [-2147483648, 2147483647], got 2147483648");
+  EXPECT_EQ(refusal<int>("-2147483649"),
+            "expected an integer in [-2147483648, 2147483647], got -2147483649");
   EXPECT_EQ(refusal<int>("6.7"), "expected an integer, got 6.7");
   EXPECT_EQ(refusal<int>("true"), "expected an integer, got a boolean");
   EXPECT_EQ(refusal<int>("[6]"), "expected an integer, got an array");
-  EXPECT_EQ(refusal<int>("2147483648.0"), "expected an integer in [-2147483648, 2147483647], got 2147483648.0");
+  EXPECT_EQ(refusal<int>("2147483648.0"),
+            "expected an integer in [-2147483648, 2147483647], got 2147483648.0");
   EXPECT_EQ(api::field<std::uint64_t>(json::parse(R"({"s": 18446744073709551615})"), "s"),
             18446744073709551615u);
-  EXPECT_EQ(refusal<std::uint64_t>("-1"), "expected an integer in [0, 18446744073709551615], got -1");
+  EXPECT_EQ(refusal<std::uint64_t>("-1"),
+            "expected an integer in [0, 18446744073709551615], got -1");
   EXPECT_EQ(refusal<std::uint64_t>("1.8446744073709552e19"),
             "expected an integer in [0, 18446744073709551615], got 1.8446744073709552e+19");
   EXPECT_EQ(api::field<std::int64_t>(json::parse(R"({"s": -9223372036854775808})"), "s"),
             std::numeric_limits<std::int64_t>::min());
   EXPECT_EQ(refusal<std::int64_t>("9223372036854775808"),
-            "expected an integer in [-9223372036854775808, 9223372036854775807], got 9223372036854775808");
+            "expected an integer in [-9223372036854775808, 9223372036854775807], got "
+            "9223372036854775808");
 }
 
 TEST(StrictField, NumbersBooleansStringsAndVectorsOfThem) {

@@ -15,9 +15,9 @@ using formation::test::api_client;
 using formation::test::body_of;
 using nlohmann::json;
 
-const char* const routes_with_bodies[] = {"/api/v1/transforms",  "/api/v1/stabilizers",
+const char* const routes_with_bodies[] = {"/api/v1/transforms",         "/api/v1/stabilizers",
                                           "/api/v1/stabilizers/verify", "/api/v1/formations",
-                                          "/api/v1/simulations", "/api/v1/potential"};
+                                          "/api/v1/simulations",        "/api/v1/potential"};
 
 std::string nested_arrays(std::size_t depth) {
   return std::string(depth, '[') + std::string(depth, ']');
@@ -57,10 +57,9 @@ TEST(JsonDepth, ASumNestedFiftyThousandDeepIsA400) {
   const std::string formation = R"({"points":[0,1,[0,1]],"scale":)" + nested_sum(50'000) + "}";
   const auto begin = std::chrono::steady_clock::now();
   expect_too_deep(c.call("POST", "/api/v1/formations", formation), 64);
-  expect_too_deep(
-      c.call("POST", "/api/v1/simulations",
-             R"({"transform":{"kind":"jacobi","n":3},"formation":)" + formation + "}"),
-      64);
+  expect_too_deep(c.call("POST", "/api/v1/simulations",
+                         R"({"transform":{"kind":"jacobi","n":3},"formation":)" + formation + "}"),
+                  64);
   EXPECT_LT(std::chrono::steady_clock::now() - begin, std::chrono::seconds(1));
 }
 
@@ -111,15 +110,17 @@ TEST(UnknownFields, TransformsListEveryUnknownKeyOfTheirKind) {
                                     {{"kind", "jacobi"}, {"n", 3}, {"size", 2}, {"colour", 1}})),
             (pointers{"/colour", "/size"}));
   // a key of another kind is unknown here
-  EXPECT_EQ(unknown_pointers(c.post("/api/v1/transforms",
-                                    json::parse(R"({"kind":"matrix","matrix":[[1,0],[0,1]],"n":2})"))),
-            (pointers{"/n"}));
-  EXPECT_EQ(unknown_pointers(c.post("/api/v1/transforms", {{"kind", "paper_hexagon"}, {"order", 1}})),
-            (pointers{"/order"}));
+  EXPECT_EQ(
+      unknown_pointers(c.post("/api/v1/transforms",
+                              json::parse(R"({"kind":"matrix","matrix":[[1,0],[0,1]],"n":2})"))),
+      (pointers{"/n"}));
+  EXPECT_EQ(
+      unknown_pointers(c.post("/api/v1/transforms", {{"kind", "paper_hexagon"}, {"order", 1}})),
+      (pointers{"/order"}));
   // keys are RFC 6901 reference tokens
-  EXPECT_EQ(unknown_pointers(c.post("/api/v1/transforms",
-                                    {{"kind", "jacobi"}, {"n", 3}, {"a/b~c", 1}})),
-            (pointers{"/a~1b~0c"}));
+  EXPECT_EQ(
+      unknown_pointers(c.post("/api/v1/transforms", {{"kind", "jacobi"}, {"n", 3}, {"a/b~c", 1}})),
+      (pointers{"/a~1b~0c"}));
   // nothing was stored
   EXPECT_EQ(body_of(c.get("/api/v1/transforms")).at("items").size(), 0u);
 }
@@ -142,9 +143,9 @@ TEST(UnknownFields, StabilizerVerifyAndPotentialBodies) {
             (pointers{"/dynamics"}));
   json bad_avoidance = avoidance;
   bad_avoidance["radius"] = 3;
-  EXPECT_EQ(unknown_pointers(c.post("/api/v1/potential", {{"transform", jacobi3},
-                                                          {"positions", {0, 5, 10}},
-                                                          {"avoidance", bad_avoidance}})),
+  EXPECT_EQ(unknown_pointers(c.post(
+                "/api/v1/potential",
+                {{"transform", jacobi3}, {"positions", {0, 5, 10}}, {"avoidance", bad_avoidance}})),
             (pointers{"/avoidance/radius"}));
   EXPECT_EQ(body_of(c.get("/api/v1/transforms")).at("items").size(), 0u);
 }
@@ -239,9 +240,9 @@ TEST(StrictTypes, IntegersMustBeIntegersWithinTheirRange) {
   const api::response six = c.call("POST", "/api/v1/transforms", R"({"kind":"jacobi","n":6.0})");
   ASSERT_EQ(six.status, 201) << six.body;
   EXPECT_EQ(body_of(six).at("n"), 6);
-  EXPECT_EQ(body_of(c.call("POST", "/api/v1/transforms", R"({"kind":"jacobi","n":3e9})"))
-                .at("detail"),
-            "expected an integer in [-2147483648, 2147483647], got 3000000000.0");
+  EXPECT_EQ(
+      body_of(c.call("POST", "/api/v1/transforms", R"({"kind":"jacobi","n":3e9})")).at("detail"),
+      "expected an integer in [-2147483648, 2147483647], got 3000000000.0");
   EXPECT_EQ(refused_pointer(c.call("POST", "/api/v1/transforms",
                                    R"({"kind":"jacobi","n":3,"order":[0,1.5,2]})")),
             "/order/1");
@@ -270,9 +271,9 @@ TEST(StrictTypes, NumbersBooleansAndStringsAreNotConverted) {
   EXPECT_EQ(refused_pointer(c.call("POST", "/api/v1/transforms",
                                    R"({"kind":"jacobi","n":3,"masses":[1,true,1]})")),
             "/masses/1");
-  EXPECT_EQ(refused_pointer(c.call("POST", "/api/v1/transforms",
-                                   R"({"kind":"jacobi","n":3,"name":5})")),
-            "/name");
+  EXPECT_EQ(
+      refused_pointer(c.call("POST", "/api/v1/transforms", R"({"kind":"jacobi","n":3,"name":5})")),
+      "/name");
   EXPECT_EQ(refused_pointer(c.call("POST", "/api/v1/formations",
                                    R"({"shape":{"kind":"regular_polygon","n":4,"side":true}})")),
             "/shape/side");
@@ -312,8 +313,8 @@ TEST(Matrices, TheShapeIsCheckedBeforeAnythingIsAllocated) {
   const api::response r = s.handle({"POST", "/api/v1/transforms", "application/json", body});
   EXPECT_EQ(refused_pointer(r), "/matrix/1");
   // every row of the same nonzero length
-  EXPECT_EQ(refused_pointer(c.call("POST", "/api/v1/transforms",
-                                   R"({"kind":"matrix","matrix":[[],[]]})")),
+  EXPECT_EQ(refused_pointer(
+                c.call("POST", "/api/v1/transforms", R"({"kind":"matrix","matrix":[[],[]]})")),
             "/matrix/0");
   EXPECT_EQ(refused_pointer(c.call("POST", "/api/v1/transforms",
                                    R"({"kind":"matrix","matrix":[[1,0],[0,1],[1]]})")),

@@ -54,8 +54,9 @@ TEST(JsonText, EdgeCases) {
   EXPECT_EQ(number_text(1e300), "1e+300");
   EXPECT_EQ(number_text(std::numeric_limits<double>::quiet_NaN()), "null");
   EXPECT_EQ(number_text(-std::numeric_limits<double>::infinity()), "null");
-  EXPECT_TRUE(same_bits(json::parse(number_text(std::numeric_limits<double>::denorm_min())).get<double>(),
-                        std::numeric_limits<double>::denorm_min()));
+  EXPECT_TRUE(
+      same_bits(json::parse(number_text(std::numeric_limits<double>::denorm_min())).get<double>(),
+                std::numeric_limits<double>::denorm_min()));
   std::string out;
   api::text::append_integer(out, -42);
   EXPECT_EQ(out, "-42");
@@ -72,7 +73,8 @@ TEST(JsonText, ComplexVectorsAsTheDomWritesThem) {
     EXPECT_EQ(json::parse(text), json(v));
   }
   core::cvector odd(2);
-  odd << core::complex{std::nan(""), 1.0}, core::complex{0.0, -std::numeric_limits<double>::infinity()};
+  odd << core::complex{std::nan(""), 1.0},
+      core::complex{0.0, -std::numeric_limits<double>::infinity()};
   std::string text;
   api::text::append_complex_vector(text, odd);
   EXPECT_EQ(text, "[[null,1.0],[0.0,null]]");

@@ -44,7 +44,8 @@ TEST(OpenApi, EveryRouteIsInExactlyOneOfTheTwoDocuments) {
       continue;
     }
     served.emplace(route.pattern, lower(route.method));
-    EXPECT_FALSE(addresses.contains(route.pattern)) << "a REST route in AsyncAPI: " << route.pattern;
+    EXPECT_FALSE(addresses.contains(route.pattern))
+        << "a REST route in AsyncAPI: " << route.pattern;
     ASSERT_TRUE(openapi.at("paths").contains(route.pattern)) << route.pattern;
     EXPECT_TRUE(openapi["paths"][route.pattern].contains(lower(route.method)))
         << route.method << " " << route.pattern;

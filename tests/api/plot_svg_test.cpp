@@ -1,6 +1,8 @@
 // The trajectory plot (GET /api/v1/simulations/{id}/plot.svg): what it
 // draws is what the run stored, in world coordinates, and it stays well
 // formed and small whatever the data.
+#include "formation/api/plot_svg.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,7 +11,6 @@
 
 #include "api/api_test_support.hpp"
 #include "api/svg_check.hpp"
-#include "formation/api/plot_svg.hpp"
 #include "formation/core/formation.hpp"
 
 namespace {
@@ -176,7 +177,8 @@ TEST(PlotSvg, StoredRunIsServedWithItsDesiredFormationAndRadii) {
   }
   // The squares are the paper's hexagon where it should be at t = 3.
   const core::cvector goal = core::desired_formation::paper_hexagon(2.0).desired(3.0).position;
-  const std::regex square(R"rx(<rect data-agent="(\d)" x="([-0-9.e+]+)" y="([-0-9.e+]+)" width="([-0-9.e+]+)")rx");
+  const std::regex square(
+      R"rx(<rect data-agent="(\d)" x="([-0-9.e+]+)" y="([-0-9.e+]+)" width="([-0-9.e+]+)")rx");
   int squares = 0;
   for (auto it = std::sregex_iterator(r.body.begin(), r.body.end(), square);
        it != std::sregex_iterator(); ++it, ++squares) {

@@ -95,8 +95,9 @@ TEST(Router, RouteOfNamesThePatternAndItsCost) {
 TEST(Router, MediaTypesMatchCaseInsensitivelyWithParameters) {
   const api::router r = sample_router();
   // the handler's own 422 shows the body was let through as JSON
-  for (const char* type : {"application/json", "APPLICATION/JSON", "Application/Json; charset=utf-8",
-                           "application/json ;charset=utf-8", " application/json"}) {
+  for (const char* type :
+       {"application/json", "APPLICATION/JSON", "Application/Json; charset=utf-8",
+        "application/json ;charset=utf-8", " application/json"}) {
     expect_problem(r.handle({"POST", "/things", type, "{}"}), 422);
   }
   for (const char* type : {"", "text/plain", "application/jsonx", "application/json-seq",
@@ -116,9 +117,8 @@ TEST(Router, ProblemsEchoingInvalidUtf8StayValidJson) {
 
 TEST(Router, AnythingThrownIsA500) {
   api::router r;
-  r.add("GET", "/int", [](const api::request&, const api::path_params&) -> api::response {
-    throw 42;
-  });
+  r.add("GET", "/int",
+        [](const api::request&, const api::path_params&) -> api::response { throw 42; });
   std::string logged;
   r.on_internal_error = [&](const std::string& what) { logged = what; };
   expect_problem(r.handle({"GET", "/int", "", ""}), 500);

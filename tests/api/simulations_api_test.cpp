@@ -113,21 +113,20 @@ TEST(SimulationsApi, ByIdsWithStoredStabilizerAndDoubleIntegrator) {
 // stored one they would be ignored, so each is refused with its pointer.
 TEST(SimulationsApi, StabilizerOptionsBesideAStoredStabilizerAreRefused) {
   api_client c;
-  const json s = body_of(c.post("/api/v1/stabilizers", {{"transform", {{"kind", "jacobi"}, {"n", 4}}},
-                                                        {"dynamics", "double"}}));
-  for (const auto& [key, value] : {std::pair<const char*, json>{"rate", 2.0},
-                                   {"polish", false},
-                                   {"gamma", 3.0}}) {
-    const api::response r = c.post(
-        "/api/v1/simulations",
-        {{"stabilizer_id", s.at("id")},
-         {"dynamics", "double"},
-         {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", 4}, {"side", 2}}}}},
-         {"duration", 1},
-         {key, value}});
+  const json s =
+      body_of(c.post("/api/v1/stabilizers",
+                     {{"transform", {{"kind", "jacobi"}, {"n", 4}}}, {"dynamics", "double"}}));
+  for (const auto& [key, value] :
+       {std::pair<const char*, json>{"rate", 2.0}, {"polish", false}, {"gamma", 3.0}}) {
+    const api::response r =
+        c.post("/api/v1/simulations",
+               {{"stabilizer_id", s.at("id")},
+                {"dynamics", "double"},
+                {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", 4}, {"side", 2}}}}},
+                {"duration", 1},
+                {key, value}});
     EXPECT_EQ(r.status, 422) << key << ": " << r.body;
-    EXPECT_EQ(body_of(r).at("errors").at(0).at("pointer"), std::string("/") + key)
-        << r.body;
+    EXPECT_EQ(body_of(r).at("errors").at(0).at("pointer"), std::string("/") + key) << r.body;
   }
 }
 
@@ -152,8 +151,8 @@ double closed_loop_growth(const json& phi_rows, const core::cvector& d1, const c
   core::cmatrix phi(n, n);
   for (Eigen::Index i = 0; i < n; ++i) {
     for (Eigen::Index j = 0; j < n; ++j) {
-      phi(i, j) = phi_rows[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)]
-                      .get<core::complex>();
+      phi(i, j) =
+          phi_rows[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)].get<core::complex>();
     }
   }
   const core::cmatrix a = phi.inverse();
@@ -177,16 +176,16 @@ TEST(SimulationsApi, CallersGainsAreSimulatedAsGivenStableOrNot) {
   const double gamma_min = s.at("gamma_min").get<double>();
   ASSERT_GT(gamma_min, 0.0);
   const auto run_with = [&](double gamma) {
-    const api::response r = c.post(
-        "/api/v1/simulations",
-        {{"transform_id", t.at("id")},
-         {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", 6}, {"side", 2}}}}},
-         {"dynamics", "double"},
-         {"d", s.at("d")},
-         {"gamma", gamma},
-         {"initial", {{"random", {{"seed", 3}, {"radius", 5}}}}},
-         {"duration", 80},
-         {"sample_interval", 0.25}});
+    const api::response r =
+        c.post("/api/v1/simulations",
+               {{"transform_id", t.at("id")},
+                {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", 6}, {"side", 2}}}}},
+                {"dynamics", "double"},
+                {"d", s.at("d")},
+                {"gamma", gamma},
+                {"initial", {{"random", {{"seed", 3}, {"radius", 5}}}}},
+                {"duration", 80},
+                {"sample_interval", 0.25}});
     EXPECT_EQ(r.status, 201) << r.body;
     return body_of(r);
   };
@@ -272,6 +271,16 @@ TEST(SimulationsApi, BadRequestsNameTheField) {
   b = ok;
   b.erase("formation");
   EXPECT_EQ(pointer_of(b), "/formation");
+  // what the core refuses, named by the JSON field it came from
+  b = ok;
+  b["avoidance"]["avoidance_radius"] = 0;
+  EXPECT_EQ(pointer_of(b), "/avoidance/avoidance_radius");
+  b = ok;
+  b.erase("initial");
+  b["initial"] = {{"random", {{"radius", 0.05}, {"seed", 3}}}};
+  EXPECT_EQ(pointer_of(b), "/initial/random/radius");  // six agents 0.6 apart do not fit
+  b["initial"]["random"]["radius"] = -1;
+  EXPECT_EQ(pointer_of(b), "/initial/random/radius");
   // fields of the wrong type that the admission estimate reads first
   b = ok;
   b["dynamics"] = {{"kind", "double"}};
@@ -310,6 +319,12 @@ TEST(PotentialApi, MatrixOfPotentialInBothDomains) {
                             {"avoidance", {{"detection_radius", 1}, {"avoidance_radius", 0.4}}}});
   EXPECT_EQ(bad.status, 422);
   EXPECT_EQ(body_of(bad).at("errors").at(0).at("pointer"), "/positions");
+  const api::response radii = c.post(
+      "/api/v1/potential", {{"transform", {{"kind", "jacobi"}, {"n", 3}}},
+                            {"positions", {{0, 0}, {0.7, 0}, {5, 5}}},
+                            {"avoidance", {{"detection_radius", 0.3}, {"avoidance_radius", 0.4}}}});
+  EXPECT_EQ(radii.status, 422);
+  EXPECT_EQ(body_of(radii).at("errors").at(0).at("pointer"), "/avoidance/detection_radius");
 }
 
 }  // namespace
@@ -465,8 +480,9 @@ TEST(SimulationsApi, TheFirstStopDecidesAndRunsStartedDuringTheShutdownStopAtOnc
   stop_for_shutdown(c);
   EXPECT_EQ(body_of(c.call("GET", location)).at("status"), "cancelled");
 
+  // stopped at once, it may end before the (zero) budget is looked at: 201
   const api::response late = c.call("POST", "/api/v1/simulations", long_run());
-  ASSERT_EQ(late.status, 202) << late.body;
+  ASSERT_TRUE(late.status == 202 || late.status == 201) << late.body;
   c.service.jobs().join_all();
   const json doc = body_of(c.call("GET", header(late, "Location")));
   EXPECT_EQ(doc.at("status"), "interrupted") << doc.dump();

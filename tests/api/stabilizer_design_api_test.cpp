@@ -97,12 +97,14 @@ TEST(StabilizerDesignApi, TheDefaultIsTheMatchedPairingUnpolished) {
   const json t = transform_of(c, 12);
   const auto [status, by_default] =
       post(c, "/api/v1/stabilizers", {{"transform_id", t.at("id")}, {"rate", 1}});
-  const auto [spelled_status, spelled] =
-      post(c, "/api/v1/stabilizers", {{"transform_id", t.at("id")}, {"rate", 1},
-                                      {"pairing", "matched"}, {"objective", "margin"},
-                                      {"polish", false}});
-  const auto [polished_status, polished] = post(
-      c, "/api/v1/stabilizers", {{"transform_id", t.at("id")}, {"rate", 1}, {"polish", true}});
+  const auto [spelled_status, spelled] = post(c, "/api/v1/stabilizers",
+                                              {{"transform_id", t.at("id")},
+                                               {"rate", 1},
+                                               {"pairing", "matched"},
+                                               {"objective", "margin"},
+                                               {"polish", false}});
+  const auto [polished_status, polished] =
+      post(c, "/api/v1/stabilizers", {{"transform_id", t.at("id")}, {"rate", 1}, {"polish", true}});
   ASSERT_EQ(status, 201) << by_default;
   ASSERT_EQ(spelled_status, 201) << spelled;
   ASSERT_EQ(polished_status, 201) << polished;
@@ -157,9 +159,9 @@ TEST(StabilizerDesignApi, TheLqObjectiveCostsLessThanTheMarginResult) {
 TEST(StabilizerDesignApi, TheLqDescentReportsItsChainStart) {
   api_client c;
   const json t = transform_of(c, 20);
-  const auto [status, lq] = post(c, "/api/v1/stabilizers", {{"transform_id", t.at("id")},
-                                                            {"objective", "lq"},
-                                                            {"pairing", "given"}});
+  const auto [status, lq] =
+      post(c, "/api/v1/stabilizers",
+           {{"transform_id", t.at("id")}, {"objective", "lq"}, {"pairing", "given"}});
   ASSERT_EQ(status, 201) << lq;
   const json& descent = lq.at("descent");
   const json& chain = descent.at("chain_start");
@@ -171,9 +173,9 @@ TEST(StabilizerDesignApi, TheLqDescentReportsItsChainStart) {
   EXPECT_NEAR(descent.at("value").get<double>(), cost, 1e-7 * cost);
   EXPECT_LT(cost * 1.5, descent.at("best_scaled_start").get<double>()) << descent;
   const json small = transform_of(c, 6);
-  const auto [s2, transient] = post(c, "/api/v1/stabilizers", {{"transform_id", small.at("id")},
-                                                               {"objective", "transient"},
-                                                               {"pairing", "given"}});
+  const auto [s2, transient] =
+      post(c, "/api/v1/stabilizers",
+           {{"transform_id", small.at("id")}, {"objective", "transient"}, {"pairing", "given"}});
   ASSERT_EQ(s2, 201) << transient;
   EXPECT_TRUE(transient.at("descent").at("chain_start").is_null());
 }
@@ -181,9 +183,9 @@ TEST(StabilizerDesignApi, TheLqDescentReportsItsChainStart) {
 TEST(StabilizerDesignApi, TheAssignObjectivePlacesTheSpectrum) {
   api_client c;
   const json t = transform_of(c, 4);
-  const auto [status, s] = post(c, "/api/v1/stabilizers", {{"transform_id", t.at("id")},
-                                                           {"objective", "assign"},
-                                                           {"spectrum", {1, 2, 3, 4}}});
+  const auto [status, s] =
+      post(c, "/api/v1/stabilizers",
+           {{"transform_id", t.at("id")}, {"objective", "assign"}, {"spectrum", {1, 2, 3, 4}}});
   ASSERT_EQ(status, 201) << s;
   core::cvector lambda = reference_eigenvalues(gain_of(s, t));
   std::vector<double> re;
@@ -225,8 +227,8 @@ TEST(StabilizerDesignApi, VerifyTakesAPairingAndReportsOnRequest) {
   const auto [s0, matched] =
       post(c, "/api/v1/stabilizers", {{"transform_id", t.at("id")}, {"pairing", "matched"}});
   ASSERT_EQ(s0, 201) << matched;
-  const json check = {{"transform_id", t.at("id")}, {"d", matched.at("d")},
-                      {"pairing", matched.at("pairing")}};
+  const json check = {
+      {"transform_id", t.at("id")}, {"d", matched.at("d")}, {"pairing", matched.at("pairing")}};
   const auto [s1, plain] = post(c, "/api/v1/stabilizers/verify", check);
   ASSERT_EQ(s1, 200) << plain;
   EXPECT_TRUE(plain.at("stable").get<bool>());
@@ -254,8 +256,9 @@ TEST(StabilizerDesignApi, SimulationsRunThePairing) {
   const json t = transform_of(c, 6);
   const json f = body_of(c.post("/api/v1/formations",
                                 {{"shape", {{"kind", "regular_polygon"}, {"n", 6}, {"side", 2}}}}));
-  const auto [s0, matched] = post(c, "/api/v1/stabilizers",
-                                  {{"transform_id", t.at("id")}, {"pairing", "matched"}, {"rate", 1}});
+  const auto [s0, matched] =
+      post(c, "/api/v1/stabilizers",
+           {{"transform_id", t.at("id")}, {"pairing", "matched"}, {"rate", 1}});
   ASSERT_EQ(s0, 201) << matched;
   const json common = {{"formation_id", f.at("id")},
                        {"initial", {{"random", {{"seed", 5}, {"radius", 5}}}}},
@@ -289,9 +292,9 @@ TEST(StabilizerDesignApi, StabilizersStoredInTheEarlierFormatAreUpgradedAtStartU
   {
     api::service first(db);
     // The earlier format's stabilizers had the given pairing.
-    const auto single = body_of(
-        first.handle({"POST", "/api/v1/stabilizers", "application/json",
-                      R"({"transform":{"kind":"jacobi","n":4},"pairing":"given"})"}));
+    const auto single =
+        body_of(first.handle({"POST", "/api/v1/stabilizers", "application/json",
+                              R"({"transform":{"kind":"jacobi","n":4},"pairing":"given"})"}));
     const auto second = body_of(first.handle(
         {"POST", "/api/v1/stabilizers", "application/json",
          R"({"transform":{"kind":"jacobi","n":4},"dynamics":"double","pairing":"given"})"}));

@@ -74,7 +74,8 @@ TEST(StabilizerViewsApi, DoubleIntegratorGainsUseD1AndD2) {
   EXPECT_MATRIX_NEAR(g.at("position_gain_z").get<core::cmatrix>(),
                      gain_matrix(inverse, s.stabilizer.at("d").get<core::cvector>(), sigma), 1e-13);
   EXPECT_MATRIX_NEAR(g.at("velocity_gain_z").get<core::cmatrix>(),
-                     gain_matrix(inverse, s.stabilizer.at("d2").get<core::cvector>(), sigma), 1e-13);
+                     gain_matrix(inverse, s.stabilizer.at("d2").get<core::cvector>(), sigma),
+                     1e-13);
   EXPECT_FALSE(g.contains("gain_z"));
 }
 
@@ -85,10 +86,9 @@ TEST(StabilizerViewsApi, TransientCurveIsTheNormOfTheMatrixExponential) {
   ASSERT_EQ(r.status, 200) << r.body;
   const json curve = body_of(r);
   ASSERT_EQ(curve.at("norms").size(), 9u);
-  const Eigen::MatrixXcd k =
-      gain_matrix(s.transform.at("inverse").get<core::cmatrix>(),
-                  s.stabilizer.at("d").get<core::cvector>(),
-                  s.stabilizer.at("pairing").get<std::vector<int>>());
+  const Eigen::MatrixXcd k = gain_matrix(s.transform.at("inverse").get<core::cmatrix>(),
+                                         s.stabilizer.at("d").get<core::cvector>(),
+                                         s.stabilizer.at("pairing").get<std::vector<int>>());
   double highest = 0.0;
   for (std::size_t i = 0; i < 9; ++i) {
     const double t = 0.5 * static_cast<double>(i);
@@ -111,16 +111,15 @@ TEST(StabilizerViewsApi, DefaultGridCoversThePeakAndTheDecay) {
   const json& peak = s.stabilizer.at("quality").at("transient_peak");
   EXPECT_GE(curve.at("horizon").get<double>(), 3.0 * peak.at("time").get<double>());
   EXPECT_LE(curve.at("norms").back().get<double>(), 0.01 * (1.0 + 1e-6));
-  EXPECT_GE(curve.at("grid_peak").at("value").get<double>(),
-            0.9 * peak.at("lower").get<double>());
+  EXPECT_GE(curve.at("grid_peak").at("value").get<double>(), 0.9 * peak.at("lower").get<double>());
 }
 
 TEST(StabilizerViewsApi, GridParametersAreChecked) {
   api_client c;
   const stored s = stabilizer(c, 4);
-  for (const char* query : {"horizon=0", "horizon=-1", "horizon=2e6", "horizon=1x", "horizon=",
-                            "horizon=nan", "points=1", "points=2.5", "points=300000",
-                            "points=abc"}) {
+  for (const char* query :
+       {"horizon=0", "horizon=-1", "horizon=2e6", "horizon=1x", "horizon=", "horizon=nan",
+        "points=1", "points=2.5", "points=300000", "points=abc"}) {
     const api::response r = c.get(s.path + "/transient?" + query);
     EXPECT_EQ(r.status, 400) << query << ": " << r.body;
     EXPECT_EQ(r.content_type, "application/problem+json") << query;
@@ -154,9 +153,9 @@ TEST(StabilizerViewsApi, TransientSvgDrawsEveryComparedCurve) {
   const stored given = stabilizer(c, 6, {{"pairing", "given"}});
   const stored matched = stabilizer(c, 6, {{"pairing", "matched"}});
   const stored lq = stabilizer(c, 6, {{"pairing", "matched"}, {"objective", "lq"}});
-  const std::string target = given.path + "/transient.svg?compare=" +
-                             matched.stabilizer.at("id").get<std::string>() + "," +
-                             lq.stabilizer.at("id").get<std::string>();
+  const std::string target =
+      given.path + "/transient.svg?compare=" + matched.stabilizer.at("id").get<std::string>() +
+      "," + lq.stabilizer.at("id").get<std::string>();
   const api::response r = c.get(target);
   ASSERT_EQ(r.status, 200) << r.body;
   EXPECT_EQ(r.content_type, "image/svg+xml");
@@ -173,10 +172,10 @@ TEST(StabilizerViewsApi, TransientSvgRefusesBadComparisons) {
   api_client c;
   const stored single = stabilizer(c, 4);
   const stored second = stabilizer(c, 4, {{"dynamics", "double"}});
-  EXPECT_EQ(c.get(single.path + "/transient.svg?compare=" +
-                  second.stabilizer.at("id").get<std::string>())
-                .status,
-            400);
+  EXPECT_EQ(
+      c.get(single.path + "/transient.svg?compare=" + second.stabilizer.at("id").get<std::string>())
+          .status,
+      400);
   EXPECT_EQ(c.get(single.path + "/transient.svg?compare=st_missing").status, 404);
   EXPECT_EQ(c.get(single.path + "/transient.svg?compare=,").status, 400);
   const std::string id = single.stabilizer.at("id").get<std::string>();

@@ -75,12 +75,12 @@ TEST(StabilizersApi, ImpossibilityAndGammaTooSmallAre422WithTheReason) {
   ASSERT_EQ(matched.status, 201) << matched.body;
   EXPECT_EQ(body_of(matched).at("pairing"), json({1, 0}));
   EXPECT_TRUE(body_of(matched).at("stable").get<bool>());
-  const api::response small = c.post(
-      "/api/v1/stabilizers",
-      {{"transform", {{"kind", "jacobi"}, {"n", 6}}},
-       {"dynamics", "double"},
-       {"gamma", 1e-4},
-       {"rate", 1}});  // the rate fixes D1's scale, so γ cannot be met by scaling it
+  const api::response small =
+      c.post("/api/v1/stabilizers",
+             {{"transform", {{"kind", "jacobi"}, {"n", 6}}},
+              {"dynamics", "double"},
+              {"gamma", 1e-4},
+              {"rate", 1}});  // the rate fixes D1's scale, so γ cannot be met by scaling it
   EXPECT_EQ(small.status, 422) << small.body;
   EXPECT_EQ(body_of(small).at("type"), "urn:formation:problem:gamma-too-small");
   EXPECT_EQ(body_of(small).at("errors").at(0).at("pointer"), "/gamma");  // the caller's γ
@@ -124,15 +124,15 @@ TEST(StabilizersApi, VerifyChecksTheCallersD) {
 
   const json t = body_of(c.post("/api/v1/transforms", {{"kind", "jacobi"}, {"n", 6}}));
   const json s = body_of(c.post("/api/v1/stabilizers", {{"transform_id", t.at("id")}}));
-  const api::response good = c.post(
-      "/api/v1/stabilizers/verify",
-      {{"transform_id", t.at("id")}, {"d", s.at("d")}, {"pairing", s.at("pairing")}});
+  const api::response good =
+      c.post("/api/v1/stabilizers/verify",
+             {{"transform_id", t.at("id")}, {"d", s.at("d")}, {"pairing", s.at("pairing")}});
   EXPECT_TRUE(body_of(good).at("stable").get<bool>());
   const api::response twice = c.post("/api/v1/stabilizers/verify", {{"transform_id", t.at("id")},
-                                                                     {"d", s.at("d")},
-                                                                     {"pairing", s.at("pairing")},
-                                                                     {"dynamics", "double"},
-                                                                     {"gamma", 50.0}});
+                                                                    {"d", s.at("d")},
+                                                                    {"pairing", s.at("pairing")},
+                                                                    {"dynamics", "double"},
+                                                                    {"gamma", 50.0}});
   ASSERT_EQ(twice.status, 200) << twice.body;
   EXPECT_TRUE(body_of(twice).at("stable").get<bool>());
   EXPECT_EQ(body_of(twice).at("closed_loop_eigenvalues").size(), 12u);

@@ -1,5 +1,7 @@
 // The viewer's files at "/": content types, revalidation, and nothing
 // outside the root, however the path is spelled.
+#include "formation/api/static_files.hpp"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -7,7 +9,6 @@
 #include <random>
 
 #include "api/api_test_support.hpp"
-#include "formation/api/static_files.hpp"
 
 namespace {
 
@@ -74,9 +75,9 @@ TEST_F(StaticFiles, ServesFilesWithTheirContentTypes) {
 TEST_F(StaticFiles, NothingOutsideTheRootIsReachable) {
   for (const std::string& target : std::vector<std::string>{
            "/../secret.txt", "/%2e%2e/secret.txt", "/%2E%2E/secret.txt", "/..%2fsecret.txt",
-        "/docs/../../secret.txt", "/docs/%2e%2e/%2e%2e/secret.txt", "/..%5csecret.txt",
-        "/.hidden", "/./index.html", "/escape", "/app.js%00.html", "//etc/passwd",
-        "/" + (base_ / "secret.txt").string()}) {
+           "/docs/../../secret.txt", "/docs/%2e%2e/%2e%2e/secret.txt", "/..%5csecret.txt",
+           "/.hidden", "/./index.html", "/escape", "/app.js%00.html", "//etc/passwd",
+           "/" + (base_ / "secret.txt").string()}) {
     EXPECT_EQ(get(target).status, 404) << target;
   }
 }

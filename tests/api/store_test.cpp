@@ -4,7 +4,6 @@
 #include "formation/api/store.hpp"
 
 #include <gtest/gtest.h>
-
 #include <sqlite3.h>
 
 #include <filesystem>
@@ -64,8 +63,9 @@ TEST(Store, ARemovalThatFailsHalfwayRemovesNothing) {
   const std::string id = db.create("simulations", {{"n", 6}});
   db.put_trajectory_chunk(id, 0, {"0.0", "[[1.0,2.0]]", "[[0.0,0.0]]", "", "0.5", "null"});
   // The second statement of the removal, on the trajectory, fails.
-  execute_directly(path, "CREATE TRIGGER refuse BEFORE DELETE ON trajectory_chunks "
-                         "BEGIN SELECT RAISE(ABORT, 'refused by the test'); END;");
+  execute_directly(path,
+                   "CREATE TRIGGER refuse BEFORE DELETE ON trajectory_chunks "
+                   "BEGIN SELECT RAISE(ABORT, 'refused by the test'); END;");
   EXPECT_THROW((void)db.remove("simulations", id), std::runtime_error);
   EXPECT_EQ(db.get("simulations", id), json({{"n", 6}}));
   EXPECT_TRUE(db.trajectory_chunk_at(id, 0).has_value());
@@ -82,10 +82,11 @@ TEST(Store, TheLastChunkAndTheFinalDocumentGoTogether) {
   const auto path = temp_database();
   store db(path.string());
   const std::string id = db.create("simulations", {{"status", "running"}});
-  const formation::api::trajectory_chunk chunk{"0.0", "[[1.0,2.0]]", "[[0.0,0.0]]", "", "0.5",
-                                               "null"};
-  execute_directly(path, "CREATE TRIGGER refuse BEFORE UPDATE ON resources "
-                         "BEGIN SELECT RAISE(ABORT, 'refused by the test'); END;");
+  const formation::api::trajectory_chunk chunk{"0.0", "[[1.0,2.0]]", "[[0.0,0.0]]",
+                                               "",    "0.5",         "null"};
+  execute_directly(path,
+                   "CREATE TRIGGER refuse BEFORE UPDATE ON resources "
+                   "BEGIN SELECT RAISE(ABORT, 'refused by the test'); END;");
   EXPECT_THROW(db.replace_with_last_chunk("simulations", id, {{"status", "completed"}}, 0, chunk),
                std::runtime_error);
   EXPECT_EQ(db.get("simulations", id), json({{"status", "running"}}));
@@ -165,8 +166,8 @@ TEST(Store, ListPagesInCreationOrder) {
   store db(":memory:");
   std::vector<std::string> ids;
   for (int i = 0; i < 5; ++i) {
-    ids.push_back(db.create("formations", {{"i", i}, {"big", std::string(1000, 'x')}},
-                            json{{"i", i}}));
+    ids.push_back(
+        db.create("formations", {{"i", i}, {"big", std::string(1000, 'x')}}, json{{"i", i}}));
   }
   (void)db.create("formations", {{"unlisted", true}});  // no summary: not listed
   (void)db.create("transforms", {{"other", true}}, json{{"other", true}});

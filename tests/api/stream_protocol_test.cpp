@@ -38,8 +38,10 @@ TEST(StreamProtocol, ParsesEveryClientMessage) {
   EXPECT_TRUE(std::holds_alternative<st::pause>(st::parse(R"({"type":"pause"})", depth)));
   EXPECT_TRUE(std::holds_alternative<st::resume>(st::parse(R"({"type":"resume"})", depth)));
   EXPECT_TRUE(std::holds_alternative<st::stop>(st::parse(R"({"type":"stop"})", depth)));
-  EXPECT_EQ(std::get<st::set_speed>(st::parse(R"({"type":"speed","speed":2.5})", depth)).speed, 2.5);
-  EXPECT_EQ(std::get<st::retarget>(st::parse(R"({"type":"retarget","formation":{"points":[0,1]}})", depth))
+  EXPECT_EQ(std::get<st::set_speed>(st::parse(R"({"type":"speed","speed":2.5})", depth)).speed,
+            2.5);
+  EXPECT_EQ(std::get<st::retarget>(
+                st::parse(R"({"type":"retarget","formation":{"points":[0,1]}})", depth))
                 .formation.at("points")
                 .size(),
             2u);

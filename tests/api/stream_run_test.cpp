@@ -46,7 +46,8 @@ TEST(StreamRun, ALiveRunStreamsTheSamplesOfThePlainSimulation) {
   api_client c;
   const api::simulation_setup setup =
       api::simulation_from_request(hexagon_run(5), c.db, c.service.bounds());
-  const core::simulation_result plain = core::simulate(setup.dynamics, setup.initial, setup.options);
+  const core::simulation_result plain =
+      core::simulate(setup.dynamics, setup.initial, setup.options);
   st::pacer clock(as_fast_as_possible());
   st::live_run run(setup, clock);
   recorded got;
@@ -136,19 +137,20 @@ TEST(StreamRun, RetargetContinuesFromTheStateReachedTowardsTheNewFormation) {
 TEST(StreamRun, AReplayStreamsTheStoredSamples) {
   api_client c;
   const json posted = body_of(c.post("/api/v1/simulations", hexagon_run(3)));
-  const json trajectory = body_of(c.get("/api/v1/simulations/" +
-                                        posted.at("id").get<std::string>() + "/trajectory"));
+  const json trajectory =
+      body_of(c.get("/api/v1/simulations/" + posted.at("id").get<std::string>() + "/trajectory"));
   const std::optional<st::stored_run> stored =
       st::load_stored_run(c.db, posted.at("id").get<std::string>());
   ASSERT_TRUE(stored.has_value());
   st::pacer clock(as_fast_as_possible());
   recorded got;
-  EXPECT_TRUE(st::replay(*stored, c.service.bounds(), clock,
-                         [&](const core::simulation_sample& s, const core::desired_formation& g, int segment) {
-                           EXPECT_EQ(segment, 0);
-                           got.samples.push_back(s);
-                           got.goal_sizes.push_back(g.size());
-                         }));
+  EXPECT_TRUE(st::replay(
+      *stored, c.service.bounds(), clock,
+      [&](const core::simulation_sample& s, const core::desired_formation& g, int segment) {
+        EXPECT_EQ(segment, 0);
+        got.samples.push_back(s);
+        got.goal_sizes.push_back(g.size());
+      }));
   ASSERT_EQ(got.samples.size(), trajectory.at("t").size());
   for (std::size_t k = 0; k < got.samples.size(); ++k) {
     EXPECT_EQ(got.samples[k].t, trajectory.at("t")[k].get<double>());
@@ -166,11 +168,11 @@ TEST(StreamRun, ScheduleFollowsTheStoredSegments) {
   const api::limits bounds;
   const json hexagon = {{"shape", {{"kind", "paper_hexagon"}, {"side", 2}}}};
   const json square = {{"shape", {{"kind", "regular_polygon"}, {"n", 6}, {"side", 3}}}};
-  const json document = {
-      {"request", {{"formation", hexagon}}},
-      {"segments", {{{"start_time", 0.0}, {"formation", hexagon}},
-                    {{"start_time", 15.1}, {"formation", square}},
-                    {{"start_time", 20.0}, {"formation", nullptr}}}}};
+  const json document = {{"request", {{"formation", hexagon}}},
+                         {"segments",
+                          {{{"start_time", 0.0}, {"formation", hexagon}},
+                           {{"start_time", 15.1}, {"formation", square}},
+                           {{"start_time", 20.0}, {"formation", nullptr}}}}};
   const st::formation_schedule schedule(document, bounds);
   EXPECT_EQ(schedule.segment_at(0.0), 0);
   EXPECT_EQ(schedule.segment_at(15.1), 0);

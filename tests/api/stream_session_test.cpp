@@ -45,7 +45,9 @@ int ended_status(const session::decision& d) {
   return e == nullptr ? -1 : e->problem.status();
 }
 
-std::shared_ptr<st::pacer> any_pacer() { return std::make_shared<st::pacer>(st::pacer::settings{}); }
+std::shared_ptr<st::pacer> any_pacer() {
+  return std::make_shared<st::pacer>(st::pacer::settings{});
+}
 
 TEST(StreamSession, ALiveStreamStartsWithItsStartMessageOnly) {
   api_client c;
@@ -116,9 +118,10 @@ TEST(StreamSession, ARetargetKeepsTheStreamsNumberOfAgents) {
   ASSERT_EQ(answered_status(wrong), 422);
   EXPECT_EQ(std::get<session::answer>(wrong).message.at("problem").at("errors").at(0).at("pointer"),
             "/formation");
-  EXPECT_TRUE(std::holds_alternative<session::handled>(s.on_text(
-      R"({"type":"retarget","formation":{"shape":{"kind":"paper_hexagon","side":3}}})")));
-  EXPECT_TRUE(std::holds_alternative<session::handled>(s.on_text(R"({"type":"speed","speed":"max"})")));
+  EXPECT_TRUE(std::holds_alternative<session::handled>(
+      s.on_text(R"({"type":"retarget","formation":{"shape":{"kind":"paper_hexagon","side":3}}})")));
+  EXPECT_TRUE(
+      std::holds_alternative<session::handled>(s.on_text(R"({"type":"speed","speed":"max"})")));
   const st::ending e = ended.get_future().get();
   EXPECT_EQ(e.message.at("type"), "summary");
   c.service.jobs().cancel_all_and_join();

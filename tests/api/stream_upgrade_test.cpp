@@ -97,7 +97,8 @@ TEST(StreamUpgrade, TheServiceRoutesTheThreeUpgrades) {
   EXPECT_EQ(protocol_of("/foxglove"), api::stream::foxglove_protocol);
   EXPECT_EQ(protocol_of("/api/v1/simulations/abc"), "");
 
-  const auto bad = c.service.routes().upgrade({"GET", "/api/v1/simulations/abc/stream?speed=2x", "", ""});
+  const auto bad =
+      c.service.routes().upgrade({"GET", "/api/v1/simulations/abc/stream?speed=2x", "", ""});
   ASSERT_TRUE(std::holds_alternative<api::response>(bad));
   EXPECT_EQ(std::get<api::response>(bad).status, 400);
   const auto good = c.service.routes().upgrade(

@@ -30,9 +30,11 @@ inline std::string xml_problem(const std::string& text) {
     i = end + 1;
     if (tag.empty()) return "empty tag";
     if (tag.front() == '?' || tag.front() == '!') continue;
-    if (std::count(tag.begin(), tag.end(), '"') % 2 != 0) return "unbalanced quotes in <" + tag + ">";
+    if (std::count(tag.begin(), tag.end(), '"') % 2 != 0)
+      return "unbalanced quotes in <" + tag + ">";
     if (tag.front() == '/') {
-      if (open.empty() || open.back() != tag.substr(1)) return "unexpected </" + tag.substr(1) + ">";
+      if (open.empty() || open.back() != tag.substr(1))
+        return "unexpected </" + tag.substr(1) + ">";
       open.pop_back();
       continue;
     }

@@ -49,8 +49,8 @@ TEST(TransformsApi, CreateJacobiReturns201WithLocationAndTheAnalysis) {
 // given pairing's diagonal is zero (its log product null).
 TEST(TransformsApi, TheAnalysisReportsTheMatchedPairing) {
   api_client c;
-  const json swap = body_of(
-      c.post("/api/v1/transforms", {{"kind", "matrix"}, {"matrix", {{0, 1}, {1, 0}}}}));
+  const json swap =
+      body_of(c.post("/api/v1/transforms", {{"kind", "matrix"}, {"matrix", {{0, 1}, {1, 0}}}}));
   const json& p = swap.at("pairing");
   EXPECT_EQ(p.at("matched"), json({1, 0}));
   EXPECT_TRUE(p.at("log_diagonal_product").at("given").is_null()) << p;

@@ -21,12 +21,14 @@ TEST(Utf8, WellFormedTextIsKept) {
 }
 
 TEST(Utf8, IllFormedSequencesBecomeOneReplacementEach) {
-  EXPECT_EQ(printable_utf8("a\xFF" "b"), "a" + fffd + "b");
-  EXPECT_EQ(printable_utf8("\xC0\xAF"), fffd + fffd);                   // overlong '/'
-  EXPECT_EQ(printable_utf8("\xE0\x80\xAF"), fffd + fffd + fffd);        // overlong
-  EXPECT_EQ(printable_utf8("\xED\xA0\x80"), fffd + fffd + fffd);        // a surrogate
+  EXPECT_EQ(printable_utf8("a\xFF"
+                           "b"),
+            "a" + fffd + "b");
+  EXPECT_EQ(printable_utf8("\xC0\xAF"), fffd + fffd);                        // overlong '/'
+  EXPECT_EQ(printable_utf8("\xE0\x80\xAF"), fffd + fffd + fffd);             // overlong
+  EXPECT_EQ(printable_utf8("\xED\xA0\x80"), fffd + fffd + fffd);             // a surrogate
   EXPECT_EQ(printable_utf8("\xF4\x90\x80\x80"), fffd + fffd + fffd + fffd);  // > U+10FFFF
-  EXPECT_EQ(printable_utf8("\xE2\x82"), fffd);                          // truncated: one subpart
+  EXPECT_EQ(printable_utf8("\xE2\x82"), fffd);  // truncated: one subpart
   EXPECT_EQ(printable_utf8("\xE2\x82x"), fffd + "x");
   EXPECT_EQ(printable_utf8("\xF0\x9F\x98"), fffd);
   for (const char* bad : {"\xFF", "\xC0\xAF", "\xED\xA0\x80", "\xE2\x82", "\x80"}) {
@@ -35,7 +37,8 @@ TEST(Utf8, IllFormedSequencesBecomeOneReplacementEach) {
 }
 
 TEST(Utf8, ControlCharactersAreReplaced) {
-  EXPECT_EQ(printable_utf8(std::string("a\nb\r\0c\x7F", 7)), "a" + fffd + "b" + fffd + fffd + "c" + fffd);
+  EXPECT_EQ(printable_utf8(std::string("a\nb\r\0c\x7F", 7)),
+            "a" + fffd + "b" + fffd + fffd + "c" + fffd);
 }
 
 TEST(Utf8, LongTextIsCutAtACharacterBoundary) {

@@ -1,13 +1,14 @@
 // The arrowhead form of a bordered matrix (core/src/arrowhead.hpp) and the
 // stabilizer search that evaluates its trial steps with it
 // (core/src/greedy_builder.hpp), against eigen-solves of assembled matrices.
+#include "arrowhead.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 #include <string>
 
-#include "arrowhead.hpp"
 #include "formation/core/spectrum.hpp"
 #include "formation/core/transform.hpp"
 #include "greedy_builder.hpp"
@@ -171,12 +172,12 @@ TEST(GreedyBuilder, ArrowheadTrialsFindAsGoodAStepAsEigenSolvedOnes) {
   for (const unsigned seed : {1U, 2U, 3U}) {
     for (const bool complex_entries : {false, true}) {
       const fc::cmatrix a = gaussian(32, seed, complex_entries);
-      const double solved =
-          complex_entries ? search_margin<fc::complex>(a, fd::trial_method::eigen_solve)
-                          : search_margin<double>(a, fd::trial_method::eigen_solve);
-      const double modelled =
-          complex_entries ? search_margin<fc::complex>(a, fd::trial_method::arrowhead)
-                          : search_margin<double>(a, fd::trial_method::arrowhead);
+      const double solved = complex_entries
+                                ? search_margin<fc::complex>(a, fd::trial_method::eigen_solve)
+                                : search_margin<double>(a, fd::trial_method::eigen_solve);
+      const double modelled = complex_entries
+                                  ? search_margin<fc::complex>(a, fd::trial_method::arrowhead)
+                                  : search_margin<double>(a, fd::trial_method::arrowhead);
       SCOPED_TRACE("seed " + std::to_string(seed) + (complex_entries ? " complex" : " real"));
       EXPECT_GT(solved, 0.0);
       EXPECT_GT(modelled, 0.0);

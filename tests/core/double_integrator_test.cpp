@@ -5,6 +5,8 @@
 // quadratic formula (std::sqrt of a complex number) in this file, or the
 // eigenvalues of a closed loop assembled here and handed to Eigen's
 // ComplexEigenSolver; never numbers printed by the code under test.
+#include "formation/core/double_integrator.hpp"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -16,7 +18,6 @@
 #include <sstream>
 #include <variant>
 
-#include "formation/core/double_integrator.hpp"
 #include "formation/core/transform.hpp"
 #include "support/matrix_near.hpp"
 #include "support/spectrum_match.hpp"
@@ -89,7 +90,8 @@ prescribed_system with_spectrum(std::mt19937_64& rng, const Eigen::VectorXcd& si
   }
   const Eigen::MatrixXcd s = Eigen::MatrixXcd::Identity(n, n) + 0.3 * random_cmatrix(rng, n, n);
   Eigen::VectorXcd d1(n);
-  for (Eigen::Index i = 0; i < n; ++i) d1(i) = std::polar(uniform(rng, 0.5, 2.0), uniform(rng, -3.0, 3.0));
+  for (Eigen::Index i = 0; i < n; ++i)
+    d1(i) = std::polar(uniform(rng, 0.5, 2.0), uniform(rng, -3.0, 3.0));
   const Eigen::MatrixXcd m = s * t * s.inverse();
   return {d1.cwiseInverse().asDiagonal() * m, d1};
 }
@@ -128,7 +130,7 @@ TEST(QuadraticIsHurwitz, AgreesWithTheRootsForRandomCoefficients) {
         << "a = " << a << ", b = " << b << ", roots " << r.r1 << ", " << r.r2;
   }
   EXPECT_GT(checked, 19000);
-  EXPECT_GT(stable, 1000);           // both outcomes are well represented
+  EXPECT_GT(stable, 1000);  // both outcomes are well represented
   EXPECT_GT(checked - stable, 1000);
 }
 
@@ -148,8 +150,8 @@ TEST(GammaMin, MatchesTheFormulaAndTakesTheWorstMode) {
   Eigen::VectorXcd sigma(3);
   sigma << cplx(1.0, 1.0), cplx(2.0, -3.0), cplx(0.5, 0.0);
   // By hand: 1/(√2·1) = 0.7071…, 3/(√13·√2) = 0.5883…, 0.
-  const double expected = std::max({gamma_min_formula(sigma(0)), gamma_min_formula(sigma(1)),
-                                    gamma_min_formula(sigma(2))});
+  const double expected = std::max(
+      {gamma_min_formula(sigma(0)), gamma_min_formula(sigma(1)), gamma_min_formula(sigma(2))});
   EXPECT_NEAR(expected, 1.0 / std::sqrt(2.0), 1e-15);
   EXPECT_NEAR(gamma_min(sigma), expected, 1e-14);
   Eigen::VectorXcd real_sigma(2);
@@ -288,9 +290,9 @@ TEST(PaperInequality, DisagreesWithTheTrueStabilityCondition) {
       if (!reported) {
         reported = true;
         std::ostringstream out;
-        out << "first counterexample: sigma = " << sigma << ", gamma = " << gamma
-            << ", true roots " << r.r1 << ", " << r.r2 << " (stable: " << r.hurwitz()
-            << "), (ineqprf) says " << paper_ineqprf(sigma, gamma);
+        out << "first counterexample: sigma = " << sigma << ", gamma = " << gamma << ", true roots "
+            << r.r1 << ", " << r.r2 << " (stable: " << r.hurwitz() << "), (ineqprf) says "
+            << paper_ineqprf(sigma, gamma);
         RecordProperty("ineqprf_counterexample", out.str());
         // The library's rule agrees with the truth where the paper does not.
         Eigen::VectorXcd one(1);
@@ -317,9 +319,8 @@ TEST(VerifyDouble, ReportsGammaAndAgreesWithTheGammaMinRule) {
     if (trial % 5 == 0) sigma(1) = cplx(-0.3, 1.0);  // unstable whatever γ
     double g0 = 0.0;
     for (Eigen::Index i = 0; i < n; ++i) g0 = std::max(g0, gamma_min_formula(sigma(i)));
-    const double gamma = std::isfinite(g0) && trial % 2 == 0
-                             ? g0 * (trial % 4 == 0 ? 1.3 : 0.7)
-                             : uniform(rng, 0.1, 4.0);
+    const double gamma = std::isfinite(g0) && trial % 2 == 0 ? g0 * (trial % 4 == 0 ? 1.3 : 0.7)
+                                                             : uniform(rng, 0.1, 4.0);
     double max_re = -std::numeric_limits<double>::infinity();
     bool near = false;
     for (Eigen::Index i = 0; i < n; ++i) {
@@ -457,7 +458,7 @@ TEST(StabilizeDouble, RefusesAGammaBelowGammaMinAtAFixedRate) {
   ASSERT_GT(base->gamma_min, 0.0) << "test premise: σ not all real";
 
   for (const double factor : {0.5, 1.0}) {  // below, and exactly at, γ_min
-    double_options options = at_rate;  // the scale of D₁ is fixed: γ is refused
+    double_options options = at_rate;       // the scale of D₁ is fixed: γ is refused
     options.gamma = factor * base->gamma_min;
     const auto refused = stabilize_double(t, options);
     const auto* none = std::get_if<no_stabilizer>(&refused);

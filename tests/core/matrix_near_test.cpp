@@ -1,4 +1,6 @@
 // The test helpers themselves: they must fail when they should.
+#include "support/matrix_near.hpp"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
@@ -7,7 +9,6 @@
 #include <limits>
 #include <string>
 
-#include "support/matrix_near.hpp"
 #include "support/spectrum_match.hpp"
 
 namespace {
@@ -43,8 +44,8 @@ TEST(MatrixNear, FailsBeyondToleranceAndReportsBothSidesAndTheDifference) {
   const ::testing::AssertionResult r = matrices_near(a, b, 0.1);
   EXPECT_FALSE(r);
   const std::string msg = r.message();
-  EXPECT_NE(msg.find("0.5"), std::string::npos) << msg;  // the max difference
-  EXPECT_NE(msg.find("3.5"), std::string::npos) << msg;  // the right side
+  EXPECT_NE(msg.find("0.5"), std::string::npos) << msg;     // the max difference
+  EXPECT_NE(msg.find("3.5"), std::string::npos) << msg;     // the right side
   EXPECT_NE(msg.find("(2, 0)"), std::string::npos) << msg;  // where
 }
 

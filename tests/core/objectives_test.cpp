@@ -17,11 +17,11 @@
 #include <variant>
 #include <vector>
 
+#include "chain_start.hpp"
 #include "formation/core/interrupt.hpp"
 #include "formation/core/stabilizer.hpp"
 #include "formation/core/transform.hpp"
 #include "formation/core/transform_analysis.hpp"
-#include "chain_start.hpp"
 #include "objectives_detail.hpp"
 #include "support/lyapunov_reference.hpp"
 #include "support/test_support.hpp"
@@ -164,7 +164,8 @@ TEST(ObjectivesLq, UnstructuredOptimumAtKEqualsIdentityOverRootR) {
       const MatrixXcd a = MatrixXcd::Identity(n, n);
       // K = I/√r: P = (1 + r/r)/(2/√r)·I = √r·I, so J = n√r.
       const VectorXcd d = VectorXcd::Constant(n, 1.0 / std::sqrt(r));
-      EXPECT_NEAR(lq_cost(a, d, {}, r), static_cast<double>(n) * std::sqrt(r), 1e-12 * static_cast<double>(n));
+      EXPECT_NEAR(lq_cost(a, d, {}, r), static_cast<double>(n) * std::sqrt(r),
+                  1e-12 * static_cast<double>(n));
     }
   }
 }
@@ -205,10 +206,9 @@ void expect_slope_matches_differences(const small_loop& l, Value value, Slope sl
     if (real && trial % 2 == 0) direction = direction.real().cast<cplx>().eval();
     direction = direction.cwiseProduct(l.d);  // relative perturbations
     const double h = 1e-5;
-    const double difference =
-        (value(l.a, VectorXcd(l.d + h * direction), l.pairing) -
-         value(l.a, VectorXcd(l.d - h * direction), l.pairing)) /
-        (2.0 * h);
+    const double difference = (value(l.a, VectorXcd(l.d + h * direction), l.pairing) -
+                               value(l.a, VectorXcd(l.d - h * direction), l.pairing)) /
+                              (2.0 * h);
     const double predicted = 2.0 * (s.slope.transpose() * direction)(0, 0).real();
     EXPECT_NEAR(predicted, difference, 1e-5 * (std::abs(difference) + s.value))
         << l.name << " trial " << trial;
@@ -369,11 +369,11 @@ TEST(ObjectivesLq, OptimisedCostIsClearlyBelowTheBestScaledStart) {
     const optimised_gain g = minimise_lq(a, d0);
     const double scaled_start = kronecker_best_scaled_cost(gain_matrix(a, d0, {}), 1.0);
     const double optimised = kronecker_lq_cost(gain_matrix(a, g.d, {}), 1.0);
-    std::printf("  lq %-14s J(d0) %.6g  min_c J(c d0) %.6g  J(opt) %.6g  ratio %.3f  "
-                "(n sqrt r = %d)  %d iterations, %s\n",
-                c.name.c_str(), kronecker_lq_cost(gain_matrix(a, d0, {}), 1.0), scaled_start,
-                optimised, scaled_start / optimised, c.t.size(), g.iterations,
-                g.stopped_because.c_str());
+    std::printf(
+        "  lq %-14s J(d0) %.6g  min_c J(c d0) %.6g  J(opt) %.6g  ratio %.3f  "
+        "(n sqrt r = %d)  %d iterations, %s\n",
+        c.name.c_str(), kronecker_lq_cost(gain_matrix(a, d0, {}), 1.0), scaled_start, optimised,
+        scaled_start / optimised, c.t.size(), g.iterations, g.stopped_because.c_str());
     EXPECT_LE(optimised * c.factor, scaled_start) << c.name;
     EXPECT_NEAR(g.objective, optimised, 1e-8 * optimised) << c.name;
     EXPECT_LE(g.objective, g.objective_scaled) << c.name;
@@ -484,7 +484,7 @@ TEST(ChainStart, StabilizesEveryLeadingBlockAlongTheNestedOrdering) {
       for (int i = 0; i < k; ++i) {
         for (int j = 0; j < k; ++j) {
           const int row = nested->ordering[static_cast<std::size_t>(i)];
-          block(i, j) = (*d)(row) * m(row, nested->ordering[static_cast<std::size_t>(j)]);
+          block(i, j) = (*d)(row)*m(row, nested->ordering[static_cast<std::size_t>(j)]);
         }
       }
       const VectorXcd lambda = Eigen::ComplexEigenSolver<MatrixXcd>(block).eigenvalues();
@@ -515,10 +515,11 @@ TEST(ObjectivesTransient, PeakOfADenseSweepIsLowerAfterOptimisation) {
     const MatrixXcd k1 = gain_matrix(a, g.d, {});
     const double before = swept_peak(k0, 1500);
     const double after = swept_peak(k1, 1500);
-    std::printf("  transient %-14s swept peak before %.6g  after %.6g  ratio %.3f  "
-                "e^phi before %.6g after %.6g  %d iterations, %s\n",
-                c.name.c_str(), before, after, before / after, std::exp(g.objective_start),
-                std::exp(g.objective), g.iterations, g.stopped_because.c_str());
+    std::printf(
+        "  transient %-14s swept peak before %.6g  after %.6g  ratio %.3f  "
+        "e^phi before %.6g after %.6g  %d iterations, %s\n",
+        c.name.c_str(), before, after, before / after, std::exp(g.objective_start),
+        std::exp(g.objective), g.iterations, g.stopped_because.c_str());
     EXPECT_LT(after, before) << c.name;
     EXPECT_LE(g.objective, g.objective_start) << c.name;
     // Scaled back to the start's decay rate.
@@ -555,8 +556,7 @@ TEST(Objectives, PreconditionsAreChecked) {
   bad_a(1, 1) = inf;
   EXPECT_EQ(catch_precondition([&] { (void)minimise_transient(bad_a, d); }).field, "inverse/1/1");
   EXPECT_EQ(catch_precondition([&] { (void)lq_cost(a, d, {}, 0.0); }).field, "effort_weight");
-  EXPECT_EQ(catch_precondition([&] { (void)best_scaling(a, d, {}, -1.0); }).field,
-            "effort_weight");
+  EXPECT_EQ(catch_precondition([&] { (void)best_scaling(a, d, {}, -1.0); }).field, "effort_weight");
   EXPECT_EQ(catch_precondition([&] { (void)best_scaling(a, d, {}, 1.0, 0.0); }).field, "rate");
   objective_options options;
   options.rate = -1.0;

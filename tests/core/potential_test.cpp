@@ -124,12 +124,14 @@ TEST(Potential, TransformedDomainMapsTheSameInput) {
   EXPECT_MATRIX_NEAR(xi.input, cvector(phi.matrix() * rep.input), 1e-12);
 }
 
-TEST(Potential, RadiiAreChecked) {
-  EXPECT_TRUE(formation::test::catch_precondition([] { (void)avoidance_radii(0.4, 0.4); }).thrown);
-  EXPECT_TRUE(formation::test::catch_precondition([] { (void)avoidance_radii(1.0, 0.0); }).thrown);
-  EXPECT_TRUE(formation::test::catch_precondition([] { (void)avoidance_radii(1.0, -1.0); }).thrown);
-  EXPECT_TRUE(
-      formation::test::catch_precondition([] { (void)avoidance_radii(std::nan(""), 0.1); }).thrown);
+// Each refusal names the constructor's own parameter (the API maps it to
+// its JSON field).
+TEST(Potential, RadiiAreCheckedAndTheRefusalNamesTheParameter) {
+  using formation::test::catch_precondition;
+  EXPECT_EQ(catch_precondition([] { (void)avoidance_radii(0.4, 0.4); }).field, "detection");
+  EXPECT_EQ(catch_precondition([] { (void)avoidance_radii(1.0, 0.0); }).field, "avoidance");
+  EXPECT_EQ(catch_precondition([] { (void)avoidance_radii(1.0, -1.0); }).field, "avoidance");
+  EXPECT_EQ(catch_precondition([] { (void)avoidance_radii(std::nan(""), 0.1); }).field, "radii");
 }
 
 }  // namespace

@@ -61,8 +61,8 @@ std::vector<single_loop> single_loops() {
       const MatrixXcd a = complex_entries ? random_cmatrix(rng, n, n) : random_real(rng, n);
       const auto result = stabilize_single(a);
       if (const auto* s = std::get_if<single_stabilizer>(&result)) {
-        loops.push_back({"random n=" + std::to_string(n) + (complex_entries ? " complex" : " real"),
-                         a, s->d});
+        loops.push_back(
+            {"random n=" + std::to_string(n) + (complex_entries ? " complex" : " real"), a, s->d});
       }
     }
   }
@@ -170,7 +170,8 @@ double rk4_cost(const MatrixXcd& f, const MatrixXcd& gain, Eigen::Index rows, do
   MatrixXcd x = x0s;
   double cost = 0.0;
   const double horizon = 80.0 / decay_of(f);
-  for (double t = 0.0; t < horizon && x.squaredNorm() > 1e-18 * static_cast<double>(x0s.cols()); t += dt) {
+  for (double t = 0.0; t < horizon && x.squaredNorm() > 1e-18 * static_cast<double>(x0s.cols());
+       t += dt) {
     const MatrixXcd k1 = f * x;
     const MatrixXcd x2 = x + 0.5 * dt * k1;
     const MatrixXcd k2 = f * x2;
@@ -206,7 +207,10 @@ double brute_radius(const MatrixXcd& f) {
     const double g = 0.5 * (std::sqrt(5.0) - 1.0);
     for (int k = 0; k < 50; ++k) {
       const double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
-      if (value(x1) < value(x2)) hi = x2; else lo = x1;
+      if (value(x1) < value(x2))
+        hi = x2;
+      else
+        lo = x1;
     }
     best = std::min(best, value(0.5 * (lo + hi)));
   }
@@ -615,9 +619,7 @@ TEST(Quality, JacobiHundredIsStableAndConsistent) {
 
 namespace {
 
-double svd_norm(const MatrixXcd& m) {
-  return Eigen::JacobiSVD<MatrixXcd>(m).singularValues()(0);
-}
+double svd_norm(const MatrixXcd& m) { return Eigen::JacobiSVD<MatrixXcd>(m).singularValues()(0); }
 
 // Every point of the curve against ‖exp(F t_k)‖₂ computed directly with
 // Eigen's MatrixFunctions and an SVD.

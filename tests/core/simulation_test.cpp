@@ -364,10 +364,9 @@ TEST(Simulation, DesiredPairsCloserThanTheDetectionRadiusAreWarned) {
     options.duration = 2.0;
     options.sample_interval = 0.5;
     const simulation_result r = simulate(dyn, {line_start(), std::nullopt}, options);
-    const bool found = std::any_of(r.summary.warnings.begin(), r.summary.warnings.end(),
-                                   [](const std::string& w) {
-                                     return w.find("detection radius 1") != std::string::npos;
-                                   });
+    const bool found = std::any_of(
+        r.summary.warnings.begin(), r.summary.warnings.end(),
+        [](const std::string& w) { return w.find("detection radius 1") != std::string::npos; });
     EXPECT_EQ(found, warned) << "side " << side;
   }
 }
@@ -381,9 +380,13 @@ TEST(Simulation, RandomPositionsAreSeededSeparatedAndInTheDisc) {
     EXPECT_LE(std::abs(a(i) - complex(1.0, -1.0)), 5.0);
     for (Eigen::Index j = i + 1; j < a.size(); ++j) EXPECT_GT(std::abs(a(i) - a(j)), 0.5);
   }
-  // 100 agents 1 apart cannot fit in a disc of radius 2
-  EXPECT_TRUE(
-      formation::test::catch_precondition([] { (void)random_positions(100, 1, 2.0, 1.0); }).thrown);
+  // 100 agents 1 apart cannot fit in a disc of radius 2; each refusal
+  // names the function's own parameter
+  using formation::test::catch_precondition;
+  EXPECT_EQ(catch_precondition([] { (void)random_positions(100, 1, 2.0, 1.0); }).field, "radius");
+  EXPECT_EQ(catch_precondition([] { (void)random_positions(3, 1, -2.0, 1.0); }).field, "radius");
+  EXPECT_EQ(catch_precondition([] { (void)random_positions(3, 1, 2.0, -1.0); }).field,
+            "min_separation");
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 // analyze(): what a user needs to know about A = Φ⁻¹ before stabilizing it
 // (docs/mathematics.md §3). Every expected value is computed here independently: by
 // hand, or with Eigen's FullPivLU / JacobiSVD / ComplexEigenSolver.
+#include "formation/core/transform_analysis.hpp"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -13,7 +15,6 @@
 #include <vector>
 
 #include "formation/core/transform.hpp"
-#include "formation/core/transform_analysis.hpp"
 #include "support/matrix_near.hpp"
 #include "support/spectrum_match.hpp"
 #include "support/test_support.hpp"
@@ -70,7 +71,8 @@ void expect_valid_nested_ordering(const Eigen::MatrixXcd& a, const transform_ana
     const cplx minor = reference_determinant(principal_block(a, order, k));
     EXPECT_GT(std::abs(minor), 1e-8) << "principal minor " << k << " along the ordering";
     const cplx pivot = minor / previous;
-    EXPECT_NEAR(std::abs(r.nested_pivots(k - 1) - pivot), 0.0, 1e-9 * std::max(1.0, std::abs(pivot)))
+    EXPECT_NEAR(std::abs(r.nested_pivots(k - 1) - pivot), 0.0,
+                1e-9 * std::max(1.0, std::abs(pivot)))
         << "nested pivot " << k;
     previous = minor;
   }
@@ -84,10 +86,9 @@ std::vector<double> random_masses(std::mt19937_64& rng, int n) {
 
 TEST(TransformAnalysis, InverseTimesMatrixIsIdentity) {
   std::mt19937_64 rng(1);
-  std::vector<transform> transforms{transform::jacobi(2), transform::jacobi(7, random_masses(rng, 7)),
-                                    transform::paper_hexagon(),
-                                    transform::from_matrix(random_cmatrix(rng, 5, 5) +
-                                                           2.0 * Eigen::MatrixXcd::Identity(5, 5))};
+  std::vector<transform> transforms{
+      transform::jacobi(2), transform::jacobi(7, random_masses(rng, 7)), transform::paper_hexagon(),
+      transform::from_matrix(random_cmatrix(rng, 5, 5) + 2.0 * Eigen::MatrixXcd::Identity(5, 5))};
   for (const transform& t : transforms) {
     const transform_analysis r = analyze(t);
     const Eigen::MatrixXcd identity = Eigen::MatrixXcd::Identity(t.size(), t.size());
@@ -238,10 +239,9 @@ TEST(TransformAnalysis, ConditionNumberAgreesWithAnIndependentSvd) {
 
 TEST(TransformAnalysis, InverseEigenvaluesAgreeWithAnIndependentSolver) {
   std::mt19937_64 rng(21);
-  std::vector<transform> transforms{transform::jacobi(6), transform::jacobi(9, random_masses(rng, 9)),
-                                    transform::paper_hexagon(),
-                                    transform::from_matrix(random_cmatrix(rng, 6, 6) +
-                                                           2.0 * Eigen::MatrixXcd::Identity(6, 6))};
+  std::vector<transform> transforms{
+      transform::jacobi(6), transform::jacobi(9, random_masses(rng, 9)), transform::paper_hexagon(),
+      transform::from_matrix(random_cmatrix(rng, 6, 6) + 2.0 * Eigen::MatrixXcd::Identity(6, 6))};
   for (const transform& t : transforms) {
     const transform_analysis r = analyze(t);
     EXPECT_SPECTRA_NEAR(r.inverse_eigenvalues, reference_eigenvalues(t.inverse()), 1e-9);

@@ -187,11 +187,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       break;
     }
     const bool head = request->method() == http::verb::head;
-    api::request call{
-        head ? "GET" : std::string(request->method_string()),
-        std::get<server::admitted>(verdict).target,
-        std::string((*request)[http::field::content_type]), std::move(request->body()),
-        std::string((*request)[http::field::if_none_match])};
+    api::request call{head ? "GET" : std::string(request->method_string()),
+                      std::get<server::admitted>(verdict).target,
+                      std::string((*request)[http::field::content_type]),
+                      std::move(request->body()),
+                      std::string((*request)[http::field::if_none_match])};
     substitute_id(call.target, last_id);
     substitute_id(call.body, last_id);
     if (is_stream_endpoint(call.target)) break;

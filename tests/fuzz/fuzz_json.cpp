@@ -78,8 +78,7 @@ void convert(std::uint8_t which, const std::string& text) {
       time_function(text);
       break;
     case 4:  // POST /api/v1/simulations, up to the run itself
-      (void)api::simulation_from_request(parsed(text), empty_store(), bounds)
-          .description.dump();
+      (void)api::simulation_from_request(parsed(text), empty_store(), bounds).description.dump();
       break;
     default:  // a message on /api/v1/stream
       stream_message(text, bounds);

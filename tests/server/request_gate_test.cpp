@@ -72,8 +72,8 @@ TEST(request_gate, absolute_form_authority_stands_for_host) {
   ASSERT_TRUE(std::holds_alternative<admitted>(v));
   EXPECT_EQ(std::get<admitted>(v).target, "/x/y?q=1");
   EXPECT_EQ(std::get<admitted>(v).authority, "Example.org:81");
-  const auto bare = admit(parsed("GET http://h?q HTTP/1.1\r\nHost: h\r\n\r\n"), open_policy(),
-                          never_open);
+  const auto bare =
+      admit(parsed("GET http://h?q HTTP/1.1\r\nHost: h\r\n\r\n"), open_policy(), never_open);
   ASSERT_TRUE(std::holds_alternative<admitted>(bare));
   EXPECT_EQ(std::get<admitted>(bare).target, "/?q");
   EXPECT_EQ(status_of("GET ftp://h/x HTTP/1.1\r\nHost: h\r\n\r\n"), 400);
@@ -164,7 +164,8 @@ TEST(request_gate, constant_time_equal) {
 }
 
 TEST(request_gate, redacted_hides_every_token) {
-  EXPECT_EQ(redacted("/api/v1/stream?token=s3cret&speed=2"), "/api/v1/stream?token=REDACTED&speed=2");
+  EXPECT_EQ(redacted("/api/v1/stream?token=s3cret&speed=2"),
+            "/api/v1/stream?token=REDACTED&speed=2");
   EXPECT_EQ(redacted("/x?a=1&%74oken=s&token"), "/x?a=1&%74oken=REDACTED&token=REDACTED");
   EXPECT_EQ(redacted("/x"), "/x");
 }

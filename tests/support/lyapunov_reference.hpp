@@ -8,7 +8,8 @@
 namespace formation::test {
 
 // K = A·(D P) with (D P)_{k,j} = d_k·[σ(k) = j], built as a dense product.
-inline Eigen::MatrixXcd gain_matrix(const Eigen::MatrixXcd& a, const Eigen::VectorXcd& d, const std::vector<int>& pairing) {
+inline Eigen::MatrixXcd gain_matrix(const Eigen::MatrixXcd& a, const Eigen::VectorXcd& d,
+                                    const std::vector<int>& pairing) {
   const Eigen::Index n = a.rows();
   Eigen::MatrixXcd dp = Eigen::MatrixXcd::Zero(n, n);
   for (Eigen::Index k = 0; k < n; ++k) {
@@ -36,7 +37,9 @@ inline Eigen::MatrixXcd kronecker_lyapunov(const Eigen::MatrixXcd& k, const Eige
 
 inline double kronecker_lq_cost(const Eigen::MatrixXcd& k, double r) {
   const Eigen::Index n = k.rows();
-  return kronecker_lyapunov(k, Eigen::MatrixXcd::Identity(n, n) + r * k.adjoint() * k).trace().real();
+  return kronecker_lyapunov(k, Eigen::MatrixXcd::Identity(n, n) + r * k.adjoint() * k)
+      .trace()
+      .real();
 }
 
 // min_c J(c·K) = 2√(r a b) with a, b the traces for the right-hand sides I and KᴴK.

@@ -36,16 +36,17 @@ template <class DerivedA, class DerivedB>
 ::testing::AssertionResult matrices_near_format(const char* a_expr, const char* b_expr,
                                                 const char* tol_expr,
                                                 const Eigen::MatrixBase<DerivedA>& a,
-                                                const Eigen::MatrixBase<DerivedB>& b,
-                                                double tol) {
+                                                const Eigen::MatrixBase<DerivedB>& b, double tol) {
   const Eigen::MatrixXcd lhs = detail::to_complex(a);
   const Eigen::MatrixXcd rhs = detail::to_complex(b);
   if (lhs.rows() != rhs.rows() || lhs.cols() != rhs.cols()) {
     return ::testing::AssertionFailure()
-           << "shape mismatch: " << a_expr << " is " << lhs.rows() << "x" << lhs.cols()
-           << " but " << b_expr << " is " << rhs.rows() << "x" << rhs.cols() << "\n"
-           << a_expr << " =\n" << detail::format_matrix(lhs) << "\n"
-           << b_expr << " =\n" << detail::format_matrix(rhs);
+           << "shape mismatch: " << a_expr << " is " << lhs.rows() << "x" << lhs.cols() << " but "
+           << b_expr << " is " << rhs.rows() << "x" << rhs.cols() << "\n"
+           << a_expr << " =\n"
+           << detail::format_matrix(lhs) << "\n"
+           << b_expr << " =\n"
+           << detail::format_matrix(rhs);
   }
   double max_diff = 0.0;
   Eigen::Index worst_row = -1;
@@ -69,8 +70,10 @@ template <class DerivedA, class DerivedB>
   where << "max |" << a_expr << " - " << b_expr << "| = " << max_diff << " at (" << worst_row
         << ", " << worst_col << "), tolerance " << tol_expr << " = " << tol;
   return ::testing::AssertionFailure() << where.str() << "\n"
-                                       << a_expr << " =\n" << detail::format_matrix(lhs) << "\n"
-                                       << b_expr << " =\n" << detail::format_matrix(rhs);
+                                       << a_expr << " =\n"
+                                       << detail::format_matrix(lhs) << "\n"
+                                       << b_expr << " =\n"
+                                       << detail::format_matrix(rhs);
 }
 
 template <class DerivedA, class DerivedB>

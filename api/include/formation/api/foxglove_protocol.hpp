@@ -34,8 +34,7 @@ inline constexpr int channel_count = 4;
                                        const std::string& body);
 
 // {"op":"status","level":…,"message":…,"id":…}; level 0 info, 1 warning, 2 error.
-[[nodiscard]] std::string status_json(int level, const std::string& message,
-                                      const std::string& id);
+[[nodiscard]] std::string status_json(int level, const std::string& message, const std::string& id);
 // "Invalid field: … (/subscriptions/0/channelId)": a problem in one line.
 [[nodiscard]] std::string problem_message(const json& problem);
 // A stream's last message ({"type":"summary"|"error",…}) as a status.

@@ -3,9 +3,9 @@
 // a complex number is [re, im], and a bare number is accepted as a real
 // input; vectors are arrays, matrices arrays of rows. Decoding failures
 // carry the JSON Pointer of the offending entry, relative to the value.
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
-#include <initializer_list>
 #include <string>
 #include <string_view>
 

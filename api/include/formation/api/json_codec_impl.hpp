@@ -51,8 +51,7 @@ T integer_of(const json& j, const std::string& pointer) {
   if (j.is_number_integer()) {  // negative: the parser keeps the others unsigned
     const auto v = j.get<std::int64_t>();
     if constexpr (num::is_signed) {
-      if (v < static_cast<std::int64_t>(num::min()) ||
-          v > static_cast<std::int64_t>(num::max())) {
+      if (v < static_cast<std::int64_t>(num::min()) || v > static_cast<std::int64_t>(num::max())) {
         throw_expected(pointer, range, j);
       }
       return static_cast<T>(v);

@@ -27,7 +27,7 @@ struct trajectory_plot {
   std::vector<core::cvector> z;  // per sample, n each
   std::vector<double> error;
   std::vector<double> min_distance;
-  core::cvector desired_final;  // z_d at the last sample's time (empty: not drawn)
+  core::cvector desired_final;             // z_d at the last sample's time (empty: not drawn)
   std::optional<double> avoidance_radius;  // r
   std::optional<double> detection_radius;  // R
 };

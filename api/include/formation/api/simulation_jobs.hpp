@@ -86,17 +86,17 @@ class simulation_jobs {
     std::shared_ptr<std::promise<void>> done;
     std::function<void(job&)> work;
   };
-  void serve();  // a thread's loop: the tasks handed to it, one at a time
+  void serve();        // a thread's loop: the tasks handed to it, one at a time
   void join_exited();  // with mutex_ held
 
   std::mutex mutex_;
   std::condition_variable changed_;  // a task was handed over, a job ended, or closing
   std::map<std::string, std::shared_ptr<job>> running_;
-  std::deque<task> pending_;                      // handed over, not yet taken
+  std::deque<task> pending_;  // handed over, not yet taken
   std::map<std::thread::id, std::thread> threads_;
-  std::vector<std::thread::id> exited_;           // threads that ended, to join
-  int idle_ = 0;                                  // threads waiting for a task
-  bool closing_ = false;                          // the destructor: threads end
+  std::vector<std::thread::id> exited_;     // threads that ended, to join
+  int idle_ = 0;                            // threads waiting for a task
+  bool closing_ = false;                    // the destructor: threads end
   bool shutting_down_ = false;              // begin_shutdown() was called
   stop_cause stopping_ = stop_cause::none;  // set by a shutdown
 };

@@ -29,4 +29,9 @@ struct simulation_setup {
 
 [[nodiscard]] json summary_json(const core::simulation_summary& s);
 
+// {"detection_radius": R, "avoidance_radius": r} at JSON pointer `base`; a
+// pair the core refuses is a 422 naming the field it refuses.
+[[nodiscard]] core::avoidance_radii avoidance_from_json(const json& avoidance,
+                                                        const std::string& base);
+
 }  // namespace formation::api

@@ -14,10 +14,10 @@
 #include <string>
 #include <string_view>
 
+#include "formation/api/admission.hpp"
 #include "formation/api/compute_budget.hpp"
 #include "formation/api/json_codec.hpp"
 #include "formation/api/limits.hpp"
-#include "formation/api/admission.hpp"
 #include "formation/api/simulation_jobs.hpp"
 #include "formation/api/simulation_json.hpp"
 #include "formation/api/store.hpp"

@@ -65,8 +65,7 @@ class store {
   void replace(const std::string& kind, const std::string& id, const nlohmann::json& body);
   [[nodiscard]] std::optional<nlohmann::json> get(const std::string& kind, const std::string& id);
   // The document's text as stored (JSON, unless the row was damaged).
-  [[nodiscard]] std::optional<std::string> get_text(const std::string& kind,
-                                                    const std::string& id);
+  [[nodiscard]] std::optional<std::string> get_text(const std::string& kind, const std::string& id);
   // The document, its summary and its trajectory.
   bool remove(const std::string& kind, const std::string& id);
   // Every document of kind whose "status" is from gets status to and the

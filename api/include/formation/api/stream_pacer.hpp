@@ -86,7 +86,7 @@ class pacer {
   [[nodiscard]] double last_time() const;  // of the last sample let through
 
  private:
-  void reanchor(clock::time_point now);  // with mutex_ held
+  void reanchor(clock::time_point now);    // with mutex_ held
   [[nodiscard]] bool window_full() const;  // with mutex_ held
   [[nodiscard]] std::optional<clock::time_point> due(double t) const;
 

@@ -13,10 +13,10 @@
 namespace formation::api::stream {
 
 struct start {
-  json simulation;              // the body of POST /api/v1/simulations
+  json simulation;                   // the body of POST /api/v1/simulations
   std::optional<double> fps = 30.0;  // frames per wall second at most; none: "max"
-  std::optional<double> speed;  // simulated seconds per wall second; none: "max"
-  bool desired = false;         // frames carry z_d(t), the positions being tracked
+  std::optional<double> speed;       // simulated seconds per wall second; none: "max"
+  bool desired = false;              // frames carry z_d(t), the positions being tracked
 };
 struct pause {};
 struct resume {};

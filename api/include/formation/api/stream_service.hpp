@@ -16,8 +16,8 @@
 namespace formation::api::stream {
 
 struct ending {
-  json message;                // {"type":"summary",…} or {"type":"error","problem":…}
-  bool internal_error = false; // the stream failed on the server's side (close 1011)
+  json message;                 // {"type":"summary",…} or {"type":"error","problem":…}
+  bool internal_error = false;  // the stream failed on the server's side (close 1011)
 };
 using done_fn = std::function<void(ending)>;
 
@@ -28,8 +28,8 @@ struct live_stream {
   std::shared_ptr<live_run> run;  // for retarget
   int agents = 0;
 };
-[[nodiscard]] live_stream start_live(service& s, const start& message,
-                                     std::shared_ptr<pacer> clock, emit_fn emit, done_fn done);
+[[nodiscard]] live_stream start_live(service& s, const start& message, std::shared_ptr<pacer> clock,
+                                     emit_fn emit, done_fn done);
 
 // What start_live would refuse of `simulation` (the body of
 // POST /api/v1/simulations) before it starts: throws that api_error, else

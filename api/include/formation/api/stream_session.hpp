@@ -30,10 +30,10 @@ class json_session {
   struct answer {     // send this error message; the stream goes on
     json message;
   };
-  struct end {        // send this problem as the last message, close 1008
+  struct end {  // send this problem as the last message, close 1008
     api_error problem;
   };
-  struct begin {      // start the run of this message (producing(), then start_live)
+  struct begin {  // start the run of this message (producing(), then start_live)
     start request;
   };
   using decision = std::variant<handled, answer, end, begin>;
@@ -46,9 +46,7 @@ class json_session {
   void started(live_stream live);
 
   [[nodiscard]] bool is_replay() const noexcept { return replay_id_.has_value(); }
-  [[nodiscard]] const std::optional<std::string>& replay_id() const noexcept {
-    return replay_id_;
-  }
+  [[nodiscard]] const std::optional<std::string>& replay_id() const noexcept { return replay_id_; }
 
  private:
   // Throws an api_error for a control the stream cannot take now.

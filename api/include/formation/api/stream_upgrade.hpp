@@ -48,7 +48,6 @@ inline constexpr const char* foxglove_protocol = "foxglove.websocket.v1";
 // 413 when ?start= is longer than bounds.max_body_bytes (it arrives with
 // the header, so the body limit does not see it), and the start message's
 // 400 for a ?start= that is not a JSON object.
-[[nodiscard]] foxglove_upgrade foxglove_of_query(const std::string& query,
-                                                 const limits& bounds);
+[[nodiscard]] foxglove_upgrade foxglove_of_query(const std::string& query, const limits& bounds);
 
 }  // namespace formation::api::stream

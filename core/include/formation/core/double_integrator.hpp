@@ -25,7 +25,7 @@ namespace formation::core {
                                                     const std::vector<int>& pairing);
 
 struct double_options {
-  stabilizer_options single;    // how D₁ is found
+  stabilizer_options single;  // how D₁ is found
   // At or below γ_min of the D₁ found, D₁ is scaled up by (2γ_min/γ)² so that
   // γ is twice the bound; with single.rate fixed it is refused instead (a
   // value, not an exception).

@@ -34,7 +34,7 @@ struct objective_options {
   int max_iterations = 200;  // BFGS steps at most (≥ 0), per descent
   // minimise_lq only: descend from the chain start too, and keep the lower J.
   bool chain_start = true;
-  interrupt stop;            // asked every iteration; throws core::interrupted
+  interrupt stop;  // asked every iteration; throws core::interrupted
 };
 
 // minimise_lq's second descent, from the chain start (see there).
@@ -47,14 +47,14 @@ struct chain_descent {
 };
 
 struct optimised_gain {
-  cvector d;                      // the improved diagonal
-  double objective_start = 0.0;   // the objective at d₀ as given
+  cvector d;                     // the improved diagonal
+  double objective_start = 0.0;  // the objective at d₀ as given
   // minimise_lq: min over admissible c > 0 of J(c·d₀) (c ≥ rate/decay_rate(K₀)
   // with a rate), the point the descent starts from. minimise_transient: f(d₀).
   double objective_scaled = 0.0;
-  double objective = 0.0;         // the objective at d (≤ objective_scaled)
+  double objective = 0.0;  // the objective at d (≤ objective_scaled)
   // Of the descent from d₀ (chain: of the other one).
-  int iterations = 0;             // accepted BFGS steps
+  int iterations = 0;  // accepted BFGS steps
   std::string stopped_because;
   // minimise_lq: the descent from the chain start, when there is one.
   std::optional<chain_descent> chain;
@@ -72,8 +72,7 @@ struct optimised_gain {
 // since max_t ‖e^{−Kt}‖₂ ≤ √cond(P) ≤ e^{f_p/2}, and f_p decreases to
 // log cond(P) as p grows (p = 1: log tr P + log tr P⁻¹). +∞ when not stable.
 [[nodiscard]] double transient_surrogate(const cmatrix& inverse, const cvector& d,
-                                         const std::vector<int>& pairing = {},
-                                         double power = 8.0);
+                                         const std::vector<int>& pairing = {}, double power = 8.0);
 
 // Φ(d) ≈ log max_t ‖e^{−Kt}‖₂, smooth and scale-free: with K̂ = K/s,
 // s = Re tr K / n, the soft maximum (1/16)·log Σ_i e^{16 ℓ_i} of

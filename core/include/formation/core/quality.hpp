@@ -16,7 +16,7 @@ namespace formation::core {
 struct transient_peak {
   double lower = 1.0;  // ‖e^{F·time}‖₂, a value attained (≥ 1: t = 0 gives 1)
   double upper = 1.0;  // guaranteed ‖e^{Ft}‖₂ ≤ upper for every t ≥ 0; upper ≤ 1.01·lower
-  double time = 0.0;   // where `lower` is attained
+  double time = 0.0;  // where `lower` is attained
   // A Lyapunov a-priori bound: ‖e^{Ft}‖₂ ≤ bound·e^{−bound_rate·t} for all t ≥ 0,
   // bound = √cond(P) for P certifying the rate bound_rate (half the certified rate).
   double bound = 1.0;
@@ -53,7 +53,7 @@ struct quality_report {
   // Largest zero-order-hold sampling period h keeping the sampled loop stable.
   std::optional<double> sampling_limit;
   std::string sampling_limit_reason;  // set when sampling_limit is nullopt
-  double gain_norm = 0.0;    // ‖K‖₂ (double: ‖[K₁ K₂]‖₂)
+  double gain_norm = 0.0;             // ‖K‖₂ (double: ‖[K₁ K₂]‖₂)
   double gain_spread = 0.0;  // max|d_i| / min|d_i| (double: of d₁); +∞ when some d_i = 0
 };
 

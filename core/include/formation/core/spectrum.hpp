@@ -12,8 +12,8 @@ namespace formation::core {
 
 struct spectrum_summary {
   cvector eigenvalues;
-  double min_real_part = 0.0;  // min Re λ: the convergence rate
-  double max_modulus = 0.0;    // max |λ|
+  double min_real_part = 0.0;     // min Re λ: the convergence rate
+  double max_modulus = 0.0;       // max |λ|
   double eigenvalue_ratio = 0.0;  // ρ = min Re λ / max |λ|, invariant under scaling
 };
 

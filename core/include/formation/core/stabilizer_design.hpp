@@ -45,11 +45,11 @@ struct design_options {
 };
 
 struct designed_single {
-  single_stabilizer stabilizer;             // d, σ, ordering, verification
+  single_stabilizer stabilizer;  // d, σ, ordering, verification
   design_objective objective = design_objective::margin;
-  std::optional<optimised_gain> descent;    // lq and transient: how the descent went
-  std::optional<assignment> assigned;       // assign: residual, condition, starts
-  quality_report quality;                   // of K = Φ⁻¹DP (when design_options::assess)
+  std::optional<optimised_gain> descent;  // lq and transient: how the descent went
+  std::optional<assignment> assigned;     // assign: residual, condition, starts
+  quality_report quality;                 // of K = Φ⁻¹DP (when design_options::assess)
 };
 
 struct designed_double {

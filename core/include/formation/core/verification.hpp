@@ -23,8 +23,8 @@ struct single_verification {
 // `stop` is asked between the eigen-solves and the certificate.
 [[nodiscard]] single_verification verify_single(const cmatrix& inverse, const cvector& d,
                                                 const interrupt& stop = {});
-// With a pairing σ (pairing.hpp; empty for the identity), ż_e = −A·D·P z_e: eigenvalues = eig(D·PA),
-// closed_loop_eigenvalues = eig(−A·D·P), the certificate for D·PA.
+// With a pairing σ (pairing.hpp; empty for the identity), ż_e = −A·D·P z_e: eigenvalues =
+// eig(D·PA), closed_loop_eigenvalues = eig(−A·D·P), the certificate for D·PA.
 [[nodiscard]] single_verification verify_single(const cmatrix& inverse, const cvector& d,
                                                 const std::vector<int>& pairing,
                                                 const interrupt& stop = {});
