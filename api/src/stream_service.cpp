@@ -35,7 +35,7 @@ std::string replay_job_name(const std::string& id) {
 }  // namespace
 
 live_stream start_live(service& s, const start& message, std::shared_ptr<pacer> clock, emit_fn emit,
-                       done_fn done) {
+                       done_fn done, const ready_fn& ready) {
   simulation_runner runner(s.db(), s.bounds(), s.admission(), s.jobs());
   const compute_budget setup_budget(s.bounds());
   runner.admit(message.simulation, setup_budget);
@@ -45,6 +45,7 @@ live_stream start_live(service& s, const start& message, std::shared_ptr<pacer> 
   });
   runner.apply_limits(setup);
   auto run = std::make_shared<live_run>(std::move(setup), *clock);
+  if (ready) ready(run, run->setup().dynamics.size());
   metrics& stats = s.metrics();
   const simulation_runner::started_run started = runner.start(
       run_kind::live, run->setup(), {{"source", "stream"}},

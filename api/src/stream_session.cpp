@@ -9,7 +9,10 @@ json_session::json_session(service& s, std::optional<std::string> replay_id)
 
 void json_session::producing(std::shared_ptr<pacer> clock) { pacer_ = std::move(clock); }
 
-void json_session::started(live_stream live) { live_ = std::move(live); }
+void json_session::started(std::shared_ptr<live_run> run, int agents) {
+  run_ = std::move(run);
+  agents_ = agents;
+}
 
 json_session::decision json_session::on_text(const std::string& text) {
   command c;
@@ -49,14 +52,14 @@ void json_session::control(const command& c) {
 // state it has reached.
 void json_session::retarget_run(const retarget& r) {
   if (replay_id_) throw bad_request("a replay cannot be retargeted");
-  if (!live_) throw bad_request("the run is still starting: retarget it once frames come");
+  if (!run_) throw bad_request("the run is still starting: retarget it once frames come");
   core::desired_formation next = formation_from_spec(r.formation, service_.bounds(), "/formation");
-  if (next.size() != live_->agents) {
+  if (next.size() != agents_) {
     throw invalid_field("/formation", "the new formation has " + std::to_string(next.size()) +
-                                          " points, the stream " + std::to_string(live_->agents) +
+                                          " points, the stream " + std::to_string(agents_) +
                                           " agents");
   }
-  live_->run->retarget(std::move(next), r.formation);
+  run_->retarget(std::move(next), r.formation);
 }
 
 }  // namespace formation::api::stream

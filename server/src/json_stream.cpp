@@ -85,10 +85,14 @@ void json_stream::start(const api::stream::start& request) {
   auto self = std::static_pointer_cast<json_stream>(shared_from_this());
   off_strand([self, request, clock, emit = emitter(request.desired), done = finisher()]() mutable {
     try {
-      api::stream::live_stream live = api::stream::start_live(self->state_.service, request, clock,
-                                                              std::move(emit), std::move(done));
-      self->on_strand(
-          [self, live = std::move(live)]() mutable { self->session_.started(std::move(live)); });
+      // Posted before the run starts: on the strand before its first frame.
+      const auto ready = [self](std::shared_ptr<api::stream::live_run> run, int agents) {
+        self->on_strand([self, run = std::move(run), agents]() mutable {
+          self->session_.started(std::move(run), agents);
+        });
+      };
+      (void)api::stream::start_live(self->state_.service, request, clock, std::move(emit),
+                                    std::move(done), ready);
     } catch (const std::exception&) {
       self->on_strand([self, problem = api::current_problem()] {
         self->fail(problem, websocket::close_code::policy_error);

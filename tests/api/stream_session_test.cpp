@@ -111,7 +111,7 @@ TEST(StreamSession, ARetargetKeepsTheStreamsNumberOfAgents) {
       },
       [&](st::ending e) { ended.set_value(std::move(e)); });
   const std::string id = live.simulation_id;
-  s.started(std::move(live));
+  s.started(live.run, live.agents);
   first_frame.get_future().wait();
   const session::decision wrong = s.on_text(
       R"({"type":"retarget","formation":{"shape":{"kind":"regular_polygon","n":5,"side":2}}})");

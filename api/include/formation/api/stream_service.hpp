@@ -28,8 +28,12 @@ struct live_stream {
   std::shared_ptr<live_run> run;  // for retarget
   int agents = 0;
 };
+// `ready` is called with the run and its n before the run starts, so that
+// a transport that posts it to the connection's strand has it there before
+// any frame (a retarget may follow the first frame).
+using ready_fn = std::function<void(std::shared_ptr<live_run> run, int agents)>;
 [[nodiscard]] live_stream start_live(service& s, const start& message, std::shared_ptr<pacer> clock,
-                                     emit_fn emit, done_fn done);
+                                     emit_fn emit, done_fn done, const ready_fn& ready = {});
 
 // What start_live would refuse of `simulation` (the body of
 // POST /api/v1/simulations) before it starts: throws that api_error, else

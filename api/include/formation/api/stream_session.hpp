@@ -41,9 +41,10 @@ class json_session {
   [[nodiscard]] decision on_text(const std::string& text);
 
   // The run is being produced, paced by `clock` (from the start message, or
-  // the replay's query); then, for a live run, what start_live returned.
+  // the replay's query); then, for a live run, the run start_live made
+  // (its ready_fn) and its number of agents.
   void producing(std::shared_ptr<pacer> clock);
-  void started(live_stream live);
+  void started(std::shared_ptr<live_run> run, int agents);
 
   [[nodiscard]] bool is_replay() const noexcept { return replay_id_.has_value(); }
   [[nodiscard]] const std::optional<std::string>& replay_id() const noexcept { return replay_id_; }
@@ -56,7 +57,8 @@ class json_session {
   service& service_;
   std::optional<std::string> replay_id_;
   std::shared_ptr<pacer> pacer_;
-  std::optional<live_stream> live_;
+  std::shared_ptr<live_run> run_;
+  int agents_ = 0;
 };
 
 }  // namespace formation::api::stream
