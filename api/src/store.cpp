@@ -269,16 +269,25 @@ std::string store::create(const std::string& kind, const nlohmann::json& body,
 // pages with its own.
 void store::sync() {
   const std::lock_guard lock(mutex_);
+  write_probe_locked();
+}
+
+void store::write_probe_locked() {
   statement write(db_, "INSERT OR REPLACE INTO write_probe(id, at) VALUES(1, ?)");
   write.bind(1, static_cast<std::int64_t>(++probes_));
   write.step();
 }
 
-void store::replace(const std::string& kind, const std::string& id, const nlohmann::json& body) {
-  const std::lock_guard lock(mutex_);
+void store::update_body_locked(const std::string& kind, const std::string& id,
+                               const nlohmann::json& body) {
   statement update(db_, "UPDATE resources SET body = ?, status = ? WHERE kind = ? AND id = ?");
   update.bind(1, body.dump()).bind(2, status_of(body)).bind(3, kind).bind(4, id);
   update.step();
+}
+
+void store::replace(const std::string& kind, const std::string& id, const nlohmann::json& body) {
+  const std::lock_guard lock(mutex_);
+  update_body_locked(kind, id, body);
 }
 
 std::optional<nlohmann::json> store::get(const std::string& kind, const std::string& id) {
@@ -387,9 +396,7 @@ store::page store::list(const std::string& kind, int limit, const std::string& a
 std::optional<std::string> store::probe_write() {
   const std::lock_guard lock(mutex_);
   try {
-    statement write(db_, "INSERT OR REPLACE INTO write_probe(id, at) VALUES(1, ?)");
-    write.bind(1, static_cast<std::int64_t>(++probes_));
-    write.step();
+    write_probe_locked();
     return std::nullopt;
   } catch (const std::exception& e) {
     return std::string(e.what());
@@ -489,11 +496,7 @@ void store::replace_with_last_chunk(const std::string& kind, const std::string& 
   execute("BEGIN;");
   try {
     insert_chunk(id, index, chunk);
-    {
-      statement update(db_, "UPDATE resources SET body = ?, status = ? WHERE kind = ? AND id = ?");
-      update.bind(1, body.dump()).bind(2, status_of(body)).bind(3, kind).bind(4, id);
-      update.step();
-    }  // finalized before the commit
+    update_body_locked(kind, id, body);
     execute("COMMIT;");
   } catch (...) {
     rollback();

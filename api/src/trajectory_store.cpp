@@ -173,8 +173,9 @@ void trajectory_writer::append(const sample& s) {
 }
 
 void trajectory_writer::finish() {
-  if (per_chunk_ == 0) db_.remove_trajectory(id_);
-  if (pending_samples_ > 0 || next_index_ == 0) flush();
+  if (const std::optional<last_chunk> last = take_last()) {
+    db_.put_trajectory_chunk(id_, last->index, last->chunk);
+  }
 }
 
 std::optional<trajectory_writer::last_chunk> trajectory_writer::take_last() {

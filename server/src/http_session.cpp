@@ -360,8 +360,7 @@ bool http_session::is_open_path(std::string_view path) const {
   if (path == "/healthz") return true;
   if (path.starts_with("/api/")) return false;
   const api::request probe{"GET", std::string(path), "", ""};
-  const api::route route = state_.service.routes().route_of(probe);
-  return route.protocol.empty() && route.pattern == api::router::static_route;
+  return state_.service.routes().route_of(probe).pattern == api::router::static_route;
 }
 
 // CORS preflight (only when --allow-origin is set): what a cross-origin

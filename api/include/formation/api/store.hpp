@@ -147,6 +147,11 @@ class store {
   std::string new_id(const std::string& kind);
   std::int64_t used_bytes_locked();
   void insert_chunk(const std::string& id, std::int64_t index, const trajectory_chunk& chunk);
+  // With mutex_ held: a document's new body (and status); the probe row
+  // rewritten, a committed write that changes nothing else.
+  void update_body_locked(const std::string& kind, const std::string& id,
+                          const nlohmann::json& body);
+  void write_probe_locked();
   void reserve_locked(std::size_t bytes);  // store_full unless bytes more fit
 
   sqlite3* db_ = nullptr;
