@@ -14,6 +14,11 @@ option(FORMATION_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSani
 option(FORMATION_BUILD_TESTS "Build the test suite" ON)
 option(FORMATION_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(FORMATION_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; implies instrumentation)" OFF)
+option(FORMATION_TSAN "Build with ThreadSanitizer (not with FORMATION_SANITIZE)" OFF)
+# A formation_core built in another tree, linked instead of building core/
+# here: the ThreadSanitizer tree takes the release tree's (docs/testing.md).
+set(FORMATION_CORE_LIBRARY "" CACHE FILEPATH
+    "Link this libformation_core.a instead of building core/ (its headers stay core/include)")
 
 include(cmake/project_options.cmake)
 
@@ -23,7 +28,16 @@ if(FORMATION_BUILD_TESTS)
   enable_testing()
 endif()
 
-add_subdirectory(core)
+if(FORMATION_CORE_LIBRARY)
+  add_library(formation_core STATIC IMPORTED)
+  set_target_properties(formation_core PROPERTIES
+    IMPORTED_LOCATION ${FORMATION_CORE_LIBRARY}
+    INTERFACE_INCLUDE_DIRECTORIES ${PROJECT_SOURCE_DIR}/core/include
+    INTERFACE_LINK_LIBRARIES Eigen3::Eigen)
+  add_library(formation::core ALIAS formation_core)
+else()
+  add_subdirectory(core)
+endif()
 add_subdirectory(api)
 add_subdirectory(server)
 add_subdirectory(clients/cli)

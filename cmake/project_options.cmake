@@ -17,6 +17,17 @@ if(FORMATION_SANITIZE)
   target_link_options(formation_project_options INTERFACE -fsanitize=address,undefined)
 endif()
 
+# ThreadSanitizer: for the tree that runs the concurrent code (the API's job
+# pool, streams and store, the transport) under it; see docs/testing.md.
+if(FORMATION_TSAN)
+  if(FORMATION_SANITIZE)
+    message(FATAL_ERROR "FORMATION_TSAN and FORMATION_SANITIZE cannot be combined")
+  endif()
+  target_compile_options(formation_project_options INTERFACE
+    -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(formation_project_options INTERFACE -fsanitize=thread)
+endif()
+
 # libFuzzer (clang only): the libraries the fuzzers under tests/fuzz/ call
 # get coverage instrumentation through formation_fuzz_coverage (linked by
 # api/, server/ and the fuzz targets themselves), so that the fuzzers are

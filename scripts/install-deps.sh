@@ -23,8 +23,9 @@ test_packages=(
   # The sanitizer tree and the fuzzers: Debian's clang 14 with its ASan,
   # UBSan and libFuzzer runtimes, and llvm-symbolizer for their stacks.
   clang-14 libclang-rt-14-dev llvm-14
-  # The format check (scripts/check-format.sh).
-  clang-format-14
+  # The format check (scripts/check-format.sh) and the static analysis
+  # (scripts/check-tidy.sh, with run-clang-tidy-14).
+  clang-format-14 clang-tidy-14
   # The browser viewer's test: Debian's Chromium, driven headless
   # by playwright-core from npm.
   chromium

@@ -5,7 +5,12 @@
 #   2. run every benchmark binary once, briefly, as a smoke test,
 #   3. build build/sanitize-clang (clang 14, ASan + UBSan, RelWithDebInfo, with
 #      the libFuzzer targets) and run the tests not labelled release_only,
-#   4. run the two fuzz targets side by side for $FUZZ_SECONDS (default 60) each.
+#   4. run clang-tidy over core/, api/, server/ and clients/cli/ with that
+#      tree's compile commands (scripts/check-tidy.sh, at most 8 minutes),
+#   5. build build/tsan-clang (clang 14, ThreadSanitizer: the API tests and
+#      the server, linked with the release tree's core) and run the tests
+#      labelled tsan,
+#   6. run the two fuzz targets side by side for $FUZZ_SECONDS (default 60) each.
 # Prints each step's duration, and a table of them at the end. Exits non-zero
 # on the first failure. Parallelism: $JOBS (default 2). docs/testing.md.
 set -euo pipefail
@@ -15,6 +20,7 @@ cd "$repo_root"
 jobs=${JOBS:-2}
 fuzz_seconds=${FUZZ_SECONDS:-60}
 sanitize_dir=build/sanitize-clang
+tsan_dir=build/tsan-clang
 # Symbolised ASan and UBSan reports (llvm-14, scripts/install-deps.sh).
 export ASAN_SYMBOLIZER_PATH=${ASAN_SYMBOLIZER_PATH:-/usr/lib/llvm-14/bin/llvm-symbolizer}
 
@@ -46,7 +52,7 @@ on_exit() {
   summary
   if [[ $rc -eq 0 ]]; then
     echo
-    echo "test.sh: ALL PASSED (format, release tests, benchmark smoke run, sanitizer tests, fuzzing)"
+    echo "test.sh: ALL PASSED (format, release tests, benchmark smoke run, sanitizer tests, clang-tidy, thread sanitizer tests, fuzzing)"
   else
     echo
     echo "test.sh: FAILED (exit code $rc) during: ${current_step:-setup}" >&2
@@ -110,6 +116,29 @@ sanitizer_tests() {
     ctest --test-dir "$sanitize_dir" --output-on-failure -j "$jobs" -LE release_only
 }
 
+# The API tests and the server under ThreadSanitizer. core/ is the release
+# tree's library, not rebuilt: it is single-threaded and shares no state, and
+# building it again would take as long as all the rest of this tree.
+tsan_build() {
+  TARGETS="formation_api_tests formation-server tsan_data_race" ./scripts/build.sh "$tsan_dir" \
+    -DCMAKE_CXX_COMPILER=clang++-14 \
+    -DFORMATION_TSAN=ON \
+    "-DFORMATION_CORE_LIBRARY=$repo_root/build/release/core/libformation_core.a" \
+    -DFORMATION_WARNINGS_AS_ERRORS=OFF \
+    -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only -DNDEBUG" \
+    -DFORMATION_BUILD_TESTS=ON \
+    -DFORMATION_BUILD_BENCHMARKS=OFF
+}
+
+# setarch -R: without address-space randomisation, so that ThreadSanitizer's
+# fixed memory layout fits whatever mmap randomisation the kernel is set to.
+tsan_tests() {
+  TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
+    setarch "$(uname -m)" -R \
+    ctest --test-dir "$tsan_dir" --output-on-failure -j "$jobs" -L tsan
+}
+
 # Both fuzz targets at once (one core each), from a copy of the seed corpus
 # and the regression inputs, so that the source tree is not written to.
 # A crash, a timeout, a leak or a finding (tests/fuzz/fuzz_check.hpp) fails
@@ -163,5 +192,8 @@ run_step "release tests" ctest --test-dir build/release --output-on-failure -j "
 run_step "benchmark smoke run" benchmark_smoke_run
 run_step "sanitizer build" sanitizer_build
 run_step "sanitizer tests" sanitizer_tests
+run_step "clang-tidy" ./scripts/check-tidy.sh "$sanitize_dir"
+run_step "thread sanitizer build" tsan_build
+run_step "thread sanitizer tests" tsan_tests
 run_step "fuzzing" fuzzing
 all_steps_done=true

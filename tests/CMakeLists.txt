@@ -33,7 +33,21 @@ target_link_libraries(formation_core_tests
 # Eigen and GoogleTest headers dominate the compile time of every test file.
 target_precompile_headers(formation_core_tests PRIVATE <gtest/gtest.h> <Eigen/Dense>)
 
-gtest_discover_tests(formation_core_tests DISCOVERY_TIMEOUT 60)
+# Six sweeps (every n up to 64, 400 random transforms, long independent
+# integrations) run in the Release tree only: under ASan each takes 40-85 s,
+# ten times its Release time, and the functions they check run under ASan in
+# the tests beside them.
+set(core_sweeps
+  StabilizeSingle.JacobiUnitMassesUpTo64AreRealVerifiedAndKeepMargin
+  StabilizeSingle.JacobiRandomMassesUpTo64AreRealAndVerified
+  StabilizeSingle.RandomGaussianTransformsAreAllStabilized
+  ObjectivesTransient.PeakOfADenseSweepIsLowerAfterOptimisation
+  ObjectivesLq.CostMatchesRk4Integration
+  QualitySingle.DelayMarginSeparatesDecayFromGrowth)
+list(JOIN core_sweeps ":" core_sweeps_filter)
+gtest_discover_tests(formation_core_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${core_sweeps_filter}")
+gtest_discover_tests(formation_core_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${core_sweeps_filter}"
+                     PROPERTIES LABELS release_only)
 
 # formation_api_tests: the HTTP API without sockets (router, JSON, store).
 add_executable(formation_api_tests
@@ -71,7 +85,19 @@ target_link_libraries(formation_api_tests
   PRIVATE formation::api formation::project_options GTest::gtest_main SQLite::SQLite3)
 target_precompile_headers(formation_api_tests PRIVATE <gtest/gtest.h> <nlohmann/json.hpp>
                           <Eigen/Dense>)
-gtest_discover_tests(formation_api_tests DISCOVERY_TIMEOUT 60)
+# label tsan: the tests the ThreadSanitizer tree runs (docs/testing.md).
+gtest_discover_tests(formation_api_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS tsan)
+
+# The ThreadSanitizer tree's own check: a program with a data race, whose
+# report the test expects (label tsan; built with FORMATION_TSAN only).
+if(FORMATION_TSAN)
+  find_package(Threads REQUIRED)
+  add_executable(tsan_data_race tsan/data_race.cpp)
+  target_link_libraries(tsan_data_race PRIVATE formation::project_options Threads::Threads)
+  add_test(NAME tsan.reports_a_data_race COMMAND tsan_data_race)
+  set_tests_properties(tsan.reports_a_data_race PROPERTIES LABELS tsan
+    PASS_REGULAR_EXPRESSION "WARNING: ThreadSanitizer: data race")
+endif()
 
 # formation_server_tests: the transport's pure parts (the request gate).
 add_executable(formation_server_tests
@@ -153,7 +179,7 @@ set_tests_properties(integration.foxglove PROPERTIES LABELS integration TIMEOUT 
 add_test(NAME integration.stream
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_stream.py
           $<TARGET_FILE:formation-server> StreamTest CleanupTest)
-set_tests_properties(integration.stream PROPERTIES LABELS integration TIMEOUT 600)
+set_tests_properties(integration.stream PROPERTIES LABELS "integration;tsan" TIMEOUT 600)
 
 # The streams' limits: the start timeout, frame windows in bytes, /foxglove's
 # ?start= checked before the upgrade.

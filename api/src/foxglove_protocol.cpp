@@ -70,25 +70,25 @@ json poses_schema() {
   orientation["description"] = "Quaternion denoting orientation in 3D space";
   json timestamp = time_schema();
   timestamp["description"] = "Timestamp of pose";
-  return {
+  // Built a level at a time: one initializer list nested this deep costs
+  // clang-tidy's use-after-move analysis a minute.
+  json pose = {
+      {"title", "foxglove.Pose"},
+      {"description", "A position and orientation for an object or reference frame in 3D space"},
+      {"type", "object"}};
+  pose["properties"] = {{"position", std::move(position)}, {"orientation", std::move(orientation)}};
+  json poses = {{"type", "array"}, {"description", "Poses in 3D space"}};
+  poses["items"] = std::move(pose);
+  json out = {
       {"title", "foxglove.PosesInFrame"},
       {"description", "An array of timestamped poses for an object or reference frame in 3D space"},
-      {"type", "object"},
-      {"properties",
-       {{"timestamp", std::move(timestamp)},
-        {"frame_id",
-         {{"type", "string"},
-          {"description", "Frame of reference for pose position and orientation"}}},
-        {"poses",
-         {{"type", "array"},
-          {"items",
-           {{"title", "foxglove.Pose"},
-            {"description",
-             "A position and orientation for an object or reference frame in 3D space"},
-            {"type", "object"},
-            {"properties",
-             {{"position", std::move(position)}, {"orientation", std::move(orientation)}}}}},
-          {"description", "Poses in 3D space"}}}}}};
+      {"type", "object"}};
+  out["properties"] = {{"timestamp", std::move(timestamp)},
+                       {"frame_id",
+                        {{"type", "string"},
+                         {"description", "Frame of reference for pose position and orientation"}}},
+                       {"poses", std::move(poses)}};
+  return out;
 }
 
 json time_json(std::uint64_t ns) {

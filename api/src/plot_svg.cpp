@@ -105,12 +105,13 @@ void paths_panel(std::string& out, const trajectory_plot& p) {
   for (Eigen::Index i = 0; i < n; ++i) {
     const char* colour = palette[static_cast<std::size_t>(i) % palette.size()];
     const std::complex<double> start = p.z.front()[i], end = p.z.back()[i];
-    out += "<circle class=\"start\" data-agent=\"" + std::to_string(i) + "\" cx=\"" +
-           world(start.real()) + "\" cy=\"" + world(start.imag()) + "\" r=\"" + marker +
-           "\" fill=\"white\" stroke=\"" + colour + "\" stroke-width=\"" + line + "\"/>\n";
-    out += "<circle class=\"end\" data-agent=\"" + std::to_string(i) + "\" cx=\"" +
-           world(end.real()) + "\" cy=\"" + world(end.imag()) + "\" r=\"" + marker + "\" fill=\"" +
-           colour + "\"/>\n";
+    const std::string agent = std::to_string(i);
+    svg::append(out, {"<circle class=\"start\" data-agent=\"", agent, "\" cx=\"",
+                      world(start.real()), "\" cy=\"", world(start.imag()), "\" r=\"", marker,
+                      "\" fill=\"white\" stroke=\"", colour, "\" stroke-width=\"", line, "\"/>\n"});
+    svg::append(out,
+                {"<circle class=\"end\" data-agent=\"", agent, "\" cx=\"", world(end.real()),
+                 "\" cy=\"", world(end.imag()), "\" r=\"", marker, "\" fill=\"", colour, "\"/>\n"});
   }
   out += "</g>\n";
 

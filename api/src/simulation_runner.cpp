@@ -162,8 +162,9 @@ void simulation_runner::apply_limits(simulation_setup& setup) const {
 }
 
 simulation_runner::started_run simulation_runner::start(run_kind kind,
-                                                        const simulation_setup& setup, json extra,
-                                                        body_fn body, finished_fn finished) {
+                                                        const simulation_setup& setup,
+                                                        const json& extra, body_fn body,
+                                                        finished_fn finished) {
   const int max =
       kind == run_kind::live ? bounds_.max_live_runs : bounds_.max_concurrent_simulations;
   auto slot = std::make_shared<simulation_slot>(slots_, max, kind, held_sample_agents(setup),

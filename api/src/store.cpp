@@ -243,7 +243,7 @@ std::string store::create(const std::string& kind, const nlohmann::json& body,
       summary ? std::optional<std::string>(summary->dump()) : std::nullopt;
   const std::lock_guard lock(mutex_);
   reserve_locked(text.size() + (summary_text ? summary_text->size() : 0));
-  const std::string id = new_id(kind);
+  std::string id = new_id(kind);
   statement insert(db_,
                    "INSERT INTO resources(kind, id, body, status, summary) VALUES(?, ?, ?, ?, ?)");
   insert.bind(1, kind).bind(2, id).bind_unowned(3, text).bind(4, status_of(body));

@@ -83,7 +83,8 @@ command parse(const std::string& message, int max_depth) {
 std::string frame(long seq, const core::simulation_sample& s, int segment,
                   const core::cvector* desired, long dropped) {
   std::string out = R"({"type":"frame","seq":)";
-  out.reserve(static_cast<std::size_t>(80 + (desired ? 3 : 2) * 48 * s.z.size()));
+  out.reserve(80 + static_cast<std::size_t>(desired ? 3 : 2) * 48 *
+                       static_cast<std::size_t>(s.z.size()));
   text::append_integer(out, seq);
   out += R"(,"segment":)";
   text::append_integer(out, segment);

@@ -34,8 +34,8 @@ std::string replay_job_name(const std::string& id) {
 
 }  // namespace
 
-live_stream start_live(service& s, const start& message, std::shared_ptr<pacer> clock, emit_fn emit,
-                       done_fn done, const ready_fn& ready) {
+live_stream start_live(service& s, const start& message, const std::shared_ptr<pacer>& clock,
+                       emit_fn emit, done_fn done, const ready_fn& ready) {
   simulation_runner runner(s.db(), s.bounds(), s.admission(), s.jobs());
   const compute_budget setup_budget(s.bounds());
   runner.admit(message.simulation, setup_budget);
@@ -82,8 +82,8 @@ void check_live(service& s, const json& simulation) {
   runner.apply_limits(setup);
 }
 
-void start_replay(service& s, const std::string& id, std::shared_ptr<pacer> clock, emit_fn emit,
-                  done_fn done) {
+void start_replay(service& s, const std::string& id, const std::shared_ptr<pacer>& clock,
+                  emit_fn emit, done_fn done) {
   auto stored = std::make_shared<stored_run>(load_stored_run(s.db(), id).value_or(stored_run{}));
   if (stored->id.empty()) throw not_found("no stored trajectory for simulation \"" + id + "\"");
   const limits bounds = s.bounds();

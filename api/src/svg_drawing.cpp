@@ -91,6 +91,10 @@ decade_axis decade_axis_of(const std::vector<double>& values, const box& b, doub
   return out;
 }
 
+void append(std::string& out, std::initializer_list<std::string_view> pieces) {
+  for (const std::string_view p : pieces) out += p;
+}
+
 void decade_ticks(std::string& out, const box& b, const decade_axis& y) {
   const int low = static_cast<int>(y.low_decade), top = static_cast<int>(y.top_decade);
   const int every = std::max(1, (top - low + 5) / 6);

@@ -5,7 +5,9 @@
 #include <array>
 #include <cmath>
 #include <cstddef>
+#include <initializer_list>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace formation::api::svg {
@@ -57,6 +59,9 @@ struct decade_axis {
 };
 [[nodiscard]] decade_axis decade_axis_of(const std::vector<double>& values, const box& b,
                                          double dynamic_range = 1e16);
+// Appends the pieces in order, without the temporaries of a chain of +.
+void append(std::string& out, std::initializer_list<std::string_view> pieces);
+
 // Labels "1e-3" … at most about six of them.
 void decade_ticks(std::string& out, const box& b, const decade_axis& y);
 

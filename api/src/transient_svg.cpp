@@ -90,6 +90,10 @@ void draw(std::string& out, const std::vector<labelled_curve>& curves, bool seco
   out += "</g>\n";
 }
 
+api_error other_dynamics(const std::string& other, const std::string& id) {
+  return bad_request("stabilizer " + other + " is for the other dynamics than " + id);
+}
+
 }  // namespace
 
 response transient_svg_response(store& db, const limits& bounds, const request& req,
@@ -103,7 +107,7 @@ response transient_svg_response(store& db, const limits& bounds, const request& 
   for (const std::string& other : compared_ids(query)) {
     json doc = load(db, "stabilizers", other);
     if ((doc.value("dynamics", std::string("single")) == "double") != second_order) {
-      throw bad_request("stabilizer " + other + " is for the other dynamics than " + id);
+      throw other_dynamics(other, id);
     }
     docs.emplace_back(other, std::move(doc));
   }

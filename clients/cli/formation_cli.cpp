@@ -581,7 +581,7 @@ int stabilize(std::ostream& out, const fc::transform& t, const cli_options& o,
 
 // The caller's D for --verify, one entry per agent.
 fc::cvector parse_verify(const cli_options& o, const fc::transform& t) {
-  const fc::cvector d = parse_complex_list(o.verify, "verify");
+  fc::cvector d = parse_complex_list(o.verify, "verify");
   if (d.size() != t.size()) {
     throw fc::precondition_error("verify", "expected " + std::to_string(t.size()) +
                                                " entries (one per agent), got " +
@@ -653,9 +653,7 @@ int run(const cli_options& o) {
   return formation::cli::run_simulation(out, t, found->d, found->d2, simulation);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int cli_main(int argc, char** argv) {
   CLI::App app{
       "formation-cli: analyse a formation transform Φ and find a diagonal stabilizing "
       "matrix D (every eigenvalue of DΦ⁻¹ with positive real part), or verify a given one.",
@@ -679,6 +677,20 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::cout.flush();
     std::cerr << "formation-cli: internal error: " << e.what() << '\n';
+    return exit_internal_error;
+  }
+}
+
+}  // namespace
+
+// What escapes cli_main (an allocation failing while the options are
+// defined, say) ends the program with the internal-error code instead of
+// std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return cli_main(argc, argv);
+  } catch (...) {
+    std::fputs("formation-cli: internal error\n", stderr);
     return exit_internal_error;
   }
 }

@@ -26,7 +26,7 @@ formation_dynamics::formation_dynamics(transform phi, cvector d, desired_formati
       d_(std::move(d)),
       d2_(std::move(d2)),
       desired_(std::move(desired)),
-      radii_(std::move(radii)),
+      radii_(radii),
       pairing_(std::move(pairing)) {
   require_entries(d_, phi_.size(), "d");
   if (pairing_.empty()) pairing_ = identity_pairing(phi_.size());

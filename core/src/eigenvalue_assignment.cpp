@@ -600,12 +600,12 @@ verdict solve_from(const search_problem& pb, const cvector& start, int multiplic
     if (best.accepted) return best;
   }
   const cvector first = run_newton(pb, eig, start, iterations);
-  const verdict direct = judge(pb, first, multiplicity);
+  verdict direct = judge(pb, first, multiplicity);
   if (direct.accepted) return direct;
   best.residual = std::min(best.residual, direct.residual);
   if (pb.a.rows() > polynomial_model_limit) return best;
   const cvector second = run_newton(pb, polynomial_model(pb), first, iterations);
-  const verdict polished = judge(pb, run_newton(pb, eig, second, iterations), multiplicity);
+  verdict polished = judge(pb, run_newton(pb, eig, second, iterations), multiplicity);
   if (polished.accepted) return polished;
   verdict plain = judge(pb, second, multiplicity);
   plain.residual = std::min({plain.residual, polished.residual, best.residual});

@@ -50,9 +50,15 @@ void require_square(const cmatrix& m, std::string_view field) {
 // Jacobi SVD below 16 columns): O(n³) with a constant far below the
 // one-sided Jacobi SVD's at large n, where it was the bulk of building a
 // transform; a real matrix in real arithmetic, several times cheaper again.
+// Every singular value in the core is computed here, so that Eigen's SVD is
+// compiled once.
+rvector singular_values(const cmatrix& m) {
+  return is_real(m) ? Eigen::BDCSVD<rmatrix>(m.real()).singularValues()
+                    : Eigen::BDCSVD<cmatrix>(m).singularValues();
+}
+
 double condition_number(const cmatrix& m) {
-  const Eigen::VectorXd s = is_real(m) ? Eigen::BDCSVD<rmatrix>(m.real()).singularValues()
-                                       : Eigen::BDCSVD<cmatrix>(m).singularValues();
+  const rvector s = singular_values(m);
   const double smallest = s(s.size() - 1);
   if (smallest == 0.0) return std::numeric_limits<double>::infinity();
   return s(0) / smallest;

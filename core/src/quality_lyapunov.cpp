@@ -3,7 +3,6 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
-#include <Eigen/SVD>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -146,9 +145,6 @@ decay_certificate certify_decay(const loop_schur& s, double decay_rate, const in
   return out;
 }
 
-double spectral_norm(const cmatrix& m) {
-  if (is_real(m)) return Eigen::BDCSVD<rmatrix>(m.real()).singularValues()(0);
-  return Eigen::BDCSVD<cmatrix>(m).singularValues()(0);
-}
+double spectral_norm(const cmatrix& m) { return singular_values(m)(0); }
 
 }  // namespace formation::core::detail

@@ -1,7 +1,6 @@
 // The transient peak and the stability radius of the quality report, and
 // the transient curve (docs/stabilizers.md).
 #include <Eigen/Eigenvalues>
-#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -204,7 +203,7 @@ namespace {
 double sigma_min(const loop_schur& s, double omega) {
   cmatrix m = -s.f;
   m.diagonal().array() += complex(0.0, omega);
-  const Eigen::VectorXd sv = Eigen::BDCSVD<cmatrix>(m).singularValues();
+  const rvector sv = singular_values(m);
   return sv(sv.size() - 1);
 }
 

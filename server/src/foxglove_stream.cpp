@@ -111,7 +111,7 @@ api::stream::emit_fn foxglove_stream::emitter() {
 // an error with 1008 (the request) or 1011 (the server).
 api::stream::done_fn foxglove_stream::finisher() {
   std::weak_ptr<foxglove_stream> to = std::static_pointer_cast<foxglove_stream>(shared_from_this());
-  return [to](api::stream::ending e) {
+  return [to](const api::stream::ending& e) {
     const auto self = to.lock();
     if (!self) return;
     const websocket::close_code code = close_code_of(e);

@@ -128,7 +128,8 @@ std::vector<std::shared_ptr<stoppable>> server_state::live_sessions() {
 struct http_server::impl {
   using guard = boost::asio::executor_work_guard<boost::asio::io_context::executor_type>;
 
-  impl(api::service& service, server_config config, std::function<void(const request_record&)> log)
+  impl(api::service& service, const server_config& config,
+       std::function<void(const request_record&)> log)
       : state(service, config, std::move(log)) {
     const int n = std::max(1, config.io_threads);
     for (int i = 0; i < n; ++i) {
@@ -201,7 +202,7 @@ struct http_server::impl {
   std::chrono::milliseconds accept_backoff{0};
 };
 
-http_server::http_server(api::service& service, server_config config,
+http_server::http_server(api::service& service, const server_config& config,
                          std::function<void(const request_record&)> access_log)
     : impl_(std::make_unique<impl>(service, config, std::move(access_log))) {
   service.set_readiness_probe([&state = impl_->state] {

@@ -24,7 +24,7 @@ struct request_record {
 
 class http_server {
  public:
-  http_server(api::service& service, server_config config,
+  http_server(api::service& service, const server_config& config,
               std::function<void(const request_record&)> access_log = {});
   ~http_server();
   http_server(const http_server&) = delete;

@@ -247,7 +247,7 @@ bool http_session::upgrade_stream(http::request<http::string_body>& request,
     if (fox->simulation) {
       check_foxglove_start(std::move(request), std::move(*fox));
     } else {
-      open_foxglove(std::move(request), std::move(*fox));
+      open_foxglove(request, std::move(*fox));
     }
     return true;
   }
@@ -260,7 +260,7 @@ bool http_session::upgrade_stream(http::request<http::string_body>& request,
     stream = std::make_shared<json_stream>(std::move(stream_), state_);
   }
   stream->hold(std::move(held));
-  stream->accept(std::move(request));
+  stream->accept(request);
   return true;
 }
 
@@ -324,7 +324,7 @@ void http_session::check_foxglove_start(http::request<http::string_body> request
       if (self->state_.stopping) {  // the streams have been told already
         return self->reject(503, "busy", "Service Unavailable", "the server is stopping");
       }
-      if (!problem) return self->open_foxglove(std::move(request), std::move(source));
+      if (!problem) return self->open_foxglove(request, std::move(source));
       if (self->started_ == clock::time_point{}) self->started_ = clock::now();
       self->send(to_beast(api::problem_response(*problem), 11, false), self->route_pattern_);
     });
@@ -332,13 +332,13 @@ void http_session::check_foxglove_start(http::request<http::string_body> request
   });
 }
 
-void http_session::open_foxglove(http::request<http::string_body> request,
+void http_session::open_foxglove(const http::request<http::string_body>& request,
                                  api::stream::foxglove_upgrade source) {
   std::shared_ptr<void> held = hand_over_to_stream();
   if (!held) return;
   auto stream = std::make_shared<foxglove_stream>(std::move(stream_), state_, std::move(source));
   stream->hold(std::move(held));
-  stream->accept(std::move(request), std::string(foxglove_stream::subprotocol));
+  stream->accept(request, std::string(foxglove_stream::subprotocol));
 }
 
 // The header's checks in order (request_gate.hpp); false when refused.

@@ -46,7 +46,7 @@ class http_session : public std::enable_shared_from_this<http_session>, public s
   std::shared_ptr<void> hand_over_to_stream();
   void check_foxglove_start(http::request<http::string_body> request,
                             api::stream::foxglove_upgrade source);
-  void open_foxglove(http::request<http::string_body> request,
+  void open_foxglove(const http::request<http::string_body>& request,
                      api::stream::foxglove_upgrade source);
   void reject(int status, const std::string& slug, const std::string& title,
               const std::string& detail,

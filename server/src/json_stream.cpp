@@ -56,7 +56,7 @@ api::stream::emit_fn json_stream::emitter(bool desired) {
 // an error with 1008 (the request) or 1011 (the server).
 api::stream::done_fn json_stream::finisher() {
   std::weak_ptr<json_stream> to = weak_self();
-  return [to](api::stream::ending e) {
+  return [to](const api::stream::ending& e) {
     const auto self = to.lock();
     if (!self) return;
     const websocket::close_code code = close_code_of(e);

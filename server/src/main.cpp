@@ -344,9 +344,7 @@ void serve(options& o, const std::shared_ptr<spdlog::logger>& log) {
   service.jobs().join_all();  // the runs in the background (cancelled after the grace)
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int server_main(int argc, char** argv) {
   CLI::App app{"formation-server: multi-agent formation control over HTTP", "formation-server"};
   options o;
   define(app, o);
@@ -367,6 +365,20 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     log->critical("{}", e.what());
     spdlog::shutdown();
+    return 1;
+  }
+}
+
+}  // namespace
+
+// What escapes server_main (an allocation failing while the options are
+// defined, the log failing to open) ends the program with status 1 instead of
+// std::terminate.
+int main(int argc, char** argv) {
+  try {
+    return server_main(argc, argv);
+  } catch (...) {
+    std::fputs("formation-server: failed to start\n", stderr);
     return 1;
   }
 }

@@ -132,29 +132,26 @@ std::variant<admitted, refusal> resolve_target(const request_header& h) {
   if (hosts > 1) return bad_request("the request has more than one Host");
   const std::string_view target = h.target();
   const std::string_view host = trimmed(h[http::field::host]);
-  std::optional<admitted> out;
-  if (target.starts_with('/')) {
-    out = admitted{std::string(target), std::string(host)};
-  } else if (const std::size_t scheme_end = target.find("://");
-             scheme_end != std::string_view::npos &&
-             (iequals(target.substr(0, scheme_end), "http") ||
-              iequals(target.substr(0, scheme_end), "https"))) {
-    // absolute form: its authority stands for Host (RFC 9112 §3.2.2)
-    const std::string_view rest = target.substr(scheme_end + 3);
-    const std::size_t end = rest.find_first_of("/?#");
-    const std::string_view authority = rest.substr(0, end);
-    if (!valid_authority(authority)) return bad_request("the target's authority is malformed");
-    std::string path(end == std::string_view::npos ? "" : rest.substr(end));
-    if (!path.starts_with('/')) path.insert(0, "/");
-    return admitted{path, std::string(authority)};
-  } else if (h.method() == http::verb::connect || target == "*") {
-    out = admitted{std::string(target), std::string(host)};
-  } else {
-    return bad_request("the request target must be a path (or an absolute URI)");
+  if (!target.starts_with('/')) {
+    if (const std::size_t scheme_end = target.find("://");
+        scheme_end != std::string_view::npos && (iequals(target.substr(0, scheme_end), "http") ||
+                                                 iequals(target.substr(0, scheme_end), "https"))) {
+      // absolute form: its authority stands for Host (RFC 9112 §3.2.2)
+      const std::string_view rest = target.substr(scheme_end + 3);
+      const std::size_t end = rest.find_first_of("/?#");
+      const std::string_view authority = rest.substr(0, end);
+      if (!valid_authority(authority)) return bad_request("the target's authority is malformed");
+      std::string path(end == std::string_view::npos ? "" : rest.substr(end));
+      if (!path.starts_with('/')) path.insert(0, "/");
+      return admitted{path, std::string(authority)};
+    }
+    if (h.method() != http::verb::connect && target != "*") {
+      return bad_request("the request target must be a path (or an absolute URI)");
+    }
   }
   if (hosts == 0 && h.version() >= 11) return bad_request("an HTTP/1.1 request needs a Host");
   if (hosts == 1 && !valid_authority(host)) return bad_request("the Host is malformed");
-  return *out;
+  return admitted{std::string(target), std::string(host)};
 }
 
 std::optional<refusal> check_method(const request_header& h, const access_policy& policy) {

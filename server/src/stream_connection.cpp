@@ -24,7 +24,8 @@ stream_connection::~stream_connection() {
   state_.service.admission().stream_closed();
 }
 
-void stream_connection::accept(http::request<http::string_body> upgrade, std::string subprotocol) {
+void stream_connection::accept(const http::request<http::string_body>& upgrade,
+                               const std::string& subprotocol) {
   websocket::stream_base::timeout timeouts{};
   timeouts.handshake_timeout = state_.config.read_timeout;
   // Beast pings after half of this with nothing received, and gives up on

@@ -54,7 +54,7 @@ class stream_connection : public std::enable_shared_from_this<stream_connection>
 
   // Completes the upgrade (agreeing to `subprotocol` if not empty), then
   // calls open() on the strand.
-  void accept(http::request<http::string_body> upgrade, std::string subprotocol = {});
+  void accept(const http::request<http::string_body>& upgrade, const std::string& subprotocol = {});
   // Server shutdown, any thread: the producer stops, its last message is
   // sent, then close 1001 (at once if nothing is being produced).
   void stop() override;

@@ -1,5 +1,6 @@
 #pragma once
 // Calling the API without sockets: a service over an in-memory store.
+#include <cstddef>
 #include <memory>
 #include <string>
 
@@ -26,6 +27,24 @@ struct api_client {
   }
   api::response get(const std::string& target) { return call("GET", target); }
 };
+
+// A POST /simulations body: the paper's hexagon transform and formation, six
+// agents in a row 1.5 apart centred on x = 0 at y = -4, avoidance radii 1 and 0.4.
+inline api_json hexagon_run(double duration, double sample_interval = 0.1) {
+  api_json z = api_json::array();
+  for (int i = 0; i < 6; ++i) z.push_back({1.5 * i - 3.75, -4.0});
+  return {{"transform", {{"kind", "paper_hexagon"}}},
+          {"formation", {{"shape", {{"kind", "paper_hexagon"}, {"side", 2}}}}},
+          {"avoidance", {{"detection_radius", 1}, {"avoidance_radius", 0.4}}},
+          {"initial", {{"positions", z}}},
+          {"duration", duration},
+          {"sample_interval", sample_interval}};
+}
+
+// `depth` empty JSON arrays nested in one another.
+inline std::string nested_arrays(std::size_t depth) {
+  return std::string(depth, '[') + std::string(depth, ']');
+}
 
 inline api_json body_of(const api::response& r) { return api_json::parse(r.body); }
 

@@ -21,6 +21,7 @@ namespace {
 using namespace formation;
 using formation::test::body_of;
 using formation::test::header;
+using formation::test::hexagon_run;
 using nlohmann::json;
 using clock_type = std::chrono::steady_clock;
 
@@ -60,17 +61,6 @@ std::string slug_of(const api::response& r) {
 // these tests need; the matched pairing stabilizes Jacobi n = 150 in a
 // fraction of a second.
 json jacobi(int n) { return {{"transform", {{"kind", "jacobi"}, {"n", n}}}, {"pairing", "given"}}; }
-
-json hexagon_run(double duration, double sample_interval) {
-  json z = json::array();
-  for (int i = 0; i < 6; ++i) z.push_back({1.5 * i - 3.0, -4.0});
-  return {{"transform", {{"kind", "paper_hexagon"}}},
-          {"formation", {{"shape", {{"kind", "paper_hexagon"}, {"side", 2}}}}},
-          {"avoidance", {{"detection_radius", 1}, {"avoidance_radius", 0.4}}},
-          {"initial", {{"positions", z}}},
-          {"duration", duration},
-          {"sample_interval", sample_interval}};
-}
 
 json wait_until_done(client& c, const std::string& location, double seconds) {
   const auto start = clock_type::now();

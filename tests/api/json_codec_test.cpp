@@ -9,12 +9,14 @@
 #include <limits>
 #include <vector>
 
+#include "api/api_test_support.hpp"
 #include "formation/api/problem.hpp"
 #include "support/matrix_near.hpp"
 
 namespace {
 
 using namespace formation;
+using formation::test::nested_arrays;
 using nlohmann::json;
 
 TEST(JsonCodec, ComplexIsAPairOrABareReal) {
@@ -63,10 +65,6 @@ TEST(JsonCodec, ErrorsPointAtTheOffendingEntry) {
 }
 
 // --- parse_object: the one parse of client JSON ---
-
-std::string nested_arrays(std::size_t depth) {
-  return std::string(depth, '[') + std::string(depth, ']');
-}
 
 api::api_error parse_error(const std::string& text, int max_depth) {
   try {

@@ -13,15 +13,12 @@ namespace {
 using namespace formation;
 using formation::test::api_client;
 using formation::test::body_of;
+using formation::test::nested_arrays;
 using nlohmann::json;
 
 const char* const routes_with_bodies[] = {"/api/v1/transforms",         "/api/v1/stabilizers",
                                           "/api/v1/stabilizers/verify", "/api/v1/formations",
                                           "/api/v1/simulations",        "/api/v1/potential"};
-
-std::string nested_arrays(std::size_t depth) {
-  return std::string(depth, '[') + std::string(depth, ']');
-}
 
 // A sum of sums `depth` deep around the constant 1.
 std::string nested_sum(std::size_t depth) {

@@ -21,19 +21,9 @@ namespace {
 using namespace formation;
 using formation::test::api_client;
 using formation::test::body_of;
+using formation::test::hexagon_run;
 using nlohmann::json;
 namespace st = api::stream;
-
-json hexagon_run(double duration) {
-  json z = json::array();
-  for (int i = 0; i < 6; ++i) z.push_back({1.5 * i - 3.75, -4.0});
-  return {{"transform", {{"kind", "paper_hexagon"}}},
-          {"formation", {{"shape", {{"kind", "paper_hexagon"}, {"side", 2}}}}},
-          {"avoidance", {{"detection_radius", 1}, {"avoidance_radius", 0.4}}},
-          {"initial", {{"positions", z}}},
-          {"duration", duration},
-          {"sample_interval", 0.1}};
-}
 
 st::pacer::settings as_fast_as_possible() { return {std::nullopt, std::nullopt, 4, 64}; }
 

@@ -15,19 +15,10 @@ namespace {
 
 using namespace formation;
 using formation::test::api_client;
+using formation::test::hexagon_run;
 using nlohmann::json;
 namespace st = api::stream;
 using session = st::json_session;
-
-json hexagon_run(double duration) {
-  json z = json::array();
-  for (int i = 0; i < 6; ++i) z.push_back({1.5 * i - 3.75, -4.0});
-  return {{"transform", {{"kind", "paper_hexagon"}}},
-          {"formation", {{"shape", {{"kind", "paper_hexagon"}, {"side", 2}}}}},
-          {"initial", {{"positions", z}}},
-          {"duration", duration},
-          {"sample_interval", 0.1}};
-}
 
 std::string start_text(double duration) {
   return json{{"type", "start"}, {"simulation", hexagon_run(duration)}}.dump();

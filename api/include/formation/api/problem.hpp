@@ -18,8 +18,8 @@ struct field_problem {
 // Thrown by handlers; turned into application/problem+json by the router.
 class api_error : public std::runtime_error {
  public:
-  api_error(int status, std::string slug, std::string title, std::string detail,
-            std::vector<field_problem> fields = {});
+  api_error(int status, const std::string& slug, const std::string& title,
+            const std::string& detail, std::vector<field_problem> fields = {});
   [[nodiscard]] int status() const noexcept { return status_; }
   [[nodiscard]] const std::string& slug() const noexcept { return slug_; }
   [[nodiscard]] const std::string& title() const noexcept { return title_; }

@@ -27,6 +27,7 @@ class simulation_jobs {
   // "cancelled"). The first request to stop a job decides.
   enum class stop_cause { none, client, shutdown };
 
+  // NOLINTNEXTLINE(bugprone-exception-escape): see docs/testing.md, "Static analysis"
   struct job {
     std::atomic<double> progress{0.0};  // simulated time / duration
     std::atomic<bool> cancel{false};

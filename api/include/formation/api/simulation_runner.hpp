@@ -84,7 +84,7 @@ class simulation_runner {
   // limits::max_held_sample_agents), stores the
   // "running" document (request: setup.description, plus `extra`) and starts
   // body. `setup` must have been through apply_limits.
-  started_run start(run_kind kind, const simulation_setup& setup, json extra, body_fn body,
+  started_run start(run_kind kind, const simulation_setup& setup, const json& extra, body_fn body,
                     finished_fn finished = {});
 
  private:

@@ -12,6 +12,7 @@
 
 namespace formation::api::stream {
 
+// NOLINTNEXTLINE(bugprone-exception-escape): see docs/testing.md, "Static analysis"
 struct start {
   json simulation;                   // the body of POST /api/v1/simulations
   std::optional<double> fps = 30.0;  // frames per wall second at most; none: "max"

@@ -32,8 +32,9 @@ struct live_stream {
 // a transport that posts it to the connection's strand has it there before
 // any frame (a retarget may follow the first frame).
 using ready_fn = std::function<void(std::shared_ptr<live_run> run, int agents)>;
-[[nodiscard]] live_stream start_live(service& s, const start& message, std::shared_ptr<pacer> clock,
-                                     emit_fn emit, done_fn done, const ready_fn& ready = {});
+[[nodiscard]] live_stream start_live(service& s, const start& message,
+                                     const std::shared_ptr<pacer>& clock, emit_fn emit,
+                                     done_fn done, const ready_fn& ready = {});
 
 // What start_live would refuse of `simulation` (the body of
 // POST /api/v1/simulations) before it starts: throws that api_error, else
@@ -45,7 +46,7 @@ void check_live(service& s, const json& simulation);
 
 // Starts replaying stored simulation `id` (404 api_error if it has no
 // trajectory).
-void start_replay(service& s, const std::string& id, std::shared_ptr<pacer> clock, emit_fn emit,
-                  done_fn done);
+void start_replay(service& s, const std::string& id, const std::shared_ptr<pacer>& clock,
+                  emit_fn emit, done_fn done);
 
 }  // namespace formation::api::stream

@@ -23,6 +23,9 @@ void require_finite(const cvector& v, std::string_view field);
 // Throws precondition_error(field) unless m is square with at least 2 rows.
 void require_square(const cmatrix& m, std::string_view field);
 
+// The singular values of m, largest first (real arithmetic when m is real).
+[[nodiscard]] rvector singular_values(const cmatrix& m);
+
 // 2-norm condition number sigma_max / sigma_min (infinity when singular).
 [[nodiscard]] double condition_number(const cmatrix& m);
 
