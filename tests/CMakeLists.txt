@@ -35,8 +35,8 @@ target_precompile_headers(formation_core_tests PRIVATE <gtest/gtest.h> <Eigen/De
 
 # Six sweeps (every n up to 64, 400 random transforms, long independent
 # integrations) run in the Release tree only: under ASan each takes 40-85 s,
-# ten times its Release time, and the functions they check run under ASan in
-# the tests beside them.
+# ten to thirty times its Release time, and the functions they check run
+# under ASan in the tests beside them.
 set(core_sweeps
   StabilizeSingle.JacobiUnitMassesUpTo64AreRealVerifiedAndKeepMargin
   StabilizeSingle.JacobiRandomMassesUpTo64AreRealAndVerified
