@@ -25,8 +25,8 @@ if [[ ! -f "$build_dir/compile_commands.json" ]]; then
   exit 2
 fi
 
-# The compilation database clang-tidy reads: the tree's entries for the
-# sources under the four directories, without the precompiled-header flags
+# The compilation database clang-tidy reads, all of whose files it checks:
+# the tree's entries for the sources under the four directories, without the precompiled-header flags
 # (the generated api_documents.cpp lives in the build tree and is left out).
 # clang-tidy's checks visit every declaration of a translation unit: through
 # the precompiled header that is all of Beast, Eigen and nlohmann-json in
@@ -59,14 +59,10 @@ if [[ ${#sources[@]} -eq 0 ]]; then
 fi
 echo "check-tidy: ${#sources[@]} translation units, $jobs at a time, at most $minutes min"
 
-# run-clang-tidy takes its file arguments as patterns: anchor each path.
-patterns=()
-for f in "${sources[@]}"; do patterns+=("^${f//./\\.}\$"); done
-
 status=0
 timeout --signal=TERM "${minutes}m" \
   run-clang-tidy-14 -clang-tidy-binary clang-tidy-14 -p "$tidy_dir" -j "$jobs" -quiet \
-  "${patterns[@]}" >"$tidy_dir/clang-tidy.log" 2>&1 || status=$?
+  >"$tidy_dir/clang-tidy.log" 2>&1 || status=$?
 # run-clang-tidy prints each command and clang-tidy's statistics: show the findings.
 grep -vE '^(clang-tidy-14 |[0-9]+ warnings? (and [0-9]+ errors? )?generated\.|Suppressed [0-9]+ warnings|Use -header-filter|Error while processing)' \
   "$tidy_dir/clang-tidy.log" | grep -v '^$' || true

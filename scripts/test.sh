@@ -94,20 +94,26 @@ benchmark_smoke_run() {
   done
 }
 
-sanitizer_build() {
-  # clang's ASan + UBSan instead of GCC's: one tree that also builds the
-  # fuzzers. -gline-tables-only is enough for symbolised stacks and keeps the
-  # debug information (Beast, Eigen) from dominating compile and link time.
-  # Warnings are not errors here: the release tree (GCC) keeps -Werror.
-  ./scripts/build.sh "$sanitize_dir" \
+# A clang 14 tree of tests without benchmarks: clang_tree DIR OPTIMISATION
+# [cmake args...]. -gline-tables-only is enough for symbolised stacks and
+# keeps the debug information (Beast, Eigen) from dominating compile and link
+# time. Warnings are not errors here: the release tree (GCC) keeps -Werror.
+clang_tree() {
+  local dir=$1 optimisation=$2
+  shift 2
+  ./scripts/build.sh "$dir" \
     -DCMAKE_CXX_COMPILER=clang++-14 \
-    -DFORMATION_SANITIZE=ON \
-    -DFORMATION_FUZZ=ON \
     -DFORMATION_WARNINGS_AS_ERRORS=OFF \
     -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -gline-tables-only -DNDEBUG" \
+    "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=$optimisation -gline-tables-only -DNDEBUG" \
     -DFORMATION_BUILD_TESTS=ON \
-    -DFORMATION_BUILD_BENCHMARKS=OFF
+    -DFORMATION_BUILD_BENCHMARKS=OFF \
+    "$@"
+}
+
+# clang's ASan + UBSan instead of GCC's: one tree that also builds the fuzzers.
+sanitizer_build() {
+  clang_tree "$sanitize_dir" -O2 -DFORMATION_SANITIZE=ON -DFORMATION_FUZZ=ON
 }
 
 sanitizer_tests() {
@@ -120,15 +126,8 @@ sanitizer_tests() {
 # tree's library, not rebuilt: it is single-threaded and shares no state, and
 # building it again would take as long as all the rest of this tree.
 tsan_build() {
-  TARGETS="formation_api_tests formation-server tsan_data_race" ./scripts/build.sh "$tsan_dir" \
-    -DCMAKE_CXX_COMPILER=clang++-14 \
-    -DFORMATION_TSAN=ON \
-    "-DFORMATION_CORE_LIBRARY=$repo_root/build/release/core/libformation_core.a" \
-    -DFORMATION_WARNINGS_AS_ERRORS=OFF \
-    -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-    "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -gline-tables-only -DNDEBUG" \
-    -DFORMATION_BUILD_TESTS=ON \
-    -DFORMATION_BUILD_BENCHMARKS=OFF
+  TARGETS="formation_api_tests formation-server tsan_data_race" clang_tree "$tsan_dir" -O1 \
+    -DFORMATION_TSAN=ON "-DFORMATION_CORE_LIBRARY=$repo_root/build/release/core/libformation_core.a"
 }
 
 # setarch -R: without address-space randomisation, so that ThreadSanitizer's

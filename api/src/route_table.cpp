@@ -6,8 +6,11 @@
 namespace formation::api::detail {
 namespace {
 
+// Liveness: a constant, answered on the socket thread, so nothing is built.
 response healthz(const request&, const path_params&) {
-  return json_response(200, {{"status", "ok"}});
+  response out;
+  out.body = R"({"status":"ok"})";
+  return out;
 }
 
 // Ready when the transport gives no reason not to be (a full compute queue,

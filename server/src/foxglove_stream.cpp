@@ -22,7 +22,7 @@ const std::string& session_id() {
 
 }  // namespace
 
-foxglove_stream::foxglove_stream(beast::tcp_stream&& stream, server_state& state,
+foxglove_stream::foxglove_stream(connection_stream&& stream, server_state& state,
                                  api::stream::foxglove_upgrade source)
     : stream_connection(std::move(stream), state), source_(std::move(source)) {}
 

@@ -28,7 +28,7 @@ namespace formation::server {
 class foxglove_stream : public stream_connection {
  public:
   static constexpr std::string_view subprotocol = api::stream::foxglove_protocol;
-  foxglove_stream(beast::tcp_stream&& stream, server_state& state,
+  foxglove_stream(connection_stream&& stream, server_state& state,
                   api::stream::foxglove_upgrade source);
 
  protected:

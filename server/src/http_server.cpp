@@ -5,7 +5,6 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/steady_timer.hpp>
-#include <boost/asio/strand.hpp>
 #include <boost/asio/write.hpp>
 #include <cctype>
 #include <optional>
@@ -123,8 +122,10 @@ std::vector<std::shared_ptr<stoppable>> server_state::live_sessions() {
 }
 
 // One io_context per socket thread, each connection on one of them (round
-// robin), with a strand of its own: the threads do not contend for one
-// scheduler. The guards keep idle contexts running until stop().
+// robin): the threads do not contend for one scheduler, and each thread is
+// the strand of its connections (connection_stream.hpp). The acceptor and
+// its timer are on the first. The guards keep idle contexts running until
+// stop().
 struct http_server::impl {
   using guard = boost::asio::executor_work_guard<boost::asio::io_context::executor_type>;
 
@@ -136,14 +137,14 @@ struct http_server::impl {
       contexts.push_back(std::make_unique<boost::asio::io_context>(1));
       guards.emplace_back(contexts.back()->get_executor());
     }
-    acceptor.emplace(boost::asio::make_strand(*contexts.front()));
+    acceptor.emplace(contexts.front()->get_executor());
     accept_timer.emplace(acceptor->get_executor());
   }
 
   void accept() {
     boost::asio::io_context& next = *contexts[next_context++ % contexts.size()];
-    acceptor->async_accept(boost::asio::make_strand(next), [this](beast::error_code ec,
-                                                                  tcp::socket socket) {
+    acceptor->async_accept(next.get_executor(), [this](beast::error_code ec,
+                                                       connection_socket socket) {
       if (state.stopping) return;  // closed by stop()
       if (ec) return accept_later(ec);
       accept_backoff = std::chrono::milliseconds(0);
@@ -176,12 +177,12 @@ struct http_server::impl {
 
   // Over --max-connections: a 503 written as the connection is accepted,
   // without reading it, then the close.
-  void refuse(tcp::socket socket) {
+  void refuse(connection_socket socket) {
     api::api_error busy(503, "busy", "Service Unavailable",
                         "the server has " + std::to_string(state.config.max_connections) +
                             " connections open; try again later");
     const api::response r = api::problem_response(busy);
-    auto out = std::make_shared<std::pair<tcp::socket, std::string>>(
+    auto out = std::make_shared<std::pair<connection_socket, std::string>>(
         std::move(socket), "HTTP/1.1 503 Service Unavailable\r\nContent-Type: " + r.content_type +
                                "\r\nRetry-After: 1\r\nConnection: close\r\nContent-Length: " +
                                std::to_string(r.body.size()) + "\r\n\r\n" + r.body);
@@ -198,7 +199,7 @@ struct http_server::impl {
   std::size_t next_context = 0;
   server_state state;
   std::optional<tcp::acceptor> acceptor;
-  std::optional<boost::asio::steady_timer> accept_timer;  // on the acceptor's strand
+  std::optional<boost::asio::steady_timer> accept_timer;  // on the acceptor's thread
   std::chrono::milliseconds accept_backoff{0};
 };
 

@@ -74,7 +74,8 @@ std::string forwarded_client(const http::request_header<>& h, const std::string&
 
 }  // namespace
 
-http_session::http_session(tcp::socket&& socket, server_state& state, std::shared_ptr<void> slot)
+http_session::http_session(connection_socket&& socket, server_state& state,
+                           std::shared_ptr<void> slot)
     : stream_(std::move(socket)), state_(state), connection_slot_(std::move(slot)) {
   beast::error_code ec;
   const tcp::endpoint peer = stream_.socket().remote_endpoint(ec);

@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 
+#include "connection_stream.hpp"
 #include "formation/api/stream_upgrade.hpp"
 #include "server_state.hpp"
 
@@ -22,7 +23,7 @@ class http_session : public std::enable_shared_from_this<http_session>, public s
  public:
   // `slot` counts the connection against --max-connections while it lives
   // (handed to the stream on an upgrade).
-  http_session(tcp::socket&& socket, server_state& state, std::shared_ptr<void> slot);
+  http_session(connection_socket&& socket, server_state& state, std::shared_ptr<void> slot);
   void start();
   // From any thread: close now if idle, after the current response if busy.
   void stop() override;
@@ -61,7 +62,7 @@ class http_session : public std::enable_shared_from_this<http_session>, public s
   void on_write(bool close, beast::error_code ec);
   void close();
 
-  beast::tcp_stream stream_;
+  connection_stream stream_;
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::string_body>> parser_;
   server_state& state_;

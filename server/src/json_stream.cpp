@@ -5,10 +5,10 @@
 
 namespace formation::server {
 
-json_stream::json_stream(beast::tcp_stream&& stream, server_state& state)
+json_stream::json_stream(connection_stream&& stream, server_state& state)
     : stream_connection(std::move(stream), state), session_(state.service, std::nullopt) {}
 
-json_stream::json_stream(beast::tcp_stream&& stream, server_state& state,
+json_stream::json_stream(connection_stream&& stream, server_state& state,
                          api::stream::replay_upgrade replay)
     : stream_connection(std::move(stream), state),
       session_(state.service, std::move(replay.simulation_id)),

@@ -17,9 +17,9 @@ namespace formation::server {
 class json_stream : public stream_connection {
  public:
   // A live stream, waiting for its start message.
-  json_stream(beast::tcp_stream&& stream, server_state& state);
+  json_stream(connection_stream&& stream, server_state& state);
   // A replay, paced as the upgrade's query says.
-  json_stream(beast::tcp_stream&& stream, server_state& state, api::stream::replay_upgrade replay);
+  json_stream(connection_stream&& stream, server_state& state, api::stream::replay_upgrade replay);
 
  protected:
   void open() override;

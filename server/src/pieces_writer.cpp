@@ -6,7 +6,7 @@
 
 namespace formation::server {
 
-void pieces_writer::start(beast::tcp_stream& stream, const settings& s,
+void pieces_writer::start(connection_stream& stream, const settings& s,
                           http::response<http::empty_body> header, pieces_fn pieces, bool head,
                           done_fn done) {
   auto writer = std::make_shared<pieces_writer>(stream, s, std::move(header), std::move(pieces),
@@ -14,7 +14,7 @@ void pieces_writer::start(beast::tcp_stream& stream, const settings& s,
   writer->write_header(head);
 }
 
-pieces_writer::pieces_writer(beast::tcp_stream& stream, const settings& s,
+pieces_writer::pieces_writer(connection_stream& stream, const settings& s,
                              http::response<http::empty_body> header, pieces_fn pieces,
                              done_fn done)
     : stream_(stream),

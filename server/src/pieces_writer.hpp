@@ -15,6 +15,8 @@
 #include <optional>
 #include <string>
 
+#include "connection_stream.hpp"
+
 namespace formation::server {
 
 namespace beast = boost::beast;
@@ -35,11 +37,11 @@ class pieces_writer : public std::enable_shared_from_this<pieces_writer> {
 
   // `header` is complete but for its framing, which this sets. A HEAD
   // (`head`) gets the header alone. `stream` must outlive done's call.
-  static void start(beast::tcp_stream& stream, const settings& s,
+  static void start(connection_stream& stream, const settings& s,
                     http::response<http::empty_body> header, pieces_fn pieces, bool head,
                     done_fn done);
 
-  pieces_writer(beast::tcp_stream& stream, const settings& s,
+  pieces_writer(connection_stream& stream, const settings& s,
                 http::response<http::empty_body> header, pieces_fn pieces, done_fn done);
 
  private:
@@ -48,7 +50,7 @@ class pieces_writer : public std::enable_shared_from_this<pieces_writer> {
   void write(std::optional<std::string> piece, bool failed);
   void finish(beast::error_code ec, bool close_after);
 
-  beast::tcp_stream& stream_;
+  connection_stream& stream_;
   settings settings_;
   http::response<http::empty_body> header_;
   std::optional<http::response_serializer<http::empty_body>> serializer_;

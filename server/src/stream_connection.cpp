@@ -14,7 +14,7 @@ namespace formation::server {
 // while less than half the stream's frame budget waits there, so that at a
 // finite speed a slow reader's frames are dropped there before the pacer's
 // window holds the producer.
-stream_connection::stream_connection(beast::tcp_stream&& stream, server_state& state)
+stream_connection::stream_connection(connection_stream&& stream, server_state& state)
     : state_(state),
       ws_(std::move(stream)),
       frames_(queue_capacity, std::max<std::size_t>(1, state.config.max_stream_frame_bytes / 2)) {}

@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "connection_stream.hpp"
 #include "formation/api/frame_queue.hpp"
 #include "formation/api/problem.hpp"
 #include "formation/api/stream_pacer.hpp"
@@ -47,7 +48,7 @@ class stream_connection : public std::enable_shared_from_this<stream_connection>
 
   // Made once admission().try_open_stream() has counted it; the destructor
   // uncounts it.
-  stream_connection(beast::tcp_stream&& stream, server_state& state);
+  stream_connection(connection_stream&& stream, server_state& state);
   ~stream_connection() override;
   stream_connection(const stream_connection&) = delete;
   stream_connection& operator=(const stream_connection&) = delete;
@@ -115,7 +116,7 @@ class stream_connection : public std::enable_shared_from_this<stream_connection>
   void write_next();
   void on_write(beast::error_code ec);
 
-  websocket::stream<beast::tcp_stream> ws_;
+  websocket::stream<connection_stream> ws_;
   beast::flat_buffer buffer_;
   bool accepted_ = false;  // the handshake is done
   void abandon_unread_replies();
