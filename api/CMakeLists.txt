@@ -1,7 +1,10 @@
 # formation::api — the HTTP API as a plain function from request to response:
-# JSON mapping of the core's types, routing, RFC 9457 problems, SQLite store.
+# JSON mapping of the core's types, routing, RFC 9457 problems, and the store
+# on SQLite or PostgreSQL (libpq).
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(SQLite3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBPQ REQUIRED IMPORTED_TARGET GLOBAL libpq)
 
 # The OpenAPI and AsyncAPI documents are files of their own, compiled in as strings.
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
@@ -20,6 +23,8 @@ add_library(formation_api
   src/stream_routes.cpp
   src/stream_upgrade.cpp
   src/store.cpp
+  src/sqlite_store.cpp
+  src/postgres_store.cpp
   src/transform_json.cpp
   src/responses.cpp
   src/transform_routes.cpp
@@ -56,6 +61,6 @@ target_include_directories(formation_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(formation_api
   PUBLIC formation::core nlohmann_json::nlohmann_json
-  PRIVATE formation::project_options formation_fuzz_coverage SQLite::SQLite3)
+  PRIVATE formation::project_options formation_fuzz_coverage SQLite::SQLite3 PkgConfig::LIBPQ)
 # nlohmann/json.hpp is in every file of this library.
 target_precompile_headers(formation_api PRIVATE <nlohmann/json.hpp>)

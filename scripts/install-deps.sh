@@ -10,8 +10,9 @@ server_packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev
   libcli11-dev
-  # The server's stack: Boost.Beast, JSON, logging, storage.
-  libboost-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev
+  # The server's stack: Boost.Beast, JSON, logging, storage (SQLite, and
+  # PostgreSQL's client library for --database).
+  libboost-dev nlohmann-json3-dev libspdlog-dev libsqlite3-dev libpq-dev
 )
 test_packages=(
   libgtest-dev libgmock-dev googletest
@@ -20,6 +21,9 @@ test_packages=(
   python3 curl
   # WebSocket tests
   python3-websockets
+  # The store's tests on PostgreSQL: a throw-away cluster of Debian's server
+  # (tests/postgres/cluster.sh), and psql.
+  postgresql postgresql-client
   # The sanitizer tree and the fuzzers: Debian's clang 14 with its ASan,
   # UBSan and libFuzzer runtimes, and llvm-symbolizer for their stacks.
   clang-14 libclang-rt-14-dev llvm-14

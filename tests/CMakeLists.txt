@@ -54,7 +54,7 @@ add_executable(formation_api_tests
   api/json_codec_test.cpp
   api/json_input_test.cpp
   api/router_test.cpp
-  api/store_test.cpp
+  api/sqlite_store_test.cpp
   api/transforms_api_test.cpp
   api/stabilizers_api_test.cpp
   api/stabilizer_design_api_test.cpp
@@ -87,6 +87,27 @@ target_precompile_headers(formation_api_tests PRIVATE <gtest/gtest.h> <nlohmann/
                           <Eigen/Dense>)
 # label tsan: the tests the ThreadSanitizer tree runs (docs/testing.md).
 gtest_discover_tests(formation_api_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS tsan)
+
+# formation_store_tests: the store on both engines. The PostgreSQL cases run
+# on a throw-away cluster that the fixture postgres starts on a loopback port
+# and stops at the end (tests/postgres/cluster.sh), each test in a database
+# of its own (api/postgres_test_database.hpp).
+set(FORMATION_POSTGRES_DIR ${CMAKE_CURRENT_BINARY_DIR}/postgres)
+set(FORMATION_POSTGRES_ENV FORMATION_TEST_POSTGRES_URL_FILE=${FORMATION_POSTGRES_DIR}/url)
+add_test(NAME postgres.start
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/postgres/cluster.sh start ${FORMATION_POSTGRES_DIR})
+add_test(NAME postgres.stop
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/postgres/cluster.sh stop ${FORMATION_POSTGRES_DIR})
+set_tests_properties(postgres.start PROPERTIES FIXTURES_SETUP postgres TIMEOUT 120)
+set_tests_properties(postgres.stop PROPERTIES FIXTURES_CLEANUP postgres TIMEOUT 120)
+add_executable(formation_store_tests
+  api/store_engines_test.cpp
+  api/postgres_store_test.cpp
+  api/postgres_test_database.cpp)
+target_link_libraries(formation_store_tests
+  PRIVATE formation::api formation::project_options GTest::gtest_main PkgConfig::LIBPQ)
+gtest_discover_tests(formation_store_tests DISCOVERY_TIMEOUT 60
+  PROPERTIES FIXTURES_REQUIRED postgres ENVIRONMENT ${FORMATION_POSTGRES_ENV})
 
 # The ThreadSanitizer tree's own check: a program with a data race, whose
 # report the test expects (label tsan; built with FORMATION_TSAN only).
@@ -150,6 +171,14 @@ add_test(NAME integration.restart
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_restart.py
           $<TARGET_FILE:formation-server>)
 set_tests_properties(integration.restart PROPERTIES LABELS integration TIMEOUT 300)
+
+# Two servers on one PostgreSQL database (the fixture postgres): what one
+# creates, the other reads, replays and deletes.
+add_test(NAME integration.shared_database
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_shared_database.py
+          $<TARGET_FILE:formation-server>)
+set_tests_properties(integration.shared_database PROPERTIES LABELS integration TIMEOUT 300
+  FIXTURES_REQUIRED postgres ENVIRONMENT ${FORMATION_POSTGRES_ENV})
 
 # The npm packages of the tests: one manifest, tests/integration/package.json,
 # pinned by its package-lock.json (docs/testing.md). npm.install copies both

@@ -1,574 +1,65 @@
 #include "formation/api/store.hpp"
 
-#include <sqlite3.h>
-
 #include <algorithm>
-#include <iterator>
+#include <array>
 #include <random>
-#include <stdexcept>
+
+#include "formation/api/postgres_store.hpp"
+#include "formation/api/sqlite_store.hpp"
+#include "store_rows.hpp"
 
 namespace formation::api {
-namespace {
 
-// A prepared statement that finalizes itself.
-class statement {
- public:
-  statement(sqlite3* db, const char* sql) : db_(db) {
-    if (sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr) != SQLITE_OK) {
-      throw std::runtime_error(std::string("sqlite prepare: ") + sqlite3_errmsg(db));
-    }
-  }
-  ~statement() { sqlite3_finalize(stmt_); }
-  statement(const statement&) = delete;
-  statement& operator=(const statement&) = delete;
+std::optional<nlohmann::json> store::get(const std::string& kind, const std::string& id) {
+  const std::optional<std::string> text = get_text(kind, id);
+  if (!text) return std::nullopt;
+  return nlohmann::json::parse(*text);
+}
 
-  statement& bind(int index, const std::string& text) {
-    check(sqlite3_bind_text(stmt_, index, text.data(), static_cast<int>(text.size()),
-                            SQLITE_TRANSIENT));
-    return *this;
-  }
-  // Without SQLite's copy, for big texts (trajectories): `text` must outlive
-  // the statement's step.
-  statement& bind_unowned(int index, const std::string& text) {
-    check(
-        sqlite3_bind_text(stmt_, index, text.data(), static_cast<int>(text.size()), SQLITE_STATIC));
-    return *this;
-  }
-  statement& bind(int index, const std::optional<std::string>& text) {
-    if (!text) {
-      check(sqlite3_bind_null(stmt_, index));
-      return *this;
-    }
-    return bind(index, *text);
-  }
-  statement& bind(int index, std::int64_t value) {
-    check(sqlite3_bind_int64(stmt_, index, value));
-    return *this;
-  }
-  // true while there is a row
-  bool step() {
-    const int rc = sqlite3_step(stmt_);
-    if (rc == SQLITE_ROW) return true;
-    if (rc == SQLITE_DONE) return false;
-    throw std::runtime_error(std::string("sqlite step: ") + sqlite3_errmsg(db_));
-  }
-  std::string text(int column) {
-    const auto* p = reinterpret_cast<const char*>(sqlite3_column_text(stmt_, column));
-    return p ? std::string(p, static_cast<std::size_t>(sqlite3_column_bytes(stmt_, column))) : "";
-  }
-  std::int64_t integer(int column) { return sqlite3_column_int64(stmt_, column); }
+void store::check_room(std::int64_t used, std::size_t bytes) const {
+  const std::int64_t max = max_bytes_;
+  if (max <= 0 || used + static_cast<std::int64_t>(bytes) <= max) return;
+  throw store_full("the store holds " + std::to_string(used) + " bytes; " + std::to_string(bytes) +
+                   " more would pass its limit of " + std::to_string(max) +
+                   " bytes (--max-stored-bytes)");
+}
 
- private:
-  void check(int rc) {
-    if (rc != SQLITE_OK)
-      throw std::runtime_error(std::string("sqlite bind: ") + sqlite3_errmsg(db_));
+std::unique_ptr<store> open_store(const std::string& location) {
+  if (location.starts_with("postgresql://") || location.starts_with("postgres://")) {
+    return std::make_unique<postgres_store>(location);
   }
-  sqlite3* db_;
-  sqlite3_stmt* stmt_ = nullptr;
-};
+  return std::make_unique<sqlite_store>(location);
+}
 
-// The "status" of a document that has one (simulations), kept in a column
-// of its own so that start-up and queries never run SQL over documents.
+namespace detail {
+
 std::optional<std::string> status_of(const nlohmann::json& body) {
   const auto found = body.find("status");
   if (found == body.end() || !found->is_string()) return std::nullopt;
   return found->get<std::string>();
 }
 
-// The inner text of a JSON array: "[1,2]" → "1,2".
-std::string inner_text(const nlohmann::json& array) {
-  const std::string text = array.dump();
-  return text.size() >= 2 ? text.substr(1, text.size() - 2) : std::string();
+id_generator::id_generator() : state_(std::random_device{}()) {
+  state_ = (state_ << 32) ^ std::random_device{}();
 }
 
-std::string prefix_of(const std::string& kind) {
-  // "transforms" → "tr", "stabilizers" → "st", …: ids say what they name
-  return kind.substr(0, 2);
-}
-
-}  // namespace
-
-store::store(const std::string& path) : id_state_(std::random_device{}()) {
-  id_state_ = (id_state_ << 32) ^ std::random_device{}();
-  if (sqlite3_open_v2(path.c_str(), &db_,
-                      SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
-                      nullptr) != SQLITE_OK) {
-    const std::string message = db_ ? sqlite3_errmsg(db_) : "out of memory";
-    sqlite3_close(db_);
-    throw std::runtime_error("cannot open the database " + path + ": " + message);
-  }
-  // The destructor does not run for a constructor that throws: close here.
-  try {
-    open_schema();
-  } catch (...) {
-    sqlite3_close(db_);
-    throw;
-  }
-}
-
-// Settings, then the schema created or migrated to schema_version.
-void store::open_schema() {
-  sqlite3_busy_timeout(db_, 5000);
-  execute("PRAGMA journal_mode=WAL");
-  execute("PRAGMA synchronous=FULL");
-  const std::int64_t found = [this] {
-    statement version(db_, "PRAGMA user_version");
-    version.step();
-    return version.integer(0);
-  }();  // finalized: an open statement would lock the tables that migrations drop
-  if (found > schema_version) {
-    throw std::runtime_error("the database has schema version " + std::to_string(found) +
-                             ", newer than this server's " + std::to_string(schema_version));
-  }
-  if (found < 1) {
-    execute(
-        "BEGIN;"
-        "CREATE TABLE IF NOT EXISTS resources ("
-        "  seq INTEGER PRIMARY KEY AUTOINCREMENT,"
-        "  kind TEXT NOT NULL, id TEXT NOT NULL UNIQUE, body TEXT NOT NULL);"
-        "CREATE INDEX IF NOT EXISTS resources_by_kind ON resources(kind, seq);"
-        "CREATE TABLE IF NOT EXISTS blobs (id TEXT PRIMARY KEY, data BLOB NOT NULL);"
-        "PRAGMA user_version = 1;"
-        "COMMIT;");
-  }
-  if (found < 2) migrate_to_status_column();
-  if (found < 3) migrate_to_trajectory_chunks();
-}
-
-// Schema 2: resources.status mirrors a document's "status". Filled from the
-// documents in C++ (an unreadable one keeps NULL), in one transaction.
-void store::migrate_to_status_column() {
-  execute(
-      "BEGIN;"
-      "ALTER TABLE resources ADD COLUMN status TEXT;"
-      "CREATE INDEX resources_by_status ON resources(kind, status);"
-      "CREATE TABLE write_probe (id INTEGER PRIMARY KEY, at INTEGER NOT NULL);");
-  try {
-    std::vector<std::pair<std::string, std::string>> found;
-    {
-      statement select(db_, "SELECT id, body FROM resources");
-      while (select.step()) {
-        const nlohmann::json body = nlohmann::json::parse(select.text(1), nullptr, false);
-        if (body.is_discarded()) continue;
-        if (const auto status = status_of(body)) found.emplace_back(select.text(0), *status);
-      }
-    }
-    for (const auto& [id, status] : found) {
-      statement update(db_, "UPDATE resources SET status = ? WHERE id = ?");
-      update.bind(1, status).bind(2, id);
-      update.step();
-    }
-    execute("PRAGMA user_version = 2; COMMIT;");
-  } catch (...) {
-    execute("ROLLBACK;");
-    throw;
-  }
-}
-
-// Schema 3: listings read a summary column; trajectories move from one
-// text each (blobs) to chunks, each old one becoming a single chunk. One
-// that cannot be read is dropped with the blobs table: nothing could read it.
-void store::migrate_to_trajectory_chunks() {
-  execute(
-      "BEGIN;"
-      "ALTER TABLE resources ADD COLUMN summary TEXT;"
-      "CREATE TABLE trajectory_chunks ("
-      "  id TEXT NOT NULL, seq INTEGER NOT NULL,"
-      "  t TEXT NOT NULL, z TEXT NOT NULL, xi TEXT NOT NULL, velocity TEXT NOT NULL,"
-      "  error TEXT NOT NULL, min_distance TEXT NOT NULL,"
-      "  UNIQUE (id, seq));");
-  try {
-    std::vector<std::string> ids;
-    {
-      statement select(db_, "SELECT id FROM blobs");
-      while (select.step()) ids.push_back(select.text(0));
-    }
-    for (const std::string& id : ids) {
-      statement select(db_, "SELECT data FROM blobs WHERE id = ?");
-      select.bind(1, id);
-      if (!select.step()) continue;
-      const nlohmann::json old = nlohmann::json::parse(select.text(0), nullptr, false);
-      const char* columns[] = {"t", "z", "xi", "error", "min_distance"};
-      if (!old.is_object() || !std::all_of(std::begin(columns), std::end(columns),
-                                           [&](const char* c) { return old.contains(c); })) {
-        continue;
-      }
-      const trajectory_chunk chunk{
-          inner_text(old["t"]),     inner_text(old["z"]),
-          inner_text(old["xi"]),    inner_text(old.value("velocity", nlohmann::json::array())),
-          inner_text(old["error"]), inner_text(old["min_distance"])};
-      insert_chunk(id, 0, chunk);
-    }
-    execute("DROP TABLE blobs; PRAGMA user_version = 3; COMMIT;");
-  } catch (...) {
-    execute("ROLLBACK;");
-    throw;
-  }
-}
-
-store::~store() { sqlite3_close(db_); }
-
-void store::execute(const char* sql) {
-  char* error = nullptr;
-  if (sqlite3_exec(db_, sql, nullptr, nullptr, &error) != SQLITE_OK) {
-    const std::string message = error ? error : "unknown error";
-    sqlite3_free(error);
-    throw std::runtime_error("sqlite: " + message);
-  }
-}
-
-// Ends an open transaction without a word: SQLite may have rolled it back
-// already (on a full disk, for one), and the caller rethrows the error.
-void store::rollback() noexcept {
-  if (!sqlite3_get_autocommit(db_)) sqlite3_exec(db_, "ROLLBACK;", nullptr, nullptr, nullptr);
-}
-
-std::string store::new_id(const std::string& kind) {
-  // splitmix64 over a random seed: unguessable enough for a local service,
-  // unique in practice, and the UNIQUE constraint catches the rest.
-  std::uint64_t z = (id_state_ += 0x9e3779b97f4a7c15ULL);
+std::string id_generator::next(const std::string& kind) {
+  std::uint64_t z = (state_ += 0x9e3779b97f4a7c15ULL);
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
   z ^= z >> 31;
   static constexpr char digits[] = "0123456789abcdef";
-  std::string id = prefix_of(kind) + "_";
+  std::string id = kind.substr(0, 2) + "_";
   for (int shift = 60; shift >= 0; shift -= 4) id += digits[(z >> shift) & 0xF];
   return id;
 }
 
-std::string store::create(const std::string& kind, const nlohmann::json& body,
-                          const std::optional<nlohmann::json>& summary, durability when) {
-  const std::string text = body.dump();
-  const std::optional<std::string> summary_text =
-      summary ? std::optional<std::string>(summary->dump()) : std::nullopt;
-  const std::lock_guard lock(mutex_);
-  reserve_locked(text.size() + (summary_text ? summary_text->size() : 0));
-  std::string id = new_id(kind);
-  statement insert(db_,
-                   "INSERT INTO resources(kind, id, body, status, summary) VALUES(?, ?, ?, ?, ?)");
-  insert.bind(1, kind).bind(2, id).bind_unowned(3, text).bind(4, status_of(body));
-  insert.bind(5, summary_text);
-  if (when == durability::at_commit) {
-    insert.step();
-    return id;
-  }
-  // In WAL mode a commit at synchronous=NORMAL does not wait for the disk;
-  // the next one at FULL syncs the log, this commit's pages with it.
-  execute("PRAGMA synchronous=NORMAL");
-  try {
-    insert.step();
-  } catch (...) {
-    execute("PRAGMA synchronous=FULL");
-    throw;
-  }
-  execute("PRAGMA synchronous=FULL");
-  return id;
+const char* trajectory_column(const std::string& name) {
+  static constexpr std::array<const char*, 6> columns = {"t",        "z",     "xi",
+                                                         "velocity", "error", "min_distance"};
+  const auto found = std::find(columns.begin(), columns.end(), name);
+  return found == columns.end() ? nullptr : *found;
 }
 
-// A commit at synchronous=FULL syncs the whole log, every earlier commit's
-// pages with its own.
-void store::sync() {
-  const std::lock_guard lock(mutex_);
-  write_probe_locked();
-}
-
-void store::write_probe_locked() {
-  statement write(db_, "INSERT OR REPLACE INTO write_probe(id, at) VALUES(1, ?)");
-  write.bind(1, static_cast<std::int64_t>(++probes_));
-  write.step();
-}
-
-void store::update_body_locked(const std::string& kind, const std::string& id,
-                               const nlohmann::json& body) {
-  statement update(db_, "UPDATE resources SET body = ?, status = ? WHERE kind = ? AND id = ?");
-  update.bind(1, body.dump()).bind(2, status_of(body)).bind(3, kind).bind(4, id);
-  update.step();
-}
-
-void store::replace(const std::string& kind, const std::string& id, const nlohmann::json& body) {
-  const std::lock_guard lock(mutex_);
-  update_body_locked(kind, id, body);
-}
-
-std::optional<nlohmann::json> store::get(const std::string& kind, const std::string& id) {
-  const std::lock_guard lock(mutex_);
-  statement select(db_, "SELECT body FROM resources WHERE kind = ? AND id = ?");
-  select.bind(1, kind).bind(2, id);
-  if (!select.step()) return std::nullopt;
-  return nlohmann::json::parse(select.text(0));
-}
-
-std::optional<std::string> store::get_text(const std::string& kind, const std::string& id) {
-  const std::lock_guard lock(mutex_);
-  statement select(db_, "SELECT body FROM resources WHERE kind = ? AND id = ?");
-  select.bind(1, kind).bind(2, id);
-  if (!select.step()) return std::nullopt;
-  return select.text(0);
-}
-
-// The document and its trajectory go together or not at all.
-bool store::remove(const std::string& kind, const std::string& id) {
-  const std::lock_guard lock(mutex_);
-  execute("BEGIN;");
-  try {
-    bool removed = false;
-    {
-      statement erase(db_, "DELETE FROM resources WHERE kind = ? AND id = ?");
-      erase.bind(1, kind).bind(2, id);
-      erase.step();
-      removed = sqlite3_changes(db_) > 0;
-      statement chunks(db_, "DELETE FROM trajectory_chunks WHERE id = ?");
-      chunks.bind(1, id);
-      chunks.step();
-    }  // finalized before the commit
-    execute("COMMIT;");
-    return removed;
-  } catch (...) {
-    rollback();
-    throw;
-  }
-}
-
-store::status_change store::set_status_where(const std::string& kind, const std::string& from,
-                                             const std::string& to, const std::string& detail) {
-  const std::lock_guard lock(mutex_);
-  std::vector<std::pair<std::string, std::string>> rows;
-  {
-    statement select(db_, "SELECT id, body FROM resources WHERE kind = ? AND status = ?");
-    select.bind(1, kind).bind(2, from);
-    while (select.step()) rows.emplace_back(select.text(0), select.text(1));
-  }
-  status_change out;
-  execute("BEGIN;");
-  try {
-    for (const auto& [id, text] : rows) {
-      nlohmann::json body = nlohmann::json::parse(text, nullptr, false);
-      if (!body.is_object()) {
-        // unreadable: its column changes, so that it is not read again
-        out.unreadable.push_back(id);
-        statement update(db_, "UPDATE resources SET status = ? WHERE id = ?");
-        update.bind(1, to).bind(2, id);
-        update.step();
-        continue;
-      }
-      body["status"] = to;
-      body["detail"] = detail;
-      statement update(db_, "UPDATE resources SET body = ?, status = ? WHERE id = ?");
-      update.bind(1, body.dump()).bind(2, to).bind(3, id);
-      update.step();
-      ++out.changed;
-    }
-    execute("COMMIT;");
-  } catch (...) {
-    rollback();
-    throw;
-  }
-  return out;
-}
-
-store::page store::list(const std::string& kind, int limit, const std::string& after) {
-  const std::lock_guard lock(mutex_);
-  std::int64_t from = 0;
-  if (!after.empty()) {
-    statement cursor(db_, "SELECT seq FROM resources WHERE kind = ? AND id = ?");
-    cursor.bind(1, kind).bind(2, after);
-    if (cursor.step()) from = cursor.integer(0);
-  }
-  statement select(
-      db_,
-      "SELECT id, summary FROM resources WHERE kind = ? AND seq > ? AND summary IS NOT NULL "
-      "ORDER BY seq "
-      "LIMIT ?");
-  select.bind(1, kind).bind(2, from).bind(3, static_cast<std::int64_t>(limit) + 1);
-  page out;
-  while (select.step()) {
-    if (static_cast<int>(out.items.size()) == limit) {
-      out.next = out.items.back().first;
-      break;
-    }
-    nlohmann::json summary = nlohmann::json::parse(select.text(1), nullptr, false);
-    if (summary.is_discarded()) continue;  // none, or unreadable: left out of listings
-    out.items.emplace_back(select.text(0), std::move(summary));
-  }
-  return out;
-}
-
-std::optional<std::string> store::probe_write() {
-  const std::lock_guard lock(mutex_);
-  try {
-    write_probe_locked();
-    return std::nullopt;
-  } catch (const std::exception& e) {
-    return std::string(e.what());
-  }
-}
-
-std::vector<std::string> store::ids(const std::string& kind, int limit) {
-  const std::lock_guard lock(mutex_);
-  statement select(db_, "SELECT id FROM resources WHERE kind = ? ORDER BY seq LIMIT ?");
-  select.bind(1, kind).bind(2, static_cast<std::int64_t>(limit));
-  std::vector<std::string> out;
-  while (select.step()) out.push_back(select.text(0));
-  return out;
-}
-
-std::vector<std::string> store::fill_summaries(
-    const std::string& kind,
-    const std::function<std::optional<nlohmann::json>(const nlohmann::json&)>& summarize) {
-  const std::lock_guard lock(mutex_);
-  std::vector<std::string> ids;
-  {
-    statement select(db_, "SELECT id FROM resources WHERE kind = ? AND summary IS NULL");
-    select.bind(1, kind);
-    while (select.step()) ids.push_back(select.text(0));
-  }
-  std::vector<std::string> unreadable;
-  for (const std::string& id : ids) {  // one document held at a time
-    statement select(db_, "SELECT body FROM resources WHERE id = ?");
-    select.bind(1, id);
-    if (!select.step()) continue;
-    const nlohmann::json body = nlohmann::json::parse(select.text(0), nullptr, false);
-    const std::optional<nlohmann::json> summary = body.is_object() ? summarize(body) : std::nullopt;
-    if (!summary) {
-      unreadable.push_back(id);
-      continue;
-    }
-    statement update(db_, "UPDATE resources SET summary = ? WHERE id = ?");
-    update.bind(1, summary->dump()).bind(2, id);
-    update.step();
-  }
-  return unreadable;
-}
-
-std::vector<std::string> store::upgrade_documents(
-    const std::string& kind,
-    const std::function<std::optional<nlohmann::json>(const nlohmann::json&)>& upgrade) {
-  std::vector<std::string> ids;
-  {
-    const std::lock_guard lock(mutex_);
-    statement select(db_, "SELECT id FROM resources WHERE kind = ? ORDER BY seq");
-    select.bind(1, kind);
-    while (select.step()) ids.push_back(select.text(0));
-  }
-  std::vector<std::string> unreadable;
-  for (const std::string& id : ids) {
-    const std::lock_guard lock(mutex_);
-    statement select(db_, "SELECT body FROM resources WHERE id = ?");
-    select.bind(1, id);
-    if (!select.step()) continue;
-    const nlohmann::json body = nlohmann::json::parse(select.text(0), nullptr, false);
-    if (!body.is_object()) {
-      unreadable.push_back(id);
-      continue;
-    }
-    const std::optional<nlohmann::json> upgraded = upgrade(body);
-    if (!upgraded) continue;
-    statement update(db_, "UPDATE resources SET body = ? WHERE id = ?");
-    update.bind(1, upgraded->dump()).bind(2, id);
-    update.step();
-  }
-  return unreadable;
-}
-
-void store::insert_chunk(const std::string& id, std::int64_t index, const trajectory_chunk& chunk) {
-  statement insert(db_,
-                   "INSERT OR REPLACE INTO trajectory_chunks(id, seq, t, z, xi, velocity, error, "
-                   "min_distance) VALUES(?, ?, ?, ?, ?, ?, ?, ?)");
-  insert.bind(1, id).bind(2, index);
-  insert.bind_unowned(3, chunk.t).bind_unowned(4, chunk.z).bind_unowned(5, chunk.xi);
-  insert.bind_unowned(6, chunk.velocity).bind_unowned(7, chunk.error);
-  insert.bind_unowned(8, chunk.min_distance);
-  insert.step();
-}
-
-void store::put_trajectory_chunk(const std::string& id, std::int64_t index,
-                                 const trajectory_chunk& chunk) {
-  const std::lock_guard lock(mutex_);
-  reserve_locked(chunk.bytes());
-  insert_chunk(id, index, chunk);
-}
-
-void store::replace_with_last_chunk(const std::string& kind, const std::string& id,
-                                    const nlohmann::json& body, std::int64_t index,
-                                    const trajectory_chunk& chunk) {
-  const std::lock_guard lock(mutex_);
-  reserve_locked(chunk.bytes());
-  execute("BEGIN;");
-  try {
-    insert_chunk(id, index, chunk);
-    update_body_locked(kind, id, body);
-    execute("COMMIT;");
-  } catch (...) {
-    rollback();
-    throw;
-  }
-}
-
-std::optional<trajectory_chunk> store::trajectory_chunk_at(const std::string& id,
-                                                           std::int64_t index) {
-  const std::lock_guard lock(mutex_);
-  statement select(db_,
-                   "SELECT t, z, xi, velocity, error, min_distance FROM trajectory_chunks "
-                   "WHERE id = ? AND seq = ?");
-  select.bind(1, id).bind(2, index);
-  if (!select.step()) return std::nullopt;
-  return trajectory_chunk{select.text(0), select.text(1), select.text(2),
-                          select.text(3), select.text(4), select.text(5)};
-}
-
-std::optional<std::string> store::trajectory_column_at(const std::string& id, std::int64_t index,
-                                                       const std::string& column) {
-  static const char* const selects[][2] = {
-      {"t", "SELECT t FROM trajectory_chunks WHERE id = ? AND seq = ?"},
-      {"z", "SELECT z FROM trajectory_chunks WHERE id = ? AND seq = ?"},
-      {"xi", "SELECT xi FROM trajectory_chunks WHERE id = ? AND seq = ?"},
-      {"velocity", "SELECT velocity FROM trajectory_chunks WHERE id = ? AND seq = ?"},
-      {"error", "SELECT error FROM trajectory_chunks WHERE id = ? AND seq = ?"},
-      {"min_distance", "SELECT min_distance FROM trajectory_chunks WHERE id = ? AND seq = ?"}};
-  const auto found = std::find_if(std::begin(selects), std::end(selects),
-                                  [&](const auto& entry) { return column == entry[0]; });
-  if (found == std::end(selects)) throw std::invalid_argument("no trajectory column " + column);
-  const std::lock_guard lock(mutex_);
-  statement select(db_, (*found)[1]);
-  select.bind(1, id).bind(2, index);
-  if (!select.step()) return std::nullopt;
-  return select.text(0);
-}
-
-void store::remove_trajectory(const std::string& id) {
-  const std::lock_guard lock(mutex_);
-  statement erase(db_, "DELETE FROM trajectory_chunks WHERE id = ?");
-  erase.bind(1, id);
-  erase.step();
-}
-
-void store::set_max_bytes(std::int64_t max_bytes) noexcept { max_bytes_ = max_bytes; }
-
-std::int64_t store::used_bytes() {
-  const std::lock_guard lock(mutex_);
-  return used_bytes_locked();
-}
-
-// The pages in use (WAL included), documents and indexes alike: what the
-// file holds once checkpointed, less its free pages.
-std::int64_t store::used_bytes_locked() {
-  const auto pragma = [this](const char* sql) {
-    statement s(db_, sql);
-    s.step();
-    return s.integer(0);
-  };
-  return (pragma("PRAGMA page_count") - pragma("PRAGMA freelist_count")) *
-         pragma("PRAGMA page_size");
-}
-
-void store::reserve_locked(std::size_t bytes) {
-  const std::int64_t max = max_bytes_;
-  if (max <= 0) return;
-  const std::int64_t used = used_bytes_locked();
-  if (used + static_cast<std::int64_t>(bytes) <= max) return;
-  throw store_full("the store holds " + std::to_string(used) + " bytes; " + std::to_string(bytes) +
-                   " more would pass its limit of " + std::to_string(max) +
-                   " bytes (--max-stored-bytes)");
-}
-
+}  // namespace detail
 }  // namespace formation::api

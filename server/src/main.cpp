@@ -38,6 +38,7 @@ struct options {
   fs::server_config server;
   fa::limits limits;
   std::string data_dir = "./data";
+  std::string database;  // a PostgreSQL URL; empty: the SQLite file under data_dir
   std::string web_root = FORMATION_DEFAULT_WEB_ROOT;  // the source tree's clients/web
   long read_timeout = 30;
   long idle_timeout = 60;
@@ -146,6 +147,15 @@ void define(CLI::App& app, options& o) {
   app.add_option("--port", o.server.port, "port (0: any free port)")->capture_default_str();
   app.add_option("--data-dir", o.data_dir, "directory of the SQLite database")
       ->capture_default_str();
+  app.add_option("--database", o.database,
+                 "a PostgreSQL database (postgresql://user@host:port/name; a password is "
+                 "better in ~/.pgpass or $PGPASSWORD than here) instead of the SQLite file "
+                 "under --data-dir")
+      ->check([](const std::string& url) {
+        return url.starts_with("postgresql://") || url.starts_with("postgres://")
+                   ? std::string()
+                   : std::string("--database takes a postgresql:// URL");
+      });
   app.add_option("--max-stored-bytes", o.max_stored_bytes,
                  "bytes the database may hold, documents and trajectories (a write past it: "
                  "507; 0: no limit)")
@@ -327,10 +337,15 @@ void configure(fa::service& service, const options& o, const std::shared_ptr<spd
 void serve(options& o, const std::shared_ptr<spdlog::logger>& log) {
   o.server.auth_token = read_token(o.auth_token_file);
   check_exposure(o);
-  std::filesystem::create_directories(o.data_dir);
-  fa::store db((std::filesystem::path(o.data_dir) / "formation.sqlite").string());
-  db.set_max_bytes(o.max_stored_bytes);
-  fa::service service(db, o.limits);
+  std::unique_ptr<fa::store> db;
+  if (o.database.empty()) {
+    std::filesystem::create_directories(o.data_dir);
+    db = fa::open_store((std::filesystem::path(o.data_dir) / "formation.sqlite").string());
+  } else {
+    db = fa::open_store(o.database);
+  }
+  db->set_max_bytes(o.max_stored_bytes);
+  fa::service service(*db, o.limits);
   configure(service, o, log);
   fs::http_server server(service, o.server, [log](const fs::request_record& r) {
     log->info("{} {} {} {} {:.3f} ms", r.client, r.method, r.target, r.status, r.seconds * 1e3);

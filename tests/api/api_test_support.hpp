@@ -6,13 +6,14 @@
 
 #include "formation/api/json_codec.hpp"
 #include "formation/api/service.hpp"
+#include "formation/api/sqlite_store.hpp"
 
 namespace formation::test {
 
 using api_json = nlohmann::json;
 
 struct api_client {
-  api::store db{":memory:"};
+  api::sqlite_store db{":memory:"};
   api::service service{db};
 
   api::response call(const std::string& method, const std::string& target,

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "api/api_test_support.hpp"
+#include "formation/api/sqlite_store.hpp"
 #include "formation/api/stream_service.hpp"
 
 namespace {
@@ -27,7 +28,7 @@ using clock_type = std::chrono::steady_clock;
 
 struct client {
   explicit client(api::limits l) : service(db, l) {}
-  api::store db{":memory:"};
+  api::sqlite_store db{":memory:"};
   api::service service;
 
   api::response post(const std::string& target, const json& body,

@@ -7,6 +7,7 @@
 #include <chrono>
 
 #include "api/api_test_support.hpp"
+#include "formation/api/sqlite_store.hpp"
 
 namespace {
 
@@ -72,7 +73,7 @@ TEST(JsonDepth, TheDefaultTakesDeepButLegitimateTimeFunctions) {
 // The limit is the service's (the --max-json-depth flag): exactly the limit
 // passes, one level more is refused.
 TEST(JsonDepth, TheLimitIsTheServicesOwn) {
-  api::store db(":memory:");
+  api::sqlite_store db(":memory:");
   api::limits bounds;
   bounds.max_json_depth = 4;
   api::service s(db, bounds);
@@ -305,7 +306,7 @@ TEST(Matrices, TheShapeIsCheckedBeforeAnythingIsAllocated) {
   // An agent limit above both dimensions: only the shape check stands
   // between this body and a 2,000,001 x 1000 resize (32 GB).
   wide.max_agents = 3'000'000;
-  api::store db(":memory:");
+  api::sqlite_store db(":memory:");
   api::service s(db, wide);
   const api::response r = s.handle({"POST", "/api/v1/transforms", "application/json", body});
   EXPECT_EQ(refused_pointer(r), "/matrix/1");
@@ -319,7 +320,7 @@ TEST(Matrices, TheShapeIsCheckedBeforeAnythingIsAllocated) {
 }
 
 TEST(Matrices, RowsAndColumnsWithinTheAgentLimit) {
-  api::store db(":memory:");
+  api::sqlite_store db(":memory:");
   api::limits small;
   small.max_agents = 3;
   api::service s(db, small);

@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "api/api_test_support.hpp"
+#include "formation/api/sqlite_store.hpp"
 #include "support/matrix_near.hpp"
 
 namespace {
@@ -333,7 +334,7 @@ namespace {
 
 // A service whose budget is 0 ms: every run answers 202 and goes on.
 struct background_client {
-  api::store db{":memory:"};
+  api::sqlite_store db{":memory:"};
   api::service service{db, [] {
                          api::limits l;
                          l.sync_budget_ms = 0;
@@ -396,7 +397,7 @@ TEST(SimulationsApi, DeleteCancelsARunningSimulation) {
 }
 
 TEST(SimulationsApi, ConcurrentRunsAreLimited) {
-  api::store db(":memory:");
+  api::sqlite_store db(":memory:");
   api::limits l;
   l.sync_budget_ms = 0;
   l.max_concurrent_simulations = 1;
@@ -445,7 +446,7 @@ TEST(SimulationsApi, ARunStoppedByTheShutdownIsStoredInterruptedNotCancelled) {
 // Stopped before its first sample (the pre-run checks of 8 million samples'
 // formation take seconds): no summary, and "interrupted" too.
 TEST(SimulationsApi, ARunStoppedByTheShutdownBeforeItSamplesIsStoredInterrupted) {
-  api::store db(":memory:");
+  api::sqlite_store db(":memory:");
   api::limits l;
   l.sync_budget_ms = 0;
   l.max_samples = 3'000'000;
@@ -489,7 +490,7 @@ TEST(SimulationsApi, TheFirstStopDecidesAndRunsStartedDuringTheShutdownStopAtOnc
 }
 
 TEST(SimulationsApi, RunsLeftRunningByAnEarlierServerAreMarkedInterrupted) {
-  api::store db(":memory:");
+  api::sqlite_store db(":memory:");
   const std::string id = db.create("simulations", {{"status", "running"}, {"progress", 0.3}});
   const api::service service(db);
   const json doc = body_of(service.handle({"GET", "/api/v1/simulations/" + id, "", ""}));

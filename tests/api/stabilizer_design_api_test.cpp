@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "api/api_test_support.hpp"
+#include "formation/api/sqlite_store.hpp"
 #include "formation/core/transform.hpp"
 #include "support/lyapunov_reference.hpp"
 #include "support/test_support.hpp"
@@ -287,7 +288,7 @@ namespace {
 // starts over the store: renamed, paired with the identity, assessed, and
 // still run by a simulation.
 TEST(StabilizerDesignApi, StabilizersStoredInTheEarlierFormatAreUpgradedAtStartUp) {
-  api::store db(":memory:");
+  api::sqlite_store db(":memory:");
   std::string single_id, double_id;
   {
     api::service first(db);

@@ -11,6 +11,7 @@
 
 #include "api/api_test_support.hpp"
 #include "api/svg_check.hpp"
+#include "formation/api/sqlite_store.hpp"
 #include "support/lyapunov_reference.hpp"
 #include "support/matrix_near.hpp"
 
@@ -129,7 +130,7 @@ TEST(StabilizerViewsApi, GridParametersAreChecked) {
 }
 
 TEST(StabilizerViewsApi, PointsAreBoundedByMaxSamples) {
-  api::store db(":memory:");
+  api::sqlite_store db(":memory:");
   api::limits bounds;
   bounds.max_samples = 50;
   api::service service(db, bounds);

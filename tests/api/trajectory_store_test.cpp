@@ -13,6 +13,7 @@
 
 #include "formation/api/http_types.hpp"
 #include "formation/api/json_codec.hpp"
+#include "formation/api/sqlite_store.hpp"
 
 namespace {
 
@@ -70,7 +71,7 @@ TEST(TrajectoryStore, ChunksHoldAboutTheSameNumberOfSampleAgents) {
 }
 
 TEST(TrajectoryStore, TheJsonBodyIsTheWholeTrajectoryOverManyChunks) {
-  api::store db(":memory:");
+  api::sqlite_store db(":memory:");
   const int n = 5000;  // 3 samples a chunk: 10 samples are 4 chunks
   ASSERT_EQ(api::samples_per_chunk(n), 3);
   const auto in = samples(10, n, true);
@@ -82,7 +83,7 @@ TEST(TrajectoryStore, TheJsonBodyIsTheWholeTrajectoryOverManyChunks) {
 }
 
 TEST(TrajectoryStore, SamplesReadBackChunkByChunk) {
-  api::store db(":memory:");
+  api::sqlite_store db(":memory:");
   const auto in = samples(7, 4000, false);  // 4 a chunk
   api::store_trajectory(db, "si_2", in);
   std::vector<core::simulation_sample> out;
@@ -106,7 +107,7 @@ TEST(TrajectoryStore, SamplesReadBackChunkByChunk) {
 }
 
 TEST(TrajectoryStore, NonFiniteStatesReadBackAsNan) {
-  api::store db(":memory:");
+  api::sqlite_store db(":memory:");
   auto in = samples(2, 2, true);
   in[1].z[1] = core::complex{std::numeric_limits<double>::infinity(), 0.0};
   api::store_trajectory(db, "si_3", in);
@@ -121,7 +122,7 @@ TEST(TrajectoryStore, NonFiniteStatesReadBackAsNan) {
 }
 
 TEST(TrajectoryStore, CsvHasOneLinePerSampleAndAgent) {
-  api::store db(":memory:");
+  api::sqlite_store db(":memory:");
   const auto in = samples(5, 3, true);
   api::store_trajectory(db, "si_4", in);
   std::istringstream lines(body_of(api::trajectory_csv_pieces(db, "si_4")));
@@ -148,7 +149,7 @@ TEST(TrajectoryStore, CsvHasOneLinePerSampleAndAgent) {
 }
 
 TEST(TrajectoryStore, ARunWithoutSamplesHasAnEmptyTrajectory) {
-  api::store db(":memory:");
+  api::sqlite_store db(":memory:");
   api::store_trajectory(db, "si_5", {});
   EXPECT_EQ(json::parse(body_of(api::trajectory_json_pieces(db, "si_5"))),
             json({{"t", json::array()},
@@ -159,7 +160,7 @@ TEST(TrajectoryStore, ARunWithoutSamplesHasAnEmptyTrajectory) {
 }
 
 TEST(TrajectoryStore, WritingAgainReplacesTheTrajectory) {
-  api::store db(":memory:");
+  api::sqlite_store db(":memory:");
   api::store_trajectory(db, "si_6", samples(10, 5000, false));
   const auto shorter = samples(2, 5000, false);
   api::store_trajectory(db, "si_6", shorter);
@@ -168,7 +169,7 @@ TEST(TrajectoryStore, WritingAgainReplacesTheTrajectory) {
 }
 
 TEST(TrajectoryStore, AFullStoreRefusesAndLeavesNoPartialTrajectory) {
-  api::store db(":memory:");
+  api::sqlite_store db(":memory:");
   const std::int64_t used = db.used_bytes();
   db.set_max_bytes(used + 200'000);  // about 3 of the 8 chunks below
   const auto in = samples(24, 5000, false);
@@ -182,7 +183,7 @@ TEST(TrajectoryStore, AFullStoreRefusesAndLeavesNoPartialTrajectory) {
 }
 
 TEST(TrajectoryStore, AWriterStoresEachChunkOnceItIsFull) {
-  api::store db(":memory:");
+  api::sqlite_store db(":memory:");
   const auto in = samples(10, 5000, false);  // 3 samples a chunk
   api::trajectory_writer writer(db, "si_8");
   for (std::size_t k = 0; k < 3; ++k) writer.append(in[k]);
@@ -231,7 +232,7 @@ TEST(TrajectoryStore, SchemaTwoTrajectoriesAreReadableAfterTheUpgrade) {
   const auto in = samples(3, 2, true);
   write_schema_2(path, expected_body(in).dump());
   {
-    api::store db(path);
+    api::sqlite_store db(path);
     EXPECT_EQ(json::parse(body_of(api::trajectory_json_pieces(db, "si_old"))), expected_body(in));
     EXPECT_FALSE(db.trajectory_chunk_at("si_bad", 0).has_value());  // unreadable: dropped
     EXPECT_EQ(db.get("simulations", "si_bad"), json({{"status", "completed"}}));

@@ -25,6 +25,7 @@
 
 #include "formation/api/problem.hpp"
 #include "formation/api/service.hpp"
+#include "formation/api/sqlite_store.hpp"
 #include "formation/api/store.hpp"
 #include "fuzz_check.hpp"
 #include "request_gate.hpp"
@@ -160,7 +161,7 @@ bool carries_body(http::verb method) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  api::store db(":memory:");
+  api::sqlite_store db(":memory:");
   api::service service(db, fuzz_limits());
   service.serve_files(sandbox() / "web");
   service.routes().on_internal_error = [](const std::string& cause) {

@@ -12,6 +12,7 @@
 #include "formation/api/json_codec.hpp"
 #include "formation/api/limits.hpp"
 #include "formation/api/simulation_json.hpp"
+#include "formation/api/sqlite_store.hpp"
 #include "formation/api/store.hpp"
 #include "formation/api/stream_protocol.hpp"
 #include "formation/api/transform_json.hpp"
@@ -34,7 +35,7 @@ api::limits fuzz_limits() {
 
 // Transforms and formations by id resolve against an empty store (404s).
 api::store& empty_store() {
-  static api::store db(":memory:");
+  static api::sqlite_store db(":memory:");
   return db;
 }
 

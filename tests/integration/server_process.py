@@ -33,7 +33,13 @@ class Server:
         line = self.proc.stdout.readline().strip()
         if not line.startswith("listening on http://127.0.0.1:"):
             self.proc.kill()
-            raise RuntimeError("unexpected first line %r: %s" % (line, self.proc.stderr.read()))
+            log = self.proc.stderr.read()
+            self.proc.wait()
+            self.proc.stdout.close()
+            self.proc.stderr.close()
+            if self.owns_data:
+                shutil.rmtree(self.data, ignore_errors=True)
+            raise RuntimeError("unexpected first line %r: %s" % (line, log))
         self.port = int(line.rsplit(":", 1)[1])
         # The access log (a line per request) is read as it comes: a pipe
         # left unread fills at 64 KB and then blocks the server.

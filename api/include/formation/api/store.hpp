@@ -1,23 +1,21 @@
 #pragma once
-// Persistence of the API's resources in SQLite (WAL, synchronous=FULL): each
-// resource is a JSON document under a kind ("transforms", "stabilizers", …)
-// and a server-made id, with an optional small summary beside it that
-// listings read instead of the document. A simulation's trajectory is kept
-// apart, in chunks of consecutive samples, so that nothing ever holds a whole
-// trajectory's text. A write returns only after its commit. One connection,
-// serialized by a mutex: safe from any number of threads.
+// Persistence of the API's resources, on one of two engines (sqlite_store.hpp,
+// postgres_store.hpp): each resource is a JSON document under a kind
+// ("transforms", "stabilizers", …) and a server-made id, with an optional
+// small summary beside it that listings read instead of the document. A
+// simulation's trajectory is kept apart, in chunks of consecutive samples,
+// so that nothing ever holds a whole trajectory's text. A write returns only
+// after its commit. Every engine is safe from any number of threads, and
+// ids are unique across servers that share one database.
 #include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-struct sqlite3;
 
 namespace formation::api {
 
@@ -41,33 +39,34 @@ struct trajectory_chunk {
 
 class store {
  public:
-  // Opens (creating or migrating) the database file; ":memory:" for tests.
-  explicit store(const std::string& path);
-  ~store();
+  store() = default;
+  virtual ~store() = default;
   store(const store&) = delete;
   store& operator=(const store&) = delete;
 
-  // When a write must be on disk: as its commit returns (synchronous=FULL:
-  // every write the API answers for), or with the next commit that waits for
-  // the disk, or sync(). The latter is for a document that only says a run
-  // has started: a crash of the machine before then loses it, a crash of
-  // the server does not, and the run's end or its 202 syncs it.
+  // When a write must be on disk: as its commit returns (every write the
+  // API answers for), or with the next commit that waits for the disk, or
+  // sync(). The latter is for a document that only says a run has started:
+  // a crash of the machine before then loses it, a crash of the server does
+  // not, and the run's end or its 202 syncs it.
   enum class durability { at_commit, with_next_sync };
 
   // Stores body under a new id, which is returned (and not inside body),
   // with the summary that list() gives for it. store_full when the limit is
   // reached.
-  std::string create(const std::string& kind, const nlohmann::json& body,
-                     const std::optional<nlohmann::json>& summary = std::nullopt,
-                     durability when = durability::at_commit);
+  virtual std::string create(const std::string& kind, const nlohmann::json& body,
+                             const std::optional<nlohmann::json>& summary = std::nullopt,
+                             durability when = durability::at_commit) = 0;
   // Every commit so far is on disk when it returns.
-  void sync();
-  void replace(const std::string& kind, const std::string& id, const nlohmann::json& body);
+  virtual void sync() = 0;
+  virtual void replace(const std::string& kind, const std::string& id,
+                       const nlohmann::json& body) = 0;
   [[nodiscard]] std::optional<nlohmann::json> get(const std::string& kind, const std::string& id);
   // The document's text as stored (JSON, unless the row was damaged).
-  [[nodiscard]] std::optional<std::string> get_text(const std::string& kind, const std::string& id);
-  // The document, its summary and its trajectory.
-  bool remove(const std::string& kind, const std::string& id);
+  [[nodiscard]] virtual std::optional<std::string> get_text(const std::string& kind,
+                                                            const std::string& id) = 0;
+  // The document, its summary and its trajectory, in one transaction.
+  virtual bool remove(const std::string& kind, const std::string& id) = 0;
   // Every document of kind whose "status" is from gets status to and the
   // given "detail", in one transaction. A document that cannot be read is
   // left as it is (its id listed), never a failure.
@@ -75,8 +74,8 @@ class store {
     int changed = 0;
     std::vector<std::string> unreadable;
   };
-  status_change set_status_where(const std::string& kind, const std::string& from,
-                                 const std::string& to, const std::string& detail);
+  virtual status_change set_status_where(const std::string& kind, const std::string& from,
+                                         const std::string& to, const std::string& detail) = 0;
 
   struct page {
     std::vector<std::pair<std::string, nlohmann::json>> items;  // (id, summary), oldest first
@@ -85,80 +84,70 @@ class store {
   // Up to limit items created after the cursor (a previous page's next),
   // read from their summaries: documents are not read. An item without a
   // readable summary is left out.
-  [[nodiscard]] page list(const std::string& kind, int limit, const std::string& after = "");
+  [[nodiscard]] virtual page list(const std::string& kind, int limit,
+                                  const std::string& after = "") = 0;
   // The ids of up to limit documents of kind, oldest first.
-  [[nodiscard]] std::vector<std::string> ids(const std::string& kind, int limit);
+  [[nodiscard]] virtual std::vector<std::string> ids(const std::string& kind, int limit) = 0;
+  using document_fn = std::function<std::optional<nlohmann::json>(const nlohmann::json&)>;
   // Gives every document of kind that has no summary the one summarize
   // returns for it (nullopt: none), for documents stored before summaries
   // were kept. Unreadable documents are passed over; their ids are returned.
-  std::vector<std::string> fill_summaries(
-      const std::string& kind,
-      const std::function<std::optional<nlohmann::json>(const nlohmann::json&)>& summarize);
+  virtual std::vector<std::string> fill_summaries(const std::string& kind,
+                                                  const document_fn& summarize) = 0;
   // Replaces every document of kind for which upgrade returns a new body
   // (nullopt: keep it), one document held at a time, each replacement
   // committed on its own so that a crash midway leaves every document whole.
   // Unreadable documents are passed over; their ids are returned.
-  std::vector<std::string> upgrade_documents(
-      const std::string& kind,
-      const std::function<std::optional<nlohmann::json>(const nlohmann::json&)>& upgrade);
+  virtual std::vector<std::string> upgrade_documents(const std::string& kind,
+                                                     const document_fn& upgrade) = 0;
 
   // A committed write to a table of its own: nullopt when it worked, else
-  // why not (disk full, read-only file, locked).
-  [[nodiscard]] std::optional<std::string> probe_write();
+  // why not (disk full, read-only file, locked, the database unreachable).
+  [[nodiscard]] virtual std::optional<std::string> probe_write() = 0;
 
   // Chunk number `index` (0, 1, …) of id's trajectory, committed on its
   // own: a trajectory is written a chunk at a time, so that only one is
   // held. store_full when the limit is reached.
-  void put_trajectory_chunk(const std::string& id, std::int64_t index,
-                            const trajectory_chunk& chunk);
+  virtual void put_trajectory_chunk(const std::string& id, std::int64_t index,
+                                    const trajectory_chunk& chunk) = 0;
   // nullopt past the last chunk, or when there is no trajectory.
-  [[nodiscard]] std::optional<trajectory_chunk> trajectory_chunk_at(const std::string& id,
-                                                                    std::int64_t index);
+  [[nodiscard]] virtual std::optional<trajectory_chunk> trajectory_chunk_at(const std::string& id,
+                                                                            std::int64_t index) = 0;
   // One column of that chunk ("t", "z", "xi", "velocity", "error" or
   // "min_distance"; std::invalid_argument for another name).
-  [[nodiscard]] std::optional<std::string> trajectory_column_at(const std::string& id,
-                                                                std::int64_t index,
-                                                                const std::string& column);
-  void remove_trajectory(const std::string& id);
-  [[nodiscard]] bool has_trajectory(const std::string& id);
+  [[nodiscard]] virtual std::optional<std::string> trajectory_column_at(
+      const std::string& id, std::int64_t index, const std::string& column) = 0;
+  virtual void remove_trajectory(const std::string& id) = 0;
   // The last chunk of id's trajectory and the document that says how its
   // run ended, in one transaction: one commit to wait for, and no reader
   // sees the one without the other. store_full (nothing written) when the
   // chunk would pass the limit.
-  void replace_with_last_chunk(const std::string& kind, const std::string& id,
-                               const nlohmann::json& body, std::int64_t index,
-                               const trajectory_chunk& chunk);
+  virtual void replace_with_last_chunk(const std::string& kind, const std::string& id,
+                                       const nlohmann::json& body, std::int64_t index,
+                                       const trajectory_chunk& chunk) = 0;
 
-  // Writes that would grow the database past max_bytes (its pages in use,
-  // documents and trajectories alike) throw store_full; 0: no limit. Status
-  // changes of existing documents are never refused, so that a run can
-  // always record how it ended.
-  void set_max_bytes(std::int64_t max_bytes) noexcept;
-  [[nodiscard]] std::int64_t used_bytes();
+  // Writes that would grow the database past max_bytes (documents and
+  // trajectories alike, as the engine counts them) throw store_full; 0: no
+  // limit. Status changes of existing documents are never refused, so that
+  // a run can always record how it ended.
+  void set_max_bytes(std::int64_t max_bytes) noexcept { max_bytes_ = max_bytes; }
+  [[nodiscard]] virtual std::int64_t used_bytes() = 0;
 
+  // The schema both engines migrate to (their migrations: sqlite_store.cpp,
+  // postgres_store.cpp).
   static constexpr int schema_version = 3;
 
- private:
-  void execute(const char* sql);
-  void rollback() noexcept;
-  void open_schema();
-  void migrate_to_status_column();
-  void migrate_to_trajectory_chunks();
-  std::string new_id(const std::string& kind);
-  std::int64_t used_bytes_locked();
-  void insert_chunk(const std::string& id, std::int64_t index, const trajectory_chunk& chunk);
-  // With mutex_ held: a document's new body (and status); the probe row
-  // rewritten, a committed write that changes nothing else.
-  void update_body_locked(const std::string& kind, const std::string& id,
-                          const nlohmann::json& body);
-  void write_probe_locked();
-  void reserve_locked(std::size_t bytes);  // store_full unless bytes more fit
+ protected:
+  [[nodiscard]] std::int64_t max_bytes() const noexcept { return max_bytes_; }
+  // store_full unless `bytes` more fit beside the `used` ones.
+  void check_room(std::int64_t used, std::size_t bytes) const;
 
-  sqlite3* db_ = nullptr;
-  std::mutex mutex_;
-  std::uint64_t id_state_;
-  std::int64_t probes_ = 0;
+ private:
   std::atomic<std::int64_t> max_bytes_ = 0;
 };
+
+// The store a --database location names: a postgresql:// (or postgres://)
+// URL, or else the path of a SQLite file (":memory:" for tests).
+std::unique_ptr<store> open_store(const std::string& location);
 
 }  // namespace formation::api

@@ -1,18 +1,19 @@
-// The SQLite store: documents survive reopening the file, ids are distinct,
-// lists are ordered, paginated and read from the summaries; a removal and a
-// run's final write are all or nothing, and a refused file is closed again.
-#include "formation/api/store.hpp"
+// The SQLite engine's own behaviour (what both engines do alike:
+// store_engines_test.cpp): a removal and a run's final write are all or
+// nothing, a write synced later is read at once by another connection, and a
+// refused file is closed again.
+#include "formation/api/sqlite_store.hpp"
 
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
 #include <filesystem>
 #include <iterator>
-#include <set>
 #include <string>
 
 namespace {
 
+using formation::api::sqlite_store;
 using formation::api::store;
 using nlohmann::json;
 
@@ -26,26 +27,6 @@ std::filesystem::path temp_database() {
   return dir / "formation.sqlite";
 }
 
-TEST(Store, DocumentsSurviveReopening) {
-  const auto path = temp_database();
-  std::string id;
-  {
-    store db(path.string());
-    id = db.create("simulations", {{"n", 6}});
-    db.put_trajectory_chunk(id, 0, {"0.0", "[[1.0,2.0]]", "[[0.0,0.0]]", "", "0.5", "null"});
-  }
-  store reopened(path.string());
-  EXPECT_EQ(reopened.get("simulations", id), json({{"n", 6}}));
-  ASSERT_TRUE(reopened.trajectory_chunk_at(id, 0).has_value());
-  EXPECT_EQ(reopened.trajectory_chunk_at(id, 0)->z, "[[1.0,2.0]]");
-  EXPECT_EQ(reopened.trajectory_column_at(id, 0, "error"), "0.5");
-  EXPECT_THROW((void)reopened.trajectory_column_at(id, 0, "body"), std::invalid_argument);
-  EXPECT_FALSE(reopened.get("stabilizers", id).has_value());  // kinds are separate
-  EXPECT_TRUE(reopened.remove("simulations", id));
-  EXPECT_FALSE(reopened.trajectory_chunk_at(id, 0).has_value());
-  std::filesystem::remove_all(path.parent_path());
-}
-
 // Runs `sql` on the file through a connection of the test's own.
 void execute_directly(const std::filesystem::path& path, const std::string& sql) {
   sqlite3* db = nullptr;
@@ -57,9 +38,9 @@ void execute_directly(const std::filesystem::path& path, const std::string& sql)
   sqlite3_close(db);
 }
 
-TEST(Store, ARemovalThatFailsHalfwayRemovesNothing) {
+TEST(SqliteStore, ARemovalThatFailsHalfwayRemovesNothing) {
   const auto path = temp_database();
-  store db(path.string());
+  sqlite_store db(path.string());
   const std::string id = db.create("simulations", {{"n", 6}});
   db.put_trajectory_chunk(id, 0, {"0.0", "[[1.0,2.0]]", "[[0.0,0.0]]", "", "0.5", "null"});
   // The second statement of the removal, on the trajectory, fails.
@@ -78,9 +59,9 @@ TEST(Store, ARemovalThatFailsHalfwayRemovesNothing) {
 // The last chunk and the final document are one commit: when the document's
 // update fails, the chunk is not there either; when the chunk would pass
 // the limit, neither is written.
-TEST(Store, TheLastChunkAndTheFinalDocumentGoTogether) {
+TEST(SqliteStore, TheLastChunkAndTheFinalDocumentGoTogether) {
   const auto path = temp_database();
-  store db(path.string());
+  sqlite_store db(path.string());
   const std::string id = db.create("simulations", {{"status", "running"}});
   const formation::api::trajectory_chunk chunk{"0.0", "[[1.0,2.0]]", "[[0.0,0.0]]",
                                                "",    "0.5",         "null"};
@@ -108,11 +89,11 @@ TEST(Store, TheLastChunkAndTheFinalDocumentGoTogether) {
 // A document written to be synced later is stored like any other: another
 // connection reads it at once, it survives reopening, and the store's
 // later commits are as durable as before (the next one syncs it).
-TEST(Store, ADocumentSyncedLaterIsReadAtOnceAndSurvivesReopening) {
+TEST(SqliteStore, ADocumentSyncedLaterIsReadAtOnceAndSurvivesReopening) {
   const auto path = temp_database();
   std::string id;
   {
-    store db(path.string());
+    sqlite_store db(path.string());
     id = db.create("simulations", {{"status", "running"}}, std::nullopt,
                    store::durability::with_next_sync);
     sqlite3* other = nullptr;
@@ -129,7 +110,7 @@ TEST(Store, ADocumentSyncedLaterIsReadAtOnceAndSurvivesReopening) {
     db.sync();
     db.replace("simulations", id, {{"status", "completed"}});
   }
-  store reopened(path.string());
+  sqlite_store reopened(path.string());
   EXPECT_EQ(reopened.get("simulations", id), json({{"status", "completed"}}));
   std::filesystem::remove_all(path.parent_path());
 }
@@ -139,46 +120,19 @@ std::size_t open_descriptors() {
   return static_cast<std::size_t>(std::distance(begin(fds), end(fds)));
 }
 
-TEST(Store, ANewerSchemaIsRefusedAndItsFileClosed) {
+TEST(SqliteStore, ANewerSchemaIsRefusedAndItsFileClosed) {
   const auto path = temp_database();
-  { store db(path.string()); }
+  { sqlite_store db(path.string()); }
   execute_directly(path, "PRAGMA user_version = 99;");
   const std::size_t before = open_descriptors();
   try {
-    store refused(path.string());
+    sqlite_store refused(path.string());
     ADD_FAILURE() << "a database of schema 99 was opened";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("newer than this server"), std::string::npos) << e.what();
   }
   EXPECT_EQ(open_descriptors(), before);  // the database, its WAL and its shared memory
   std::filesystem::remove_all(path.parent_path());
-}
-
-TEST(Store, IdsAreDistinctAndSayTheirKind) {
-  store db(":memory:");
-  std::set<std::string> ids;
-  for (int i = 0; i < 500; ++i) ids.insert(db.create("transforms", {{"i", i}}));
-  EXPECT_EQ(ids.size(), 500u);
-  EXPECT_TRUE(ids.begin()->starts_with("tr_"));
-}
-
-TEST(Store, ListPagesInCreationOrder) {
-  store db(":memory:");
-  std::vector<std::string> ids;
-  for (int i = 0; i < 5; ++i) {
-    ids.push_back(
-        db.create("formations", {{"i", i}, {"big", std::string(1000, 'x')}}, json{{"i", i}}));
-  }
-  (void)db.create("formations", {{"unlisted", true}});  // no summary: not listed
-  (void)db.create("transforms", {{"other", true}}, json{{"other", true}});
-  const store::page a = db.list("formations", 3);
-  ASSERT_EQ(a.items.size(), 3u);
-  EXPECT_EQ(a.items[2].first, ids[2]);
-  ASSERT_TRUE(a.next.has_value());
-  const store::page b = db.list("formations", 3, *a.next);
-  ASSERT_EQ(b.items.size(), 2u);
-  EXPECT_EQ(b.items[1].second, json({{"i", 4}}));
-  EXPECT_FALSE(b.next.has_value());
 }
 
 }  // namespace

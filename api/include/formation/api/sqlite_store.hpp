@@ -1,0 +1,76 @@
+#pragma once
+// The embedded engine: one SQLite file (WAL, synchronous=FULL), one
+// connection serialized by a mutex. The server's default, under --data-dir.
+#include <mutex>
+
+#include "formation/api/store.hpp"
+
+struct sqlite3;
+
+namespace formation::api {
+
+namespace detail {
+class id_generator;
+}
+
+class sqlite_store final : public store {
+ public:
+  // Opens (creating or migrating) the database file; ":memory:" for tests.
+  explicit sqlite_store(const std::string& path);
+  ~sqlite_store() override;
+  sqlite_store(const sqlite_store&) = delete;
+  sqlite_store& operator=(const sqlite_store&) = delete;
+
+  std::string create(const std::string& kind, const nlohmann::json& body,
+                     const std::optional<nlohmann::json>& summary = std::nullopt,
+                     durability when = durability::at_commit) override;
+  void sync() override;
+  void replace(const std::string& kind, const std::string& id, const nlohmann::json& body) override;
+  [[nodiscard]] std::optional<std::string> get_text(const std::string& kind,
+                                                    const std::string& id) override;
+  bool remove(const std::string& kind, const std::string& id) override;
+  status_change set_status_where(const std::string& kind, const std::string& from,
+                                 const std::string& to, const std::string& detail) override;
+  [[nodiscard]] page list(const std::string& kind, int limit,
+                          const std::string& after = "") override;
+  [[nodiscard]] std::vector<std::string> ids(const std::string& kind, int limit) override;
+  std::vector<std::string> fill_summaries(const std::string& kind,
+                                          const document_fn& summarize) override;
+  std::vector<std::string> upgrade_documents(const std::string& kind,
+                                             const document_fn& upgrade) override;
+  [[nodiscard]] std::optional<std::string> probe_write() override;
+  void put_trajectory_chunk(const std::string& id, std::int64_t index,
+                            const trajectory_chunk& chunk) override;
+  [[nodiscard]] std::optional<trajectory_chunk> trajectory_chunk_at(const std::string& id,
+                                                                    std::int64_t index) override;
+  [[nodiscard]] std::optional<std::string> trajectory_column_at(const std::string& id,
+                                                                std::int64_t index,
+                                                                const std::string& column) override;
+  void remove_trajectory(const std::string& id) override;
+  void replace_with_last_chunk(const std::string& kind, const std::string& id,
+                               const nlohmann::json& body, std::int64_t index,
+                               const trajectory_chunk& chunk) override;
+  [[nodiscard]] std::int64_t used_bytes() override;
+
+ private:
+  void execute(const char* sql);
+  void rollback() noexcept;
+  void open_schema();
+  void migrate_to_status_column();
+  void migrate_to_trajectory_chunks();
+  std::int64_t used_bytes_locked();
+  void insert_chunk(const std::string& id, std::int64_t index, const trajectory_chunk& chunk);
+  // With mutex_ held: a document's new body (and status).
+  void update_body_locked(const std::string& kind, const std::string& id,
+                          const nlohmann::json& body);
+  // The probe row rewritten: a committed write that changes nothing else.
+  void write_probe_locked();
+  void reserve_locked(std::size_t bytes);  // store_full unless bytes more fit
+
+  sqlite3* db_ = nullptr;
+  std::mutex mutex_;
+  std::unique_ptr<detail::id_generator> ids_;
+  std::int64_t probes_ = 0;
+};
+
+}  // namespace formation::api
