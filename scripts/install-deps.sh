@@ -22,7 +22,7 @@ test_packages=(
   # WebSocket tests
   python3-websockets
   # The store's tests on PostgreSQL: a throw-away cluster of Debian's server
-  # (tests/postgres/cluster.sh), and psql.
+  # (deploy/postgres_cluster.sh), and psql.
   postgresql postgresql-client
   # The sanitizer tree and the fuzzers: Debian's clang 14 with its ASan,
   # UBSan and libFuzzer runtimes, and llvm-symbolizer for their stacks.

@@ -90,14 +90,14 @@ gtest_discover_tests(formation_api_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS 
 
 # formation_store_tests: the store on both engines. The PostgreSQL cases run
 # on a throw-away cluster that the fixture postgres starts on a loopback port
-# and stops at the end (tests/postgres/cluster.sh), each test in a database
+# and stops at the end (deploy/postgres_cluster.sh), each test in a database
 # of its own (api/postgres_test_database.hpp).
 set(FORMATION_POSTGRES_DIR ${CMAKE_CURRENT_BINARY_DIR}/postgres)
 set(FORMATION_POSTGRES_ENV FORMATION_TEST_POSTGRES_URL_FILE=${FORMATION_POSTGRES_DIR}/url)
 add_test(NAME postgres.start
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/postgres/cluster.sh start ${FORMATION_POSTGRES_DIR})
+  COMMAND ${PROJECT_SOURCE_DIR}/deploy/postgres_cluster.sh start ${FORMATION_POSTGRES_DIR})
 add_test(NAME postgres.stop
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/postgres/cluster.sh stop ${FORMATION_POSTGRES_DIR})
+  COMMAND ${PROJECT_SOURCE_DIR}/deploy/postgres_cluster.sh stop ${FORMATION_POSTGRES_DIR})
 set_tests_properties(postgres.start PROPERTIES FIXTURES_SETUP postgres TIMEOUT 120)
 set_tests_properties(postgres.stop PROPERTIES FIXTURES_CLEANUP postgres TIMEOUT 120)
 add_executable(formation_store_tests

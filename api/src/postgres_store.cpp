@@ -93,7 +93,8 @@ class pg_connection {
     if (PQstatus(conn_) == CONNECTION_OK) return;
     PQreset(conn_);
     if (PQstatus(conn_) != CONNECTION_OK) {
-      throw std::runtime_error(std::string("the database is unreachable: ") + PQerrorMessage(conn_));
+      throw std::runtime_error(std::string("the database is unreachable: ") +
+                               PQerrorMessage(conn_));
     }
   }
 
@@ -227,8 +228,7 @@ void postgres_store::migrate() {
       c.run_script(migrations[static_cast<std::size_t>(v)]);
     }
     c.exec("DELETE FROM formation_schema");
-    c.exec("INSERT INTO formation_schema(version) VALUES($1::integer)",
-           {number(schema_version)});
+    c.exec("INSERT INTO formation_schema(version) VALUES($1::integer)", {number(schema_version)});
   });
 }
 
@@ -238,8 +238,7 @@ pg_connection& postgres_store::connection() {
 }
 
 std::string postgres_store::create(const std::string& kind, const nlohmann::json& body,
-                                   const std::optional<nlohmann::json>& summary,
-                                   durability when) {
+                                   const std::optional<nlohmann::json>& summary, durability when) {
   const std::string text = body.dump();
   const std::optional<std::string> summary_text =
       summary ? std::optional<std::string>(summary->dump()) : std::nullopt;
@@ -370,7 +369,7 @@ std::vector<std::string> postgres_store::ids(const std::string& kind, int limit)
 }
 
 std::vector<std::string> postgres_store::fill_summaries(const std::string& kind,
-                                                       const document_fn& summarize) {
+                                                        const document_fn& summarize) {
   const std::lock_guard lock(mutex_);
   pg_connection& c = connection();
   const pg_result found =
@@ -392,11 +391,12 @@ std::vector<std::string> postgres_store::fill_summaries(const std::string& kind,
 }
 
 std::vector<std::string> postgres_store::upgrade_documents(const std::string& kind,
-                                                          const document_fn& upgrade) {
+                                                           const document_fn& upgrade) {
   std::vector<std::string> ids;
   {
     const std::lock_guard lock(mutex_);
-    ids = connection().exec("SELECT id FROM resources WHERE kind = $1 ORDER BY seq", {kind}).texts(0);
+    ids =
+        connection().exec("SELECT id FROM resources WHERE kind = $1 ORDER BY seq", {kind}).texts(0);
   }
   std::vector<std::string> unreadable;
   for (const std::string& id : ids) {
@@ -477,8 +477,8 @@ std::optional<std::string> postgres_store::trajectory_column_at(const std::strin
   const char* name = detail::trajectory_column(column);
   if (name == nullptr) throw std::invalid_argument("no trajectory column " + column);
   // The column name is one of six constants, never the caller's text.
-  const std::string sql = std::string("SELECT ") + name +
-                          " FROM trajectory_chunks WHERE id = $1 AND seq = $2::bigint";
+  const std::string sql =
+      std::string("SELECT ") + name + " FROM trajectory_chunks WHERE id = $1 AND seq = $2::bigint";
   const std::lock_guard lock(mutex_);
   const pg_result r = connection().exec(sql.c_str(), {id, number(index)});
   if (r.rows() == 0) return std::nullopt;

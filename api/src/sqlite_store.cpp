@@ -214,7 +214,7 @@ void sqlite_store::rollback() noexcept {
 }
 
 std::string sqlite_store::create(const std::string& kind, const nlohmann::json& body,
-                          const std::optional<nlohmann::json>& summary, durability when) {
+                                 const std::optional<nlohmann::json>& summary, durability when) {
   const std::string text = body.dump();
   const std::optional<std::string> summary_text =
       summary ? std::optional<std::string>(summary->dump()) : std::nullopt;
@@ -256,13 +256,14 @@ void sqlite_store::write_probe_locked() {
 }
 
 void sqlite_store::update_body_locked(const std::string& kind, const std::string& id,
-                               const nlohmann::json& body) {
+                                      const nlohmann::json& body) {
   statement update(db_, "UPDATE resources SET body = ?, status = ? WHERE kind = ? AND id = ?");
   update.bind(1, body.dump()).bind(2, status_of(body)).bind(3, kind).bind(4, id);
   update.step();
 }
 
-void sqlite_store::replace(const std::string& kind, const std::string& id, const nlohmann::json& body) {
+void sqlite_store::replace(const std::string& kind, const std::string& id,
+                           const nlohmann::json& body) {
   const std::lock_guard lock(mutex_);
   update_body_locked(kind, id, body);
 }
@@ -298,8 +299,9 @@ bool sqlite_store::remove(const std::string& kind, const std::string& id) {
   }
 }
 
-store::status_change sqlite_store::set_status_where(const std::string& kind, const std::string& from,
-                                             const std::string& to, const std::string& detail) {
+store::status_change sqlite_store::set_status_where(const std::string& kind,
+                                                    const std::string& from, const std::string& to,
+                                                    const std::string& detail) {
   const std::lock_guard lock(mutex_);
   std::vector<std::pair<std::string, std::string>> rows;
   {
@@ -382,7 +384,7 @@ std::vector<std::string> sqlite_store::ids(const std::string& kind, int limit) {
 }
 
 std::vector<std::string> sqlite_store::fill_summaries(const std::string& kind,
-                                                     const document_fn& summarize) {
+                                                      const document_fn& summarize) {
   const std::lock_guard lock(mutex_);
   std::vector<std::string> ids;
   {
@@ -409,7 +411,7 @@ std::vector<std::string> sqlite_store::fill_summaries(const std::string& kind,
 }
 
 std::vector<std::string> sqlite_store::upgrade_documents(const std::string& kind,
-                                                        const document_fn& upgrade) {
+                                                         const document_fn& upgrade) {
   std::vector<std::string> ids;
   {
     const std::lock_guard lock(mutex_);
@@ -437,7 +439,8 @@ std::vector<std::string> sqlite_store::upgrade_documents(const std::string& kind
   return unreadable;
 }
 
-void sqlite_store::insert_chunk(const std::string& id, std::int64_t index, const trajectory_chunk& chunk) {
+void sqlite_store::insert_chunk(const std::string& id, std::int64_t index,
+                                const trajectory_chunk& chunk) {
   statement insert(db_,
                    "INSERT OR REPLACE INTO trajectory_chunks(id, seq, t, z, xi, velocity, error, "
                    "min_distance) VALUES(?, ?, ?, ?, ?, ?, ?, ?)");
@@ -449,15 +452,15 @@ void sqlite_store::insert_chunk(const std::string& id, std::int64_t index, const
 }
 
 void sqlite_store::put_trajectory_chunk(const std::string& id, std::int64_t index,
-                                 const trajectory_chunk& chunk) {
+                                        const trajectory_chunk& chunk) {
   const std::lock_guard lock(mutex_);
   reserve_locked(chunk.bytes());
   insert_chunk(id, index, chunk);
 }
 
 void sqlite_store::replace_with_last_chunk(const std::string& kind, const std::string& id,
-                                    const nlohmann::json& body, std::int64_t index,
-                                    const trajectory_chunk& chunk) {
+                                           const nlohmann::json& body, std::int64_t index,
+                                           const trajectory_chunk& chunk) {
   const std::lock_guard lock(mutex_);
   reserve_locked(chunk.bytes());
   execute("BEGIN;");
@@ -472,7 +475,7 @@ void sqlite_store::replace_with_last_chunk(const std::string& kind, const std::s
 }
 
 std::optional<trajectory_chunk> sqlite_store::trajectory_chunk_at(const std::string& id,
-                                                           std::int64_t index) {
+                                                                  std::int64_t index) {
   const std::lock_guard lock(mutex_);
   statement select(db_,
                    "SELECT t, z, xi, velocity, error, min_distance FROM trajectory_chunks "
@@ -483,8 +486,9 @@ std::optional<trajectory_chunk> sqlite_store::trajectory_chunk_at(const std::str
                           select.text(3), select.text(4), select.text(5)};
 }
 
-std::optional<std::string> sqlite_store::trajectory_column_at(const std::string& id, std::int64_t index,
-                                                       const std::string& column) {
+std::optional<std::string> sqlite_store::trajectory_column_at(const std::string& id,
+                                                              std::int64_t index,
+                                                              const std::string& column) {
   static const char* const selects[][2] = {
       {"t", "SELECT t FROM trajectory_chunks WHERE id = ? AND seq = ?"},
       {"z", "SELECT z FROM trajectory_chunks WHERE id = ? AND seq = ?"},

@@ -3,6 +3,8 @@
 // refused, a connection the server dropped is opened again, a removal
 // that fails halfway removes nothing, and a write that waits for the next
 // sync is visible at once.
+#include "formation/api/postgres_store.hpp"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -10,7 +12,6 @@
 #include <thread>
 #include <vector>
 
-#include "formation/api/postgres_store.hpp"
 #include "postgres_test_database.hpp"
 
 namespace {

@@ -1,13 +1,13 @@
 #include "postgres_test_database.hpp"
 
 #include <libpq-fe.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <cstdlib>
 #include <fstream>
 #include <random>
 #include <stdexcept>
-#include <unistd.h>
 
 namespace formation::testing {
 namespace {
@@ -17,7 +17,7 @@ std::string cluster_url() {
   if (file == nullptr) {
     throw std::runtime_error(
         "FORMATION_TEST_POSTGRES_URL_FILE is not set: run these tests through ctest, whose "
-        "fixture starts a cluster (tests/postgres/cluster.sh start DIR, then point the variable "
+        "fixture starts a cluster (deploy/postgres_cluster.sh start DIR, then point the variable "
         "at DIR/url)");
   }
   std::ifstream in(file);

@@ -1,6 +1,6 @@
 #pragma once
 // A database of its own for one test, on the throw-away PostgreSQL cluster
-// that the ctest fixture started (tests/postgres/cluster.sh): created by
+// that the ctest fixture started (deploy/postgres_cluster.sh): created by
 // the constructor, dropped by the destructor, its URL given to the code
 // under test. The cluster's URL is read from the file that
 // $FORMATION_TEST_POSTGRES_URL_FILE names; without it the constructor

@@ -3,12 +3,12 @@
 // cluster). Two stores opened on one database stand for two servers sharing
 // it: what one writes, the other reads and removes.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <memory>
 #include <set>
 #include <string>
-#include <unistd.h>
 
 #include "formation/api/store.hpp"
 #include "postgres_test_database.hpp"
@@ -24,7 +24,9 @@ class database {
  public:
   virtual ~database() = default;
   [[nodiscard]] virtual std::string location() const = 0;
-  [[nodiscard]] std::unique_ptr<store> open() const { return formation::api::open_store(location()); }
+  [[nodiscard]] std::unique_ptr<store> open() const {
+    return formation::api::open_store(location());
+  }
 };
 
 class sqlite_database final : public database {
@@ -159,8 +161,9 @@ TEST_P(StoreEngine, StatusesChangeTogether) {
 TEST_P(StoreEngine, SummariesAreFilledAndDocumentsUpgraded) {
   const std::string id = db_->create("transforms", {{"n", 3}});
   EXPECT_TRUE(db_->list("transforms", 10).items.empty());
-  const auto unreadable = db_->fill_summaries(
-      "transforms", [](const json& doc) { return json{{"n", doc["n"]}}; });
+  const auto unreadable = db_->fill_summaries("transforms", [](const json& doc) {
+    return json{{"n", doc["n"]}};
+  });
   EXPECT_TRUE(unreadable.empty());
   ASSERT_EQ(db_->list("transforms", 10).items.size(), 1u);
   EXPECT_EQ(db_->list("transforms", 10).items[0].second, json({{"n", 3}}));

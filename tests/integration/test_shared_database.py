@@ -4,7 +4,7 @@ replays over WebSocket and deletes, and a restarted server finds it all.
 A server whose database is unreachable refuses to start and says why.
 
 The database is a fresh one on the throw-away cluster of the ctest fixture
-postgres (tests/postgres/cluster.sh), whose URL is in the file that
+postgres (deploy/postgres_cluster.sh), whose URL is in the file that
 FORMATION_TEST_POSTGRES_URL_FILE names; it is created and dropped here with
 psql. Usage: test_shared_database.py path/to/formation-server."""
 import asyncio

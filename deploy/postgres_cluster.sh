@@ -1,19 +1,21 @@
 #!/usr/bin/env bash
-# A throw-away PostgreSQL cluster for the tests, on a loopback port:
-#   tests/postgres/cluster.sh start DIR   initdb, start the server, write its
-#                                         URL to DIR/url
-#   tests/postgres/cluster.sh stop DIR    stop it and remove its files
+# A throw-away PostgreSQL cluster on a loopback port, for the tests and the
+# reference deployment (deploy/deployment.py):
+#   deploy/postgres_cluster.sh start DIR   initdb, start the server, write its
+#                                          URL to DIR/url
+#   deploy/postgres_cluster.sh stop DIR    stop it and remove its files
 # Debian's PostgreSQL 15 (/usr/lib/postgresql/15/bin, or $PG_BIN). initdb
 # refuses to run as root: as root the cluster belongs to the postgres user.
 # The cluster itself lives in a new directory under ${TMPDIR:-/tmp}, which
 # the postgres user can reach wherever DIR is (DIR/cluster names it). The
 # server listens on 127.0.0.1 only, with its Unix socket in that directory
-# (-k), so that it meets no other cluster on the machine. Clients connect as the
-# superuser "postgres" with trust authentication: loopback only, for tests.
+# (-k), so that it meets no other cluster on the machine. Clients connect as
+# the superuser "postgres" with trust authentication: loopback only, for
+# tests and trials, not for a database that holds anything of value.
 set -euo pipefail
 
-action=${1:?usage: cluster.sh start|stop DIR}
-dir=${2:?usage: cluster.sh start|stop DIR}
+action=${1:?usage: postgres_cluster.sh start|stop DIR}
+dir=${2:?usage: postgres_cluster.sh start|stop DIR}
 pg_bin=${PG_BIN:-/usr/lib/postgresql/15/bin}
 
 as_owner() {
@@ -60,7 +62,7 @@ start() {
       echo "PostgreSQL on 127.0.0.1:$port ($cluster)"
       return 0
     fi
-    echo "cluster.sh: the server did not start on port $port (attempt $attempt)" >&2
+    echo "postgres_cluster.sh: the server did not start on port $port (attempt $attempt)" >&2
     tail -5 "$cluster/server.log" >&2 || true
   done
   exit 1
@@ -69,5 +71,5 @@ start() {
 case "$action" in
   start) start ;;
   stop) stop ;;
-  *) echo "usage: cluster.sh start|stop DIR" >&2; exit 2 ;;
+  *) echo "usage: postgres_cluster.sh start|stop DIR" >&2; exit 2 ;;
 esac
