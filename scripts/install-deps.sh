@@ -24,6 +24,8 @@ test_packages=(
   # The store's tests on PostgreSQL: a throw-away cluster of Debian's server
   # (deploy/postgres_cluster.sh), and psql.
   postgresql postgresql-client
+  # The reference deployment's test (deploy/): nginx in front of replicas.
+  nginx-light
   # The sanitizer tree and the fuzzers: Debian's clang 14 with its ASan,
   # UBSan and libFuzzer runtimes, and llvm-symbolizer for their stacks.
   clang-14 libclang-rt-14-dev llvm-14

@@ -54,6 +54,7 @@ add_executable(formation_api_tests
   api/json_codec_test.cpp
   api/json_input_test.cpp
   api/router_test.cpp
+  api/problem_test.cpp
   api/sqlite_store_test.cpp
   api/transforms_api_test.cpp
   api/stabilizers_api_test.cpp
@@ -179,6 +180,13 @@ add_test(NAME integration.shared_database
           $<TARGET_FILE:formation-server>)
 set_tests_properties(integration.shared_database PROPERTIES LABELS integration TIMEOUT 300
   FIXTURES_REQUIRED postgres ENVIRONMENT ${FORMATION_POSTGRES_ENV})
+
+# The reference deployment (deploy/deployment.py): PostgreSQL, two replicas
+# and nginx, started and stopped by the test itself.
+add_test(NAME integration.deployment
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/integration/test_deployment.py
+          $<TARGET_FILE:formation-server>)
+set_tests_properties(integration.deployment PROPERTIES LABELS integration TIMEOUT 300)
 
 # The npm packages of the tests: one manifest, tests/integration/package.json,
 # pinned by its package-lock.json (docs/testing.md). npm.install copies both

@@ -26,7 +26,8 @@ std::vector<field_problem> printable(std::vector<field_problem> fields) {
 
 api_error::api_error(int status, const std::string& slug, const std::string& title,
                      const std::string& detail, std::vector<field_problem> fields)
-    : std::runtime_error(printable_utf8(detail, max_detail_bytes)),
+    : std::runtime_error(""),
+      detail_(printable_utf8(detail, max_detail_bytes)),
       status_(status),
       slug_(printable_utf8(slug, max_detail_bytes)),
       title_(printable_utf8(title, max_detail_bytes)),

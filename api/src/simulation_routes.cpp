@@ -108,11 +108,19 @@ void add_simulation_routes(router& r, store& db, const limits& bounds, admission
   // "cancelled"); a finished one is deleted (204).
   r.add("DELETE", "/api/v1/simulations/{id}", [&db, &jobs](const request&, const path_params& p) {
     const std::string& id = p.at("id");
-    (void)load(db, "simulations", id);  // 404 for an unknown id
+    const json stored = load(db, "simulations", id);  // 404 for an unknown id
     if (const auto job = jobs.find(id)) {
       job->request_cancel();
       job->finished.wait();
       return json_response(200, job->document);
+    }
+    // Running without a job here: another server sharing the database
+    // computes it, and would go on writing its trajectory.
+    if (stored.value("status", std::string()) == "running") {
+      throw api_error(409, "running-elsewhere", "Conflict",
+                      "simulation " + id +
+                          " is running on another server that shares the database; only that "
+                          "server can cancel it");
     }
     db.remove("simulations", id);
     response out;

@@ -39,6 +39,7 @@ struct options {
   fa::limits limits;
   std::string data_dir = "./data";
   std::string database;  // a PostgreSQL URL; empty: the SQLite file under data_dir
+  std::string replica_name;
   std::string web_root = FORMATION_DEFAULT_WEB_ROOT;  // the source tree's clients/web
   long read_timeout = 30;
   long idle_timeout = 60;
@@ -155,6 +156,17 @@ void define(CLI::App& app, options& o) {
         return url.starts_with("postgresql://") || url.starts_with("postgres://")
                    ? std::string()
                    : std::string("--database takes a postgresql:// URL");
+      });
+  app.add_option("--replica-name", o.replica_name,
+                 "this server's name among those sharing a database: the label replica= of "
+                 "every /metrics series (letters, digits, '.', '_', '-'; at most 64)")
+      ->check([](const std::string& name) {
+        const bool valid =
+            !name.empty() && name.size() <= 64 && std::all_of(name.begin(), name.end(), [](char c) {
+              return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' ||
+                     c == '-';
+            });
+        return valid ? std::string() : std::string("letters, digits, '.', '_' or '-', 1 to 64");
       });
   app.add_option("--max-stored-bytes", o.max_stored_bytes,
                  "bytes the database may hold, documents and trajectories (a write past it: "
@@ -346,6 +358,7 @@ void serve(options& o, const std::shared_ptr<spdlog::logger>& log) {
   }
   db->set_max_bytes(o.max_stored_bytes);
   fa::service service(*db, o.limits);
+  service.metrics().set_replica(o.replica_name);
   configure(service, o, log);
   fs::http_server server(service, o.server, [log](const fs::request_record& r) {
     log->info("{} {} {} {} {:.3f} ms", r.client, r.method, r.target, r.status, r.seconds * 1e3);

@@ -34,6 +34,37 @@ TEST(Metrics, CountsRequestsAndBucketsLatencies) {
   EXPECT_NE(text.find("formation_websocket_streams_open 0"), std::string::npos);
 }
 
+// With a replica name every series carries it, the first of its labels.
+TEST(Metrics, EverySeriesNamesTheReplica) {
+  api::admission slots;
+  api::metrics m(slots);
+  m.set_replica("replica-2");
+  m.observe("/healthz", 200, 0.0002);
+  const std::string text = m.prometheus_text();
+  EXPECT_NE(text.find("formation_http_requests_total{replica=\"replica-2\",route=\"/healthz\","
+                      "status=\"200\"} 1\n"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("formation_http_request_duration_seconds_bucket{replica=\"replica-2\","
+                      "route=\"/healthz\",le=\"+Inf\"} 1\n"),
+            std::string::npos);
+  EXPECT_NE(text.find("formation_simulations_running{replica=\"replica-2\"} 0\n"),
+            std::string::npos);
+  std::size_t series = 0;
+  std::size_t named = 0;
+  std::size_t at = 0;
+  while (at < text.size()) {
+    const std::size_t end = text.find('\n', at);
+    const std::string line = text.substr(at, end - at);
+    at = end + 1;
+    if (line.empty() || line[0] == '#') continue;
+    ++series;
+    if (line.find("{replica=\"replica-2\"") != std::string::npos) ++named;
+  }
+  EXPECT_GT(series, 20u);
+  EXPECT_EQ(named, series) << text;
+}
+
 TEST(Metrics, SimulationSlotsAreLimitedAndReportedAsGauges) {
   api::admission m;
   const api::metrics stats(m);

@@ -1,7 +1,8 @@
 """Two formation-servers on one PostgreSQL database (--database), each with a
 data directory of its own: what one creates, the other reads, lists, plots,
 replays over WebSocket and deletes, and a restarted server finds it all.
-A server whose database is unreachable refuses to start and says why.
+A server whose database is unreachable refuses to start and says why; one
+whose database goes away is alive but not ready.
 
 The database is a fresh one on the throw-away cluster of the ctest fixture
 postgres (deploy/postgres_cluster.sh), whose URL is in the file that
@@ -10,14 +11,18 @@ psql. Usage: test_shared_database.py path/to/formation-server."""
 import asyncio
 import json
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 import unittest
 import uuid
 
 import websockets
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+sys.path.insert(0, HERE)
 from server_process import Server  # noqa: E402
 from test_server import call  # noqa: E402
 
@@ -45,11 +50,10 @@ def scenario(stabilizer_id):
             "stabilizer_id": stabilizer_id, "duration": 5, "sample_interval": 0.5}
 
 
-async def replay(ws_base, simulation_id):
-    """The frames and the close code of a replay at full speed."""
-    frames, close_code = [], None
-    path = "/api/v1/simulations/%s/stream?speed=max&fps=max" % simulation_id
-    async with websockets.connect(ws_base + path) as ws:
+async def replay(url):
+    """The frames and the close code of the replay at `url` (ws://…)."""
+    frames = []
+    async with websockets.connect(url) as ws:
         try:
             while True:
                 message = json.loads(await asyncio.wait_for(ws.recv(), 60))
@@ -58,8 +62,11 @@ async def replay(ws_base, simulation_id):
         except websockets.ConnectionClosed:
             pass
         await ws.wait_closed()
-        close_code = ws.close_code
-    return frames, close_code
+        return frames, ws.close_code
+
+
+def replay_url(ws_base, simulation_id):
+    return ws_base + "/api/v1/simulations/%s/stream?speed=max&fps=max" % simulation_id
 
 
 class SharedDatabase(unittest.TestCase):
@@ -76,8 +83,8 @@ class SharedDatabase(unittest.TestCase):
             self.assertEqual(code, 0, log)
         psql(self.cluster, "DROP DATABASE IF EXISTS %s WITH (FORCE)" % self.name)
 
-    def start(self):
-        server = Server(SERVER, "--database", self.url)
+    def start(self, *flags):
+        server = Server(SERVER, "--database", self.url, *flags)
         self.servers.append(server)
         return server
 
@@ -106,7 +113,7 @@ class SharedDatabase(unittest.TestCase):
         self.assertEqual(status, 200)
         self.assertTrue(svg.lstrip().startswith("<svg") or svg.lstrip().startswith("<?xml"))
 
-        frames, code = asyncio.run(replay(b.ws, run["id"]))
+        frames, code = asyncio.run(replay(replay_url(b.ws, run["id"])))
         self.assertEqual(code, 1000)
         self.assertEqual([f["t"] for f in frames], trajectory["t"])
 
@@ -123,6 +130,26 @@ class SharedDatabase(unittest.TestCase):
         status, _, ready = call(a.base, "GET", "/readyz")
         self.assertEqual((status, ready), (200, {"status": "ready"}))
 
+    def test_a_run_computing_on_one_server_is_cancelled_only_there(self):
+        a, b = self.start("--sync-budget-ms", "0"), self.start()
+        body = scenario(None)
+        del body["stabilizer_id"]
+        body["duration"], body["sample_interval"] = 100000, 1
+        status, headers, run = call(a.base, "POST", "/api/v1/simulations", body)
+        self.assertEqual(status, 202, run)
+        location = headers["Location"]
+        status, _, seen = call(b.base, "GET", location)
+        self.assertEqual((status, seen["status"]), (200, "running"))
+        status, _, problem = call(b.base, "DELETE", location)
+        self.assertEqual(status, 409, problem)
+        self.assertEqual(problem["type"], "urn:formation:problem:running-elsewhere")
+        status, _, cancelled = call(a.base, "DELETE", location)
+        self.assertEqual((status, cancelled["status"]), (200, "cancelled"))
+        status, _, _ = call(b.base, "DELETE", location)
+        self.assertEqual(status, 204)
+        status, _, _ = call(a.base, "GET", location)
+        self.assertEqual(status, 404)
+
     def test_a_restarted_server_finds_what_it_stored(self):
         first = self.start()
         status, _, formation = call(first.base, "POST", "/api/v1/formations",
@@ -134,6 +161,30 @@ class SharedDatabase(unittest.TestCase):
         second = self.start()
         status, _, read = call(second.base, "GET", "/api/v1/formations/" + formation["id"])
         self.assertEqual((status, read), (200, formation))
+
+    def test_readiness_follows_the_database(self):
+        """On a cluster of its own, stopped under the server: /readyz turns
+        503 and says why, /healthz (liveness) stays 200."""
+        directory = tempfile.mkdtemp(prefix="formation-pg-")
+        cluster_script = os.path.join(ROOT, "deploy", "postgres_cluster.sh")
+        try:
+            subprocess.run([cluster_script, "start", directory], check=True,
+                           stdout=subprocess.DEVNULL)
+            with open(os.path.join(directory, "url")) as f:
+                server = Server(SERVER, "--database", f.read().strip())
+            self.servers.append(server)
+            status, _, ready = call(server.base, "GET", "/readyz")
+            self.assertEqual((status, ready), (200, {"status": "ready"}))
+            subprocess.run([cluster_script, "stop", directory], check=True)
+            status, headers, problem = call(server.base, "GET", "/readyz")
+            self.assertEqual(status, 503, problem)
+            self.assertIn("the store does not take writes", problem["detail"])
+            self.assertEqual(headers.get("Retry-After"), "1")
+            status, _, alive = call(server.base, "GET", "/healthz")
+            self.assertEqual((status, alive), (200, {"status": "ok"}))
+        finally:
+            subprocess.run([cluster_script, "stop", directory], check=False)
+            shutil.rmtree(directory, ignore_errors=True)
 
     def test_an_unreachable_database_stops_the_start(self):
         with self.assertRaises(RuntimeError) as refused:

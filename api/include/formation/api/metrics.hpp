@@ -29,6 +29,11 @@ class metrics {
 
   [[nodiscard]] std::string prometheus_text() const;
 
+  // Every series carries the label replica="name", so that the servers
+  // sharing one database tell theirs apart; "" (the default): no such
+  // label. The name is the server's --replica-name, checked there.
+  void set_replica(const std::string& name);
+
   static constexpr std::array<double, 14> bucket_bounds = {
       0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0};
 
@@ -38,7 +43,12 @@ class metrics {
     double sum = 0.0;
     long count = 0;
   };
+  // The series' labels: `inner` ("route=\"/healthz\"", or "") with the
+  // replica's, in braces; "" when there are none.
+  [[nodiscard]] std::string labels(const std::string& inner) const;
+
   mutable std::mutex mutex_;
+  std::string replica_;  // set before serving, read only after
   std::map<std::pair<std::string, int>, long> requests_;
   std::map<std::string, histogram> latency_;
   const admission& gauges_;

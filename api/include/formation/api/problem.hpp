@@ -20,6 +20,11 @@ class api_error : public std::runtime_error {
  public:
   api_error(int status, const std::string& slug, const std::string& title,
             const std::string& detail, std::vector<field_problem> fields = {});
+  // The detail: held here, not in std::runtime_error, whose copies share
+  // one reference-counted text in libstdc++. A problem copied to another
+  // thread (a stream's error, posted to its socket thread) then shares
+  // nothing with the exception it was copied from.
+  [[nodiscard]] const char* what() const noexcept override { return detail_.c_str(); }
   [[nodiscard]] int status() const noexcept { return status_; }
   [[nodiscard]] const std::string& slug() const noexcept { return slug_; }
   [[nodiscard]] const std::string& title() const noexcept { return title_; }
@@ -28,6 +33,7 @@ class api_error : public std::runtime_error {
   std::vector<std::pair<std::string, std::string>> headers;
 
  private:
+  std::string detail_;
   int status_;
   std::string slug_;
   std::string title_;
