@@ -27,6 +27,7 @@ import socket
 import subprocess
 import sys
 import time
+import urllib.request
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -123,7 +124,6 @@ def start_nginx(state, replica_ports, port, public_name):
 
 
 def wait_until_serving(url, timeout=30):
-    import urllib.request
     deadline = time.monotonic() + timeout
     while True:
         try:

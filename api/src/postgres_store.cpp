@@ -111,10 +111,7 @@ class pg_connection {
       reconnect_if_lost();
       r = send(sql, values);
     }
-    if (!succeeded(r)) {
-      const char* message = r.raw() ? PQresultErrorMessage(r.raw()) : PQerrorMessage(conn_);
-      throw std::runtime_error(std::string("postgresql: ") + message);
-    }
+    if (!succeeded(r)) fail(r);
     return r;
   }
 
@@ -122,10 +119,7 @@ class pg_connection {
   // migrations): the simple query protocol, which takes them at once.
   void run_script(const char* sql) {
     const pg_result r(PQexec(conn_, sql));
-    if (!succeeded(r)) {
-      const char* message = r.raw() ? PQresultErrorMessage(r.raw()) : PQerrorMessage(conn_);
-      throw std::runtime_error(std::string("postgresql: ") + message);
-    }
+    if (!succeeded(r)) fail(r);
   }
 
   // Runs f in a transaction: committed when f returns, rolled back when it
@@ -156,6 +150,10 @@ class pg_connection {
   pg_result send(const char* sql, const std::vector<const char*>& values) {
     return pg_result(PQexecParams(conn_, sql, static_cast<int>(values.size()), nullptr,
                                   values.data(), nullptr, nullptr, 0));
+  }
+  [[noreturn]] void fail(const pg_result& r) const {
+    const char* message = r.raw() ? PQresultErrorMessage(r.raw()) : PQerrorMessage(conn_);
+    throw std::runtime_error(std::string("postgresql: ") + message);
   }
   static bool succeeded(const pg_result& r) {
     const ExecStatusType status = PQresultStatus(r.raw());

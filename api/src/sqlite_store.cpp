@@ -489,18 +489,13 @@ std::optional<trajectory_chunk> sqlite_store::trajectory_chunk_at(const std::str
 std::optional<std::string> sqlite_store::trajectory_column_at(const std::string& id,
                                                               std::int64_t index,
                                                               const std::string& column) {
-  static const char* const selects[][2] = {
-      {"t", "SELECT t FROM trajectory_chunks WHERE id = ? AND seq = ?"},
-      {"z", "SELECT z FROM trajectory_chunks WHERE id = ? AND seq = ?"},
-      {"xi", "SELECT xi FROM trajectory_chunks WHERE id = ? AND seq = ?"},
-      {"velocity", "SELECT velocity FROM trajectory_chunks WHERE id = ? AND seq = ?"},
-      {"error", "SELECT error FROM trajectory_chunks WHERE id = ? AND seq = ?"},
-      {"min_distance", "SELECT min_distance FROM trajectory_chunks WHERE id = ? AND seq = ?"}};
-  const auto found = std::find_if(std::begin(selects), std::end(selects),
-                                  [&](const auto& entry) { return column == entry[0]; });
-  if (found == std::end(selects)) throw std::invalid_argument("no trajectory column " + column);
+  const char* name = detail::trajectory_column(column);
+  if (name == nullptr) throw std::invalid_argument("no trajectory column " + column);
+  // The column name is one of six constants, never the caller's text.
+  const std::string sql =
+      std::string("SELECT ") + name + " FROM trajectory_chunks WHERE id = ? AND seq = ?";
   const std::lock_guard lock(mutex_);
-  statement select(db_, (*found)[1]);
+  statement select(db_, sql.c_str());
   select.bind(1, id).bind(2, index);
   if (!select.step()) return std::nullopt;
   return select.text(0);

@@ -35,10 +35,7 @@ class Server:
             self.proc.kill()
             log = self.proc.stderr.read()
             self.proc.wait()
-            self.proc.stdout.close()
-            self.proc.stderr.close()
-            if self.owns_data:
-                shutil.rmtree(self.data, ignore_errors=True)
+            self._release()
             raise RuntimeError("unexpected first line %r: %s" % (line, log))
         self.port = int(line.rsplit(":", 1)[1])
         # The access log (a line per request) is read as it comes: a pipe
@@ -78,11 +75,15 @@ class Server:
             raise
         self.log_reader.join(timeout=10)
         log = self.log()
+        self._release()
+        return code, log
+
+    def _release(self):
+        """The pipes closed and, when it made one, the data directory removed."""
         self.proc.stdout.close()
         self.proc.stderr.close()
         if self.owns_data:
             shutil.rmtree(self.data, ignore_errors=True)
-        return code, log
 
     def __enter__(self):
         return self
