@@ -24,7 +24,9 @@ add_library(formation_api
   src/stream_upgrade.cpp
   src/store.cpp
   src/sqlite_store.cpp
+  src/sqlite_store_leases.cpp
   src/postgres_store.cpp
+  src/postgres_store_leases.cpp
   src/transform_json.cpp
   src/responses.cpp
   src/transform_routes.cpp
@@ -52,6 +54,7 @@ add_library(formation_api
   src/stream_service.cpp
   src/stream_session.cpp
   src/simulation_jobs.cpp
+  src/lease_keeper.cpp
   src/compute_budget.cpp
   src/simulation_runner.cpp
   src/service.cpp

@@ -62,6 +62,7 @@ add_executable(formation_api_tests
   api/stabilizer_views_api_test.cpp
   api/formations_api_test.cpp
   api/simulations_api_test.cpp
+  api/run_leases_api_test.cpp
   api/metrics_test.cpp
   api/openapi_test.cpp
   api/frame_queue_test.cpp
@@ -103,8 +104,10 @@ set_tests_properties(postgres.start PROPERTIES FIXTURES_SETUP postgres TIMEOUT 1
 set_tests_properties(postgres.stop PROPERTIES FIXTURES_CLEANUP postgres TIMEOUT 120)
 add_executable(formation_store_tests
   api/store_engines_test.cpp
+  api/store_leases_test.cpp
   api/postgres_store_test.cpp
   api/postgres_test_database.cpp)
+target_include_directories(formation_store_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(formation_store_tests
   PRIVATE formation::api formation::project_options GTest::gtest_main PkgConfig::LIBPQ)
 gtest_discover_tests(formation_store_tests DISCOVERY_TIMEOUT 60

@@ -6,7 +6,8 @@
 
 namespace formation::api {
 
-service::service(store& db, limits bounds) : db_(db), bounds_(bounds) {
+service::service(store& db, limits bounds, const store::lease& ownership)
+    : db_(db), bounds_(bounds), jobs_(ownership), keeper_(db_, jobs_, interrupted_run_detail) {
   mark_interrupted_runs();
   summarize_transforms();
   for (const std::string& id : detail::upgrade_stored_stabilizers(db_, bounds_)) {
@@ -25,10 +26,11 @@ void service::serve_files(const std::filesystem::path& root) {
   router_.set_fallback([this](const request& r, const path_params&) { return files_->serve(r); });
 }
 
-// A run that was computing when the server last stopped cannot finish: say so.
+// A run that was computing when this server last stopped cannot finish, nor
+// one whose server's lease expired: say so.
 void service::mark_interrupted_runs() {
-  const store::status_change changed = db_.set_status_where("simulations", "running", "interrupted",
-                                                            std::string(interrupted_run_detail));
+  const store::status_change changed = db_.interrupt_abandoned_runs(
+      "simulations", std::string(interrupted_run_detail), jobs_.ownership().owner);
   for (const std::string& id : changed.unreadable) {
     startup_warnings_.push_back("simulation " + id + " cannot be read; it is left as it is");
   }

@@ -22,8 +22,10 @@ void simulation_jobs::job::set_waker(std::function<void()> wake) {
 }
 
 std::shared_ptr<simulation_jobs::job> simulation_jobs::start(const std::string& id,
-                                                             std::function<void(job&)> work) {
+                                                             std::function<void(job&)> work,
+                                                             lease leased) {
   auto j = std::make_shared<job>();
+  j->leased = leased == lease::held;
   auto done = std::make_shared<std::promise<void>>();
   j->finished = done->get_future().share();
   const std::lock_guard lock(mutex_);
@@ -77,6 +79,16 @@ std::shared_ptr<simulation_jobs::job> simulation_jobs::find(const std::string& i
   const std::lock_guard lock(mutex_);
   const auto found = running_.find(id);
   return found == running_.end() ? nullptr : found->second;
+}
+
+std::vector<std::pair<std::string, std::shared_ptr<simulation_jobs::job>>>
+simulation_jobs::leased() {
+  std::vector<std::pair<std::string, std::shared_ptr<job>>> out;
+  const std::lock_guard lock(mutex_);
+  for (const auto& [id, j] : running_) {
+    if (j->leased) out.emplace_back(id, j);
+  }
+  return out;
 }
 
 void simulation_jobs::begin_shutdown() {

@@ -4,6 +4,7 @@
 // answers 202 while it goes on.
 #include <algorithm>
 #include <chrono>
+#include <thread>
 
 #include "formation/api/plot_svg.hpp"
 #include "formation/api/simulation_json.hpp"
@@ -85,12 +86,44 @@ response start_simulation(store& db, const limits& bounds, admission& slots, sim
   return out;
 }
 
+// A run computed here shows its job's progress; one computed by another
+// server sharing the database, the progress its lease last stored.
 json current(store& db, simulation_jobs& jobs, const std::string& id) {
   json doc = load(db, "simulations", id);
-  if (const auto job = jobs.find(id); job && doc.at("status") == "running") {
+  if (doc.value("status", std::string()) != "running") return doc;
+  if (const auto job = jobs.find(id)) {
     doc["progress"] = job->progress.load();
+  } else if (const auto lease = db.lease_of(id)) {
+    doc["progress"] = lease->progress;
   }
   return doc;
+}
+
+// A run that another server computes: its lease is marked, that server's
+// lease_keeper stops the run within a period, and the run's final document
+// is awaited (polled) here. A lease that expires meanwhile, or none, means
+// that no server computes it any longer: it is stored "interrupted".
+response cancel_elsewhere(store& db, const simulation_jobs& jobs, const std::string& id) {
+  const double lease = jobs.ownership().seconds;
+  const auto until = clock::now() + std::chrono::duration<double>(2.0 * lease + 1.0);
+  db.request_cancel(id);
+  for (;;) {
+    json doc = load(db, "simulations", id);
+    if (doc.value("status", std::string()) != "running") {
+      return json_response(200, doc);
+    }
+    const std::optional<store::lease_state> holder = db.lease_of(id);
+    if (!holder || holder->expired) {
+      db.interrupt_abandoned_runs("simulations", std::string(interrupted_run_detail), "");
+      continue;
+    }
+    if (clock::now() >= until) {
+      throw api_error(409, "running-elsewhere", "Conflict",
+                      "simulation " + id + " runs on server " + holder->owner +
+                          ", which was asked to cancel it and has not yet; try again");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
 }
 
 }  // namespace
@@ -104,8 +137,8 @@ void add_simulation_routes(router& r, store& db, const limits& bounds, admission
   r.add("GET", "/api/v1/simulations/{id}", [&db, &jobs](const request&, const path_params& p) {
     return json_response(200, current(db, jobs, p.at("id")));
   });
-  // A running simulation is cancelled (200 with its final state, status
-  // "cancelled"); a finished one is deleted (204).
+  // A running simulation is cancelled, wherever it runs (200 with its final
+  // state, status "cancelled"); a finished one is deleted (204).
   r.add("DELETE", "/api/v1/simulations/{id}", [&db, &jobs](const request&, const path_params& p) {
     const std::string& id = p.at("id");
     const json stored = load(db, "simulations", id);  // 404 for an unknown id
@@ -114,13 +147,8 @@ void add_simulation_routes(router& r, store& db, const limits& bounds, admission
       job->finished.wait();
       return json_response(200, job->document);
     }
-    // Running without a job here: another server sharing the database
-    // computes it, and would go on writing its trajectory.
     if (stored.value("status", std::string()) == "running") {
-      throw api_error(409, "running-elsewhere", "Conflict",
-                      "simulation " + id +
-                          " is running on another server that shares the database; only that "
-                          "server can cancel it");
+      return cancel_elsewhere(db, jobs, id);
     }
     db.remove("simulations", id);
     response out;

@@ -22,24 +22,37 @@ std::string text_or_empty(const json& object, const char* key) {
 
 using clock = std::chrono::steady_clock;
 
-// The finished run's document, stored once its trajectory is whole, so
-// that a finished status always has one.
-// The final document, committed with the trajectory's last chunk.
+// The finished run's document, committed with the trajectory's last chunk,
+// so that a finished status always has its whole trajectory.
+// Nothing is stored once the run's lease is lost: another server has stored
+// it "interrupted" (lease_keeper.hpp).
 json store_result(store& db, const std::string& id, core::stop_reason stop, std::size_t samples,
                   double progress, json summary, const json& request, const json& extra,
-                  std::optional<trajectory_writer::last_chunk> last) {
+                  std::optional<trajectory_writer::last_chunk> last,
+                  const simulation_jobs::job& job) {
   json doc = {{"status", std::string(core::to_string(stop))},
               {"progress", progress},
               {"summary", std::move(summary)},
               {"samples", samples},
               {"request", request}};
   doc.update(extra);
+  if (job.cause() == simulation_jobs::stop_cause::lease_lost) return doc;
   if (last) {
     db.replace_with_last_chunk("simulations", id, doc, last->index, last->chunk);
   } else {
     db.replace("simulations", id, doc);
   }
   return doc;
+}
+
+// The run has ended: its lease goes. A failure leaves the lease to expire;
+// the run is then stored "interrupted" if its end was not stored.
+void release_lease(store& db, const std::string& id, const std::string& owner) noexcept {
+  try {
+    db.release_lease(id, owner);
+  } catch (const std::exception&) {
+    // the lease expires
+  }
 }
 
 // A run stopped by the agent-steps cap says so beside the core's warning.
@@ -173,15 +186,15 @@ simulation_runner::started_run simulation_runner::start(run_kind kind,
   json running = {{"status", "running"}, {"progress", 0.0}, {"request", request}};
   running.update(extra);
   // On disk with the run's first durable commit (a trajectory chunk, its
-  // end) or its 202 (store::durability).
-  const std::string id =
-      db_.create("simulations", running, std::nullopt, store::durability::with_next_sync);
+  // end) or its 202 (store::durability), under this server's lease.
+  const std::string id = db_.create_run("simulations", running, jobs_.ownership());
   const double duration = setup.options.duration;
   const long step_cap = setup.options.max_steps;
   const int n = setup.dynamics.size();
   const limits& bounds = bounds_;
   store& db = db_;
-  auto work = [&db, &bounds, id, request, extra, duration, step_cap, n, slot,
+  const std::string owner = jobs_.ownership().owner;
+  auto work = [&db, &bounds, id, owner, request, extra, duration, step_cap, n, slot,
                body = std::move(body),
                finished = std::move(finished)](simulation_jobs::job& job) mutable {
     compute_budget budget(bounds, nullptr, &job.cancel);
@@ -215,7 +228,7 @@ simulation_runner::started_run simulation_runner::start(run_kind kind,
       explain_step_limit(out.result.summary, step_cap, n, bounds, fields);
       explain_shutdown(out.result.summary, job, fields);
       doc = store_result(db, id, out.result.summary.stop, count, progress, std::move(summary),
-                         request, fields, std::move(last));
+                         request, fields, std::move(last), job);
     } catch (const std::exception& e) {
       trajectory.abandon();
       const bool stopped = dynamic_cast<const core::interrupted*>(&e) != nullptr;
@@ -237,16 +250,19 @@ simulation_runner::started_run simulation_runner::start(run_kind kind,
              {"request", request}};
       doc.update(extra);
       try {
-        db.replace("simulations", id, doc);
+        if (job.cause() != simulation_jobs::stop_cause::lease_lost) {
+          db.replace("simulations", id, doc);
+        }
       } catch (const std::exception&) {
         // the store failed too: the document is still handed back
       }
     }
+    release_lease(db, id, owner);
     doc["id"] = id;
     job.document = doc;
     if (finished) finished(doc, problem);
   };
-  return {id, jobs_.start(id, std::move(work))};
+  return {id, jobs_.start(id, std::move(work), simulation_jobs::lease::held)};
 }
 
 }  // namespace formation::api

@@ -6,67 +6,11 @@
 #include <iterator>
 #include <stdexcept>
 
+#include "sqlite_statement.hpp"
 #include "store_rows.hpp"
 
 namespace formation::api {
 namespace {
-
-// A prepared statement that finalizes itself.
-class statement {
- public:
-  statement(sqlite3* db, const char* sql) : db_(db) {
-    if (sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr) != SQLITE_OK) {
-      throw std::runtime_error(std::string("sqlite prepare: ") + sqlite3_errmsg(db));
-    }
-  }
-  ~statement() { sqlite3_finalize(stmt_); }
-  statement(const statement&) = delete;
-  statement& operator=(const statement&) = delete;
-
-  statement& bind(int index, const std::string& text) {
-    check(sqlite3_bind_text(stmt_, index, text.data(), static_cast<int>(text.size()),
-                            SQLITE_TRANSIENT));
-    return *this;
-  }
-  // Without SQLite's copy, for big texts (trajectories): `text` must outlive
-  // the statement's step.
-  statement& bind_unowned(int index, const std::string& text) {
-    check(
-        sqlite3_bind_text(stmt_, index, text.data(), static_cast<int>(text.size()), SQLITE_STATIC));
-    return *this;
-  }
-  statement& bind(int index, const std::optional<std::string>& text) {
-    if (!text) {
-      check(sqlite3_bind_null(stmt_, index));
-      return *this;
-    }
-    return bind(index, *text);
-  }
-  statement& bind(int index, std::int64_t value) {
-    check(sqlite3_bind_int64(stmt_, index, value));
-    return *this;
-  }
-  // true while there is a row
-  bool step() {
-    const int rc = sqlite3_step(stmt_);
-    if (rc == SQLITE_ROW) return true;
-    if (rc == SQLITE_DONE) return false;
-    throw std::runtime_error(std::string("sqlite step: ") + sqlite3_errmsg(db_));
-  }
-  std::string text(int column) {
-    const auto* p = reinterpret_cast<const char*>(sqlite3_column_text(stmt_, column));
-    return p ? std::string(p, static_cast<std::size_t>(sqlite3_column_bytes(stmt_, column))) : "";
-  }
-  std::int64_t integer(int column) { return sqlite3_column_int64(stmt_, column); }
-
- private:
-  void check(int rc) {
-    if (rc != SQLITE_OK)
-      throw std::runtime_error(std::string("sqlite bind: ") + sqlite3_errmsg(db_));
-  }
-  sqlite3* db_;
-  sqlite3_stmt* stmt_ = nullptr;
-};
 
 // The inner text of a JSON array: "[1,2]" → "1,2".
 std::string inner_text(const nlohmann::json& array) {
@@ -74,6 +18,7 @@ std::string inner_text(const nlohmann::json& array) {
   return text.size() >= 2 ? text.substr(1, text.size() - 2) : std::string();
 }
 
+using detail::statement;
 using detail::status_of;
 
 }  // namespace
@@ -123,6 +68,15 @@ void sqlite_store::open_schema() {
   }
   if (found < 2) migrate_to_status_column();
   if (found < 3) migrate_to_trajectory_chunks();
+  if (found < 4) {
+    execute(
+        "BEGIN;"
+        "CREATE TABLE run_leases ("
+        "  id TEXT PRIMARY KEY, owner TEXT NOT NULL, expires_ms INTEGER NOT NULL,"
+        "  progress REAL NOT NULL DEFAULT 0, cancel_requested INTEGER NOT NULL DEFAULT 0);"
+        "PRAGMA user_version = 4;"
+        "COMMIT;");
+  }
 }
 
 // Schema 2: resources.status mirrors a document's "status". Filled from the
@@ -219,26 +173,42 @@ std::string sqlite_store::create(const std::string& kind, const nlohmann::json& 
   const std::optional<std::string> summary_text =
       summary ? std::optional<std::string>(summary->dump()) : std::nullopt;
   const std::lock_guard lock(mutex_);
-  reserve_locked(text.size() + (summary_text ? summary_text->size() : 0));
+  return insert_document_locked(kind, text, status_of(body), summary_text, when, nullptr);
+}
+
+std::string sqlite_store::create_run(const std::string& kind, const nlohmann::json& body,
+                                     const lease& holder) {
+  const std::string text = body.dump();
+  const std::lock_guard lock(mutex_);
+  return insert_document_locked(kind, text, status_of(body), std::nullopt,
+                                durability::with_next_sync, &holder);
+}
+
+// In WAL mode a commit at synchronous=NORMAL does not wait for the disk;
+// the next one at FULL syncs the log, this commit's pages with it.
+std::string sqlite_store::insert_document_locked(const std::string& kind, const std::string& text,
+                                                 const std::optional<std::string>& status,
+                                                 const std::optional<std::string>& summary,
+                                                 durability when, const lease* holder) {
+  reserve_locked(text.size() + (summary ? summary->size() : 0));
   std::string id = ids_->next(kind);
-  statement insert(db_,
-                   "INSERT INTO resources(kind, id, body, status, summary) VALUES(?, ?, ?, ?, ?)");
-  insert.bind(1, kind).bind(2, id).bind_unowned(3, text).bind(4, status_of(body));
-  insert.bind(5, summary_text);
-  if (when == durability::at_commit) {
-    insert.step();
-    return id;
-  }
-  // In WAL mode a commit at synchronous=NORMAL does not wait for the disk;
-  // the next one at FULL syncs the log, this commit's pages with it.
-  execute("PRAGMA synchronous=NORMAL");
+  if (when == durability::with_next_sync) execute("PRAGMA synchronous=NORMAL");
   try {
-    insert.step();
+    execute("BEGIN IMMEDIATE;");
+    {
+      statement insert(
+          db_, "INSERT INTO resources(kind, id, body, status, summary) VALUES(?, ?, ?, ?, ?)");
+      insert.bind(1, kind).bind(2, id).bind_unowned(3, text).bind(4, status).bind(5, summary);
+      insert.step();
+    }  // finalized before the commit
+    if (holder != nullptr) take_lease_locked(id, *holder);
+    execute("COMMIT;");
   } catch (...) {
-    execute("PRAGMA synchronous=FULL");
+    rollback();
+    if (when == durability::with_next_sync) execute("PRAGMA synchronous=FULL");
     throw;
   }
-  execute("PRAGMA synchronous=FULL");
+  if (when == durability::with_next_sync) execute("PRAGMA synchronous=FULL");
   return id;
 }
 
@@ -290,6 +260,9 @@ bool sqlite_store::remove(const std::string& kind, const std::string& id) {
       statement chunks(db_, "DELETE FROM trajectory_chunks WHERE id = ?");
       chunks.bind(1, id);
       chunks.step();
+      statement leases(db_, "DELETE FROM run_leases WHERE id = ?");
+      leases.bind(1, id);
+      leases.step();
     }  // finalized before the commit
     execute("COMMIT;");
     return removed;
@@ -297,44 +270,6 @@ bool sqlite_store::remove(const std::string& kind, const std::string& id) {
     rollback();
     throw;
   }
-}
-
-store::status_change sqlite_store::set_status_where(const std::string& kind,
-                                                    const std::string& from, const std::string& to,
-                                                    const std::string& detail) {
-  const std::lock_guard lock(mutex_);
-  std::vector<std::pair<std::string, std::string>> rows;
-  {
-    statement select(db_, "SELECT id, body FROM resources WHERE kind = ? AND status = ?");
-    select.bind(1, kind).bind(2, from);
-    while (select.step()) rows.emplace_back(select.text(0), select.text(1));
-  }
-  status_change out;
-  execute("BEGIN;");
-  try {
-    for (const auto& [id, text] : rows) {
-      nlohmann::json body = nlohmann::json::parse(text, nullptr, false);
-      if (!body.is_object()) {
-        // unreadable: its column changes, so that it is not read again
-        out.unreadable.push_back(id);
-        statement update(db_, "UPDATE resources SET status = ? WHERE id = ?");
-        update.bind(1, to).bind(2, id);
-        update.step();
-        continue;
-      }
-      body["status"] = to;
-      body["detail"] = detail;
-      statement update(db_, "UPDATE resources SET body = ?, status = ? WHERE id = ?");
-      update.bind(1, body.dump()).bind(2, to).bind(3, id);
-      update.step();
-      ++out.changed;
-    }
-    execute("COMMIT;");
-  } catch (...) {
-    rollback();
-    throw;
-  }
-  return out;
 }
 
 store::page sqlite_store::list(const std::string& kind, int limit, const std::string& after) {

@@ -4,9 +4,11 @@
 #include <spdlog/async.h>
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <array>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/address.hpp>
 #include <boost/asio/signal_set.hpp>
@@ -40,6 +42,7 @@ struct options {
   std::string data_dir = "./data";
   std::string database;  // a PostgreSQL URL; empty: the SQLite file under data_dir
   std::string replica_name;
+  double lease_seconds = 10.0;
   std::string web_root = FORMATION_DEFAULT_WEB_ROOT;  // the source tree's clients/web
   long read_timeout = 30;
   long idle_timeout = 60;
@@ -168,6 +171,12 @@ void define(CLI::App& app, options& o) {
             });
         return valid ? std::string() : std::string("letters, digits, '.', '_' or '-', 1 to 64");
       });
+  app.add_option("--lease-seconds", o.lease_seconds,
+                 "how long a run stays this server's without its renewal: a server that "
+                 "stops for longer loses its runs to the others sharing the database, "
+                 "which store them interrupted (the same on every server)")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->capture_default_str();
   app.add_option("--max-stored-bytes", o.max_stored_bytes,
                  "bytes the database may hold, documents and trajectories (a write past it: "
                  "507; 0: no limit)")
@@ -344,6 +353,15 @@ void configure(fa::service& service, const options& o, const std::shared_ptr<spd
   };
 }
 
+// The name under which this server computes runs (store::lease): its
+// --replica-name, else its host's name.
+std::string run_owner(const options& o) {
+  if (!o.replica_name.empty()) return o.replica_name;
+  std::array<char, 256> host{};
+  if (gethostname(host.data(), host.size() - 1) != 0) return "local";
+  return host.data();
+}
+
 // Serves until a signal has stopped the server and everything it started
 // has been joined.
 void serve(options& o, const std::shared_ptr<spdlog::logger>& log) {
@@ -357,7 +375,7 @@ void serve(options& o, const std::shared_ptr<spdlog::logger>& log) {
     db = fa::open_store(o.database);
   }
   db->set_max_bytes(o.max_stored_bytes);
-  fa::service service(*db, o.limits);
+  fa::service service(*db, o.limits, {run_owner(o), o.lease_seconds});
   service.metrics().set_replica(o.replica_name);
   configure(service, o, log);
   fs::http_server server(service, o.server, [log](const fs::request_record& r) {

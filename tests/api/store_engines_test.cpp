@@ -2,77 +2,17 @@
 // test's own) and PostgreSQL (a database of the test's own on the fixture's
 // cluster). Two stores opened on one database stand for two servers sharing
 // it: what one writes, the other reads and removes.
-#include <gtest/gtest.h>
-#include <unistd.h>
-
-#include <filesystem>
-#include <memory>
 #include <set>
 #include <string>
 
-#include "formation/api/store.hpp"
-#include "postgres_test_database.hpp"
+#include "store_engine_fixture.hpp"
 
 namespace {
 
 using formation::api::store;
 using formation::api::trajectory_chunk;
+using formation::testing::StoreEngine;
 using nlohmann::json;
-
-// One database for the test, and the stores opened on it.
-class database {
- public:
-  virtual ~database() = default;
-  [[nodiscard]] virtual std::string location() const = 0;
-  [[nodiscard]] std::unique_ptr<store> open() const {
-    return formation::api::open_store(location());
-  }
-};
-
-class sqlite_database final : public database {
- public:
-  sqlite_database()
-      : dir_(std::filesystem::temp_directory_path() /
-             ("formation-engines-" + std::to_string(getpid()) + "-" +
-              ::testing::UnitTest::GetInstance()->current_test_info()->name())) {
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-  }
-  ~sqlite_database() override { std::filesystem::remove_all(dir_); }
-  [[nodiscard]] std::string location() const override {
-    return (dir_ / "formation.sqlite").string();
-  }
-
- private:
-  std::filesystem::path dir_;
-};
-
-class postgres_database final : public database {
- public:
-  [[nodiscard]] std::string location() const override { return db_.url(); }
-
- private:
-  formation::testing::postgres_test_database db_;
-};
-
-class StoreEngine : public ::testing::TestWithParam<std::string> {
- protected:
-  void SetUp() override {
-    if (GetParam() == "sqlite") {
-      database_ = std::make_unique<sqlite_database>();
-    } else {
-      database_ = std::make_unique<postgres_database>();
-    }
-    db_ = database_->open();
-  }
-  void TearDown() override {
-    db_.reset();
-    database_.reset();
-  }
-
-  std::unique_ptr<database> database_;
-  std::unique_ptr<store> db_;
-};
 
 const trajectory_chunk one_sample{"0.0", "[[1.0,2.0]]", "[[0.0,0.0]]", "", "0.5", "null"};
 
@@ -141,21 +81,6 @@ TEST_P(StoreEngine, ListPagesInCreationOrderFromSummaries) {
   EXPECT_EQ(b.items[0].first, ids[3]);
   EXPECT_EQ(b.items[1].second, json({{"i", 4}}));
   EXPECT_FALSE(b.next.has_value());
-}
-
-TEST_P(StoreEngine, StatusesChangeTogether) {
-  const std::string a = db_->create("simulations", {{"status", "running"}, {"n", 1}});
-  const std::string b = db_->create("simulations", {{"status", "running"}, {"n", 2}});
-  const std::string c = db_->create("simulations", {{"status", "completed"}});
-  const store::status_change changed =
-      db_->set_status_where("simulations", "running", "interrupted", "the server stopped");
-  EXPECT_EQ(changed.changed, 2);
-  EXPECT_TRUE(changed.unreadable.empty());
-  EXPECT_EQ(db_->get("simulations", a),
-            json({{"status", "interrupted"}, {"n", 1}, {"detail", "the server stopped"}}));
-  EXPECT_EQ((*db_->get("simulations", b))["status"], "interrupted");
-  EXPECT_EQ(db_->get("simulations", c), json({{"status", "completed"}}));
-  EXPECT_EQ(db_->set_status_where("simulations", "running", "interrupted", "").changed, 0);
 }
 
 TEST_P(StoreEngine, SummariesAreFilledAndDocumentsUpgraded) {
@@ -237,9 +162,7 @@ TEST_P(StoreEngine, DocumentsSurviveReopening) {
   EXPECT_EQ(db_->trajectory_column_at(id, 0, "z"), "[[1.0,2.0]]");
 }
 
-INSTANTIATE_TEST_SUITE_P(Engines, StoreEngine, ::testing::Values("sqlite", "postgresql"),
-                         [](const ::testing::TestParamInfo<std::string>& engine) {
-                           return engine.param;
-                         });
+INSTANTIATE_TEST_SUITE_P(Engines, StoreEngine, formation::testing::store_engines,
+                         formation::testing::engine_name);
 
 }  // namespace

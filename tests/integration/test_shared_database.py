@@ -1,6 +1,9 @@
 """Two formation-servers on one PostgreSQL database (--database), each with a
 data directory of its own: what one creates, the other reads, lists, plots,
-replays over WebSocket and deletes, and a restarted server finds it all.
+replays over WebSocket and deletes, and a restarted server finds it all. A
+run computing on one shows its progress on the other, which can cancel it;
+the runs of a server killed midway are stored interrupted by the other once
+their leases expire.
 A server whose database is unreachable refuses to start and says why; one
 whose database goes away is alive but not ready.
 
@@ -12,9 +15,11 @@ import asyncio
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
+import time
 import unittest
 import uuid
 
@@ -84,9 +89,34 @@ class SharedDatabase(unittest.TestCase):
         psql(self.cluster, "DROP DATABASE IF EXISTS %s WITH (FORCE)" % self.name)
 
     def start(self, *flags):
-        server = Server(SERVER, "--database", self.url, *flags)
+        """A server on the test's database, named replica-1, replica-2, … in
+        the order started (servers that share a database need names of
+        their own), with leases of a second."""
+        name = "replica-%d" % (len(self.servers) + 1)
+        server = Server(SERVER, "--database", self.url, "--replica-name", name,
+                        "--lease-seconds", "1", *flags)
         self.servers.append(server)
         return server
+
+    def long_run(self, server):
+        """A run of 100,000 simulated seconds started through `server`: its
+        Location."""
+        body = scenario(None)
+        del body["stabilizer_id"]
+        body["duration"], body["sample_interval"] = 100000, 1
+        status, headers, run = call(server.base, "POST", "/api/v1/simulations", body)
+        self.assertEqual(status, 202, run)
+        return headers["Location"]
+
+    def wait_for(self, server, location, done, seconds=20):
+        """The run's document as `server` shows it, once done(document)."""
+        deadline = time.monotonic() + seconds
+        while True:
+            status, _, doc = call(server.base, "GET", location)
+            self.assertEqual(status, 200, doc)
+            if done(doc) or time.monotonic() > deadline:
+                return doc
+            time.sleep(0.05)
 
     def test_what_one_server_creates_the_other_reads_replays_and_deletes(self):
         a, b = self.start(), self.start()
@@ -130,25 +160,37 @@ class SharedDatabase(unittest.TestCase):
         status, _, ready = call(a.base, "GET", "/readyz")
         self.assertEqual((status, ready), (200, {"status": "ready"}))
 
-    def test_a_run_computing_on_one_server_is_cancelled_only_there(self):
-        a, b = self.start("--sync-budget-ms", "0"), self.start()
-        body = scenario(None)
-        del body["stabilizer_id"]
-        body["duration"], body["sample_interval"] = 100000, 1
-        status, headers, run = call(a.base, "POST", "/api/v1/simulations", body)
-        self.assertEqual(status, 202, run)
-        location = headers["Location"]
-        status, _, seen = call(b.base, "GET", location)
-        self.assertEqual((status, seen["status"]), (200, "running"))
-        status, _, problem = call(b.base, "DELETE", location)
-        self.assertEqual(status, 409, problem)
-        self.assertEqual(problem["type"], "urn:formation:problem:running-elsewhere")
-        status, _, cancelled = call(a.base, "DELETE", location)
-        self.assertEqual((status, cancelled["status"]), (200, "cancelled"))
+    def test_a_run_computing_on_one_server_is_followed_and_cancelled_through_another(self):
+        a = self.start("--sync-budget-ms", "0")
+        location = self.long_run(a)
+        b = self.start()  # its start-up leaves a's run alone
+        seen = self.wait_for(b, location, lambda doc: doc["progress"] > 0)
+        self.assertEqual(seen["status"], "running", seen)
+        self.assertGreater(seen["progress"], 0, "b shows the progress a stores with its lease")
+        status, _, cancelled = call(b.base, "DELETE", location)
+        self.assertEqual((status, cancelled["status"]), (200, "cancelled"), cancelled)
+        self.assertGreater(cancelled["samples"], 0)
+        status, _, read = call(a.base, "GET", location)
+        self.assertEqual((status, read["status"]), (200, "cancelled"))
         status, _, _ = call(b.base, "DELETE", location)
         self.assertEqual(status, 204)
         status, _, _ = call(a.base, "GET", location)
         self.assertEqual(status, 404)
+
+    def test_the_runs_of_a_server_killed_midway_are_interrupted_by_another(self):
+        a, b = self.start("--sync-budget-ms", "0"), self.start()
+        location = self.long_run(a)
+        self.wait_for(b, location, lambda doc: doc["progress"] > 0)
+        a.stop(signal.SIGKILL)
+        self.servers.remove(a)
+        killed = time.monotonic()
+        doc = self.wait_for(b, location, lambda doc: doc["status"] != "running")
+        self.assertEqual(doc["status"], "interrupted", doc)
+        self.assertEqual(doc["detail"], "the server stopped while this simulation was running")
+        # a lease of a second, renewed every quarter of it
+        self.assertLess(time.monotonic() - killed, 10)
+        status, _, _ = call(b.base, "DELETE", location)
+        self.assertEqual(status, 204)
 
     def test_a_restarted_server_finds_what_it_stored(self):
         first = self.start()
@@ -195,6 +237,15 @@ class SharedDatabase(unittest.TestCase):
         with self.assertRaises(RuntimeError) as refused:
             Server(SERVER, "--database", "/tmp/some.sqlite")
         self.assertIn("postgresql:// URL", str(refused.exception))
+
+    def test_names_and_leases_out_of_range_are_refused(self):
+        for flags, said in ((("--lease-seconds", "0.05"), "--lease-seconds"),
+                            (("--lease-seconds", "3601"), "--lease-seconds"),
+                            (("--replica-name", "a b"), "--replica-name"),
+                            (("--replica-name", "x" * 65), "--replica-name")):
+            with self.assertRaises(RuntimeError) as refused:
+                Server(SERVER, "--database", self.url, *flags)
+            self.assertIn(said, str(refused.exception), flags)
 
 
 if __name__ == "__main__":

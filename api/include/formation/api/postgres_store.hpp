@@ -34,8 +34,14 @@ class postgres_store final : public store {
   [[nodiscard]] std::optional<std::string> get_text(const std::string& kind,
                                                     const std::string& id) override;
   bool remove(const std::string& kind, const std::string& id) override;
-  status_change set_status_where(const std::string& kind, const std::string& from,
-                                 const std::string& to, const std::string& detail) override;
+  std::string create_run(const std::string& kind, const nlohmann::json& body,
+                         const lease& holder) override;
+  renewal renew_leases(const lease& holder, const std::vector<run_progress>& runs) override;
+  [[nodiscard]] std::optional<lease_state> lease_of(const std::string& id) override;
+  bool request_cancel(const std::string& id) override;
+  void release_lease(const std::string& id, const std::string& owner) override;
+  status_change interrupt_abandoned_runs(const std::string& kind, const std::string& detail,
+                                         const std::string& restarting_owner) override;
   [[nodiscard]] page list(const std::string& kind, int limit,
                           const std::string& after = "") override;
   [[nodiscard]] std::vector<std::string> ids(const std::string& kind, int limit) override;
@@ -62,6 +68,12 @@ class postgres_store final : public store {
 
  private:
   void migrate();
+  // With mutex_ held: a new document (and its lease), its id returned.
+  std::string insert_document(const std::string& kind, const std::string& text,
+                              const std::optional<std::string>& status,
+                              const std::optional<std::string>& summary, durability when,
+                              const lease* holder);
+  void take_lease(const std::string& id, const lease& holder);  // inside a transaction
   // With mutex_ held: the connection, opened again if it was lost.
   detail::pg_connection& connection();
   void insert_chunk(const std::string& id, std::int64_t index, const trajectory_chunk& chunk);

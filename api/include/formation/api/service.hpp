@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "formation/api/admission.hpp"
+#include "formation/api/lease_keeper.hpp"
 #include "formation/api/limits.hpp"
 #include "formation/api/metrics.hpp"
 #include "formation/api/router.hpp"
@@ -20,8 +21,10 @@ namespace formation::api {
 
 class service {
  public:
-  // Simulations left "running" by an earlier process become "interrupted".
-  explicit service(store& db, limits bounds = {});
+  // Runs are computed under `ownership`'s name and leases (lease_keeper.hpp).
+  // Simulations left "running" by an earlier process of that name, or by a
+  // server whose lease expired, become "interrupted".
+  explicit service(store& db, limits bounds = {}, const store::lease& ownership = {"local", 10.0});
   service(const service&) = delete;
   service& operator=(const service&) = delete;
 
@@ -60,7 +63,9 @@ class service {
   std::optional<static_files> files_;
   std::vector<std::string> startup_warnings_;
   std::function<std::vector<std::string>()> readiness_probe_;
-  simulation_jobs jobs_;  // last: destroyed (cancelled and joined) first
+  simulation_jobs jobs_;
+  // Last: it stops renewing first; the jobs are then cancelled and joined.
+  lease_keeper keeper_;
 };
 
 }  // namespace formation::api

@@ -14,24 +14,29 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "formation/api/json_codec.hpp"
+#include "formation/api/store.hpp"
 
 namespace formation::api {
 
 class simulation_jobs {
  public:
-  // Who asked a job to stop: its client (DELETE, a disconnection), or the
-  // server, stopping (a run it stops is stored "interrupted", not
-  // "cancelled"). The first request to stop a job decides.
-  enum class stop_cause { none, client, shutdown };
+  // Who asked a job to stop: its client (DELETE through any server, a
+  // disconnection), the server, stopping (a run it stops is stored
+  // "interrupted", not "cancelled"), or the loss of the run's lease: another
+  // server found it abandoned and stored it "interrupted", so that this one
+  // stores nothing more for it. The first request to stop a job decides.
+  enum class stop_cause { none, client, shutdown, lease_lost };
 
   // NOLINTNEXTLINE(bugprone-exception-escape): see docs/testing.md, "Static analysis"
   struct job {
     std::atomic<double> progress{0.0};  // simulated time / duration
     std::atomic<bool> cancel{false};
     std::shared_future<void> finished;
+    bool leased = false;  // set before the job is findable
     // A simulation's stored document, set by the work before `finished` is
     // ready (so that whoever waited on it need not read the store again).
     json document;
@@ -45,7 +50,8 @@ class simulation_jobs {
     // stop) after begin_shutdown() with no one else having asked.
     [[nodiscard]] bool stopped_by_server() const noexcept {
       const stop_cause c = cause_.load();
-      return c == stop_cause::shutdown || (c == stop_cause::none && server_stopping_.load());
+      return c == stop_cause::shutdown || c == stop_cause::lease_lost ||
+             (c == stop_cause::none && server_stopping_.load());
     }
 
    private:
@@ -56,15 +62,25 @@ class simulation_jobs {
     std::function<void()> waker_;
   };
 
-  simulation_jobs() = default;
+  // Jobs run under `ownership`: this server's name, and the length of the
+  // leases it takes on their documents (store::lease, lease_keeper.hpp).
+  explicit simulation_jobs(store::lease ownership = {"local", 10.0})
+      : ownership_(std::move(ownership)) {}
   ~simulation_jobs();
   simulation_jobs(const simulation_jobs&) = delete;
   simulation_jobs& operator=(const simulation_jobs&) = delete;
 
+  // Whether a job is a run whose document holds this server's lease
+  // (lease_keeper.hpp renews it), or other work (a replay).
+  enum class lease { held, none };
   // Runs work(job) on a thread of its own (an idle one, or a new one); the
   // job is findable until it finishes.
-  std::shared_ptr<job> start(const std::string& id, std::function<void(job&)> work);
+  std::shared_ptr<job> start(const std::string& id, std::function<void(job&)> work,
+                             lease leased = lease::none);
   [[nodiscard]] std::shared_ptr<job> find(const std::string& id);
+  // Every job running now whose run holds this server's lease, by id.
+  [[nodiscard]] std::vector<std::pair<std::string, std::shared_ptr<job>>> leased();
+  [[nodiscard]] const store::lease& ownership() const noexcept { return ownership_; }
   // The server has begun to stop (its grace): jobs running and started from
   // now on are marked, not asked to stop (job::stopped_by_server).
   void begin_shutdown();
@@ -90,6 +106,7 @@ class simulation_jobs {
   void serve();        // a thread's loop: the tasks handed to it, one at a time
   void join_exited();  // with mutex_ held
 
+  const store::lease ownership_;
   std::mutex mutex_;
   std::condition_variable changed_;  // a task was handed over, a job ended, or closing
   std::map<std::string, std::shared_ptr<job>> running_;

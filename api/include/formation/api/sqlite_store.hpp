@@ -29,8 +29,14 @@ class sqlite_store final : public store {
   [[nodiscard]] std::optional<std::string> get_text(const std::string& kind,
                                                     const std::string& id) override;
   bool remove(const std::string& kind, const std::string& id) override;
-  status_change set_status_where(const std::string& kind, const std::string& from,
-                                 const std::string& to, const std::string& detail) override;
+  std::string create_run(const std::string& kind, const nlohmann::json& body,
+                         const lease& holder) override;
+  renewal renew_leases(const lease& holder, const std::vector<run_progress>& runs) override;
+  [[nodiscard]] std::optional<lease_state> lease_of(const std::string& id) override;
+  bool request_cancel(const std::string& id) override;
+  void release_lease(const std::string& id, const std::string& owner) override;
+  status_change interrupt_abandoned_runs(const std::string& kind, const std::string& detail,
+                                         const std::string& restarting_owner) override;
   [[nodiscard]] page list(const std::string& kind, int limit,
                           const std::string& after = "") override;
   [[nodiscard]] std::vector<std::string> ids(const std::string& kind, int limit) override;
@@ -58,6 +64,12 @@ class sqlite_store final : public store {
   void open_schema();
   void migrate_to_status_column();
   void migrate_to_trajectory_chunks();
+  // With mutex_ held: a new document (and its lease), its id returned.
+  std::string insert_document_locked(const std::string& kind, const std::string& text,
+                                     const std::optional<std::string>& status,
+                                     const std::optional<std::string>& summary, durability when,
+                                     const lease* holder);
+  void take_lease_locked(const std::string& id, const lease& holder);  // inside a transaction
   std::int64_t used_bytes_locked();
   void insert_chunk(const std::string& id, std::int64_t index, const trajectory_chunk& chunk);
   // With mutex_ held: a document's new body (and status).

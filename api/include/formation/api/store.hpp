@@ -65,17 +65,59 @@ class store {
   // The document's text as stored (JSON, unless the row was damaged).
   [[nodiscard]] virtual std::optional<std::string> get_text(const std::string& kind,
                                                             const std::string& id) = 0;
-  // The document, its summary and its trajectory, in one transaction.
+  // The document, its summary, its trajectory and its lease, in one
+  // transaction.
   virtual bool remove(const std::string& kind, const std::string& id) = 0;
-  // Every document of kind whose "status" is from gets status to and the
-  // given "detail", in one transaction. A document that cannot be read is
-  // left as it is (its id listed), never a failure.
+  // A document whose status a start-up or a lease's end changed, and the
+  // ids of those that could not be read (left as they were, never a failure).
   struct status_change {
     int changed = 0;
     std::vector<std::string> unreadable;
   };
-  virtual status_change set_status_where(const std::string& kind, const std::string& from,
-                                         const std::string& to, const std::string& detail) = 0;
+
+  // Runs in progress and the servers that compute them (docs/deployment.md,
+  // "Runs across replicas"). A running document is created with a lease: its
+  // holder's name and an expiry, measured by the database's own clock so
+  // that the servers' clocks need not agree. The holder renews it with the
+  // run's progress; any server may ask it to stop; a lease left to expire
+  // means its holder is gone.
+  struct lease {
+    std::string owner;
+    double seconds = 10.0;
+  };
+  // create() with durability::with_next_sync, and the lease taken, in one
+  // transaction: no server ever sees the running document without its lease.
+  virtual std::string create_run(const std::string& kind, const nlohmann::json& body,
+                                 const lease& holder) = 0;
+  struct run_progress {
+    std::string id;
+    double progress = 0.0;
+  };
+  struct renewal {
+    std::vector<std::string> cancel_requested;  // runs some server asked to stop
+    std::vector<std::string> lost;              // runs whose lease is no longer holder's
+  };
+  // Extends holder's leases of `runs` by holder.seconds from now and stores
+  // their progress, in one transaction.
+  virtual renewal renew_leases(const lease& holder, const std::vector<run_progress>& runs) = 0;
+  struct lease_state {
+    std::string owner;
+    double progress = 0.0;
+    bool cancel_requested = false;
+    bool expired = false;
+  };
+  [[nodiscard]] virtual std::optional<lease_state> lease_of(const std::string& id) = 0;
+  // Marks the run's lease as asked to stop; false when it has no lease.
+  virtual bool request_cancel(const std::string& id) = 0;
+  // The run has ended and its final document is stored: owner's lease goes.
+  virtual void release_lease(const std::string& id, const std::string& owner) = 0;
+  // Every "running" document of kind that no server computes any longer
+  // becomes "interrupted" with the given detail, and its lease goes, in one
+  // transaction: those without a lease, those whose lease expired, and
+  // (non-empty restarting_owner) those of a server of that name, which is
+  // starting and so computes nothing yet.
+  virtual status_change interrupt_abandoned_runs(const std::string& kind, const std::string& detail,
+                                                 const std::string& restarting_owner) = 0;
 
   struct page {
     std::vector<std::pair<std::string, nlohmann::json>> items;  // (id, summary), oldest first
@@ -135,7 +177,7 @@ class store {
 
   // The schema both engines migrate to (their migrations: sqlite_store.cpp,
   // postgres_store.cpp).
-  static constexpr int schema_version = 3;
+  static constexpr int schema_version = 4;
 
  protected:
   [[nodiscard]] std::int64_t max_bytes() const noexcept { return max_bytes_; }
