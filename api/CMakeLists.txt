@@ -25,8 +25,10 @@ add_library(formation_api
   src/store.cpp
   src/sqlite_store.cpp
   src/sqlite_store_leases.cpp
+  src/sqlite_store_sweeps.cpp
   src/postgres_store.cpp
   src/postgres_store_leases.cpp
+  src/postgres_store_sweeps.cpp
   src/transform_json.cpp
   src/responses.cpp
   src/transform_routes.cpp
@@ -55,6 +57,10 @@ add_library(formation_api
   src/stream_session.cpp
   src/simulation_jobs.cpp
   src/lease_keeper.cpp
+  src/sweep_spec.cpp
+  src/sweep_aggregate.cpp
+  src/sweep_workers.cpp
+  src/sweep_routes.cpp
   src/compute_budget.cpp
   src/simulation_runner.cpp
   src/service.cpp

@@ -63,6 +63,9 @@ add_executable(formation_api_tests
   api/formations_api_test.cpp
   api/simulations_api_test.cpp
   api/run_leases_api_test.cpp
+  api/sweep_spec_test.cpp
+  api/sweep_aggregate_test.cpp
+  api/sweeps_api_test.cpp
   api/metrics_test.cpp
   api/openapi_test.cpp
   api/frame_queue_test.cpp
@@ -105,6 +108,7 @@ set_tests_properties(postgres.stop PROPERTIES FIXTURES_CLEANUP postgres TIMEOUT 
 add_executable(formation_store_tests
   api/store_engines_test.cpp
   api/store_leases_test.cpp
+  api/store_sweeps_test.cpp
   api/postgres_store_test.cpp
   api/postgres_test_database.cpp)
 target_include_directories(formation_store_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

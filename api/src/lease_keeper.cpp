@@ -10,8 +10,13 @@
 
 namespace formation::api {
 
-lease_keeper::lease_keeper(store& db, simulation_jobs& jobs, std::string_view abandoned_detail)
-    : db_(db), jobs_(jobs), abandoned_detail_(abandoned_detail), thread_([this] { loop(); }) {}
+lease_keeper::lease_keeper(store& db, simulation_jobs& jobs, std::string_view abandoned_detail,
+                           claims_fn sweep_claims)
+    : db_(db),
+      jobs_(jobs),
+      abandoned_detail_(abandoned_detail),
+      sweep_claims_(std::move(sweep_claims)),
+      thread_([this] { loop(); }) {}
 
 lease_keeper::~lease_keeper() {
   {
@@ -42,6 +47,7 @@ bool lease_keeper::round() {
     for (const std::string& id : renewed.lost) {
       by_id.at(id)->request_cancel(simulation_jobs::stop_cause::lease_lost);
     }
+    if (sweep_claims_) db_.renew_sweep_runs(holder, sweep_claims_());
     // This server's own runs are never found here: their leases were just
     // renewed, and a lost one is stopped above.
     (void)db_.interrupt_abandoned_runs("simulations", abandoned_detail_, "");

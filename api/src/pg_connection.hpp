@@ -13,6 +13,11 @@
 #include <utility>
 #include <vector>
 
+// The database's clock in milliseconds since the epoch, for the expiry
+// columns of leases and claims; clock_timestamp() moves within a
+// transaction, as an expiry must. A macro, to splice into SQL literals.
+#define FORMATION_PG_NOW_MS "(extract(epoch from clock_timestamp()) * 1000)::bigint"
+
 namespace formation::api {
 namespace detail {
 
@@ -35,6 +40,9 @@ class pg_param {
  private:
   const std::string* text_;
 };
+
+// An integer as a statement's text parameter.
+inline std::string number(std::int64_t n) { return std::to_string(n); }
 
 class pg_result {
  public:

@@ -10,6 +10,7 @@
 namespace formation::api {
 namespace {
 
+using detail::number;
 using detail::pg_connection;
 using detail::pg_result;
 using detail::status_of;
@@ -33,16 +34,22 @@ constexpr std::array<const char*, store::schema_version> migrations = {
     "  t TEXT NOT NULL, z TEXT NOT NULL, xi TEXT NOT NULL, velocity TEXT NOT NULL,"
     "  error TEXT NOT NULL, min_distance TEXT NOT NULL,"
     "  PRIMARY KEY (id, seq));",
-    // 4: the leases of runs in progress (postgres_store_leases.cpp)
+    // 4: the leases of runs in progress (postgres_store_leases.cpp)...
     "CREATE TABLE run_leases ("
     "  id TEXT PRIMARY KEY, owner TEXT NOT NULL, expires_ms BIGINT NOT NULL,"
     "  progress DOUBLE PRECISION NOT NULL DEFAULT 0,"
-    "  cancel_requested INTEGER NOT NULL DEFAULT 0);"};
+    "  cancel_requested INTEGER NOT NULL DEFAULT 0);"
+    // ... and the queue of sweeps' runs (postgres_store_sweeps.cpp)
+    "CREATE TABLE sweep_runs ("
+    "  seq BIGSERIAL PRIMARY KEY,"
+    "  sweep_id TEXT NOT NULL, run_index BIGINT NOT NULL,"
+    "  state TEXT NOT NULL DEFAULT 'queued',"
+    "  owner TEXT, expires_ms BIGINT, attempt BIGINT NOT NULL DEFAULT 0, result TEXT,"
+    "  UNIQUE (sweep_id, run_index));"
+    "CREATE INDEX sweep_runs_open ON sweep_runs(seq) WHERE state IN ('queued', 'claimed');"};
 
 // The key of the advisory lock that start-up migrations take.
 constexpr const char* migration_lock = "SELECT pg_advisory_xact_lock(7316021)";
-
-std::string number(std::int64_t n) { return std::to_string(n); }
 
 }  // namespace
 
@@ -164,6 +171,7 @@ bool postgres_store::remove(const std::string& kind, const std::string& id) {
         c.exec("DELETE FROM resources WHERE kind = $1 AND id = $2", {kind, id});
     c.exec("DELETE FROM trajectory_chunks WHERE id = $1", {id});
     c.exec("DELETE FROM run_leases WHERE id = $1", {id});
+    c.exec("DELETE FROM sweep_runs WHERE sweep_id = $1", {id});
     return erased.affected() > 0;
   });
 }

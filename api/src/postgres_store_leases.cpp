@@ -5,20 +5,14 @@
 
 #include "formation/api/postgres_store.hpp"
 #include "pg_connection.hpp"
+#include "store_rows.hpp"
 
 namespace formation::api {
 namespace {
 
+using detail::number;
 using detail::pg_connection;
 using detail::pg_result;
-
-// The database's clock, in milliseconds since the epoch; clock_timestamp()
-// moves within a transaction, as a lease's expiry must.
-#define FORMATION_PG_NOW_MS "(extract(epoch from clock_timestamp()) * 1000)::bigint"
-
-std::string milliseconds(double seconds) {
-  return std::to_string(static_cast<long long>(seconds * 1000.0));
-}
 
 std::string real(double value) {
   char text[32];
@@ -32,7 +26,7 @@ void postgres_store::take_lease(const std::string& id, const lease& holder) {
   connection_->exec(
       "INSERT INTO run_leases(id, owner, expires_ms) VALUES($1, $2, " FORMATION_PG_NOW_MS
       " + $3::bigint)",
-      {id, holder.owner, milliseconds(holder.seconds)});
+      {id, holder.owner, number(detail::lease_milliseconds(holder.seconds))});
 }
 
 store::renewal postgres_store::renew_leases(const lease& holder,
@@ -42,7 +36,7 @@ store::renewal postgres_store::renew_leases(const lease& holder,
   pg_connection& c = connection();
   return c.transaction([&] {
     renewal out;
-    const std::string extension = milliseconds(holder.seconds);
+    const std::string extension = number(detail::lease_milliseconds(holder.seconds));
     for (const run_progress& run : runs) {
       const std::string progress = real(run.progress);
       const pg_result r =
@@ -118,5 +112,3 @@ store::status_change postgres_store::interrupt_abandoned_runs(const std::string&
 }
 
 }  // namespace formation::api
-
-#undef FORMATION_PG_NOW_MS

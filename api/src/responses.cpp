@@ -39,6 +39,41 @@ json load(store& db, const std::string& kind, const std::string& id) {
   return *doc;
 }
 
+int page_limit(const std::string& query, const limits& bounds) {
+  const std::optional<std::string> text = query_parameter(query, "limit");
+  if (!text) return bounds.page_size;
+  int limit = 0;
+  try {
+    std::size_t used = 0;
+    limit = std::stoi(*text, &used);
+    if (used != text->size()) throw std::invalid_argument("trailing characters");
+  } catch (const std::exception&) {
+    throw api_error(400, "malformed-request", "Bad Request",
+                    "limit must be an integer, got \"" + *text + "\"");
+  }
+  if (limit < 1 || limit > limits::max_page_size) {
+    throw api_error(400, "malformed-request", "Bad Request",
+                    "limit must be between 1 and " + std::to_string(limits::max_page_size));
+  }
+  return limit;
+}
+
+response listing(store& db, const std::string& kind, const std::string& path, const request& req,
+                 const limits& bounds) {
+  const std::string query = split(req.target).query;
+  const int limit = page_limit(query, bounds);
+  const store::page page = db.list(kind, limit, query_parameter(query, "after").value_or(""));
+  json items = json::array();
+  for (const auto& [id, summary] : page.items) {
+    json item = {{"id", id}};
+    item.update(summary);
+    items.push_back(std::move(item));
+  }
+  json body = {{"items", std::move(items)}};
+  if (page.next) body["next"] = path + "?limit=" + std::to_string(limit) + "&after=" + *page.next;
+  return json_response(200, body);
+}
+
 response stored_document(store& db, const std::string& kind, const std::string& id) {
   std::optional<std::string> text = db.get_text(kind, id);
   if (!text) throw not_found("no " + kind.substr(0, kind.size() - 1) + " with id \"" + id + "\"");

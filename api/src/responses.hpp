@@ -18,6 +18,15 @@ namespace formation::api::detail {
 
 // A stored document with its id, or a 404 naming the kind.
 [[nodiscard]] json load(store& db, const std::string& kind, const std::string& id);
+
+// A listing's ?limit= (bounds.page_size when absent), or a 400 unless it is
+// an integer from 1 to limits::max_page_size.
+[[nodiscard]] int page_limit(const std::string& query, const limits& bounds);
+
+// GET `path` of a kind: a page of {"id", …summary} items, oldest first, from
+// ?after= (an id) and ?limit=, with the URL of the next page.
+[[nodiscard]] response listing(store& db, const std::string& kind, const std::string& path,
+                               const request& req, const limits& bounds);
 // GET of a stored document: its text as stored, with its "id" added, and no
 // DOM of it built (a transform of n = 1000 is ~50 MB of text and ten times
 // that as a DOM). 404 for an unknown id; a 500 for text that is not an

@@ -64,6 +64,7 @@ void build_route_table(router& r, const route_context& c) {
   add_simulation_routes(r, c.db, c.bounds, c.slots, c.jobs);
   add_potential_routes(r, c.db, c.bounds);
   add_stream_routes(r, c.bounds);
+  add_sweep_routes(r, c);
 }
 
 }  // namespace formation::api::detail

@@ -11,6 +11,7 @@
 #include "formation/api/router.hpp"
 #include "formation/api/simulation_jobs.hpp"
 #include "formation/api/store.hpp"
+#include "formation/api/sweep_workers.hpp"
 
 namespace formation::api::detail {
 
@@ -21,6 +22,7 @@ struct route_context {
   metrics& stats;
   admission& slots;
   simulation_jobs& jobs;
+  sweep_workers* sweeps;  // null: this server computes no sweep runs
   // Why the transport is not ready (empty: it is); the function may be set
   // after the table is built.
   const std::function<std::vector<std::string>()>* readiness;
@@ -39,5 +41,6 @@ void add_simulation_routes(router& r, store& db, const limits& bounds, admission
                            simulation_jobs& jobs);
 void add_potential_routes(router& r, store& db, const limits& bounds);
 void add_stream_routes(router& r, const limits& bounds);
+void add_sweep_routes(router& r, const route_context& c);
 
 }  // namespace formation::api::detail

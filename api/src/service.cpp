@@ -7,14 +7,18 @@
 namespace formation::api {
 
 service::service(store& db, limits bounds, const store::lease& ownership)
-    : db_(db), bounds_(bounds), jobs_(ownership), keeper_(db_, jobs_, interrupted_run_detail) {
+    : db_(db),
+      bounds_(bounds),
+      jobs_(ownership),
+      sweeps_(db_, bounds_, ownership, bounds_.sweep_workers),
+      keeper_(db_, jobs_, interrupted_run_detail, [this] { return sweeps_.claims(); }) {
   mark_interrupted_runs();
   summarize_transforms();
   for (const std::string& id : detail::upgrade_stored_stabilizers(db_, bounds_)) {
     startup_warnings_.push_back("stabilizer " + id + " cannot be read; it is left as it is");
   }
-  detail::build_route_table(router_,
-                            {db_, bounds_, metrics_, admission_, jobs_, &readiness_probe_});
+  detail::build_route_table(
+      router_, {db_, bounds_, metrics_, admission_, jobs_, &sweeps_, &readiness_probe_});
 }
 
 void service::set_readiness_probe(std::function<std::vector<std::string>()> probe) {

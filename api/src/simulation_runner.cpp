@@ -116,6 +116,20 @@ void explain_shutdown(const core::simulation_summary& s, const simulation_jobs::
   fields["detail"] = std::string(interrupted_run_detail);
 }
 
+// samples × agents over limits::max_sample_agents is a 422.
+void check_sample_agents(double duration, double sample_interval, long n, const limits& bounds) {
+  const double samples = std::ceil(duration / sample_interval) + 1.0;
+  const double sample_agents = samples * static_cast<double>(n);
+  if (!(sample_agents > static_cast<double>(bounds.max_sample_agents))) return;
+  throw invalid_field(
+      "/sample_interval",
+      "duration / sample_interval gives " + std::to_string(long(samples)) + " samples of " +
+          std::to_string(n) + " agents, " + std::to_string(long(sample_agents)) +
+          " sample-agents over the limit of " + std::to_string(bounds.max_sample_agents) +
+          " per simulation (--max-sample-agents): give a longer "
+          "sample_interval or a shorter duration");
+}
+
 }  // namespace
 
 void simulation_runner::admit(const json& body, const compute_budget& budget) const {
@@ -125,7 +139,7 @@ void simulation_runner::admit(const json& body, const compute_budget& budget) co
   const json duration = body.value("duration", json(10.0));
   const json interval = body.value("sample_interval", json(0.1));
   if (duration.is_number() && interval.is_number() && interval.get<double>() > 0.0) {
-    check_sample_agents(duration.get<double>(), interval.get<double>(), *n);
+    check_sample_agents(duration.get<double>(), interval.get<double>(), *n, bounds_);
   }
   if (body.contains("d") || body.contains("stabilizer_id")) return;
   const bool second_order = text_or_empty(body, "dynamics") == "double";
@@ -144,19 +158,6 @@ simulation_runner::simulation_runner(store& db, const limits& bounds, admission&
                                      simulation_jobs& jobs)
     : db_(db), bounds_(bounds), slots_(slots), jobs_(jobs) {}
 
-void simulation_runner::check_sample_agents(double duration, double sample_interval, long n) const {
-  const double samples = std::ceil(duration / sample_interval) + 1.0;
-  const double sample_agents = samples * static_cast<double>(n);
-  if (!(sample_agents > static_cast<double>(bounds_.max_sample_agents))) return;
-  throw invalid_field(
-      "/sample_interval",
-      "duration / sample_interval gives " + std::to_string(long(samples)) + " samples of " +
-          std::to_string(n) + " agents, " + std::to_string(long(sample_agents)) +
-          " sample-agents over the limit of " + std::to_string(bounds_.max_sample_agents) +
-          " per simulation (--max-sample-agents): give a longer "
-          "sample_interval or a shorter duration");
-}
-
 // What a run may hold: samples (those its duration gives, at most
 // max_samples) × agents.
 long simulation_runner::held_sample_agents(const simulation_setup& setup) {
@@ -166,12 +167,16 @@ long simulation_runner::held_sample_agents(const simulation_setup& setup) {
   return static_cast<long>(samples) * std::max<long>(1, setup.dynamics.size());
 }
 
-void simulation_runner::apply_limits(simulation_setup& setup) const {
+void apply_run_limits(simulation_setup& setup, const limits& bounds) {
   core::simulation_options& o = setup.options;
   const long n = std::max<long>(1, setup.dynamics.size());
-  check_sample_agents(o.duration, o.sample_interval, n);
-  o.max_samples = std::min(o.max_samples, std::max<long>(1, bounds_.max_sample_agents / n));
-  o.max_steps = std::min(o.max_steps, std::max<long>(1, bounds_.max_agent_steps / n));
+  check_sample_agents(o.duration, o.sample_interval, n, bounds);
+  o.max_samples = std::min(o.max_samples, std::max<long>(1, bounds.max_sample_agents / n));
+  o.max_steps = std::min(o.max_steps, std::max<long>(1, bounds.max_agent_steps / n));
+}
+
+void simulation_runner::apply_limits(simulation_setup& setup) const {
+  apply_run_limits(setup, bounds_);
 }
 
 simulation_runner::started_run simulation_runner::start(run_kind kind,

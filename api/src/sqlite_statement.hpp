@@ -7,6 +7,10 @@
 #include <stdexcept>
 #include <string>
 
+// SQLite's clock (the machine's) in milliseconds since the epoch, for the
+// expiry columns of leases and claims. A macro, to splice into SQL literals.
+#define FORMATION_SQLITE_NOW_MS "CAST((julianday('now') - 2440587.5) * 86400000.0 AS INTEGER)"
+
 namespace formation::api::detail {
 
 // A prepared statement that finalizes itself.

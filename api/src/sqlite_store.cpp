@@ -68,12 +68,19 @@ void sqlite_store::open_schema() {
   }
   if (found < 2) migrate_to_status_column();
   if (found < 3) migrate_to_trajectory_chunks();
-  if (found < 4) {
+  if (found < 4) {  // run leases (sqlite_store_leases.cpp), sweeps (sqlite_store_sweeps.cpp)
     execute(
         "BEGIN;"
         "CREATE TABLE run_leases ("
         "  id TEXT PRIMARY KEY, owner TEXT NOT NULL, expires_ms INTEGER NOT NULL,"
         "  progress REAL NOT NULL DEFAULT 0, cancel_requested INTEGER NOT NULL DEFAULT 0);"
+        "CREATE TABLE sweep_runs ("
+        "  seq INTEGER PRIMARY KEY AUTOINCREMENT,"
+        "  sweep_id TEXT NOT NULL, run_index INTEGER NOT NULL,"
+        "  state TEXT NOT NULL DEFAULT 'queued',"
+        "  owner TEXT, expires_ms INTEGER, attempt INTEGER NOT NULL DEFAULT 0, result TEXT,"
+        "  UNIQUE (sweep_id, run_index));"
+        "CREATE INDEX sweep_runs_open ON sweep_runs(seq) WHERE state IN ('queued', 'claimed');"
         "PRAGMA user_version = 4;"
         "COMMIT;");
   }
@@ -263,6 +270,9 @@ bool sqlite_store::remove(const std::string& kind, const std::string& id) {
       statement leases(db_, "DELETE FROM run_leases WHERE id = ?");
       leases.bind(1, id);
       leases.step();
+      statement sweep_runs(db_, "DELETE FROM sweep_runs WHERE sweep_id = ?");
+      sweep_runs.bind(1, id);
+      sweep_runs.step();
     }  // finalized before the commit
     execute("COMMIT;");
     return removed;

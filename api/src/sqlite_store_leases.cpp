@@ -5,24 +5,17 @@
 
 #include "formation/api/sqlite_store.hpp"
 #include "sqlite_statement.hpp"
+#include "store_rows.hpp"
 
 namespace formation::api {
-namespace {
 
 using detail::statement;
-
-// SQLite's clock, in milliseconds since the epoch.
-#define FORMATION_SQLITE_NOW_MS "CAST((julianday('now') - 2440587.5) * 86400000.0 AS INTEGER)"
-
-std::int64_t milliseconds(double seconds) { return static_cast<std::int64_t>(seconds * 1000.0); }
-
-}  // namespace
 
 void sqlite_store::take_lease_locked(const std::string& id, const lease& holder) {
   statement insert(
       db_, "INSERT INTO run_leases(id, owner, expires_ms) VALUES(?, ?, " FORMATION_SQLITE_NOW_MS
            " + ?)");
-  insert.bind(1, id).bind(2, holder.owner).bind(3, milliseconds(holder.seconds));
+  insert.bind(1, id).bind(2, holder.owner).bind(3, detail::lease_milliseconds(holder.seconds));
   insert.step();
 }
 
@@ -37,7 +30,7 @@ store::renewal sqlite_store::renew_leases(const lease& holder,
       statement update(db_, "UPDATE run_leases SET expires_ms = " FORMATION_SQLITE_NOW_MS
                             " + ?, progress = ? WHERE id = ? AND owner = ? "
                             "RETURNING cancel_requested");
-      update.bind(1, milliseconds(holder.seconds)).bind_real(2, run.progress);
+      update.bind(1, detail::lease_milliseconds(holder.seconds)).bind_real(2, run.progress);
       update.bind(3, run.id).bind(4, holder.owner);
       if (!update.step()) {
         out.lost.push_back(run.id);
@@ -128,5 +121,3 @@ store::status_change sqlite_store::interrupt_abandoned_runs(const std::string& k
 }
 
 }  // namespace formation::api
-
-#undef FORMATION_SQLITE_NOW_MS

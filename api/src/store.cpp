@@ -54,6 +54,17 @@ std::string id_generator::next(const std::string& kind) {
   return id;
 }
 
+std::int64_t lease_milliseconds(double seconds) {
+  return static_cast<std::int64_t>(seconds * 1000.0);
+}
+
+void add_sweep_count(store::sweep_counts& counts, const std::string& state, std::int64_t n) {
+  if (state == "queued") counts.queued += n;
+  if (state == "claimed") counts.claimed += n;
+  if (state == "done") counts.done += n;
+  if (state == "cancelled") counts.cancelled += n;
+}
+
 const char* trajectory_column(const std::string& name) {
   static constexpr std::array<const char*, 6> columns = {"t",        "z",     "xi",
                                                          "velocity", "error", "min_distance"};

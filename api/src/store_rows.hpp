@@ -5,6 +5,8 @@
 #include <optional>
 #include <string>
 
+#include "formation/api/store.hpp"
+
 namespace formation::api::detail {
 
 // The "status" of a document that has one (simulations), kept in a column
@@ -24,6 +26,15 @@ class id_generator {
  private:
   std::uint64_t state_;
 };
+
+// A lease's length in whole milliseconds, as the expiry columns count.
+std::int64_t lease_milliseconds(double seconds);
+
+// What --max-stored-bytes counts for a queued sweep run, before its result.
+inline constexpr std::size_t sweep_run_row_bytes = 96;
+
+// A row of SELECT state, count(*) … GROUP BY state added to `counts`.
+void add_sweep_count(store::sweep_counts& counts, const std::string& state, std::int64_t n);
 
 // The trajectory columns by name, in the order of trajectory_chunk's members;
 // nullptr for another name.

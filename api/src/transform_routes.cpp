@@ -48,36 +48,9 @@ void add_transform_routes(router& r, store& db, const limits& bounds) {
     out.content_type.clear();
     return out;
   });
-  r.add("GET", prefix, [&db, &bounds](const request& req, const path_params&) {
-    const std::string query = split(req.target).query;
-    int limit = bounds.page_size;
-    if (const auto text = query_parameter(query, "limit")) {
-      try {
-        std::size_t used = 0;
-        limit = std::stoi(*text, &used);
-        if (used != text->size()) throw std::invalid_argument("trailing characters");
-      } catch (const std::exception&) {
-        throw api_error(400, "malformed-request", "Bad Request",
-                        "limit must be an integer, got \"" + *text + "\"");
-      }
-      if (limit < 1 || limit > limits::max_page_size) {
-        throw api_error(400, "malformed-request", "Bad Request",
-                        "limit must be between 1 and " + std::to_string(limits::max_page_size));
-      }
-    }
-    const store::page page =
-        db.list("transforms", limit, query_parameter(query, "after").value_or(""));
-    json items = json::array();
-    for (const auto& [id, summary] : page.items) {
-      // the list is of summaries; GET /transforms/{id} has the matrices
-      json item = {{"id", id}};
-      item.update(summary);
-      items.push_back(std::move(item));
-    }
-    json body = {{"items", std::move(items)}};
-    if (page.next)
-      body["next"] = "/api/v1/transforms?limit=" + std::to_string(limit) + "&after=" + *page.next;
-    return json_response(200, body);
+  // the list is of summaries; GET /transforms/{id} has the matrices
+  r.add("GET", prefix, [&db, &bounds, prefix](const request& req, const path_params&) {
+    return listing(db, "transforms", prefix, req, bounds);
   });
 }
 

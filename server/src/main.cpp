@@ -235,6 +235,14 @@ void define(CLI::App& app, options& o) {
                  "simulations computed at once (more: 503)")
       ->check(CLI::Range(1, 1024))
       ->capture_default_str();
+  app.add_option("--sweep-workers", o.limits.sweep_workers,
+                 "threads computing sweep runs, one run each, claimed from the queue every "
+                 "server sharing the database fills (0: none)")
+      ->check(CLI::Range(0, 256))
+      ->capture_default_str();
+  app.add_option("--max-sweep-runs", o.limits.max_sweep_runs, "runs of one sweep (more: 422)")
+      ->check(CLI::Range(1L, 1'000'000L))
+      ->capture_default_str();
   app.add_option("--max-json-depth", o.limits.max_json_depth,
                  "arrays and objects nested in one request body or stream message (deeper: 400)")
       ->check(CLI::Range(2, fa::limits::max_json_depth_ceiling))

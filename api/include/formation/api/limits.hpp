@@ -32,6 +32,10 @@ struct limits {
   // A simulation still running after this answers 202 and goes on in the
   // background (GET shows its progress, DELETE cancels it).
   long sync_budget_ms = 2000;
+  // Runs of one sweep (POST /api/v1/sweeps); each queued run is a row.
+  long max_sweep_runs = 10'000;
+  // Threads of this server computing sweep runs, one run each (0: none).
+  int sweep_workers = 1;
   int page_size = 50;  // default and maximum list page
   static constexpr int max_page_size = 500;
   // Arrays and objects nested in one client JSON text (a request body, a

@@ -16,6 +16,7 @@
 #include "formation/api/simulation_jobs.hpp"
 #include "formation/api/static_files.hpp"
 #include "formation/api/store.hpp"
+#include "formation/api/sweep_workers.hpp"
 
 namespace formation::api {
 
@@ -36,6 +37,7 @@ class service {
   [[nodiscard]] const limits& bounds() const noexcept { return bounds_; }
   [[nodiscard]] store& db() noexcept { return db_; }
   [[nodiscard]] simulation_jobs& jobs() noexcept { return jobs_; }
+  [[nodiscard]] sweep_workers& sweeps() noexcept { return sweeps_; }
 
   // GET of any other path outside /api/ serves the files under root (the
   // browser viewer, clients/web). Throws std::invalid_argument when root is
@@ -64,7 +66,9 @@ class service {
   std::vector<std::string> startup_warnings_;
   std::function<std::vector<std::string>()> readiness_probe_;
   simulation_jobs jobs_;
-  // Last: it stops renewing first; the jobs are then cancelled and joined.
+  sweep_workers sweeps_;
+  // Last: it stops renewing first; the sweep workers are then stopped and
+  // joined, and the jobs cancelled and joined.
   lease_keeper keeper_;
 };
 

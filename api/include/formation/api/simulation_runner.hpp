@@ -30,6 +30,10 @@ namespace formation::api {
 inline constexpr std::string_view interrupted_run_detail =
     "the server stopped while this simulation was running";
 
+// The per-run limits of simulation_runner::apply_limits, for runs that do
+// not go through a runner (a sweep's).
+void apply_run_limits(simulation_setup& setup, const limits& bounds);
+
 class simulation_runner {
  public:
   // What a run's body produced: the result to store, and fields the stored
@@ -88,7 +92,6 @@ class simulation_runner {
                     finished_fn finished = {});
 
  private:
-  void check_sample_agents(double duration, double sample_interval, long n) const;
   static long held_sample_agents(const simulation_setup& setup);
 
   store& db_;

@@ -37,6 +37,16 @@ class sqlite_store final : public store {
   void release_lease(const std::string& id, const std::string& owner) override;
   status_change interrupt_abandoned_runs(const std::string& kind, const std::string& detail,
                                          const std::string& restarting_owner) override;
+  std::string create_sweep(const nlohmann::json& body, const nlohmann::json& summary,
+                           std::int64_t runs) override;
+  std::optional<sweep_claim> claim_sweep_run(const lease& holder) override;
+  void renew_sweep_runs(const lease& holder, const std::vector<sweep_claim>& claims) override;
+  bool complete_sweep_run(const sweep_claim& claim, const std::string& owner,
+                          const nlohmann::json& result) override;
+  [[nodiscard]] sweep_counts count_sweep_runs(const std::string& sweep_id) override;
+  [[nodiscard]] std::vector<std::pair<std::int64_t, nlohmann::json>> sweep_results(
+      const std::string& sweep_id, std::int64_t after, int limit) override;
+  std::int64_t cancel_sweep_runs(const std::string& sweep_id) override;
   [[nodiscard]] page list(const std::string& kind, int limit,
                           const std::string& after = "") override;
   [[nodiscard]] std::vector<std::string> ids(const std::string& kind, int limit) override;

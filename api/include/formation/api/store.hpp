@@ -65,8 +65,8 @@ class store {
   // The document's text as stored (JSON, unless the row was damaged).
   [[nodiscard]] virtual std::optional<std::string> get_text(const std::string& kind,
                                                             const std::string& id) = 0;
-  // The document, its summary, its trajectory and its lease, in one
-  // transaction.
+  // The document, its summary, its trajectory, its lease and its sweep
+  // runs, in one transaction.
   virtual bool remove(const std::string& kind, const std::string& id) = 0;
   // A document whose status a start-up or a lease's end changed, and the
   // ids of those that could not be read (left as they were, never a failure).
@@ -118,6 +118,43 @@ class store {
   // starting and so computes nothing yet.
   virtual status_change interrupt_abandoned_runs(const std::string& kind, const std::string& detail,
                                                  const std::string& restarting_owner) = 0;
+
+  // Sweeps (docs/deployment.md, "Sweeps"): a queue of runs, each a
+  // (sweep id, run index), that any server sharing the database claims,
+  // computes and records. A claim is a lease of holder.seconds; a claim
+  // whose lease expired is claimed again, with the next attempt number, and
+  // only the holder of a run's latest attempt can record its result, so a
+  // run computed twice is recorded once.
+  //
+  // The sweep's document and its `runs` queued runs, in one transaction.
+  virtual std::string create_sweep(const nlohmann::json& body, const nlohmann::json& summary,
+                                   std::int64_t runs) = 0;
+  struct sweep_claim {
+    std::string sweep_id;
+    std::int64_t index = 0;
+    std::int64_t attempt = 0;
+  };
+  // The first queued run (oldest sweep first, then by index), or one whose
+  // claim expired; nullopt when there is none. Never one another server
+  // holds: concurrent claims get different runs.
+  virtual std::optional<sweep_claim> claim_sweep_run(const lease& holder) = 0;
+  // Extends holder's claims by holder.seconds (a long run's).
+  virtual void renew_sweep_runs(const lease& holder, const std::vector<sweep_claim>& claims) = 0;
+  // Records the claimed run's result: false (nothing written) when the
+  // claim is no longer holder's latest, or the sweep was removed.
+  virtual bool complete_sweep_run(const sweep_claim& claim, const std::string& owner,
+                                  const nlohmann::json& result) = 0;
+  struct sweep_counts {
+    std::int64_t queued = 0, claimed = 0, done = 0, cancelled = 0;
+  };
+  [[nodiscard]] virtual sweep_counts count_sweep_runs(const std::string& sweep_id) = 0;
+  // Up to limit recorded results with an index above `after` (-1: from the
+  // first), by index.
+  [[nodiscard]] virtual std::vector<std::pair<std::int64_t, nlohmann::json>> sweep_results(
+      const std::string& sweep_id, std::int64_t after, int limit) = 0;
+  // The sweep's queued runs are cancelled (claimed ones finish); their
+  // number is returned.
+  virtual std::int64_t cancel_sweep_runs(const std::string& sweep_id) = 0;
 
   struct page {
     std::vector<std::pair<std::string, nlohmann::json>> items;  // (id, summary), oldest first

@@ -1,0 +1,119 @@
+#include "formation/api/sweep_workers.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <exception>
+
+#include "formation/api/compute_budget.hpp"
+#include "formation/api/problem.hpp"
+#include "formation/api/simulation_json.hpp"
+#include "formation/api/simulation_runner.hpp"
+#include "formation/api/sweep_aggregate.hpp"
+#include "formation/core/error.hpp"
+
+namespace formation::api {
+namespace {
+
+using clock = std::chrono::steady_clock;
+
+}  // namespace
+
+sweep_workers::sweep_workers(store& db, const limits& bounds, store::lease holder, int threads,
+                             double idle_seconds)
+    : db_(db), bounds_(bounds), holder_(std::move(holder)), idle_seconds_(idle_seconds) {
+  for (int i = 0; i < threads; ++i) threads_.emplace_back([this] { serve(); });
+}
+
+sweep_workers::~sweep_workers() {
+  {
+    const std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  wake_.notify_all();
+  for (std::thread& t : threads_) t.join();
+}
+
+void sweep_workers::wake() {
+  {
+    const std::lock_guard lock(mutex_);
+    ++wakes_;
+  }
+  wake_.notify_all();
+}
+
+std::vector<store::sweep_claim> sweep_workers::claims() {
+  const std::lock_guard lock(mutex_);
+  return claims_;
+}
+
+void sweep_workers::serve() {
+  const auto idle = std::chrono::duration<double>(idle_seconds_);
+  std::unique_lock lock(mutex_);
+  while (!stopping_) {
+    const std::uint64_t seen = wakes_;
+    lock.unlock();
+    std::optional<store::sweep_claim> claim;
+    try {
+      claim = db_.claim_sweep_run(holder_);
+    } catch (const std::exception&) {
+      // the store is unreachable: look again later
+    }
+    if (claim) (void)compute(*claim);
+    lock.lock();
+    if (!claim) wake_.wait_for(lock, idle, [&] { return stopping_ || wakes_ != seen; });
+  }
+}
+
+std::optional<bool> sweep_workers::compute(const store::sweep_claim& claim) {
+  {
+    const std::lock_guard lock(mutex_);
+    claims_.push_back(claim);
+  }
+  std::optional<json> result = result_of(claim);
+  std::optional<bool> recorded;
+  if (result) {
+    try {
+      recorded = db_.complete_sweep_run(claim, holder_.owner, *result);
+    } catch (const std::exception&) {
+      recorded = false;  // the claim expires and the run is claimed again
+    }
+  }
+  const std::lock_guard lock(mutex_);
+  claims_.erase(std::remove_if(claims_.begin(), claims_.end(),
+                               [&](const store::sweep_claim& c) {
+                                 return c.sweep_id == claim.sweep_id && c.index == claim.index &&
+                                        c.attempt == claim.attempt;
+                               }),
+                claims_.end());
+  return recorded;
+}
+
+std::optional<json> sweep_workers::result_of(const store::sweep_claim& claim) {
+  const std::optional<json> doc = db_.get("sweeps", claim.sweep_id);
+  if (!doc) return json::object();  // removed: nothing will be recorded
+  json parameters = json::object();
+  try {
+    const sweep_spec spec = sweep_from_request(doc->at("request"), bounds_);
+    sweep_spec::run run = spec.make_run(claim.index);
+    parameters = run.parameters;
+    if (doc->value("status", std::string()) == "cancelled") {
+      return sweep_run_failure(claim.index, parameters, "cancelled", "the sweep was cancelled");
+    }
+    const compute_budget budget(bounds_, nullptr, &stopping_);
+    const auto begin = clock::now();
+    return budget.run([&] {
+      simulation_setup setup = simulation_from_request(run.body, db_, bounds_, budget.interrupt());
+      apply_run_limits(setup, bounds_);  // as for POST /api/v1/simulations
+      setup.options.stop = budget.interrupt();
+      const core::simulation_result r =
+          core::simulate(setup.dynamics, setup.initial, setup.options);
+      const double ms = std::chrono::duration<double, std::milli>(clock::now() - begin).count();
+      return sweep_run_result(claim.index, parameters, r.summary, ms, spec.convergence_threshold);
+    });
+  } catch (const std::exception& e) {
+    if (stopping_) return std::nullopt;
+    return sweep_run_failure(claim.index, parameters, "failed", e.what());
+  }
+}
+
+}  // namespace formation::api
