@@ -2,6 +2,7 @@
 // Internal: libpq's statements and results for postgres_store, with the
 // reconnection and transaction rules its methods rely on.
 #include <libpq-fe.h>
+#include <poll.h>
 
 #include <cstdint>
 #include <cstdlib>
@@ -129,6 +130,25 @@ class pg_connection {
   void run_script(const char* sql) {
     const pg_result r(PQexec(conn_, sql));
     if (!succeeded(r)) fail(r);
+  }
+
+  // Waits up to timeout_ms for a notification on a channel this connection
+  // LISTENs to: whether one (or more) came. Throws when the connection is
+  // lost.
+  bool wait_for_notification(int timeout_ms) {
+    pollfd watched{PQsocket(conn_), POLLIN, 0};
+    if (watched.fd < 0) throw std::runtime_error("the database is unreachable");
+    const int ready = ::poll(&watched, 1, timeout_ms);
+    if (ready < 0) return false;  // a signal: the caller waits again
+    if (ready > 0 && PQconsumeInput(conn_) == 0) {
+      throw std::runtime_error(std::string("postgresql: ") + PQerrorMessage(conn_));
+    }
+    bool notified = false;
+    while (PGnotify* notice = PQnotifies(conn_)) {
+      notified = true;
+      PQfreemem(notice);
+    }
+    return notified;
   }
 
   // Runs f in a transaction: committed when f returns, rolled back when it

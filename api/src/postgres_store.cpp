@@ -55,7 +55,8 @@ constexpr const char* migration_lock = "SELECT pg_advisory_xact_lock(7316021)";
 
 postgres_store::postgres_store(const std::string& url)
     : connection_(std::make_unique<pg_connection>(url)),
-      ids_(std::make_unique<detail::id_generator>()) {
+      ids_(std::make_unique<detail::id_generator>()),
+      url_(url) {
   migrate();
 }
 

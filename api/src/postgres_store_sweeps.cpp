@@ -29,8 +29,23 @@ std::string postgres_store::create_sweep(const nlohmann::json& body, const nlohm
         "INSERT INTO sweep_runs(sweep_id, run_index) "
         "SELECT $1, i FROM generate_series(0, $2::bigint - 1) AS i ORDER BY i",
         {id, number(runs)});
+    c.exec("NOTIFY formation_sweeps");  // delivered at the commit
   });
   return id;
+}
+
+bool postgres_store::wait_for_queued_sweeps(double seconds) {
+  const std::lock_guard lock(listener_mutex_);
+  try {
+    if (!listener_) {
+      listener_ = std::make_unique<pg_connection>(url_);
+      listener_->exec("LISTEN formation_sweeps");
+    }
+    return listener_->wait_for_notification(static_cast<int>(seconds * 1000.0));
+  } catch (const std::exception&) {
+    listener_.reset();  // opened again by the next wait
+    throw;
+  }
 }
 
 std::optional<store::sweep_claim> postgres_store::claim_sweep_run(const lease& holder) {

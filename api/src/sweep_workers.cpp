@@ -22,6 +22,7 @@ sweep_workers::sweep_workers(store& db, const limits& bounds, store::lease holde
                              double idle_seconds)
     : db_(db), bounds_(bounds), holder_(std::move(holder)), idle_seconds_(idle_seconds) {
   for (int i = 0; i < threads; ++i) threads_.emplace_back([this] { serve(); });
+  if (threads > 0 && db_.announces_sweeps()) threads_.emplace_back([this] { listen(); });
 }
 
 sweep_workers::~sweep_workers() {
@@ -61,6 +62,22 @@ void sweep_workers::serve() {
     if (claim) (void)compute(*claim);
     lock.lock();
     if (!claim) wake_.wait_for(lock, idle, [&] { return stopping_ || wakes_ != seen; });
+  }
+}
+
+void sweep_workers::listen() {
+  const auto idle = std::chrono::duration<double>(idle_seconds_);
+  while (!stopping_) {
+    bool failed = false;
+    try {
+      if (db_.wait_for_queued_sweeps(idle_seconds_)) wake();
+    } catch (const std::exception&) {
+      failed = true;  // the database is unreachable: the workers' polling goes on
+    }
+    if (failed) {
+      std::unique_lock lock(mutex_);
+      wake_.wait_for(lock, idle, [this] { return stopping_.load(); });
+    }
   }
 }
 

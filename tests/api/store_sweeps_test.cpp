@@ -144,6 +144,19 @@ TEST_P(StoreSweeps, ConcurrentClaimsNeverShareARun) {
   EXPECT_EQ(db_->count_sweep_runs(id).done, 60);
 }
 
+TEST_P(StoreSweeps, AQueuedSweepIsAnnouncedWhereTheEngineCan) {
+  if (!db_->announces_sweeps()) {
+    EXPECT_EQ(GetParam(), "sqlite");
+    EXPECT_FALSE(db_->wait_for_queued_sweeps(0.01));
+    return;
+  }
+  EXPECT_FALSE(db_->wait_for_queued_sweeps(0.05));  // listening from now on; nothing queued yet
+  const auto other = database_->open();
+  other->create_sweep(sweep, summary, 1);
+  EXPECT_TRUE(db_->wait_for_queued_sweeps(30.0));
+  EXPECT_FALSE(db_->wait_for_queued_sweeps(0.05));  // heard once
+}
+
 INSTANTIATE_TEST_SUITE_P(Engines, StoreSweeps, formation::testing::store_engines,
                          formation::testing::engine_name);
 

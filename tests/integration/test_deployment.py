@@ -5,13 +5,20 @@ both (each /metrics names its replica); a replay streams through nginx; a
 body past the replicas' --max-body gets their 413 problem document (from
 nginx, which holds the same limit); both replicas exit 0.
 
+A sweep of 300 runs through nginx, with one replica killed (SIGKILL) midway,
+completes: every run recorded once, the aggregate equal to that of the same
+sweep computed again by the replica left.
+
 Usage: test_deployment.py path/to/formation-server."""
 import asyncio
 import json
 import os
 import shutil
+import signal
+import subprocess
 import sys
 import tempfile
+import time
 import unittest
 
 
@@ -91,6 +98,82 @@ class Deployment(unittest.TestCase):
     def test_readiness_through_nginx(self):
         status, _, ready = call(self.front, "GET", "/readyz")
         self.assertEqual((status, ready), (200, {"status": "ready"}))
+
+
+def sweep_body(stabilizer_id, count=300):
+    """count runs of the paper's hexagon from random initial positions."""
+    simulation = scenario(stabilizer_id)
+    simulation["initial"] = {"random": {"radius": 5}}
+    simulation["duration"], simulation["sample_interval"] = 200, 1
+    return {"simulation": simulation, "count": count, "seed": 5}
+
+
+def psql(url, sql):
+    """The rows of a query, as lists of texts."""
+    out = subprocess.run(["psql", "-At", "-F", "\t", "-v", "ON_ERROR_STOP=1", url, "-c", sql],
+                         check=True, capture_output=True, text=True).stdout
+    return [line.split("\t") for line in out.splitlines() if line]
+
+
+class SweepWithAReplicaKilled(unittest.TestCase):
+    def setUp(self):
+        self.state = tempfile.mkdtemp(prefix="formation-sweep-deployment-")
+        self.deployment = deployment.start(self.state, replicas=2, server=SERVER,
+                                           extra_flags=("--lease-seconds", "1"))
+        self.front = self.deployment["url"]
+
+    def tearDown(self):
+        codes = deployment.stop(self.state)
+        shutil.rmtree(self.state, ignore_errors=True)
+        self.assertEqual(codes, {"replica-1": -signal.SIGKILL, "replica-2": 0})
+
+    def sweep(self, body):
+        """Posts the sweep through nginx: its Location."""
+        status, headers, started = call(self.front, "POST", "/api/v1/sweeps", body)
+        self.assertEqual(status, 202, started)
+        return headers["Location"]
+
+    def wait(self, location, done, seconds=120):
+        deadline = time.monotonic() + seconds
+        while True:
+            status, _, sweep = call(self.front, "GET", location)
+            self.assertEqual(status, 200, sweep)
+            if done(sweep) or time.monotonic() > deadline:
+                return sweep
+            time.sleep(0.02)
+
+    def test_the_sweep_completes_each_run_once(self):
+        status, _, stabilizer = call(self.front, "POST", "/api/v1/stabilizers",
+                                     {"transform": {"kind": "paper_hexagon"}})
+        self.assertEqual(status, 201, stabilizer)
+        body = sweep_body(stabilizer["id"])
+        location = self.sweep(body)
+        seen = self.wait(location, lambda s: s["counts"]["done"] >= 50)
+        self.assertLess(seen["counts"]["done"], 250, "the sweep went too fast to kill midway")
+        victim = self.deployment["replicas"][0]
+        os.kill(victim["pid"], signal.SIGKILL)
+        sweep = self.wait(location, lambda s: s["status"] != "running")
+        self.assertEqual(sweep["status"], "completed", sweep["counts"])
+        self.assertEqual(sweep["counts"], {"queued": 0, "running": 0, "done": 300,
+                                           "cancelled": 0})
+        status, _, runs = call(self.front, "GET", location + "/runs?limit=500")
+        self.assertEqual(status, 200)
+        self.assertEqual([r["index"] for r in runs["items"]], list(range(300)))
+        sweep_id = location.rsplit("/", 1)[1]
+        owners = dict(psql(self.deployment["database"],
+                           "SELECT owner, count(*) FROM sweep_runs WHERE sweep_id = '%s' "
+                           "GROUP BY owner" % sweep_id))
+        self.assertIn("replica-1", owners, "the killed replica had recorded runs")
+        self.assertIn("replica-2", owners)
+        retried = psql(self.deployment["database"],
+                       "SELECT count(*) FROM sweep_runs WHERE sweep_id = '%s' AND attempt > 1"
+                       % sweep_id)[0][0]
+        print("runs recorded by replica: %s; claimed again after the kill: %s"
+              % (owners, retried), file=sys.stderr)
+
+        again = self.wait(self.sweep(body), lambda s: s["status"] != "running")
+        self.assertEqual(again["counts"]["done"], 300)
+        self.assertEqual(again["aggregate"], sweep["aggregate"])
 
 
 if __name__ == "__main__":

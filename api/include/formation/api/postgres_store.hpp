@@ -52,6 +52,10 @@ class postgres_store final : public store {
   [[nodiscard]] std::vector<std::pair<std::int64_t, nlohmann::json>> sweep_results(
       const std::string& sweep_id, std::int64_t after, int limit) override;
   std::int64_t cancel_sweep_runs(const std::string& sweep_id) override;
+  // NOTIFY formation_sweeps with every queued sweep; a connection of its
+  // own LISTENs.
+  [[nodiscard]] bool announces_sweeps() const noexcept override { return true; }
+  bool wait_for_queued_sweeps(double seconds) override;
   [[nodiscard]] page list(const std::string& kind, int limit,
                           const std::string& after = "") override;
   [[nodiscard]] std::vector<std::string> ids(const std::string& kind, int limit) override;
@@ -95,6 +99,9 @@ class postgres_store final : public store {
   std::unique_ptr<detail::pg_connection> connection_;
   std::mutex mutex_;
   std::unique_ptr<detail::id_generator> ids_;
+  const std::string url_;
+  std::mutex listener_mutex_;
+  std::unique_ptr<detail::pg_connection> listener_;  // opened by the first wait
 };
 
 }  // namespace formation::api

@@ -152,6 +152,12 @@ class store {
   // first), by index.
   [[nodiscard]] virtual std::vector<std::pair<std::int64_t, nlohmann::json>> sweep_results(
       const std::string& sweep_id, std::int64_t after, int limit) = 0;
+  // Whether wait_for_queued_sweeps hears of sweeps that other servers queue.
+  [[nodiscard]] virtual bool announces_sweeps() const noexcept { return false; }
+  // Waits up to `seconds` for a sweep to be queued by any server sharing
+  // the database: whether one was (announces_sweeps() engines; the others
+  // return false at once).
+  virtual bool wait_for_queued_sweeps(double seconds) { return (void)seconds, false; }
   // The sweep's queued runs are cancelled (claimed ones finish); their
   // number is returned.
   virtual std::int64_t cancel_sweep_runs(const std::string& sweep_id) = 0;

@@ -6,7 +6,9 @@
 // request, runs it under the compute budget and records its result,
 // fenced on its claim (store::complete_sweep_run). The claims in hand are
 // renewed by the lease keeper (claims()), so a run longer than a lease is
-// not taken from a server that still computes it.
+// not taken from a server that still computes it. On an engine that
+// announces queued sweeps (PostgreSQL's NOTIFY), a listener wakes the
+// workers when any server queues one; else they look every idle period.
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
@@ -45,6 +47,7 @@ class sweep_workers {
 
  private:
   void serve();
+  void listen();  // wakes the workers when another server queues a sweep
   // The run's result, nullopt when the server stopped during the run.
   std::optional<json> result_of(const store::sweep_claim& claim);
 
