@@ -343,6 +343,52 @@ class BackgroundRunTest(unittest.TestCase):
         self.assertEqual(caught.exception.status, 404)
 
 
+def hexagon_sweep():
+    """Four runs: two avoidance radii by two detection radii."""
+    return {"simulation": hexagon_run(duration=10, sample_interval=0.5),
+            "grid": {"/avoidance/avoidance_radius": [0.3, 0.4],
+                     "/avoidance/detection_radius": [1.0, 1.5]}}
+
+
+class SweepTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.client = Client(Servers.sync.base, timeout=30)
+
+    def test_start_follow_and_fetch_a_sweep(self):
+        started = self.client.start_sweep(hexagon_sweep())
+        self.assertEqual((started["status"], started["runs"]), ("running", 4), started)
+        seen = []
+        sweep = self.client.wait_for_sweep(started["id"], poll_interval=0.02,
+                                           progress=seen.append)
+        self.assertEqual(sweep["status"], "completed", sweep)
+        self.assertEqual(seen[-1], 1.0)
+        self.assertEqual(seen, sorted(seen))
+        self.assertEqual(sweep["aggregate"]["runs"], 4)
+        runs = list(self.client.sweep_runs(started["id"], page_size=3))  # two pages
+        self.assertEqual([r["index"] for r in runs], [0, 1, 2, 3])
+        alone = hexagon_run(duration=10, sample_interval=0.5)
+        alone["avoidance"] = {"avoidance_radius": 0.4, "detection_radius": 1.5}
+        summary = self.client.simulate(alone)["summary"]
+        self.assertEqual(runs[3]["parameters"], {"/avoidance/avoidance_radius": 0.4,
+                                                 "/avoidance/detection_radius": 1.5})
+        self.assertEqual(runs[3]["min_distance"], summary["min_distance"])
+        self.assertEqual(runs[3]["final_error"], summary["final_error"])
+        csv = self.client.sweep_runs_csv(started["id"]).splitlines()
+        self.assertEqual(len(csv), 5)
+        self.assertTrue(csv[0].startswith("index,"), csv[0])
+        self.assertEqual(self.client.cancel_sweep(started["id"]), {})  # finished: deleted
+        with self.assertRaises(FormationError) as caught:
+            self.client.sweep(started["id"])
+        self.assertEqual(caught.exception.status, 404)
+
+    def test_a_bad_sweep_raises_with_its_pointer(self):
+        with self.assertRaises(FormationError) as caught:
+            self.client.start_sweep({"simulation": hexagon_run(), "count": 0})
+        self.assertEqual(caught.exception.status, 422)
+        self.assertIn("/count", str(caught.exception))
+
+
 # -- streams ------------------------------------------------------------------
 class StreamTest(unittest.TestCase):
     @classmethod
@@ -619,6 +665,27 @@ class CliTest(unittest.TestCase):
                                      server=Servers.background.base).stdout)
         self.assertEqual(started["status"], "running")
         Client(Servers.background.base).cancel(started["id"])
+
+    def test_sweep_table_csv_get_and_cancel(self):
+        sweep_file = self.write("sweep.json", hexagon_sweep())
+        csv_file = os.path.join(self.tmp, "runs.csv")
+        table = self.ok("sweep", sweep_file, "--table", "--csv", csv_file,
+                        "--poll-interval", "0.05").stdout
+        for item in ("completed", "4 done", "converged", "min distance", "settling time"):
+            self.assertIn(item, table)
+        with open(csv_file) as f:
+            self.assertEqual(len(f.read().splitlines()), 5)
+        started = json.loads(self.ok("sweep", sweep_file, "--no-wait").stdout)
+        self.assertEqual((started["status"], started["runs"]), ("running", 4))
+        followed = json.loads(self.ok("sweep", "--get", started["id"]).stdout)
+        self.assertEqual(followed["status"], "completed")
+        self.assertEqual(followed["id"], started["id"])
+        deleted = json.loads(self.ok("sweep", "--cancel", started["id"]).stdout)
+        self.assertEqual(deleted, {"id": started["id"], "status": "deleted"})
+        p = self.formation("sweep", "--get", started["id"])
+        self.assertEqual(p.returncode, 1, p.stderr)
+        p = self.formation("sweep", sweep_file, "--get", started["id"])
+        self.assertEqual(p.returncode, 2, p.stderr)
 
     def test_stream_summary_frames_and_replay(self):
         p = self.ok("stream", self.run_file, "--speed", "max", "--fps", "max")

@@ -233,6 +233,35 @@ def cmd_simulate(client, args):
     return EXIT_OK
 
 
+def cmd_sweep(client, args):
+    if (args.get or args.cancel) and args.body:
+        raise UsageError("--get and --cancel take no body")
+    if args.cancel:
+        doc = client.cancel_sweep(args.cancel)
+        emit(args, doc or {"id": args.cancel, "status": "deleted"}, tables.sweep)
+        return EXIT_OK
+    doc = client.sweep(args.get) if args.get else client.start_sweep(read_body(args.body))
+    sweep_id = doc["id"]
+    if doc.get("status") == "running" and not args.no_wait:
+        progress = Progress()
+
+        def report(fraction):
+            progress.update("sweep %s: %3.0f%%" % (sweep_id, 100 * fraction))
+        try:
+            doc = client.wait_for_sweep(sweep_id, args.poll_interval, report)
+        except KeyboardInterrupt:
+            progress.done()
+            client.cancel_sweep(sweep_id)
+            print("formation: cancelled sweep %s" % sweep_id, file=sys.stderr)
+            return EXIT_INTERRUPTED
+        progress.done()
+    if args.csv:
+        with open(args.csv, "w") as f:
+            f.write(client.sweep_runs_csv(sweep_id))
+    emit(args, doc, tables.sweep)
+    return EXIT_OK
+
+
 def cmd_stream(client, args):
     if args.replay:
         if args.body:
@@ -399,6 +428,19 @@ def build_parser() -> argparse.ArgumentParser:
                    help="print the 202 document of a long run instead of waiting for it")
     p.add_argument("--poll-interval", type=float, default=0.2, metavar="S",
                    help="seconds between polls of a long run (default 0.2)")
+
+    p = command("sweep", cmd_sweep,
+                "run a sweep (POST /api/v1/sweeps): a simulation over a grid of values or "
+                "over seeded random initial positions, and what its runs add up to",
+                "JSON file of a SweepRequest, or -")
+    p.add_argument("--get", metavar="ID", help="follow or show the sweep ID instead")
+    p.add_argument("--cancel", metavar="ID",
+                   help="cancel the sweep ID (runs to go), or delete it (finished)")
+    p.add_argument("--no-wait", action="store_true",
+                   help="print the 202 document (or the sweep as it is) instead of waiting")
+    p.add_argument("--poll-interval", type=float, default=0.5, metavar="S",
+                   help="seconds between polls (default 0.5)")
+    p.add_argument("--csv", metavar="FILE", help="also save every run's figures as CSV")
 
     p = command("stream", cmd_stream, "stream a live run (/api/v1/stream) or replay a stored one",
                 "JSON file of a SimulationRequest, or - (a live run)")

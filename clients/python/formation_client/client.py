@@ -142,6 +142,48 @@ class Client:
         """GET /api/v1/simulations/{id}/plot.svg: the run drawn as SVG text."""
         return self._request("GET", "/api/v1/simulations/%s/plot.svg" % _segment(id))[1]
 
+    # -- sweeps -----------------------------------------------------------
+    def start_sweep(self, body: dict) -> dict:
+        """POST /api/v1/sweeps: {"simulation": <a simulate() body>, "grid":
+        {"/json/pointer": [values...]}} or {"simulation": ..., "count": N,
+        "seed": s}. Returns the 202 document {id, status: "running", runs};
+        the runs are computed by the servers' sweep workers."""
+        return self._request("POST", "/api/v1/sweeps", body)[1]
+
+    def sweep(self, id) -> dict:
+        """GET /api/v1/sweeps/{id}: status, counts, progress and the
+        aggregate of the runs recorded so far."""
+        return self._request("GET", "/api/v1/sweeps/" + _segment(id))[1]
+
+    def wait_for_sweep(self, id, poll_interval=0.5, progress=None) -> dict:
+        """Polls the sweep until its status is no longer "running"; returns
+        that document. progress(fraction) is called with each fraction seen."""
+        while True:
+            doc = self.sweep(id)
+            if progress is not None:
+                progress(doc["progress"])
+            if doc.get("status") != "running":
+                return doc
+            time.sleep(poll_interval)
+
+    def sweep_runs(self, id, page_size=500):
+        """Every recorded run of the sweep, by index (a generator over the
+        pages of GET /api/v1/sweeps/{id}/runs)."""
+        path = "/api/v1/sweeps/%s/runs?limit=%d" % (_segment(id), page_size)
+        while path:
+            page = self._request("GET", path)[1]
+            yield from page["items"]
+            path = page.get("next")
+
+    def sweep_runs_csv(self, id) -> str:
+        """GET /api/v1/sweeps/{id}/runs?format=csv: every recorded run."""
+        return self._request("GET", "/api/v1/sweeps/%s/runs?format=csv" % _segment(id))[1]
+
+    def cancel_sweep(self, id) -> dict:
+        """DELETE /api/v1/sweeps/{id}: a sweep with runs to go is cancelled
+        (its document returned); a finished one is deleted ({})."""
+        return self._request("DELETE", "/api/v1/sweeps/" + _segment(id))[1]
+
     # -- streams ----------------------------------------------------------
     def stream(self, body: dict, fps=30, speed=1, desired=False):
         """A live run of a POST /api/v1/simulations body over /api/v1/stream.

@@ -149,6 +149,36 @@ def simulation(doc: dict) -> str:
     return rows(head + summary(doc.get("summary") or {}))
 
 
+def spread(d) -> str | None:
+    """An aggregate's distribution as "min … p50 … max" (None for none)."""
+    if not d:
+        return None
+    return "min %s, p5 %s, p50 %s, p95 %s, max %s" % tuple(
+        number(d.get(k)) for k in ("min", "p5", "p50", "p95", "max"))
+
+
+def sweep(doc: dict) -> str:
+    """GET /api/v1/sweeps/{id}: progress and what the runs add up to."""
+    counts = doc.get("counts") or {}
+    a = doc.get("aggregate") or {}
+    fraction = a.get("converged_fraction")
+    return rows([
+        ("sweep", doc.get("id")), ("status", doc.get("status")),
+        ("progress", "%.0f%% of %s runs" % (100 * doc.get("progress", 0), number(doc.get("runs")))),
+        ("runs", "%s done, %s running, %s queued, %s cancelled" % tuple(
+            number(counts.get(k)) for k in ("done", "running", "queued", "cancelled"))),
+        ("converged", "%s (%s)" % (number(a.get("converged")),
+                                   "-" if fraction is None else "%.1f%%" % (100 * fraction))),
+        ("failed", number(a.get("failed"))),
+        ("with collisions", "%s runs, %s collisions" % (number(a.get("runs_with_collisions")),
+                                                      number(a.get("collisions")))),
+        ("min distance", spread(a.get("min_distance"))),
+        ("settling time", spread(a.get("settling_time"))),
+        ("unsettled", number(a.get("unsettled"))),
+        ("final error", spread(a.get("final_error"))),
+    ])
+
+
 def stream_summary(message: dict) -> str:
     return rows([("simulation", message.get("simulation_id"))]
                 + summary(message.get("summary") or {}))
