@@ -29,8 +29,10 @@ function authHeaders() {
 
 export const post = (path, body) => call("POST", path, body);
 export const get = (path) => call("GET", path);
+export const remove = (path) => call("DELETE", path);
 
-async function call(method, path, body) {
+// queued: a 202 is the answer asked for (a sweep's), not a run still computing.
+async function call(method, path, body, { queued = false } = {}) {
   let response;
   try {
     const headers = { Accept: "application/json", ...authHeaders() };
@@ -58,7 +60,7 @@ async function call(method, path, body) {
     }
     throw new ApiError({ status: response.status, ...problem });
   }
-  if (response.status === 202) {
+  if (response.status === 202 && !queued) {
     // a simulation still computing: not used by the viewer, which streams
     throw new ApiError({ title: "Still running", detail: `${path} answered 202`, status: 202 });
   }
@@ -68,6 +70,12 @@ async function call(method, path, body) {
 export const createTransform = (spec) => post("/api/v1/transforms", spec);
 export const createStabilizer = (request) => post("/api/v1/stabilizers", request);
 export const createFormation = (spec) => post("/api/v1/formations", spec);
+// A sweep (202: queued), its progress and aggregate, its runs, its cancellation.
+export const startSweep = (request) => call("POST", "/api/v1/sweeps", request, { queued: true });
+export const sweep = (id) => get(`/api/v1/sweeps/${encodeURIComponent(id)}`);
+export const sweepRuns = (id, after = -1) =>
+  get(`/api/v1/sweeps/${encodeURIComponent(id)}/runs?limit=500&after=${after}`);
+export const cancelSweep = (id) => remove(`/api/v1/sweeps/${encodeURIComponent(id)}`);
 // ‖e^{Ft}‖₂ of a stored stabilizer's loop over the default grid.
 export const transientCurve = (id) => get(`/api/v1/stabilizers/${encodeURIComponent(id)}/transient`);
 

@@ -14,6 +14,7 @@ import {
   syncVisibility,
 } from "./form.js";
 import { Stream, describeClose } from "./stream.js";
+import { setUpSweeps } from "./sweep.js";
 
 const $ = (id) => document.getElementById(id);
 
@@ -170,12 +171,14 @@ async function onAnalyse() {
   }
 }
 
-async function onStart() {
+// The form read, analysed (transform and stabilizer stored) and its
+// formation checked: the form with the simulation body to run, or null
+// when something was refused (said next to the fields).
+async function prepare() {
   clearErrors();
   setPhase("analysing", "Analysing…");
-  let form;
   try {
-    form = readForm();
+    const form = readForm();
     fields = form.fields;
     const { transform, stabilizer } = await analyse(form);
     try {
@@ -190,12 +193,17 @@ async function onStart() {
       formation: form.formation,
       ...form.simulation,
     };
+    return form;
   } catch (e) {
     report(e, { prefix: e.prefix });
     setPhase("idle", "Not started: see the messages in the form.");
-    return;
+    return null;
   }
-  begin(form);
+}
+
+async function onStart() {
+  const form = await prepare();
+  if (form) begin(form);
 }
 
 function begin(form) {
@@ -382,6 +390,14 @@ function init() {
   $("retarget").addEventListener("click", onRetarget);
   $("stop").addEventListener("click", () => stream && stream.stop());
   $("speed").addEventListener("change", onSpeed);
+  setUpSweeps({
+    simulation: async () => {
+      const form = await prepare();
+      if (form) setPhase("idle", "Not streaming.");
+      return form ? form.simulation : null;
+    },
+    report,
+  });
   $("setup").addEventListener("submit", (e) => e.preventDefault());
   setPhase("idle", "Not streaming.");
   document.body.dataset.ready = "true";

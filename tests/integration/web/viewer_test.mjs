@@ -369,6 +369,37 @@ try {
   check(/γ_min/.test(facts) && /double/.test(facts), "double integrator: γ_min shown", facts);
   await page.selectOption("#dynamics", "single");
 
+  // 7c. A sweep of the same set-up over three avoidance radii: it completes, the
+  // aggregate and both charts show its three runs, and every run (read from the
+  // server) is the radius asked for, without a collision.
+  await page.selectOption("#sweep-vary", "/avoidance/avoidance_radius");
+  await fill("sweep-values", "0.3, 0.35, 0.4");
+  await page.click("#sweep-start");
+  await waitState(() => window.viewerState.sweep && window.viewerState.sweep.status === "completed", null, 60000);
+  const swept = await page.evaluate(async () => {
+    const { id, aggregate } = window.viewerState.sweep;
+    const runs = await (await fetch(`/api/v1/sweeps/${id}/runs`, {
+      headers: window.sessionStorage.getItem("formation-token")
+        ? { Authorization: `Bearer ${window.sessionStorage.getItem("formation-token")}` } : {},
+    })).json();
+    return {
+      id, aggregate, runs: runs.items,
+      status: document.getElementById("sweep-status").textContent,
+      table: document.getElementById("sweep-aggregate").textContent,
+      bars: document.getElementById("sweep-histogram").dataset.runs,
+      dots: document.getElementById("sweep-scatter").dataset.points,
+    };
+  });
+  seen.sweep = { id: swept.id, status: swept.status, bars: swept.bars, dots: swept.dots };
+  check(/completed/.test(swept.status) && swept.aggregate.runs === 3, "the sweep completes its three runs", swept.status);
+  check(swept.bars === "3" && Number(swept.dots) === 3 - swept.aggregate.unsettled,
+    "the histogram counts three runs, the scatter one dot per settled run", { bars: swept.bars, dots: swept.dots });
+  check(/converged/.test(swept.table) && /minimum distance/.test(swept.table), "the aggregate is shown", swept.table);
+  check(same(swept.runs.map((r) => r.parameters["/avoidance/avoidance_radius"]), [0.3, 0.35, 0.4]) &&
+    swept.runs.every((r) => r.collisions === 0 && r.min_distance > r.parameters["/avoidance/avoidance_radius"]),
+  "each run is its radius, and keeps its agents farther apart than it", swept.runs);
+  check(consoleErrors.length === 0, "no console errors during the sweep", consoleErrors);
+
   // 8. A server error in the stream's start (r > R): next to the field the pointer names.
   await fill("avoid-r", 2);
   await page.click("#start");
