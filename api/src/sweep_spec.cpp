@@ -95,7 +95,9 @@ sweep_spec::run sweep_spec::make_run(std::int64_t index) const {
 }
 
 json sweep_spec::request() const {
-  json out = {{"simulation", simulation}, {"convergence_threshold", convergence_threshold}};
+  json out = {{"simulation", simulation},
+              {"convergence_threshold", convergence_threshold},
+              {"store_trajectories", store_trajectories}};
   if (count) {
     out["count"] = *count;
     out["seed"] = seed;
@@ -108,7 +110,8 @@ json sweep_spec::request() const {
 }
 
 sweep_spec sweep_from_request(const json& body, const limits& bounds) {
-  allow_only(body, {"simulation", "grid", "count", "seed", "convergence_threshold"});
+  allow_only(
+      body, {"simulation", "grid", "count", "seed", "convergence_threshold", "store_trajectories"});
   sweep_spec spec;
   if (!body.contains("simulation") || !body["simulation"].is_object()) {
     throw invalid_field("/simulation", "simulation is a POST /api/v1/simulations body");
@@ -138,6 +141,7 @@ sweep_spec sweep_from_request(const json& body, const limits& bounds) {
   }
   spec.convergence_threshold =
       field<std::optional<double>>(body, "convergence_threshold").value_or(1e-3);
+  spec.store_trajectories = field<std::optional<bool>>(body, "store_trajectories").value_or(false);
   if (!(spec.convergence_threshold > 0.0)) {
     throw invalid_field("/convergence_threshold", "convergence_threshold is positive");
   }

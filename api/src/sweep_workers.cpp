@@ -9,12 +9,43 @@
 #include "formation/api/simulation_json.hpp"
 #include "formation/api/simulation_runner.hpp"
 #include "formation/api/sweep_aggregate.hpp"
+#include "formation/api/trajectory_store.hpp"
 #include "formation/core/error.hpp"
 
 namespace formation::api {
 namespace {
 
 using clock = std::chrono::steady_clock;
+
+// The run stored as a simulation of its own, its trajectory with it: the
+// "running" document under this server's lease (so that a server killed
+// while it writes leaves it to be interrupted), the chunks, then the final
+// document. Its id.
+std::string store_run(store& db, const store::lease& holder, const simulation_setup& setup,
+                      const core::simulation_result& r, const json& summary,
+                      const store::sweep_claim& claim) {
+  const json sweep = {{"id", claim.sweep_id}, {"index", claim.index}};
+  const std::string id = db.create_run(
+      "simulations",
+      {{"status", "running"}, {"progress", 0.0}, {"request", setup.description}, {"sweep", sweep}},
+      holder);
+  try {
+    store_trajectory(db, id, r.samples);
+    const double duration = setup.options.duration;
+    db.replace("simulations", id,
+               {{"status", std::string(core::to_string(r.summary.stop))},
+                {"progress", r.samples.empty() ? 0.0 : r.samples.back().t / duration},
+                {"summary", summary},
+                {"samples", r.samples.size()},
+                {"request", setup.description},
+                {"sweep", sweep}});
+    db.release_lease(id, holder.owner);
+  } catch (...) {
+    db.remove("simulations", id);
+    throw;
+  }
+  return id;
+}
 
 }  // namespace
 
@@ -94,6 +125,14 @@ std::optional<bool> sweep_workers::compute(const store::sweep_claim& claim) {
     } catch (const std::exception&) {
       recorded = false;  // the claim expires and the run is claimed again
     }
+    // Another attempt records the run: the simulation this one stored goes.
+    if (!*recorded && result->contains("simulation_id")) {
+      try {
+        db_.remove("simulations", (*result)["simulation_id"].get<std::string>());
+      } catch (const std::exception&) {
+        // left to be deleted by hand; the sweep does not name it
+      }
+    }
   }
   const std::lock_guard lock(mutex_);
   claims_.erase(std::remove_if(claims_.begin(), claims_.end(),
@@ -125,7 +164,14 @@ std::optional<json> sweep_workers::result_of(const store::sweep_claim& claim) {
       const core::simulation_result r =
           core::simulate(setup.dynamics, setup.initial, setup.options);
       const double ms = std::chrono::duration<double, std::milli>(clock::now() - begin).count();
-      return sweep_run_result(claim.index, parameters, r.summary, ms, spec.convergence_threshold);
+      json result =
+          sweep_run_result(claim.index, parameters, r.summary, ms, spec.convergence_threshold);
+      if (spec.store_trajectories) {
+        json summary = summary_json(r.summary);
+        summary["wall_time_ms"] = ms;
+        result["simulation_id"] = store_run(db_, holder_, setup, r, summary, claim);
+      }
+      return result;
     });
   } catch (const std::exception& e) {
     if (stopping_) return std::nullopt;

@@ -76,12 +76,14 @@ TEST(SweepSpec, ACountSweepDrawsEachRunFromASeedOfItsOwn) {
 TEST(SweepSpec, TheStoredRequestReadsBackToTheSameRuns) {
   const json body = {{"simulation", simulation()},
                      {"grid", {{"/duration", {5, 10}}}},
-                     {"convergence_threshold", 1e-4}};
+                     {"convergence_threshold", 1e-4},
+                     {"store_trajectories", true}};
   const api::sweep_spec spec = api::sweep_from_request(body, {});
   const api::sweep_spec again = api::sweep_from_request(spec.request(), {});
   EXPECT_EQ(again.runs(), 2);
   EXPECT_EQ(again.make_run(1).body, spec.make_run(1).body);
   EXPECT_EQ(again.convergence_threshold, 1e-4);
+  EXPECT_TRUE(again.store_trajectories);
 }
 
 TEST(SweepSpec, MalformedSweepsAreRefusedNamingTheField) {
@@ -108,6 +110,8 @@ TEST(SweepSpec, MalformedSweepsAreRefusedNamingTheField) {
             "/convergence_threshold");
   EXPECT_EQ(refused_at({{"simulation", sim}, {"count", 3}, {"trajectories", true}}),
             "/trajectories");
+  EXPECT_EQ(refused_at({{"simulation", sim}, {"count", 3}, {"store_trajectories", 1}}),
+            "/store_trajectories");
 }
 
 TEST(SweepSpec, RunsPastTheLimitAreRefused) {

@@ -109,6 +109,34 @@ TEST(SweepsApi, EachRunIsTheSimulationOfItsBody) {
   }
 }
 
+TEST(SweepsApi, StoredTrajectoriesAreSimulationsOfTheirOwn) {
+  server s(":memory:");
+  json body = grid_sweep({0.3, 0.4});
+  body["store_trajectories"] = true;
+  const api::response started = s.call("POST", "/api/v1/sweeps", body);
+  ASSERT_EQ(started.status, 202) << started.body;
+  const std::string location = header(started, "Location");
+  ASSERT_EQ(s.finished(location).at("status"), "completed");
+  const json runs = body_of(s.call("GET", location + "/runs"));
+  ASSERT_EQ(runs.at("items").size(), 4u);
+  for (const json& r : runs.at("items")) {
+    const std::string id = r.at("simulation_id");
+    const json doc = body_of(s.call("GET", "/api/v1/simulations/" + id));
+    EXPECT_EQ(doc.at("status"), "completed") << doc;
+    EXPECT_EQ(doc.at("sweep"), json({{"id", body_of(started).at("id")}, {"index", r.at("index")}}));
+    EXPECT_EQ(doc.at("summary").at("min_distance"), r.at("min_distance"));
+    EXPECT_EQ(doc.at("request").at("avoidance").at("avoidance_radius"),
+              r.at("parameters").at("/avoidance/avoidance_radius"));
+    api::response pieces = s.call("GET", "/api/v1/simulations/" + id + "/trajectory");
+    pieces.body = api::whole_body(pieces);  // as the transport sends it
+    const json trajectory = body_of(pieces);
+    EXPECT_EQ(trajectory.at("t").size(), doc.at("samples").get<std::size_t>());
+    EXPECT_FALSE(s.db.lease_of(id).has_value());
+  }
+  EXPECT_FALSE(
+      body_of(s.call("GET", location + "/runs?limit=1")).at("items")[0].contains("detail"));
+}
+
 TEST(SweepsApi, RunsArePagedAndExportedAsCsv) {
   server s(":memory:");
   const api::response started = s.call("POST", "/api/v1/sweeps", grid_sweep({0.3, 0.4}));

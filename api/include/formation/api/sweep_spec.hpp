@@ -26,6 +26,9 @@ struct sweep_spec {
   std::uint64_t seed = 1;
   // A run converged when its final error is below this.
   double convergence_threshold = 1e-3;
+  // Each run is also stored as a simulation, with its trajectory (the
+  // run's result names it: "simulation_id"); else only its result is kept.
+  bool store_trajectories = false;
 
   [[nodiscard]] std::int64_t runs() const;
 
