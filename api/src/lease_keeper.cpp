@@ -15,8 +15,11 @@ lease_keeper::lease_keeper(store& db, simulation_jobs& jobs, std::string_view ab
     : db_(db),
       jobs_(jobs),
       abandoned_detail_(abandoned_detail),
-      sweep_claims_(std::move(sweep_claims)),
-      thread_([this] { loop(); }) {}
+      sweep_claims_(std::move(sweep_claims)) {}
+
+void lease_keeper::start() {
+  if (!thread_.joinable()) thread_ = std::thread([this] { loop(); });
+}
 
 lease_keeper::~lease_keeper() {
   {
@@ -24,7 +27,7 @@ lease_keeper::~lease_keeper() {
     stopping_ = true;
   }
   wake_.notify_all();
-  thread_.join();
+  if (thread_.joinable()) thread_.join();
 }
 
 double lease_keeper::period_seconds(double lease_seconds) noexcept {

@@ -13,6 +13,7 @@ service::service(store& db, limits bounds, const store::lease& ownership)
       sweeps_(db_, bounds_, ownership, bounds_.sweep_workers),
       keeper_(db_, jobs_, interrupted_run_detail, [this] { return sweeps_.claims(); }) {
   mark_interrupted_runs();
+  keeper_.start();
   summarize_transforms();
   for (const std::string& id : detail::upgrade_stored_stabilizers(db_, bounds_)) {
     startup_warnings_.push_back("stabilizer " + id + " cannot be read; it is left as it is");

@@ -185,9 +185,10 @@ void add_sweep_routes(router& r, const route_context& c) {
           json view = sweep_view(db, id);
           if (view.at("status") == "running") {
             db.cancel_sweep_runs(id);
-            json stored = *db.get("sweeps", id);
-            stored["status"] = "cancelled";
-            db.replace("sweeps", id, stored);
+            std::optional<json> stored = db.get("sweeps", id);
+            if (!stored) throw not_found("no sweep with id \"" + id + "\"");  // deleted meanwhile
+            (*stored)["status"] = "cancelled";
+            db.replace("sweeps", id, *stored);
             return json_response(200, sweep_view(db, id));
           }
           db.remove("sweeps", id);

@@ -25,7 +25,7 @@ std::string store_run(store& db, const store::lease& holder, const simulation_se
                       const core::simulation_result& r, const json& summary,
                       const store::sweep_claim& claim) {
   const json sweep = {{"id", claim.sweep_id}, {"index", claim.index}};
-  const std::string id = db.create_run(
+  std::string id = db.create_run(
       "simulations",
       {{"status", "running"}, {"progress", 0.0}, {"request", setup.description}, {"sweep", sweep}},
       holder);

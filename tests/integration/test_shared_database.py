@@ -238,8 +238,10 @@ class SharedDatabase(unittest.TestCase):
             Server(SERVER, "--database", "/tmp/some.sqlite")
         self.assertIn("postgresql:// URL", str(refused.exception))
 
-    def test_names_and_leases_out_of_range_are_refused(self):
+    def test_names_leases_and_sweep_limits_out_of_range_are_refused(self):
         for flags, said in ((("--lease-seconds", "0.05"), "--lease-seconds"),
+                            (("--sweep-workers", "257"), "--sweep-workers"),
+                            (("--max-sweep-runs", "0"), "--max-sweep-runs"),
                             (("--lease-seconds", "3601"), "--lease-seconds"),
                             (("--replica-name", "a b"), "--replica-name"),
                             (("--replica-name", "x" * 65), "--replica-name")):

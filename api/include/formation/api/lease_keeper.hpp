@@ -31,6 +31,9 @@ class lease_keeper {
   lease_keeper(store& db, simulation_jobs& jobs, std::string_view abandoned_detail,
                claims_fn sweep_claims = {});
   ~lease_keeper();  // the thread ends and is joined
+  // Starts the thread (once): after the server's start-up has interrupted
+  // the runs it found, so that it alone reports those.
+  void start();
   lease_keeper(const lease_keeper&) = delete;
   lease_keeper& operator=(const lease_keeper&) = delete;
 
@@ -51,7 +54,7 @@ class lease_keeper {
   std::mutex mutex_;
   std::condition_variable wake_;
   bool stopping_ = false;
-  std::thread thread_;  // last: started once the members above exist
+  std::thread thread_;
 };
 
 }  // namespace formation::api

@@ -15,6 +15,7 @@
 
 namespace formation::api {
 
+// NOLINTNEXTLINE(bugprone-exception-escape): see docs/testing.md, "Static analysis"
 struct sweep_spec {
   json simulation;  // a POST /api/v1/simulations body
   // Either a grid, every combination of the values at the JSON pointers
