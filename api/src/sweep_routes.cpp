@@ -72,9 +72,8 @@ std::vector<json> all_results(store& db, const std::string& id) {
 }
 
 // The stored document with the runs' counts, the status they give
-// ("completed" once none is queued or computing), the progress and the
-// aggregate of the results recorded so far.
-json sweep_view(store& db, const std::string& id) {
+// ("completed" once none is queued or computing) and the progress.
+json sweep_progress(store& db, const std::string& id) {
   json doc = load(db, "sweeps", id);
   const store::sweep_counts counts = db.count_sweep_runs(id);
   const auto runs = doc.value("runs", std::int64_t{0});
@@ -88,6 +87,12 @@ json sweep_view(store& db, const std::string& id) {
   doc["progress"] =
       runs > 0 ? static_cast<double>(counts.done + counts.cancelled) / static_cast<double>(runs)
                : 1.0;
+  return doc;
+}
+
+// The same with the aggregate of the results recorded so far.
+json sweep_view(store& db, const std::string& id) {
+  json doc = sweep_progress(db, id);
   doc["aggregate"] = sweep_aggregate(all_results(db, id));
   return doc;
 }
@@ -182,8 +187,7 @@ void add_sweep_routes(router& r, const route_context& c) {
   r.add("DELETE", std::string(prefix) + "/{id}",
         [&db = c.db](const request&, const path_params& p) {
           const std::string& id = p.at("id");
-          json view = sweep_view(db, id);
-          if (view.at("status") == "running") {
+          if (sweep_progress(db, id).at("status") == "running") {
             db.cancel_sweep_runs(id);
             std::optional<json> stored = db.get("sweeps", id);
             if (!stored) throw not_found("no sweep with id \"" + id + "\"");  // deleted meanwhile

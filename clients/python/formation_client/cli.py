@@ -209,22 +209,35 @@ def cmd_verify(client, args):
     return EXIT_OK
 
 
+def follow(what, cancelled, wait, cancel):
+    """The finished document of a running job, from wait(report) with its
+    progress on stderr as `what`; None when Ctrl-C cancelled it (cancel() is
+    called, and "cancelled <cancelled>" said)."""
+    progress = Progress()
+
+    def report(fraction):
+        progress.update("%s: %3.0f%%" % (what, 100 * fraction))
+    try:
+        doc = wait(report)
+    except KeyboardInterrupt:
+        progress.done()
+        cancel()
+        print("formation: cancelled %s" % cancelled, file=sys.stderr)
+        return None
+    progress.done()
+    return doc
+
+
 def cmd_simulate(client, args):
     body = read_body(args.body)
     doc = client.simulate(body, wait=False)
     if doc.get("status") == "running" and not args.no_wait:
-        run_id, progress = doc["id"], Progress()
-
-        def report(fraction):
-            progress.update("simulation %s: %3.0f%%" % (run_id, 100 * fraction))
-        try:
-            doc = client.wait_for(run_id, args.poll_interval, report, first=doc)
-        except KeyboardInterrupt:
-            progress.done()
-            client.cancel(run_id)
-            print("formation: cancelled %s" % run_id, file=sys.stderr)
+        run_id = doc["id"]
+        doc = follow("simulation %s" % run_id, run_id,
+                     lambda report: client.wait_for(run_id, args.poll_interval, report, first=doc),
+                     lambda: client.cancel(run_id))
+        if doc is None:
             return EXIT_INTERRUPTED
-        progress.done()
     emit(args, doc, tables.simulation)
     if doc.get("status") in ("failed", "interrupted"):
         print("formation: simulation %s %s: %s" % (doc.get("id"), doc["status"], doc.get("detail", "")),
@@ -243,18 +256,11 @@ def cmd_sweep(client, args):
     doc = client.sweep(args.get) if args.get else client.start_sweep(read_body(args.body))
     sweep_id = doc["id"]
     if doc.get("status") == "running" and not args.no_wait:
-        progress = Progress()
-
-        def report(fraction):
-            progress.update("sweep %s: %3.0f%%" % (sweep_id, 100 * fraction))
-        try:
-            doc = client.wait_for_sweep(sweep_id, args.poll_interval, report)
-        except KeyboardInterrupt:
-            progress.done()
-            client.cancel_sweep(sweep_id)
-            print("formation: cancelled sweep %s" % sweep_id, file=sys.stderr)
+        doc = follow("sweep %s" % sweep_id, "sweep %s" % sweep_id,
+                     lambda report: client.wait_for_sweep(sweep_id, args.poll_interval, report),
+                     lambda: client.cancel_sweep(sweep_id))
+        if doc is None:
             return EXIT_INTERRUPTED
-        progress.done()
     if args.csv:
         with open(args.csv, "w") as f:
             f.write(client.sweep_runs_csv(sweep_id))
