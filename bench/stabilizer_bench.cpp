@@ -145,15 +145,14 @@ BENCHMARK(BM_single_jacobi_last_agent_first)
     ->Unit(benchmark::kMillisecond)
     ->Complexity(benchmark::oAuto);
 
-// (d'') The Jacobi transform in its natural chain order, n = 100 and 200:
-// the greedy search at its largest. One iteration each; n = 200 costs
-// tens of seconds, so it is registered only when FORMATION_BENCH_LARGE is set and
-// stays out of the smoke run of scripts/test.sh (every case, min time 0.01 s).
+// (d'') The Jacobi transform in its natural chain order (the paper's), n =
+// 100 and 200: the level D, after the unit-step D fails (core defaults:
+// the given pairing).
 void BM_single_jacobi_natural(benchmark::State& state) {
   const auto n = static_cast<int>(state.range(0));
   guarded(state, [&] { run_single(state, fc::transform::jacobi(n)); });
 }
-BENCHMARK(BM_single_jacobi_natural)->Arg(100)->Iterations(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_single_jacobi_natural)->Arg(100)->Arg(200)->Unit(benchmark::kMillisecond);
 
 // Registers `function` at n = 200, one iteration, only when the environment
 // variable FORMATION_BENCH_LARGE is set.
@@ -167,8 +166,6 @@ bool register_large(const char* name, void (*function)(benchmark::State&)) {
   }
   return true;
 }
-const bool large_natural_registered =
-    register_large("BM_single_jacobi_natural", BM_single_jacobi_natural);
 
 // The server's default stabilizer options (docs/stabilizers.md §5): the
 // matched pairing, unpolished, rate 1.

@@ -23,6 +23,7 @@ add_library(formation_core
   src/greedy_builder_real.cpp
   src/greedy_builder_complex.cpp
   src/unit_step_candidate.cpp
+  src/level_candidate.cpp
   src/chain_start.cpp
   src/stabilizer.cpp
   src/pairing_search.cpp

@@ -23,8 +23,10 @@ add_executable(formation_core_tests
   core/objectives_test.cpp
   core/eigenvalue_assignment_test.cpp
   core/arrowhead_test.cpp
+  core/level_candidate_test.cpp
   support/test_support.cpp)
-# core/src: the tests of internal headers (arrowhead.hpp, greedy_builder.hpp).
+# core/src: the tests of internal headers (arrowhead.hpp, greedy_builder.hpp,
+# level_candidate.hpp).
 target_include_directories(formation_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                            ${PROJECT_SOURCE_DIR}/core/src)
 target_link_libraries(formation_core_tests

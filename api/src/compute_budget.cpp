@@ -95,6 +95,7 @@ namespace {
 // n³ or n⁴ on the reference machine, real arithmetic; the complex path
 // costs `complex_factor` times as much.
 constexpr double unit_step_per_n3 = 44e-9;  // pivots, 4 eigen-solves, verification
+constexpr double levels_per_n3 = 50e-9;     // Schur complements, about 12 eigen-solves
 constexpr double greedy_per_n4 = 1.3e-7;    // the search and its polish
 constexpr double verify_per_n3 = 25e-9;     // 2 eigen-solves and a certificate
 constexpr double analysis_per_n3 = 20e-9;   // eliminations, spectrum, two SVDs, the matching
@@ -109,6 +110,10 @@ double fourth(int n) { return std::pow(static_cast<double>(n), 4.0); }
 
 double greedy_search(int n, bool real) {
   return greedy_per_n4 * fourth(n) * (real ? 1.0 : complex_factor);
+}
+
+double level_candidate(int n, bool real) {
+  return levels_per_n3 * cube(n) * (real ? 1.0 : complex_factor);
 }
 
 double stabilizer_first_try(int n, bool real) {

@@ -90,20 +90,34 @@ std::optional<int> declared_agents(const json& body, store& db) {
   return std::nullopt;
 }
 
-// An inline Jacobi chain in the order (n−1, 0, 1, …, n−2): its stabilizer is
-// the unit-step D, O(n³) (transform::last_agent_first, stabilizer.hpp), so
-// its cost is known without the greedy search's worst case.
-bool last_agent_first_chain(const json& body, int n) {
-  if (!body.contains("transform") || !body["transform"].is_object()) return false;
+// The stabilizer an inline Jacobi chain gets without the greedy search
+// (stabilizer.hpp), with the given or the matched pairing: the unit-step D
+// for the order (n−1, 0, 1, …, n−2), the level D (or, matched, the
+// unit-step D of the matched pairing) for the paper's order (no "order", or
+// 0, 1, …, n−1). Both are O(n³), so their cost is known without the greedy
+// search's worst case.
+enum class direct_stabilizer { none, unit_step, levels };
+
+direct_stabilizer direct_stabilizer_of(const json& body, int n) {
+  if (!body.contains("transform") || !body["transform"].is_object()) return direct_stabilizer::none;
+  if (body.contains("pairing") && !body["pairing"].is_string()) return direct_stabilizer::none;
   const json& spec = body["transform"];
-  if (text_or_empty(spec, "kind") != "jacobi" || !spec.contains("order")) return false;
+  if (text_or_empty(spec, "kind") != "jacobi") return direct_stabilizer::none;
+  if (!spec.contains("order")) return direct_stabilizer::levels;
   const json& order = spec["order"];
-  if (!order.is_array() || order.size() != static_cast<std::size_t>(n)) return false;
+  if (!order.is_array() || order.size() != static_cast<std::size_t>(n)) {
+    return direct_stabilizer::none;
+  }
+  bool natural = true;
+  bool last_agent_first = true;
   for (int k = 0; k < n; ++k) {
     const json& agent = order[static_cast<std::size_t>(k)];
-    if (!agent.is_number_integer() || agent.get<int>() != (k == 0 ? n - 1 : k - 1)) return false;
+    if (!agent.is_number_integer()) return direct_stabilizer::none;
+    natural = natural && agent.get<int>() == k;
+    last_agent_first = last_agent_first && agent.get<int>() == (k == 0 ? n - 1 : k - 1);
   }
-  return true;
+  if (last_agent_first) return direct_stabilizer::unit_step;
+  return natural ? direct_stabilizer::levels : direct_stabilizer::none;
 }
 
 // A run the server stopped when it shut down is stored "interrupted" with
@@ -143,15 +157,25 @@ void simulation_runner::admit(const json& body, const compute_budget& budget) co
   }
   if (body.contains("d") || body.contains("stabilizer_id")) return;
   const bool second_order = text_or_empty(body, "dynamics") == "double";
-  const bool unit_step = *n > core::unit_step_first_above && last_agent_first_chain(body, *n);
-  const double first_try =
-      unit_step ? cost::stabilizer_first_try(*n, true) : cost::greedy_search(*n, true);
+  const direct_stabilizer direct =
+      *n > core::unit_step_first_above ? direct_stabilizer_of(body, *n) : direct_stabilizer::none;
+  // The level D at its worst: after a failed unit-step D, and for the
+  // matched pairing a check of its candidate on the way; up to
+  // core::level_search_up_to the greedy search runs after it too.
+  double first_try = cost::greedy_search(*n, true);
+  if (direct == direct_stabilizer::unit_step) first_try = cost::stabilizer_first_try(*n, true);
+  if (direct == direct_stabilizer::levels) {
+    first_try = cost::stabilizer_first_try(*n, true) + cost::level_candidate(*n, true) +
+                cost::verification(*n, false) +
+                (*n <= core::level_search_up_to ? cost::greedy_search(*n, true) : 0.0);
+  }
   budget.admit(first_try + (second_order ? cost::verification(*n, true) : 0.0),
                "computing this simulation's stabilizer at n = " + std::to_string(*n) +
-                   (unit_step ? std::string(" (the unit-step D)")
-                              : " (at worst the greedy search; compute it with POST "
-                                "/api/v1/stabilizers, whose search is budgeted, and give its "
-                                "stabilizer_id)"));
+                   (direct != direct_stabilizer::none
+                        ? std::string(" (the unit-step or the level D)")
+                        : " (at worst the greedy search; compute it with POST "
+                          "/api/v1/stabilizers, whose search is budgeted, and give its "
+                          "stabilizer_id)"));
 }
 
 simulation_runner::simulation_runner(store& db, const limits& bounds, admission& slots,

@@ -186,10 +186,20 @@ core::stabilizer_options budgeted(core::stabilizer_options options, const comput
       cost::stabilizer_first_try(n, real) + (second_order ? cost::verification(n, true) : 0.0),
       "a stabilizer at n = " + std::to_string(n));
   options.stop = budget.interrupt();
+  options.before_levels = [&budget](int agents, bool real_search) {
+    budget.admit(cost::level_candidate(agents, real_search),
+                 "the level stabilizer at n = " + std::to_string(agents) +
+                     " (the unit-step D did not stabilize)");
+  };
+  options.search_after_levels = [&budget](int agents, bool real_search) {
+    return budget.affordable(cost::greedy_search(agents, real_search));
+  };
   options.before_search = [&budget](int agents, bool real_search) {
     budget.admit(cost::greedy_search(agents, real_search),
                  "the greedy stabilizer search at n = " + std::to_string(agents) +
-                     " (the unit-step D did not stabilize)");
+                     (agents > core::unit_step_first_above
+                          ? " (neither the unit-step nor the level D stabilized)"
+                          : ""));
   };
   return options;
 }

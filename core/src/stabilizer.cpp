@@ -3,6 +3,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <numeric>
 #include <sstream>
 
 #include "formation/core/error.hpp"
@@ -10,6 +11,7 @@
 #include "formation/core/spectrum.hpp"
 #include "formation/core/transform_analysis.hpp"
 #include "greedy_builder.hpp"
+#include "level_candidate.hpp"
 #include "margin_polish.hpp"
 #include "pairing_search.hpp"
 #include "unit_step_candidate.hpp"
@@ -134,6 +136,62 @@ void require_valid(const cmatrix& inverse, const stabilizer_options& options) {
   }
 }
 
+// A D found in O(n³) past unit_step_first_above: the unit-step D, else
+// the level D. The unit-step D's spectrum is well conditioned, so the
+// min Re λ of its trial scales it to a rate; the level D's is not (its
+// eigenvalues move by a percent between solvers), so the solver that
+// verifies it scales it.
+struct direct_d {
+  cvector d;
+  std::vector<int> ordering;
+  std::optional<double> unit_step_min_real_part;
+  double ratio = 0.0;  // ρ of the level D (0 for the unit-step D)
+};
+
+// Past n = 64 the greedy search costs seconds and grows as n⁴; the
+// unit-step D (unit_step_candidate.hpp) and then the level D
+// (level_candidate.hpp) cost a few eigen-solves each, and the first that
+// works is taken as it is, without the polish.
+std::optional<direct_d> direct_candidate(const cmatrix& inverse, const stabilizer_options& options,
+                                         bool real_inverse) {
+  if (inverse.rows() <= unit_step_first_above) return std::nullopt;
+  if (auto candidate = detail::unit_step_candidate(inverse, options.stop)) {
+    std::vector<int> natural(static_cast<std::size_t>(inverse.rows()));
+    std::iota(natural.begin(), natural.end(), 0);
+    return direct_d{std::move(candidate->d), std::move(natural), candidate->min_real_part};
+  }
+  if (options.before_levels) options.before_levels(static_cast<int>(inverse.rows()), real_inverse);
+  if (auto levels = detail::level_candidate(inverse, options.stop)) {
+    return direct_d{std::move(levels->d), std::move(levels->ordering), std::nullopt, levels->ratio};
+  }
+  return std::nullopt;
+}
+
+// Up to level_search_up_to agents the greedy search also runs after a level
+// D, unless `search_after_levels` says no, and its D replaces the level D
+// when its ρ is larger (docs/stabilizers.md §7: the level D's ρ trails the
+// search's there, by a fifth at n = 100).
+std::optional<std::pair<cvector, std::vector<int>>> search_past_levels(
+    const cmatrix& inverse, const stabilizer_options& options, bool real_inverse,
+    const direct_d& levels) {
+  const int n = static_cast<int>(inverse.rows());
+  if (levels.unit_step_min_real_part || n > level_search_up_to) return std::nullopt;
+  if (options.search_after_levels && !options.search_after_levels(n, real_inverse)) {
+    return std::nullopt;
+  }
+  std::string reason;
+  auto searched =
+      real_inverse
+          ? detail::build<double>(inverse, options.screened_candidates, options.stop, reason)
+          : detail::build<complex>(inverse, options.screened_candidates, options.stop, reason);
+  if (!searched) return std::nullopt;
+  options.stop.check("the stabilizer search");
+  const double ratio =
+      eigenvalue_ratio(eigenvalues(cmatrix(searched->first.asDiagonal() * inverse)));
+  if (!(ratio > levels.ratio)) return std::nullopt;
+  return searched;
+}
+
 // The construction of docs/mathematics.md §3 on `inverse` as given (the identity pairing).
 stabilization<single_stabilizer> construct(const cmatrix& inverse,
                                            const stabilizer_options& options) {
@@ -147,18 +205,17 @@ stabilization<single_stabilizer> construct(const cmatrix& inverse,
   }
   const bool complex_d = options.requested_field == field::complex_numbers || !real_inverse;
 
-  // Past n = 64 the greedy search costs seconds and grows as n⁴; the
-  // unit-step D (unit_step_candidate.hpp) costs a few eigen-solves and is
-  // taken as it is, without the polish, when it works.
+  std::optional<direct_d> direct = direct_candidate(inverse, options, real_inverse);
   std::optional<std::pair<cvector, std::vector<int>>> built;
-  std::optional<double> unit_step_min_real_part;  // set when the unit-step D is taken
-  if (inverse.rows() > unit_step_first_above) {
-    if (auto candidate = detail::unit_step_candidate(inverse, options.stop)) {
-      std::vector<int> natural(static_cast<std::size_t>(inverse.rows()));
-      for (std::size_t k = 0; k < natural.size(); ++k) natural[k] = static_cast<int>(k);
-      built.emplace(std::move(candidate->d), std::move(natural));
-      unit_step_min_real_part = candidate->min_real_part;
-    }
+  if (direct) {
+    built = search_past_levels(inverse, options, real_inverse, *direct);
+    if (built) direct.reset();
+  }
+  const bool taken_direct = direct.has_value();
+  std::optional<double> unit_step_min_real_part;
+  if (direct) {
+    built.emplace(std::move(direct->d), std::move(direct->ordering));
+    unit_step_min_real_part = direct->unit_step_min_real_part;
   }
   std::string reason;
   if (!built) {
@@ -193,7 +250,7 @@ stabilization<single_stabilizer> construct(const cmatrix& inverse,
   // The unpolished D is verified only when the polished one cannot be
   // taken without comparing it: unstable, or without a certificate.
   std::optional<single_stabilizer> polished;
-  if (options.polish && !unit_step_min_real_part) {
+  if (options.polish && !taken_direct) {
     // Each polish iteration costs an eigen-decomposition, O(n³): fewer of
     // them for large n keeps the polish a fraction of the construction.
     const double n = static_cast<double>(inverse.rows());

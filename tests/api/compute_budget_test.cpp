@@ -58,10 +58,20 @@ std::string slug_of(const api::response& r) {
       std::string("urn:formation:problem:").size());
 }
 
-// The paper's chain order (the given pairing): the costly construction
-// these tests need; the matched pairing stabilizes Jacobi n = 150 in a
+// A Jacobi chain in reversed order (n−1, …, 1, 0) with the given pairing:
+// neither the unit-step nor the level D handles its Φ⁻¹ (the level D finds
+// no triangular level in it), so it takes the costly greedy search these
+// tests need, seconds at n = 150. The paper's order takes the level D, a
 // fraction of a second.
-json jacobi(int n) { return {{"transform", {{"kind", "jacobi"}, {"n", n}}}, {"pairing", "given"}}; }
+json reversed_chain(int n) {
+  json order = json::array();
+  for (int i = n - 1; i >= 0; --i) order.push_back(i);
+  return {{"kind", "jacobi"}, {"n", n}, {"order", order}};
+}
+json jacobi(int n) { return {{"transform", reversed_chain(n)}, {"pairing", "given"}}; }
+json paper_order(int n) {
+  return {{"transform", {{"kind", "jacobi"}, {"n", n}}}, {"pairing", "given"}};
+}
 
 json wait_until_done(client& c, const std::string& location, double seconds) {
   const auto start = clock_type::now();
@@ -92,9 +102,9 @@ TEST(ComputeBudget, AStabilizerOverTheCostModelIsRefusedBeforeItRuns) {
   EXPECT_NE(detail.find("--max-compute-seconds"), std::string::npos) << detail;
 }
 
-// The paper's chain order: the unit-step D fails and the O(n⁴) greedy
-// search is refused when the search comes to it, not after the deadline.
-TEST(ComputeBudget, TheGreedySearchIsRefusedWhenTheUnitStepDFails) {
+// The unit-step and the level D fail and the O(n⁴) greedy search is refused
+// when the search comes to it, not after the deadline.
+TEST(ComputeBudget, TheGreedySearchIsRefusedWhenTheUnitStepAndLevelDFail) {
   client c(with(2.0));
   const auto start = clock_type::now();
   const api::response r = c.post("/api/v1/stabilizers", jacobi(100));
@@ -102,6 +112,29 @@ TEST(ComputeBudget, TheGreedySearchIsRefusedWhenTheUnitStepDFails) {
   ASSERT_EQ(r.status, 422) << r.body;
   EXPECT_EQ(slug_of(r), "too-costly");
   EXPECT_NE(body_of(r).at("detail").get<std::string>().find("greedy"), std::string::npos);
+}
+
+// The paper's chain order takes the level D after the unit-step D fails:
+// admitted when it comes to it, and refused there when what is left of the
+// limit does not cover it.
+TEST(ComputeBudget, ThePapersChainOrderTakesTheLevelDAtItsOwnCost) {
+  {
+    client c(with(2.0));
+    const auto start = clock_type::now();
+    const api::response r = c.post("/api/v1/stabilizers", paper_order(100));
+    EXPECT_LT(seconds_since(start), 1.5);
+    ASSERT_EQ(r.status, 201) << r.body;
+    EXPECT_EQ(body_of(r).at("pairing").size(), 100U);
+  }
+  // n = 300: the first try (1.19 s) fits in 1.5 s, the level D (1.35 s)
+  // does not fit in what is left after it.
+  client c(with(1.5));
+  const api::response r = c.post("/api/v1/stabilizers", paper_order(300));
+  ASSERT_EQ(r.status, 422) << r.body;
+  EXPECT_EQ(slug_of(r), "too-costly");
+  EXPECT_NE(body_of(r).at("detail").get<std::string>().find("level stabilizer at n = 300"),
+            std::string::npos)
+      << r.body;
 }
 
 // Admission fooled (a machine declared a million times faster): the
@@ -203,12 +236,13 @@ TEST(ComputeBudget, DeleteDuringThePreRunChecksAnswersPromptly) {
 }
 
 // A simulation's own stabilizer has no admission step by step: its worst
-// case must fit (the greedy search, unless the chain is the last-agent-first
-// one). A stabilizer computed apart (budgeted) and given by id runs.
+// case must fit (the greedy search, unless the chain is in the paper's or
+// the last-agent-first order). A stabilizer computed apart (budgeted) and
+// given by id runs.
 TEST(ComputeBudget, ASimulationsOwnStabilizerIsAdmittedAtItsWorstCase) {
   client c(with(30));
   const int n = 200;
-  json run = {{"transform", {{"kind", "jacobi"}, {"n", n}}},
+  json run = {{"transform", reversed_chain(n)},
               {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", n}, {"side", 1.5}}}}},
               {"duration", 0.2},
               {"sample_interval", 0.1}};
@@ -220,6 +254,13 @@ TEST(ComputeBudget, ASimulationsOwnStabilizerIsAdmittedAtItsWorstCase) {
   EXPECT_NE(body_of(refused).at("detail").get<std::string>().find("stabilizer_id"),
             std::string::npos);
 
+  // The paper's order takes the level D (given pairing) or the unit-step D
+  // of the matched pairing: admitted at their cost.
+  json natural = run;
+  natural["transform"].erase("order");
+  EXPECT_EQ(c.post("/api/v1/simulations", natural).status, 201);
+  natural["pairing"] = "given";
+  EXPECT_EQ(c.post("/api/v1/simulations", natural).status, 201);
   json order = json::array({n - 1});
   for (int i = 0; i < n - 1; ++i) order.push_back(i);
   run["transform"]["order"] = order;
@@ -241,8 +282,8 @@ TEST(ComputeBudget, TheDeadlineStopsASimulationsOwnStabilizer) {
   client c(with(0.5, 1e6));
   const int n = 150;
   const json run = {
-      {"transform", {{"kind", "jacobi"}, {"n", n}}},
-      {"pairing", "given"},  // the chain order's greedy search: seconds at n = 150
+      {"transform", reversed_chain(n)},
+      {"pairing", "given"},  // the greedy search: seconds at n = 150
       {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", n}, {"side", 1.5}}}}},
       {"duration", 0.2},
       {"sample_interval", 0.1}};
@@ -281,8 +322,8 @@ TEST(ComputeBudget, TheDeadlineStopsALiveStreamsSetup) {
   client c(with(0.5, 1e6));
   const int n = 150;
   const json run = {
-      {"transform", {{"kind", "jacobi"}, {"n", n}}},
-      {"pairing", "given"},  // the chain order's greedy search: seconds at n = 150
+      {"transform", reversed_chain(n)},
+      {"pairing", "given"},  // the greedy search: seconds at n = 150
       {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", n}, {"side", 1.5}}}}},
       {"duration", 0.2},
       {"sample_interval", 0.1}};

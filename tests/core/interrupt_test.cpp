@@ -75,7 +75,10 @@ TEST(Interrupt, IsNotAPreconditionError) {
 // The paper's chain order at n = 150 needs the O(n⁴) greedy search (about a
 // minute uninterrupted): the search stops at its 40th question.
 TEST(Interrupt, StopsTheGreedyStabilizerSearch) {
-  const transform t = transform::jacobi(150);
+  // The reversed chain: neither the unit-step nor the level D handles it.
+  std::vector<int> reversed(150);
+  for (int k = 0; k < 150; ++k) reversed[static_cast<std::size_t>(k)] = 149 - k;
+  const transform t = transform::jacobi(150, {}, reversed);
   const countdown c(40);
   stabilizer_options options;
   options.stop = c.make();

@@ -422,18 +422,73 @@ TEST(StabilizeSingle, LastAgentFirstJacobiGetsTheUnitStepDUpTo200) {
   }
 }
 
-// The natural chain defeats the unit-step D (its Φ⁻¹ is Hessenberg with a
-// large subdiagonal); the greedy search takes over and still finds one.
-TEST(StabilizeSingle, NaturalJacobiAboveTheUnitStepThresholdFallsBackToTheSearch) {
-  const int n = unit_step_first_above + 4;
-  const transform t = transform::jacobi(n);
-  stabilizer_options options;
-  options.polish = false;
-  const single_stabilizer s = expect_found(stabilize_single(t, options));
-  if (s.d.size() == 0) return;
-  EXPECT_TRUE(check(t.inverse(), s.d).stable);
-  // not the unit-step shape: the magnitudes of the leading entries differ
-  EXPECT_GT(s.d.head(n - 1).cwiseAbs().maxCoeff() / s.d.head(n - 1).cwiseAbs().minCoeff(), 2.0);
+// The paper's chain order defeats the unit-step D (its Φ⁻¹ is Hessenberg
+// with a large subdiagonal); the level D takes over, without the greedy
+// search: every even index but the last in one level with d_i a_ii equal,
+// the odd ones and the centroid in a slower one, the same c times their
+// Schur complement's pivots, computed here. The eigenvalue ratio is far
+// above the greedy search's 4.2e-7 at n = 200 (docs/performance.md), and
+// the result is checked independently and certified.
+TEST(StabilizeSingle, ThePapersJacobiChainAboveTheUnitStepThresholdGetsTheLevelD) {
+  for (const int n : {unit_step_first_above + 4, 100, 200}) {
+    SCOPED_TRACE("n = " + std::to_string(n));
+    const transform t = transform::jacobi(n);
+    stabilizer_options options;
+    options.before_search = [](int, bool) { FAIL() << "the greedy search was reached"; };
+    options.search_after_levels = [](int, bool) { return false; };
+    bool levels_announced = false;
+    options.before_levels = [&](int agents, bool real) { levels_announced = agents == n && real; };
+    const single_stabilizer s = expect_found(stabilize_single(t, options));
+    if (s.d.size() == 0) continue;
+    EXPECT_TRUE(levels_announced);
+    EXPECT_TRUE(s.real);
+    const cmatrix& a = t.inverse();
+    std::vector<int> fast, slow;
+    for (int i = 0; i < n; ++i) (i % 2 == 0 && i < n - 1 ? fast : slow).push_back(i);
+    const cmatrix schur =
+        a(slow, slow) - a(slow, fast) * a(fast, fast).fullPivLu().solve(cmatrix(a(fast, slow)));
+    const complex unit = s.d(fast[0]) * a(fast[0], fast[0]);
+    for (const int i : fast) EXPECT_NEAR(std::abs(s.d(i) * a(i, i) - unit), 0.0, 1e-9);
+    const complex c = s.d(slow[0]) * schur(0, 0) / unit;
+    EXPECT_GT(c.real(), 0.0);
+    EXPECT_LT(c.real(), 1.0);
+    for (std::size_t p = 0; p < slow.size(); ++p) {
+      const auto q = static_cast<Eigen::Index>(p);
+      EXPECT_NEAR(std::abs(s.d(slow[p]) * schur(q, q) / unit - c), 0.0, 1e-9);
+    }
+    const independent_check check_result = check(a, s.d);
+    EXPECT_TRUE(check_result.stable);
+    EXPECT_GT(check_result.eigenvalue_ratio, 0.01);
+    EXPECT_TRUE(s.verified.certificate.certified);
+  }
+}
+
+// Up to level_search_up_to the greedy search runs after the level D as well
+// (asked first) and the larger ρ wins; past it, it is not asked.
+TEST(StabilizeSingle, TheSearchAfterALevelDKeepsTheLargerRatio) {
+  for (const int n : {unit_step_first_above + 4, level_search_up_to + 1}) {
+    SCOPED_TRACE("n = " + std::to_string(n));
+    const transform t = transform::jacobi(n);
+    stabilizer_options levels_only;
+    levels_only.polish = false;
+    levels_only.search_after_levels = [](int, bool) { return false; };
+    const single_stabilizer level_d = expect_found(stabilize_single(t, levels_only));
+    stabilizer_options both = levels_only;
+    int asked = 0;
+    both.search_after_levels = [&](int agents, bool real) {
+      ++asked;
+      EXPECT_EQ(agents, n);
+      EXPECT_TRUE(real);
+      return true;
+    };
+    const single_stabilizer best = expect_found(stabilize_single(t, both));
+    if (level_d.d.size() == 0 || best.d.size() == 0) continue;
+    EXPECT_EQ(asked, n <= level_search_up_to ? 1 : 0);
+    const double level_ratio = check(t.inverse(), level_d.d).eigenvalue_ratio;
+    const independent_check c = check(t.inverse(), best.d);
+    EXPECT_TRUE(c.stable);
+    EXPECT_GE(c.eigenvalue_ratio, level_ratio * (1.0 - 1e-6));
+  }
 }
 
 }  // namespace

@@ -82,7 +82,10 @@ namespace cost {
 // The stabilizer's first attempt: the unit-step D above
 // core::unit_step_first_above agents (O(n³)), the greedy search below.
 [[nodiscard]] double stabilizer_first_try(int n, bool real);
-// The greedy search with its polish, O(n⁴): what a failed unit-step D leads to.
+// The level D, O(n³): what a failed unit-step D leads to first.
+[[nodiscard]] double level_candidate(int n, bool real);
+// The greedy search with its polish, O(n⁴): what a failed unit-step and
+// level D lead to.
 [[nodiscard]] double greedy_search(int n, bool real);
 // A stabilizer's check from scratch: eigenvalues twice and a Lyapunov
 // certificate, of n×n (single) or 2n×2n (double integrator).

@@ -56,9 +56,18 @@ struct stabilizer_options {
   interrupt stop;
   // Called with n and whether the arithmetic is real just before the
   // O(n⁴) greedy search starts (at once up to unit_step_first_above agents,
-  // after a failed unit-step D above): a caller with a work budget refuses
-  // the search there by throwing.
+  // after a failed unit-step and level D above): a caller with a work budget
+  // refuses the search there by throwing. (After a level D that was found,
+  // search_after_levels is asked instead.)
   std::function<void(int n, bool real)> before_search;
+  // Called with n and whether the arithmetic is real just before the level
+  // D (O(n³), above unit_step_first_above after a failed unit-step D) is
+  // tried: a caller with a work budget admits it there.
+  std::function<void(int n, bool real)> before_levels;
+  // Asked with n and whether the arithmetic is real when a level D was found
+  // at n ≤ level_search_up_to: whether the greedy search may also run (it
+  // replaces the level D when its ρ is larger). Unset: it runs.
+  std::function<bool(int n, bool real)> search_after_levels;
 };
 
 struct single_stabilizer {
@@ -84,9 +93,13 @@ template <class T>
 using stabilization = std::variant<T, no_stabilizer>;
 
 // Above this n, the unit-step D (docs/mathematics.md §3 with every step but the last of
-// size 1: D = diag(s̄_k/|s_k|, …, c·s̄_n/|s_n|²)) is tried first, in O(n³);
-// the greedy search, O(n⁴), runs only when it fails.
+// size 1: D = diag(s̄_k/|s_k|, …, c·s̄_n/|s_n|²)) is tried first, in O(n³),
+// then the level D (§3, "Levels"), also O(n³); the greedy search, O(n⁴),
+// runs only when both fail.
 inline constexpr int unit_step_first_above = 64;
+// Up to this n the greedy search also runs after a level D was found, for a
+// larger ρ (docs/stabilizers.md §7); past it the level D is taken as it is.
+inline constexpr int level_search_up_to = 128;
 
 // `inverse` is A = Φ⁻¹ (square, finite; checked). A singular A or a zero
 // diagonal is a proved impossibility, not an exception.

@@ -31,7 +31,7 @@ namespace formation::core {
 enum class design_objective { margin, lq, transient, assign };
 
 struct design_options {
-  // The construction: field, pairing, polish, stop, before_search. Its
+  // The construction: field, pairing, polish, stop, the budget hooks. Its
   // `rate` is the design's rate (see above for each objective).
   stabilizer_options construction;
   design_objective objective = design_objective::margin;
