@@ -154,6 +154,16 @@ void BM_single_jacobi_natural(benchmark::State& state) {
 }
 BENCHMARK(BM_single_jacobi_natural)->Arg(100)->Arg(200)->Unit(benchmark::kMillisecond);
 
+// (d''') The same with the level D alone: the greedy search that runs after
+// it up to level_search_up_to is vetoed.
+void BM_single_jacobi_levels(benchmark::State& state) {
+  const auto n = static_cast<int>(state.range(0));
+  fc::stabilizer_options options;
+  options.search_after_levels = [](int, bool) { return false; };
+  guarded(state, [&] { run_single(state, fc::transform::jacobi(n), options); });
+}
+BENCHMARK(BM_single_jacobi_levels)->Arg(100)->Arg(200)->Unit(benchmark::kMillisecond);
+
 // Registers `function` at n = 200, one iteration, only when the environment
 // variable FORMATION_BENCH_LARGE is set.
 bool register_large(const char* name, void (*function)(benchmark::State&)) {

@@ -7,7 +7,7 @@
 // time scales: the eigenvalues of DA tend to c^ℓ, level by level, as c → 0.
 // A few c are tried with true eigenvalues, O(n³) each, instead of the
 // greedy search's O(n⁴). Jacobi transforms in the paper's chain order have
-// two levels (docs/stabilizers.md §7).
+// two levels (docs/stabilizers.md §8).
 #include <optional>
 #include <vector>
 

@@ -169,7 +169,7 @@ std::optional<direct_d> direct_candidate(const cmatrix& inverse, const stabilize
 
 // Up to level_search_up_to agents the greedy search also runs after a level
 // D, unless `search_after_levels` says no, and its D replaces the level D
-// when its ρ is larger (docs/stabilizers.md §7: the level D's ρ trails the
+// when its ρ is larger (docs/stabilizers.md §8: the level D's ρ trails the
 // search's there, by a fifth at n = 100).
 std::optional<std::pair<cvector, std::vector<int>>> search_past_levels(
     const cmatrix& inverse, const stabilizer_options& options, bool real_inverse,

@@ -98,7 +98,7 @@ using stabilization = std::variant<T, no_stabilizer>;
 // runs only when both fail.
 inline constexpr int unit_step_first_above = 64;
 // Up to this n the greedy search also runs after a level D was found, for a
-// larger ρ (docs/stabilizers.md §7); past it the level D is taken as it is.
+// larger ρ (docs/stabilizers.md §8); past it the level D is taken as it is.
 inline constexpr int level_search_up_to = 128;
 
 // `inverse` is A = Φ⁻¹ (square, finite; checked). A singular A or a zero
