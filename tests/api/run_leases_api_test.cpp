@@ -92,6 +92,12 @@ TEST(RunLeases, ARunIsFollowedAndCancelledThroughAnotherServer) {
   EXPECT_EQ(body_of(cancelled).at("id"), location.substr(location.rfind('/') + 1));
   EXPECT_EQ(body_of(a.call("GET", location)).at("status"), "cancelled");
   const std::string id = body_of(cancelled).at("id");
+  // The run stores its final document, then releases its lease: the DELETE
+  // may answer between the two.
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (a.db.lease_of(id).has_value() && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
   EXPECT_FALSE(a.db.lease_of(id).has_value()) << "the run's end releases its lease";
   EXPECT_EQ(b.call("GET", location + "/trajectory").status, 200);  // what was computed is kept
 }
