@@ -116,8 +116,9 @@ TEST(LevelCandidate, PropertyLevelsAreTriangularSetsOfTheSchurComplements) {
 }
 
 // In the paper's chain order Φ⁻¹ is upper Hessenberg: indices that are not
-// neighbours form a triangular set, the even ones first (n − 1, the
-// centroid, closes a cycle with n − 2). What remains is triangular too.
+// neighbours form a triangular set, the even ones first (at n = 8 the
+// centroid, 7, closes a cycle with 6; at n = 9 it is 8 and joins them).
+// What remains is triangular too.
 TEST(LevelCandidate, ThePapersChainOrderHasTwoLevelsEvenThenOdd) {
   const fc::transform t = fc::transform::jacobi(8);
   const std::vector<fd::level> levels = fd::triangular_levels(t.inverse(), fc::interrupt{});
@@ -125,6 +126,11 @@ TEST(LevelCandidate, ThePapersChainOrderHasTwoLevelsEvenThenOdd) {
   EXPECT_EQ(levels[0].indices, (std::vector<int>{0, 2, 4, 6}));
   EXPECT_EQ(levels[1].indices, (std::vector<int>{1, 3, 5, 7}));
   expect_levels_of(t.inverse(), levels);
+  const fc::transform odd = fc::transform::jacobi(9);
+  const std::vector<fd::level> of_odd = fd::triangular_levels(odd.inverse(), fc::interrupt{});
+  ASSERT_EQ(of_odd.size(), 2U);
+  EXPECT_EQ(of_odd[0].indices, (std::vector<int>{0, 2, 4, 6, 8}));
+  EXPECT_EQ(of_odd[1].indices, (std::vector<int>{1, 3, 5, 7}));
 }
 
 // A dense matrix has no triangular set of two indices: n levels of one, more

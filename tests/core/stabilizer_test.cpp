@@ -424,13 +424,13 @@ TEST(StabilizeSingle, LastAgentFirstJacobiGetsTheUnitStepDUpTo200) {
 
 // The paper's chain order defeats the unit-step D (its Φ⁻¹ is Hessenberg
 // with a large subdiagonal); the level D takes over, without the greedy
-// search: every even index but the last in one level with d_i a_ii equal,
-// the odd ones and the centroid in a slower one, the same c times their
-// Schur complement's pivots, computed here. The eigenvalue ratio is far
+// search: the even indices in one level with d_i a_ii equal, the odd ones
+// in a slower one, the same c times their Schur complement's pivots,
+// computed here. The eigenvalue ratio is far
 // above the greedy search's 4.2e-7 at n = 200 (docs/performance.md), and
 // the result is checked independently and certified.
 TEST(StabilizeSingle, ThePapersJacobiChainAboveTheUnitStepThresholdGetsTheLevelD) {
-  for (const int n : {unit_step_first_above + 4, 100, 200}) {
+  for (const int n : {unit_step_first_above + 4, 100, 101, 200}) {
     SCOPED_TRACE("n = " + std::to_string(n));
     const transform t = transform::jacobi(n);
     stabilizer_options options;
@@ -444,7 +444,7 @@ TEST(StabilizeSingle, ThePapersJacobiChainAboveTheUnitStepThresholdGetsTheLevelD
     EXPECT_TRUE(s.real);
     const cmatrix& a = t.inverse();
     std::vector<int> fast, slow;
-    for (int i = 0; i < n; ++i) (i % 2 == 0 && i < n - 1 ? fast : slow).push_back(i);
+    for (int i = 0; i < n; ++i) (i % 2 == 0 ? fast : slow).push_back(i);
     const cmatrix schur =
         a(slow, slow) - a(slow, fast) * a(fast, fast).fullPivLu().solve(cmatrix(a(fast, slow)));
     const complex unit = s.d(fast[0]) * a(fast[0], fast[0]);
