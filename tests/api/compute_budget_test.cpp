@@ -116,19 +116,23 @@ TEST(ComputeBudget, TheGreedySearchIsRefusedWhenTheUnitStepAndLevelDFail) {
 
 // The paper's chain order takes the level D after the unit-step D fails:
 // admitted when it comes to it, and refused there when what is left of the
-// limit does not cover it.
+// limit does not cover it. The figures keep clear of how long a sanitizer
+// build takes.
 TEST(ComputeBudget, ThePapersChainOrderTakesTheLevelDAtItsOwnCost) {
   {
-    client c(with(2.0));
-    const auto start = clock_type::now();
+    // n = 100: the level D (0.05 s by the model) fits in 10 s, the search
+    // after it (13 s) does not, so the level D is the answer: its ordering
+    // is level by level, the even indices first.
+    client c(with(10.0));
     const api::response r = c.post("/api/v1/stabilizers", paper_order(100));
-    EXPECT_LT(seconds_since(start), 1.5);
     ASSERT_EQ(r.status, 201) << r.body;
-    EXPECT_EQ(body_of(r).at("pairing").size(), 100U);
+    const json ordering = body_of(r).at("ordering");
+    ASSERT_EQ(ordering.size(), 100U);
+    for (int k = 0; k < 50; ++k) EXPECT_EQ(ordering[static_cast<std::size_t>(k)], 2 * k);
   }
-  // n = 300: the first try (1.19 s) fits in 1.5 s, the level D (1.35 s)
-  // does not fit in what is left after it.
-  client c(with(1.5));
+  // n = 300 on a machine declared 80 times slower: the first try (95 s)
+  // fits in 100 s, the level D (108 s) does not fit at all.
+  client c(with(100.0, 1.0 / 80.0));
   const api::response r = c.post("/api/v1/stabilizers", paper_order(300));
   ASSERT_EQ(r.status, 422) << r.body;
   EXPECT_EQ(slug_of(r), "too-costly");
