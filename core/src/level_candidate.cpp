@@ -114,7 +114,6 @@ std::optional<level_d> level_candidate(const cmatrix& a, const interrupt& stop) 
     return d;
   };
   std::optional<level_d> best;
-  double best_ratio = 0.0;
   double best_log_c = 0.0;
   // Returns ρ of the trial at c = 10^log_c (−∞ when unstable) and keeps the best.
   auto trial = [&](double log_c) {
@@ -126,8 +125,7 @@ std::optional<level_d> level_candidate(const cmatrix& a, const interrupt& stop) 
       return -std::numeric_limits<double>::infinity();
     }
     const double rho = eigenvalue_ratio(lambda);
-    if (rho > best_ratio) {
-      best_ratio = rho;
+    if (rho > (best ? best->ratio : 0.0)) {
       best_log_c = log_c;
       best = level_d{d, {}, static_cast<int>(levels.size()), lambda.real().minCoeff(), rho};
     }

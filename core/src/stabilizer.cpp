@@ -167,6 +167,15 @@ std::optional<direct_d> direct_candidate(const cmatrix& inverse, const stabilize
   return std::nullopt;
 }
 
+// The greedy search of greedy_builder.hpp, in real arithmetic for a real A.
+std::optional<std::pair<cvector, std::vector<int>>> greedy_search(
+    const cmatrix& inverse, const stabilizer_options& options, bool real_inverse,
+    std::string& reason) {
+  return real_inverse
+             ? detail::build<double>(inverse, options.screened_candidates, options.stop, reason)
+             : detail::build<complex>(inverse, options.screened_candidates, options.stop, reason);
+}
+
 // Up to level_search_up_to agents the greedy search also runs after a level
 // D, unless `search_after_levels` says no, and its D replaces the level D
 // when its ρ is larger (docs/stabilizers.md §8: the level D's ρ trails the
@@ -180,10 +189,7 @@ std::optional<std::pair<cvector, std::vector<int>>> search_past_levels(
     return std::nullopt;
   }
   std::string reason;
-  auto searched =
-      real_inverse
-          ? detail::build<double>(inverse, options.screened_candidates, options.stop, reason)
-          : detail::build<complex>(inverse, options.screened_candidates, options.stop, reason);
+  auto searched = greedy_search(inverse, options, real_inverse, reason);
   if (!searched) return std::nullopt;
   options.stop.check("the stabilizer search");
   const double ratio =
@@ -207,13 +213,10 @@ stabilization<single_stabilizer> construct(const cmatrix& inverse,
 
   std::optional<direct_d> direct = direct_candidate(inverse, options, real_inverse);
   std::optional<std::pair<cvector, std::vector<int>>> built;
-  if (direct) {
-    built = search_past_levels(inverse, options, real_inverse, *direct);
-    if (built) direct.reset();
-  }
-  const bool taken_direct = direct.has_value();
+  if (direct) built = search_past_levels(inverse, options, real_inverse, *direct);
+  const bool taken_direct = direct && !built;
   std::optional<double> unit_step_min_real_part;
-  if (direct) {
+  if (taken_direct) {
     built.emplace(std::move(direct->d), std::move(direct->ordering));
     unit_step_min_real_part = direct->unit_step_min_real_part;
   }
@@ -221,10 +224,7 @@ stabilization<single_stabilizer> construct(const cmatrix& inverse,
   if (!built) {
     if (options.before_search)
       options.before_search(static_cast<int>(inverse.rows()), real_inverse);
-    built =
-        real_inverse
-            ? detail::build<double>(inverse, options.screened_candidates, options.stop, reason)
-            : detail::build<complex>(inverse, options.screened_candidates, options.stop, reason);
+    built = greedy_search(inverse, options, real_inverse, reason);
   }
   if (!built)
     return no_stabilizer{failure_kind::not_found, reason + tiny_diagonal_finding(inverse)};
