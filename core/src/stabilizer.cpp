@@ -168,9 +168,10 @@ std::optional<direct_d> direct_candidate(const cmatrix& inverse, const stabilize
 }
 
 // The greedy search of greedy_builder.hpp, in real arithmetic for a real A.
-std::optional<std::pair<cvector, std::vector<int>>> greedy_search(
-    const cmatrix& inverse, const stabilizer_options& options, bool real_inverse,
-    std::string& reason) {
+std::optional<std::pair<cvector, std::vector<int>>> greedy_search(const cmatrix& inverse,
+                                                                  const stabilizer_options& options,
+                                                                  bool real_inverse,
+                                                                  std::string& reason) {
   return real_inverse
              ? detail::build<double>(inverse, options.screened_candidates, options.stop, reason)
              : detail::build<complex>(inverse, options.screened_candidates, options.stop, reason);
