@@ -120,10 +120,12 @@ TEST(ComputeBudget, TheGreedySearchIsRefusedWhenTheUnitStepAndLevelDFail) {
 // build takes.
 TEST(ComputeBudget, ThePapersChainOrderTakesTheLevelDAtItsOwnCost) {
   {
-    // n = 100: the level D (0.05 s by the model) fits in 10 s, the search
-    // after it (13 s) does not, so the level D is the answer: its ordering
-    // is level by level, the even indices first.
-    client c(with(10.0));
+    // n = 100 on a machine declared 4 times slower: the level D (0.2 s by
+    // the model) fits in 40 s, the search after it (52 s) does not, so the
+    // level D is the answer: its ordering is level by level, the even
+    // indices first. The level D and its quality report take about 1 s of
+    // a release build and up to 10 s of a sanitizer build under load.
+    client c(with(40.0, 0.25));
     const api::response r = c.post("/api/v1/stabilizers", paper_order(100));
     ASSERT_EQ(r.status, 201) << r.body;
     const json ordering = body_of(r).at("ordering");
