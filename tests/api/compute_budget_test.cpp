@@ -124,7 +124,7 @@ TEST(ComputeBudget, ThePapersChainOrderTakesTheLevelDAtItsOwnCost) {
     // the model) fits in 40 s, the search after it (52 s) does not, so the
     // level D is the answer: its ordering is level by level, the even
     // indices first. The level D and its quality report take about 1 s of
-    // a release build and up to 10 s of a sanitizer build under load.
+    // a release build and more than 10 s of a sanitizer build under load.
     client c(with(40.0, 0.25));
     const api::response r = c.post("/api/v1/stabilizers", paper_order(100));
     ASSERT_EQ(r.status, 201) << r.body;
