@@ -242,12 +242,12 @@ void BM_double_jacobi_6(benchmark::State& state) {
 }
 BENCHMARK(BM_double_jacobi_6)->Unit(benchmark::kMillisecond);
 
-// The quality report (quality.hpp) of the stabilizer of the Jacobi transform
-// in the last-agent-first order; the stabilizer is found outside the timed
-// loop. Counters: the guaranteed transient peak and the stability radius.
-void run_quality_jacobi(benchmark::State& state, int n) {
-  const fc::transform t = fc::transform::jacobi(n, {}, fc::transform::last_agent_first(n));
-  const auto result = fc::stabilize_single(t);
+// The quality report (quality.hpp) of the stabilizer of `t`; the
+// stabilizer is found outside the timed loop. Counters: the guaranteed
+// transient peak and the stability radius.
+void run_quality(benchmark::State& state, const fc::transform& t,
+                 const fc::stabilizer_options& options = {}) {
+  const auto result = fc::stabilize_single(t, options);
   const auto* found = std::get_if<fc::single_stabilizer>(&result);
   if (found == nullptr) {
     state.SkipWithError("no stabilizer found");
@@ -259,10 +259,15 @@ void run_quality_jacobi(benchmark::State& state, int n) {
     const double peak = report.peak.upper;
     benchmark::DoNotOptimize(peak);
   }
-  state.counters["n"] = n;
+  state.counters["n"] = static_cast<double>(t.size());
   state.counters["peak"] = report.peak.upper;
   state.counters["radius"] = report.stability_radius;
   state.counters["decay"] = report.decay_rate;
+}
+
+// The Jacobi transform in the last-agent-first order.
+void run_quality_jacobi(benchmark::State& state, int n) {
+  run_quality(state, fc::transform::jacobi(n, {}, fc::transform::last_agent_first(n)));
 }
 
 void BM_quality_report_jacobi_20(benchmark::State& state) {
@@ -274,6 +279,22 @@ void BM_quality_report_jacobi_100(benchmark::State& state) {
   guarded(state, [&] { run_quality_jacobi(state, 100); });
 }
 BENCHMARK(BM_quality_report_jacobi_100)->Unit(benchmark::kMillisecond);
+
+// The paper's chain order at n = 100 with the given pairing: the greedy
+// search's D (the default there), then the level D alone. Both are far
+// from normal (transient peaks near 190 and 130), which makes the
+// guaranteed peak's march long.
+void BM_quality_report_jacobi_natural_100(benchmark::State& state) {
+  guarded(state, [&] { run_quality(state, fc::transform::jacobi(100)); });
+}
+BENCHMARK(BM_quality_report_jacobi_natural_100)->Unit(benchmark::kMillisecond);
+
+void BM_quality_report_jacobi_levels_100(benchmark::State& state) {
+  fc::stabilizer_options options;
+  options.search_after_levels = [](int, bool) { return false; };
+  guarded(state, [&] { run_quality(state, fc::transform::jacobi(100), options); });
+}
+BENCHMARK(BM_quality_report_jacobi_levels_100)->Unit(benchmark::kMillisecond);
 
 // GET …/transient's curve: 201 points of ‖e^{−Kt}‖₂ for Jacobi n = 20 and
 // 100 with the default stabilizer, over 20 time constants; the cost model

@@ -1,6 +1,8 @@
 // The transient peak and the stability radius of the quality report, and
 // the transient curve (docs/stabilizers.md).
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -44,43 +46,107 @@ struct norm_bounds {
   double upper = 0.0;  // ≥ ‖E‖₂
 };
 
-// ‖E‖₂ bracketed by power iteration on B = EᴴE from the warm start v.
-// With θ = vᴴBv, ρ = ‖Bv − θv‖ and the rest of B, compressed to v⊥, at most
-// its trace ‖E‖_F² − θ =: β, λ_max(B) ≤ λ_max([[θ, ρ], [ρ, β]]): tight when
-// one singular value dominates. Otherwise the eigenvalues of B decide.
+// √(c² + δ) ≥ ‖E‖₂ when the Cholesky factorisation of A = c²I − EᴴE (as
+// computed) succeeds, +∞ otherwise. Success proves A + ΔA ≻ 0 for the
+// factorisation's backward error ΔA and the product's rounding ΔB, with
+// ‖ΔA‖₂ + ‖ΔB‖₂ ≤ γ_{n+1}(tr A + 2‖E‖_F²) =: δ (Higham, Thm 10.3), so
+// λ_max(EᴴE) < c² + δ.
 template <class M>
-using column_of = Eigen::Matrix<typename M::Scalar, Eigen::Dynamic, 1>;
+double proved_norm_bound(const M& e, double c) {
+  const Eigen::Index n = e.cols();
+  M a = M::Zero(n, n);
+  a.template selfadjointView<Eigen::Lower>().rankUpdate(e.adjoint(), -1.0);
+  a.diagonal().array() += c * c;
+  const Eigen::LLT<M, Eigen::Lower> cholesky(a);
+  if (cholesky.info() != Eigen::Success) return infinity;
+  const double size = static_cast<double>(n);
+  const double frobenius2 = e.squaredNorm();
+  const double delta = 2.0 * (size + 1.0) * eps * (size * c * c + frobenius2);
+  return std::sqrt(c * c + delta);
+}
 
+// ‖E‖₂ bracketed by subspace iteration on B = EᴴE from the warm basis V
+// (orthonormal, n × b; empty: started from the b columns of E largest in
+// norm). With Θ = VᴴBV, R = BV − VΘ and the rest of B, compressed to V⊥,
+// at most its trace β = ‖E‖_F² − tr Θ (B ⪰ 0), every unit x = Va + V⊥c has
+// xᴴBx ≤ λ_max(Θ)|a|² + 2‖R‖_F|a||c| + β|c|², so
+// λ_max(Θ) ≤ λ_max(B) ≤ λ_max([[λ_max(Θ), ‖R‖_F], [‖R‖_F, β]]): tight once
+// V holds the singular vectors whose squares make up most of ‖E‖_F². When
+// they do not and λ_max(Θ) has settled, proved_norm_bound tries the upper
+// end; when that fails too, the eigenvalues of B decide.
 template <class M>
-norm_bounds bracket_norm(const M& e, column_of<M>& v, double precision) {
-  using vector = column_of<M>;
+norm_bounds bracket_norm(const M& e, M& basis, double precision) {
+  const Eigen::Index n = e.cols();
+  const Eigen::Index b = std::min<Eigen::Index>(n, 8);
+  if (basis.cols() != b) {
+    std::vector<Eigen::Index> columns(static_cast<std::size_t>(n));
+    for (Eigen::Index i = 0; i < n; ++i) columns[static_cast<std::size_t>(i)] = i;
+    const rvector norms = e.colwise().squaredNorm().transpose();
+    std::partial_sort(columns.begin(), columns.begin() + b, columns.end(),
+                      [&](Eigen::Index x, Eigen::Index y) { return norms(x) > norms(y); });
+    basis = M::Zero(n, b);
+    for (Eigen::Index i = 0; i < b; ++i) basis(columns[static_cast<std::size_t>(i)], i) = 1.0;
+  }
   const double frobenius2 = e.squaredNorm();
   norm_bounds out;
+  double previous = 0.0;
   for (int iteration = 0; iteration < 40; ++iteration) {
-    const vector w = e * v;
-    const vector z = e.adjoint() * w;
-    const double theta = w.squaredNorm();
-    const double rho = (z - theta * v).norm();
-    const double beta = std::max(0.0, frobenius2 - theta);
-    const double half_gap = 0.5 * (theta - beta);
-    const double upper2 = 0.5 * (theta + beta) + std::sqrt(half_gap * half_gap + rho * rho);
-    out.lower = std::max(out.lower, std::sqrt(theta));
+    const M w = e * basis;
+    const M z = e.adjoint() * w;
+    const M theta = w.adjoint() * w;
+    const double top =
+        Eigen::SelfAdjointEigenSolver<M>(theta, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff();
+    const double rho = (z - basis * theta).norm();
+    const double beta = std::max(0.0, frobenius2 - std::real(theta.trace()));
+    const double half_gap = 0.5 * (top - beta);
+    const double upper2 = 0.5 * (top + beta) + std::sqrt(half_gap * half_gap + rho * rho);
+    out.lower = std::max(out.lower, std::sqrt(std::max(0.0, top)));
     out.upper = std::sqrt(upper2);
     if (out.upper <= out.lower * (1.0 + precision)) return out;
-    const double z_norm = z.norm();
-    if (!(z_norm > 0.0)) break;
-    v = z / z_norm;
+    if (iteration > 0 && top <= previous * (1.0 + 0.1 * precision)) break;
+    previous = top;
+    if (!(z.norm() > 0.0)) break;
+    basis = z.householderQr().householderQ() * M::Identity(n, b);
+  }
+  const double proved = proved_norm_bound(e, out.lower * (1.0 + precision));
+  if (proved < out.upper) {
+    out.upper = proved;
+    return out;
   }
   const double exact = two_norm(e);
   return {exact, exact};
 }
 
+// The bounds of peak_march::run on ‖E(t + h₀2^i)‖ from ‖E(t)‖ ≤ bound and
+// ‖FE(t)‖ ≤ speed; covered[i] ≥ max ‖e^{Fu}‖ over u ≤ h₀2^i where known.
+struct step_bounds {
+  double bound;
+  double speed;
+  double mu;
+  const std::vector<double>& covered;
+
+  [[nodiscard]] double reach(std::size_t i, double h0) const {
+    const double h = std::ldexp(h0, static_cast<int>(i));
+    double r = std::min(bound * std::exp(mu * h), bound + speed * std::expm1(mu * h) / mu);
+    if (i < covered.size()) r = std::min({r, bound * covered[i], bound + h * speed * covered[i]});
+    return r;
+  }
+  // ≥ ∫₀ʰ (h − u) ‖e^{Fu}‖ du for h = h₀2^i.
+  [[nodiscard]] double second_integral(std::size_t i, double h0) const {
+    const double h = std::ldexp(h0, static_cast<int>(i));
+    const double x = mu * h;
+    // (e^x − 1 − x)/μ², by its series for small x where expm1 cancels.
+    double r = x < 1e-3 ? h * h * (0.5 + x / 6.0 + x * x / 24.0) * std::exp(x)
+                        : (std::expm1(x) - x) / (mu * mu);
+    if (i < covered.size()) r = std::min(r, 0.5 * h * h * covered[i]);
+    return r;
+  }
+};
+
 // The march of peak_of in the arithmetic of F (real when F is real).
 template <class M>
 class peak_march {
  public:
-  using vector = column_of<M>;
-
   peak_march(const M& f, double mu, const decay_certificate& c)
       : f_(f),
         mu_(mu),
@@ -89,7 +155,6 @@ class peak_march {
         slack_(1.0 + 64.0 * static_cast<double>(f.rows()) * eps),
         h0_(std::log(growth_) / mu) {
     steps_.push_back(exponential(M(f * h0_)));
-    v_ = vector::Ones(n_) / std::sqrt(static_cast<double>(n_));
   }
 
   // A coarse pass over [0, T] with about 128 steps: a good lower bound
@@ -106,37 +171,53 @@ class peak_march {
       stop.check_every(k, 16, "the transient peak");
       e = (e * step).eval();
       t += std::ldexp(h0_, static_cast<int>(j));
-      record(bracket_norm(e, v_, 1e-10), t);
+      record(bracket_norm(e, basis_, norm_precision_), t);
     }
   }
 
-  // Between t and t + h: ‖E(t+s)‖ ≤ ‖E(t)‖·e^{sμ}, and since
-  // d/ds E(t+s) = F E(t) e^{Fs}, also ‖E(t+s)‖ ≤ ‖E(t)‖ + ‖FE(t)‖(e^{sμ} − 1)/μ.
-  // The step is the largest h₀2^j keeping the smaller bound below 1.01·best;
-  // the march ends where the a-priori bound β e^{−αT} falls to best.
+  // Between t and t + s, with G = FE(t) = E(t)F and M(s) ≥ max_{u ≤ s} ‖e^{Fu}‖
+  // (e^{sμ}, or covered_ once known):
+  //   ‖E(t+s)‖ ≤ ‖E(t)‖·M(s)                          (E(t+s) = E(t)e^{Fs})
+  //   ‖E(t+s)‖ ≤ ‖E(t)‖ + ‖G‖·∫₀ˢ M                     (first order)
+  //   ‖E(t+s)‖ ≤ max(‖E(t)‖, ‖E(t+h)‖ + ρ) + ρ, s ≤ h   (second order)
+  // with ρ = ‖FG‖·∫₀ʰ (h − u) M(u) du: e^{Fs} = I + sF + ∫₀ˢ (s − u) F² e^{Fu} du
+  // puts E(t+s) within ρ of E + sG, whose norm is convex in s. The first
+  // two choose a step h₀2^j before it is taken; a longer second-order step
+  // is predicted from the slope of ‖E‖ and checked after it with ‖E(t+h)‖.
+  // Each keeps the bound below 1.01·best, and below 1.5‖E(t)‖ while ‖E‖
+  // rises towards the peak, so that covered_ stays close to the true
+  // curve. The march ends where the a-priori bound β e^{−αT} falls to best.
   transient_peak run(const interrupt& stop) {
     M e = M::Identity(n_, n_);
     double t = 0.0;
     double upper = 1.0;
+    double known = nan_;  // the bound of the E a second-order step reached, if it did
+    double previous_bound = 1.0;
+    double previous_h = 0.0;
     for (long k = 0; t < std::log(c_.tail_bound / best_) / c_.tail_rate; ++k) {
       stop.check_every(k, 16, "the transient peak");
       const double target = 1.01 * best_ / slack_;
-      double bound = cheap_norm_bound(e) * slack_;
-      if (bound * growth_ > target) {
-        const norm_bounds b = bracket_norm(e, v_, 1e-10);
-        record(b, t);
-        bound = std::min(bound, b.upper * slack_);
-      }
-      const double speed = cheap_norm_bound(M(f_ * e)) * slack_;
-      auto reach = [&](double h) {
-        return std::min(bound * std::exp(mu_ * h), bound + speed * std::expm1(mu_ * h) / mu_);
-      };
+      const double bound = std::isnan(known) ? bound_of(e, t, target) : known;
+      known = nan_;
+      const M g = f_ * e;
+      const step_bounds first{bound, cheap_norm_bound(g) * slack_, mu_, covered_};
+      if (bound > 0.5 * target) rising_ = false;
+      const double limit = rising_ ? std::min(target, 1.5 * bound) : target;
       std::size_t j = 0;
-      while (j < 60 && reach(std::ldexp(h0_, static_cast<int>(j) + 1)) <= target) ++j;
-      const double h = std::ldexp(h0_, static_cast<int>(j));
-      upper = std::max(upper, reach(h));
-      e = (e * ladder(j)).eval();
-      t += h;
+      while (j < 60 && first.reach(j + 1, h0_) <= limit) ++j;
+      double reached = first.reach(j, h0_);
+      M next;
+      const double slope = previous_h > 0.0 ? (bound - previous_bound) / previous_h : 0.0;
+      known = second_order(e, g, first, {t, limit, slope}, j, reached, next);
+      if (std::isnan(known)) next = e * ladder(j);
+      upper = std::max(upper, reached);
+      e = std::move(next);
+      previous_bound = bound;
+      previous_h = std::ldexp(h0_, static_cast<int>(j));
+      t += previous_h;
+      while (covered_.size() < 61 && std::ldexp(h0_, static_cast<int>(covered_.size())) <= t) {
+        covered_.push_back(upper);
+      }
     }
     transient_peak out;
     out.lower = best_;
@@ -149,6 +230,57 @@ class peak_march {
 
  private:
   static constexpr double growth_ = 1.004;  // e^{h₀μ}
+  // Of a norm bracket: well inside the 1.01 of the peak, so that the steps
+  // near the peak stay long.
+  static constexpr double norm_precision_ = 1e-9;
+  static constexpr double nan_ = std::numeric_limits<double>::quiet_NaN();
+
+  struct point {
+    double t;
+    double target;
+    double slope;  // of ‖E‖ over the previous step, to predict ‖E(t+h)‖
+  };
+
+  // An upper bound of ‖E‖ at time t; a bracket, recorded, when the cheap
+  // bound is near the target.
+  double bound_of(const M& e, double t, double target) {
+    double bound = cheap_norm_bound(e) * slack_;
+    if (bound * growth_ > target) {
+      const norm_bounds b = bracket_norm(e, basis_, norm_precision_);
+      record(b, t);
+      bound = std::min(bound, b.upper * slack_);
+    }
+    return bound;
+  }
+
+  // The longest second-order step past j whose predicted bound stays below
+  // target, checked with the E it reaches (kept in `next`, its bound
+  // returned); NaN and j unchanged when no longer step passes.
+  double second_order(const M& e, const M& g, const step_bounds& first, const point& at,
+                      std::size_t& j, double& reached, M& next) {
+    const double curvature = cheap_norm_bound(M(f_ * g)) * slack_;
+    auto remainder = [&](std::size_t i) { return curvature * first.second_integral(i, h0_); };
+    auto predicted = [&](std::size_t i) {
+      const double h = std::ldexp(h0_, static_cast<int>(i));
+      const double rho = remainder(i);
+      return std::max(first.bound + rho, first.bound + std::max(0.0, at.slope) * h + 2.0 * rho);
+    };
+    std::size_t candidate = j;
+    while (candidate < 59 && predicted(candidate + 1) <= at.target) ++candidate;
+    for (std::size_t i = candidate; i > j; --i) {
+      next = e * ladder(i);
+      const double h = std::ldexp(h0_, static_cast<int>(i));
+      const double end = bound_of(next, at.t + h, at.target);
+      const double rho = remainder(i);
+      const double r = std::max(first.bound + rho, end + 2.0 * rho);
+      if (r <= at.target) {
+        j = i;
+        reached = r;
+        return end;
+      }
+    }
+    return nan_;
+  }
 
   // e^{F h₀ 2^j}, by squaring.
   const M& ladder(std::size_t j) {
@@ -170,7 +302,10 @@ class peak_march {
   double slack_;
   double h0_;
   std::vector<M> steps_;
-  vector v_;
+  M basis_;  // of bracket_norm, carried from step to step
+  // covered_[i] ≥ max ‖E(u)‖ over u ∈ [0, h₀2^i], once the march has passed h₀2^i.
+  std::vector<double> covered_;
+  bool rising_ = true;  // ‖E‖ has not yet come within half of the target
   double best_ = 1.0;
   double best_time_ = 0.0;
 };
@@ -285,13 +420,12 @@ transient_curve curve_of(const M& f, double horizon, int points, const interrupt
   out.times.reserve(static_cast<std::size_t>(points));
   out.norms.reserve(static_cast<std::size_t>(points));
   M e = M::Identity(f.rows(), f.cols());
-  detail::column_of<M> v =
-      detail::column_of<M>::Ones(f.rows()) / std::sqrt(static_cast<double>(f.rows()));
+  M basis;
   for (int k = 0; k < points; ++k) {
     stop.check_every(k, 16, "the transient curve");
     if (k > 0) e = (e * step).eval();
     out.times.push_back(k * h);
-    out.norms.push_back(detail::bracket_norm(e, v, 1e-6).lower);
+    out.norms.push_back(detail::bracket_norm(e, basis, 1e-6).lower);
   }
   return out;
 }

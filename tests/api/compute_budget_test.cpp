@@ -123,8 +123,8 @@ TEST(ComputeBudget, ThePapersChainOrderTakesTheLevelDAtItsOwnCost) {
     // n = 100 on a machine declared 4 times slower: the level D (0.2 s by
     // the model) fits in 40 s, the search after it (52 s) does not, so the
     // level D is the answer: its ordering is level by level, the even
-    // indices first. The level D and its quality report take about 1 s of
-    // a release build and more than 10 s of a sanitizer build under load.
+    // indices first. The test takes about 0.7 s of a release build, and a
+    // sanitizer build under load has needed over ten times that.
     client c(with(40.0, 0.25));
     const api::response r = c.post("/api/v1/stabilizers", paper_order(100));
     ASSERT_EQ(r.status, 201) << r.body;
