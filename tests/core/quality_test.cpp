@@ -288,6 +288,55 @@ TEST(QualitySingle, TransientPeakBracketsADenseSweep) {
   }
 }
 
+// A loop far from normal, where ‖e^{Ft}‖ has many singular values of the
+// size of the largest near the peak: the paper's chain order at n = 40
+// with the given pairing. The sweep steps E_k = E_{k−1}e^{F dt} with one
+// exponential of Eigen's and takes each norm as √λ_max(EᴴE) by a dense
+// eigen-solve, then refines around the best grid point by golden section.
+TEST(QualitySingle, TransientPeakOfAFarFromNormalLoopBracketsASweep) {
+  const transform t = transform::jacobi(40);
+  const auto result = stabilize_single(t);
+  const auto* s = std::get_if<single_stabilizer>(&result);
+  ASSERT_NE(s, nullptr);
+  const MatrixXcd f = -t.inverse() * s->d.asDiagonal();
+  const transient_peak p = assess_single(t.inverse(), s->d).peak;
+  ASSERT_GT(p.lower, 20.0) << "the loop is meant to be far from normal";
+  EXPECT_LE(p.upper, 1.01 * p.lower);
+  EXPECT_NEAR(norm2(MatrixXcd(f * p.time).exp()), p.lower, 1e-8 * p.lower);
+
+  auto gram_norm = [](const MatrixXcd& m) {
+    const MatrixXcd gram = m.adjoint() * m;
+    return std::sqrt(Eigen::SelfAdjointEigenSolver<MatrixXcd>(gram).eigenvalues().maxCoeff());
+  };
+  const double horizon = 30.0 / decay_of(f);
+  const int points = 400;
+  const double dt = horizon / points;
+  const MatrixXcd step = MatrixXcd(f * dt).exp();
+  MatrixXcd e = MatrixXcd::Identity(f.rows(), f.cols());
+  double grid_best = 1.0;
+  int best = 0;
+  for (int i = 1; i <= points; ++i) {
+    e = (e * step).eval();
+    const double v = gram_norm(e);
+    EXPECT_LE(v, p.upper * (1.0 + 1e-9)) << "at t = " << i * dt;
+    if (v > grid_best) grid_best = v, best = i;
+  }
+  auto value = [&](double time) { return gram_norm(MatrixXcd(f * time).exp()); };
+  double lo = (best - 1) * dt, hi = (best + 1) * dt;
+  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+  for (int k = 0; k < 40; ++k) {
+    const double x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo);
+    if (value(x1) > value(x2)) {
+      hi = x2;
+    } else {
+      lo = x1;
+    }
+  }
+  const double swept = std::max(grid_best, value(0.5 * (lo + hi)));
+  EXPECT_LE(swept, p.upper * (1.0 + 1e-9));
+  EXPECT_GE(swept, p.lower * (1.0 - 1e-6)) << "the sweep finds a lower peak";
+}
+
 TEST(QualitySingle, LqCostMatchesRk4Integration) {
   const auto loops = single_loops();
   for (const double r : {1.0, 0.3}) {
