@@ -65,49 +65,81 @@ double proved_norm_bound(const M& e, double c) {
   return std::sqrt(c * c + delta);
 }
 
-// ‖E‖₂ bracketed by subspace iteration on B = EᴴE from the warm basis V
-// (orthonormal, n × b; empty: started from the b columns of E largest in
-// norm). With Θ = VᴴBV, R = BV − VΘ and the rest of B, compressed to V⊥,
-// at most its trace β = ‖E‖_F² − tr Θ (B ⪰ 0), every unit x = Va + V⊥c has
-// xᴴBx ≤ λ_max(Θ)|a|² + 2‖R‖_F|a||c| + β|c|², so
-// λ_max(Θ) ≤ λ_max(B) ≤ λ_max([[λ_max(Θ), ‖R‖_F], [‖R‖_F, β]]): tight once
-// V holds the singular vectors whose squares make up most of ‖E‖_F². When
-// they do not and λ_max(Θ) has settled, proved_norm_bound tries the upper
-// end; when that fails too, the eigenvalues of B decide.
+// An orthonormal n × b basis: `keep` (orthonormal, fewer than b columns)
+// extended by the unit vectors of the columns of E largest in norm.
 template <class M>
-norm_bounds bracket_norm(const M& e, M& basis, double precision) {
+M start_basis(const M& e, const M& keep, Eigen::Index b) {
   const Eigen::Index n = e.cols();
-  const Eigen::Index b = std::min<Eigen::Index>(n, 8);
-  if (basis.cols() != b) {
-    std::vector<Eigen::Index> columns(static_cast<std::size_t>(n));
-    for (Eigen::Index i = 0; i < n; ++i) columns[static_cast<std::size_t>(i)] = i;
-    const rvector norms = e.colwise().squaredNorm().transpose();
-    std::partial_sort(columns.begin(), columns.begin() + b, columns.end(),
-                      [&](Eigen::Index x, Eigen::Index y) { return norms(x) > norms(y); });
-    basis = M::Zero(n, b);
-    for (Eigen::Index i = 0; i < b; ++i) basis(columns[static_cast<std::size_t>(i)], i) = 1.0;
+  std::vector<Eigen::Index> columns(static_cast<std::size_t>(n));
+  for (Eigen::Index i = 0; i < n; ++i) columns[static_cast<std::size_t>(i)] = i;
+  const rvector norms = e.colwise().squaredNorm().transpose();
+  std::partial_sort(columns.begin(), columns.begin() + b, columns.end(),
+                    [&](Eigen::Index x, Eigen::Index y) { return norms(x) > norms(y); });
+  M basis = M::Zero(n, b);
+  basis.leftCols(keep.cols()) = keep;
+  for (Eigen::Index i = keep.cols(); i < b; ++i) {
+    basis(columns[static_cast<std::size_t>(i - keep.cols())], i) = 1.0;
   }
+  if (b == 1) return basis;
+  return basis.householderQr().householderQ() * M::Identity(n, b);
+}
+
+enum class iteration_end { closed, settled, too_narrow };
+
+// Subspace iteration on B = EᴴE from the orthonormal basis V (n × b).
+// With Θ = VᴴBV, R = BV − VΘ and the rest of B, compressed to V⊥, at most
+// its trace β = ‖E‖_F² − tr Θ (B ⪰ 0), every unit x = Va + V⊥c has
+// xᴴBx ≤ λ_max(Θ)|a|² + 2‖R‖_F|a||c| + β|c|², so
+// λ_max(Θ) ≤ λ_max(B) ≤ λ_max([[λ_max(Θ), ‖R‖_F], [‖R‖_F, β]]): `closed`
+// once that is within `precision`, which needs V to hold the singular
+// vectors whose squares make up most of ‖E‖_F². `settled` when λ_max(Θ)
+// stops growing first; `too_narrow` when a single vector cannot close it
+// (β > λ_max(Θ)) and has not settled after two iterations.
+template <class M>
+iteration_end iterate(const M& e, M& basis, double precision, norm_bounds& out) {
+  const Eigen::Index b = basis.cols();
   const double frobenius2 = e.squaredNorm();
-  norm_bounds out;
   double previous = 0.0;
   for (int iteration = 0; iteration < 40; ++iteration) {
     const M w = e * basis;
     const M z = e.adjoint() * w;
     const M theta = w.adjoint() * w;
-    const double top =
-        Eigen::SelfAdjointEigenSolver<M>(theta, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff();
+    const double top = b == 1 ? std::real(theta(0, 0))
+                              : Eigen::SelfAdjointEigenSolver<M>(theta, Eigen::EigenvaluesOnly)
+                                    .eigenvalues()
+                                    .maxCoeff();
     const double rho = (z - basis * theta).norm();
     const double beta = std::max(0.0, frobenius2 - std::real(theta.trace()));
     const double half_gap = 0.5 * (top - beta);
     const double upper2 = 0.5 * (top + beta) + std::sqrt(half_gap * half_gap + rho * rho);
     out.lower = std::max(out.lower, std::sqrt(std::max(0.0, top)));
     out.upper = std::sqrt(upper2);
-    if (out.upper <= out.lower * (1.0 + precision)) return out;
-    if (iteration > 0 && top <= previous * (1.0 + 0.1 * precision)) break;
+    if (out.upper <= out.lower * (1.0 + precision)) return iteration_end::closed;
+    if (iteration > 0 && top <= previous * (1.0 + 0.1 * precision)) return iteration_end::settled;
+    if (b == 1 && iteration >= 2 && beta > top) return iteration_end::too_narrow;
     previous = top;
-    if (!(z.norm() > 0.0)) break;
-    basis = z.householderQr().householderQ() * M::Identity(n, b);
+    const double z_norm = z.norm();
+    if (!(z_norm > 0.0)) return iteration_end::settled;
+    basis = b == 1 ? M(z / z_norm) : M(z.householderQr().householderQ() * M::Identity(e.cols(), b));
   }
+  return iteration_end::settled;
+}
+
+// ‖E‖₂ bracketed by `iterate` from the warm basis (empty: a single vector),
+// widened once to 8 vectors when one is too narrow. When the bracket does
+// not close, proved_norm_bound tries its upper end lower·(1 + precision);
+// when that fails too, the eigenvalues of EᴴE decide.
+template <class M>
+norm_bounds bracket_norm(const M& e, M& basis, double precision) {
+  if (basis.cols() == 0) basis = start_basis(e, M(e.rows(), 0), 1);
+  norm_bounds out;
+  iteration_end end = iterate(e, basis, precision, out);
+  const Eigen::Index wide = std::min<Eigen::Index>(e.cols(), 8);
+  if (end == iteration_end::too_narrow && basis.cols() < wide) {
+    basis = start_basis(e, basis, wide);
+    end = iterate(e, basis, precision, out);
+  }
+  if (end == iteration_end::closed) return out;
   const double proved = proved_norm_bound(e, out.lower * (1.0 + precision));
   if (proved < out.upper) {
     out.upper = proved;
