@@ -69,20 +69,25 @@ export function setUpSweeps({ simulation, report }) {
   $("sweep-vary").addEventListener("change", syncInputs);
   syncInputs();
 
+  // The state changes only once the panel shows the document: a sweep is
+  // "completed" in viewerState when its scatter of runs is drawn too.
   async function follow(id, r) {
     for (;;) {
       const doc = await sweep(id);
       if (state.id !== id) return; // a newer sweep took over
-      Object.assign(state, { status: doc.status, progress: doc.progress, runs: doc.runs, aggregate: doc.aggregate });
+      const finished = doc.status !== "running";
+      const runs = finished ? await allRuns(id) : null;
+      if (state.id !== id) return;
       status(`Sweep ${id}: ${doc.status}, ${formatReal(100 * doc.progress, 3)} % of ${doc.runs} runs`);
       showAggregate(doc);
       drawHistogram($("sweep-histogram"), doc.aggregate.min_distance_histogram, r);
-      if (doc.status !== "running") {
-        drawScatter($("sweep-scatter"), await allRuns(id), doc.request.convergence_threshold);
+      if (finished) {
+        drawScatter($("sweep-scatter"), runs, doc.request.convergence_threshold);
         $("sweep-cancel").disabled = true;
         $("sweep-start").disabled = false;
-        return;
       }
+      Object.assign(state, { status: doc.status, progress: doc.progress, runs: doc.runs, aggregate: doc.aggregate });
+      if (finished) return;
       await new Promise((done) => setTimeout(done, POLL_MS));
     }
   }
