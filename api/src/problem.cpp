@@ -84,6 +84,16 @@ response problem_response(const api_error& error) {
   return out;
 }
 
+response unanswered_response() {
+  response out;
+  out.status = 500;
+  out.content_type = "application/problem+json";
+  out.body =
+      R"({"type":"urn:formation:problem:internal","title":"Internal Server Error","status":500,)"
+      R"("detail":"the server could not answer this request; the failure is in its log"})";
+  return out;
+}
+
 api_error current_problem() {
   try {
     throw;

@@ -440,7 +440,7 @@ void http_session::answer() {
 }
 
 // The router answers every failure with a problem; what escapes it even so
-// (memory exhausted while writing one) is a bare 500 here, and a log line,
+// (memory exhausted while writing one) is a fixed 500 here, and a log line,
 // never an exception on a worker thread (which would end the process).
 api::response http_session::handle_safely(const api::request& call) const noexcept {
   try {
@@ -450,12 +450,7 @@ api::response http_session::handle_safely(const api::request& call) const noexce
   } catch (...) {
     state_.log_error("unanswered request: an exception that is not a std::exception");
   }
-  api::response r;
-  r.status = 500;
-  r.content_type = "application/problem+json";
-  r.body =
-      R"({"type":"urn:formation:problem:internal","title":"Internal Server Error","status":500})";
-  return r;
+  return api::unanswered_response();
 }
 
 // `keep_alive` only once the whole request has been read; a refusal of a

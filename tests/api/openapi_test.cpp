@@ -6,6 +6,7 @@
 #include <set>
 
 #include "api/api_test_support.hpp"
+#include "formation/api/problem.hpp"
 
 namespace {
 
@@ -100,6 +101,35 @@ TEST(OpenApi, DeclaresTheBearerTokenEverywhereButLiveness) {
       EXPECT_EQ(open, path == "/healthz") << method << " " << path;
     }
   }
+}
+
+}  // namespace
+
+namespace {
+
+// The fixed 500 of a request no problem could answer is written by hand:
+// it still has every member the document's Problem schema requires, of the
+// schema's type.
+TEST(OpenApi, TheUnansweredRequestsFixedProblemHasWhatTheSchemaRequires) {
+  api_client c;
+  const nlohmann::json schema =
+      body_of(c.get("/api/v1/openapi.json")).at("components").at("schemas").at("Problem");
+  const api::response r = api::unanswered_response();
+  EXPECT_EQ(r.status, 500);
+  EXPECT_EQ(r.content_type, "application/problem+json");
+  const nlohmann::json problem = nlohmann::json::parse(r.body);
+  ASSERT_FALSE(schema.at("required").empty());
+  for (const auto& member : schema.at("required")) {
+    const std::string name = member.get<std::string>();
+    ASSERT_TRUE(problem.contains(name)) << name;
+    const std::string type = schema.at("properties").at(name).at("type").get<std::string>();
+    EXPECT_EQ(
+        type == "integer" ? problem.at(name).is_number_integer() : problem.at(name).is_string(),
+        true)
+        << name << " should be " << type;
+  }
+  EXPECT_EQ(problem.at("status"), 500);
+  EXPECT_FALSE(problem.at("detail").get<std::string>().empty());
 }
 
 }  // namespace

@@ -56,6 +56,10 @@ class api_error : public std::runtime_error {
 [[nodiscard]] nlohmann::json problem_document(const api_error& error);
 // The same, as an application/problem+json response.
 [[nodiscard]] response problem_response(const api_error& error);
+// The 500 for a request that no problem could answer (memory exhausted
+// while making one): a fixed body, written without a JSON value, with every
+// member a Problem has.
+[[nodiscard]] response unanswered_response();
 
 // "masses/2" (a core precondition_error's field) → "/masses/2".
 [[nodiscard]] std::string json_pointer(const std::string& field_path);
