@@ -53,17 +53,27 @@ cvector polish(const cmatrix& inverse_in, const cvector& d_in, const polish_opti
     options.stop.check("the margin polish");
     return eigenvalue_ratio(k::eigenvalues(typename k::matrix(k::from(dd).asDiagonal() * a)));
   };
-  double best = margin_of(d);
-  double step = 0.05;
-  double active = 0.05;  // relative width of the active sets
+  // λ and X of the current d. The first trial of each step is decomposed
+  // in full, so that when it is kept (as it mostly is) the next step starts
+  // from its decomposition; the eigenvalues are those of the eigenvalue-only
+  // solve, bit for bit (the same Schur form).
   cvector lambda;
   cmatrix x;
-  int failures = 0;  // consecutive iterations without a better ρ
+  auto decompose = [&](const cvector& dd, cvector& values, cmatrix& vectors) {
+    options.stop.check("the margin polish");
+    k::eigen_decomposition(typename k::matrix(k::from(dd).asDiagonal() * a), values, vectors);
+    return eigenvalue_ratio(values);
+  };
+  double best = decompose(d, lambda, x);
+  bool decomposed = true;  // λ and X are of d
+  double step = 0.05;
+  double active = 0.05;  // relative width of the active sets
+  int failures = 0;      // consecutive iterations without a better ρ
   for (int it = 0; it < options.max_iterations && active > 1e-6 && failures < options.max_failures;
        ++it) {
     options.stop.check("the margin polish");
-    const typename k::matrix m = k::from(d).asDiagonal() * a;
-    k::eigen_decomposition(m, lambda, x);
+    if (!decomposed) decompose(d, lambda, x);
+    decomposed = true;
     const cmatrix y = left_eigenvectors(x);
     if (!y.allFinite()) break;  // defective spectrum: no reliable gradient
     const cmatrix g = (d.asDiagonal() * y.transpose())
@@ -113,10 +123,18 @@ cvector polish(const cmatrix& inverse_in, const cvector& d_in, const polish_opti
         const double phase = options.phases ? direction(n + j) : 0.0;
         trial(j) = d(j) * std::exp(complex(direction(j), phase) * (step / norm));
       }
-      const double candidate = margin_of(trial);
+      cvector trial_lambda;
+      cmatrix trial_x;
+      const double candidate =
+          tries == 0 ? decompose(trial, trial_lambda, trial_x) : margin_of(trial);
       if (candidate > best) {
         best = candidate;
         d = trial;
+        decomposed = tries == 0;
+        if (decomposed) {
+          lambda = std::move(trial_lambda);
+          x = std::move(trial_x);
+        }
         step *= 2.0;
         improved = true;
         break;

@@ -51,7 +51,8 @@ struct decay_certificate {
 [[nodiscard]] cmatrix exponential(const cmatrix& a);
 
 // The guaranteed peak of ‖e^{Ft}‖₂ (see transient_peak), marching
-// E_{k+1} = E_k e^{F h_k} with ‖e^{F(t+s)}‖ ≤ ‖e^{Ft}‖ e^{s μ₂(F)} between points.
+// E_{k+1} = E_k e^{F h_k} with bounds of ‖e^{F(t+s)}‖ between points from
+// the logarithmic norm μ₂(F) and Taylor expansions (quality_transient.cpp).
 [[nodiscard]] transient_peak peak_of(const loop_schur& s, const decay_certificate& c,
                                      const interrupt& stop);
 

@@ -70,8 +70,8 @@ struct quality_report {
 
 // ‖e^{Ft}‖₂ on the grid t_k = k·horizon/(points − 1), k = 0 … points − 1:
 // the curve whose maximum transient_peak brackets, for a plot. Each value is
-// a lower bound within 1e-6 relative of the true norm (power iteration with
-// a bracket, as the peak's), on E_k = (e^{Fh})^k with one matrix
+// a lower bound within 1e-6 relative of the true norm (subspace iteration
+// with a bracket, as the peak's), on E_k = (e^{Fh})^k with one matrix
 // exponential for the whole grid.
 struct transient_curve {
   std::vector<double> times;
