@@ -262,8 +262,9 @@ class peak_march {
 
  private:
   static constexpr double growth_ = 1.004;  // e^{h₀μ}
-  // Of a norm bracket: well inside the 1.01 of the peak, so that the steps
-  // near the peak stay long.
+  // Of a norm bracket: the peak's lower end is the norm at its time to this
+  // precision, and the upper ends stay well inside the 1.01 of the peak, so
+  // that the steps near the peak stay long.
   static constexpr double norm_precision_ = 1e-9;
   static constexpr double nan_ = std::numeric_limits<double>::quiet_NaN();
 
