@@ -49,10 +49,11 @@ cvector polish(const cmatrix& inverse_in, const cvector& d_in, const polish_opti
   const Eigen::Index n = a.rows();
   const Eigen::Index dims = options.phases ? 2 * n : n;
   cvector d = d_in;
-  auto margin_of = [&](const cvector& dd) {
+  auto scaled = [&](const cvector& dd) {
     options.stop.check("the margin polish");
-    return eigenvalue_ratio(k::eigenvalues(typename k::matrix(k::from(dd).asDiagonal() * a)));
+    return typename k::matrix(k::from(dd).asDiagonal() * a);
   };
+  auto margin_of = [&](const cvector& dd) { return eigenvalue_ratio(k::eigenvalues(scaled(dd))); };
   // λ and X of the current d. The first trial of each step is decomposed
   // in full, so that when it is kept (as it mostly is) the next step starts
   // from its decomposition; the eigenvalues are those of the eigenvalue-only
@@ -60,8 +61,7 @@ cvector polish(const cmatrix& inverse_in, const cvector& d_in, const polish_opti
   cvector lambda;
   cmatrix x;
   auto decompose = [&](const cvector& dd, cvector& values, cmatrix& vectors) {
-    options.stop.check("the margin polish");
-    k::eigen_decomposition(typename k::matrix(k::from(dd).asDiagonal() * a), values, vectors);
+    k::eigen_decomposition(scaled(dd), values, vectors);
     return eigenvalue_ratio(values);
   };
   double best = decompose(d, lambda, x);
