@@ -102,6 +102,9 @@ constexpr double analysis_per_n3 = 20e-9;   // eliminations, spectrum, two SVDs,
 constexpr double block_lu_per_n4 = 2.0e-9;  // complex: Σ_k LU of the k×k block, per n⁴/4
 constexpr double complex_factor = 3.0;
 constexpr double curve_point_per_n3 = 0.5e-9;  // one product and a norm bracket, real
+// Per point whatever n: a norm bracket that widens to a block of 8 solves
+// 8 × 8 eigenproblems, which dominate below n ≈ 25.
+constexpr double curve_point_fixed = 4e-6;
 
 double cube(int n) { return std::pow(static_cast<double>(n), 3.0); }
 double fourth(int n) { return std::pow(static_cast<double>(n), 4.0); }
@@ -130,8 +133,8 @@ double verification(int n, bool double_integrator) {
 
 double transient_curve(int n, bool double_integrator, bool real, int points) {
   // The exponential is about twenty products; 2n×2n is 8× the n³.
-  return curve_point_per_n3 * cube(n) * (points + 20.0) * (real ? 1.0 : complex_factor) *
-         (double_integrator ? 8.0 : 1.0);
+  return (curve_point_per_n3 * cube(n) + curve_point_fixed) * (points + 20.0) *
+         (real ? 1.0 : complex_factor) * (double_integrator ? 8.0 : 1.0);
 }
 
 double analysis(int n, int nonzero_pivots) {
