@@ -183,7 +183,8 @@ void add_sweep_routes(router& r, const route_context& c) {
     return json_response(200, sweep_view(db, p.at("id")));
   });
   // A sweep with runs to go is cancelled (200: its queued runs are not
-  // computed; those computing finish); a finished one is deleted (204).
+  // computed; those computing stop within an idle period of the workers,
+  // sweep_workers::watch); a finished one is deleted (204).
   r.add("DELETE", std::string(prefix) + "/{id}",
         [&db = c.db](const request&, const path_params& p) {
           const std::string& id = p.at("id");

@@ -53,6 +53,7 @@ sweep_workers::sweep_workers(store& db, const limits& bounds, store::lease holde
                              double idle_seconds)
     : db_(db), bounds_(bounds), holder_(std::move(holder)), idle_seconds_(idle_seconds) {
   for (int i = 0; i < threads; ++i) threads_.emplace_back([this] { serve(); });
+  if (threads > 0) threads_.emplace_back([this] { watch(); });
   if (threads > 0 && db_.announces_sweeps()) threads_.emplace_back([this] { listen(); });
 }
 
@@ -60,6 +61,7 @@ sweep_workers::~sweep_workers() {
   {
     const std::lock_guard lock(mutex_);
     stopping_ = true;
+    for (const in_hand& h : claims_) h.stop->store(true);
   }
   wake_.notify_all();
   for (std::thread& t : threads_) t.join();
@@ -75,7 +77,10 @@ void sweep_workers::wake() {
 
 std::vector<store::sweep_claim> sweep_workers::claims() {
   const std::lock_guard lock(mutex_);
-  return claims_;
+  std::vector<store::sweep_claim> out;
+  out.reserve(claims_.size());
+  for (const in_hand& h : claims_) out.push_back(h.claim);
+  return out;
 }
 
 void sweep_workers::serve() {
@@ -112,12 +117,33 @@ void sweep_workers::listen() {
   }
 }
 
+void sweep_workers::watch() {
+  const auto period = std::chrono::duration<double>(idle_seconds_);
+  std::unique_lock lock(mutex_);
+  while (!stopping_) {
+    const std::vector<in_hand> hand = claims_;
+    lock.unlock();
+    for (const in_hand& h : hand) {
+      try {
+        const std::optional<json> sweep = db_.get("sweeps", h.claim.sweep_id);
+        if (!sweep || sweep->value("status", std::string()) == "cancelled") h.stop->store(true);
+      } catch (const std::exception&) {
+        // the store is unreachable: look again next period
+      }
+    }
+    lock.lock();
+    wake_.wait_for(lock, period, [this] { return stopping_.load(); });
+  }
+}
+
 std::optional<bool> sweep_workers::compute(const store::sweep_claim& claim) {
+  const auto stop = std::make_shared<std::atomic<bool>>(false);
   {
     const std::lock_guard lock(mutex_);
-    claims_.push_back(claim);
+    stop->store(stopping_.load());
+    claims_.push_back({claim, stop});
   }
-  std::optional<json> result = result_of(claim);
+  std::optional<json> result = result_of(claim, *stop);
   std::optional<bool> recorded;
   if (result) {
     try {
@@ -136,15 +162,13 @@ std::optional<bool> sweep_workers::compute(const store::sweep_claim& claim) {
   }
   const std::lock_guard lock(mutex_);
   claims_.erase(std::remove_if(claims_.begin(), claims_.end(),
-                               [&](const store::sweep_claim& c) {
-                                 return c.sweep_id == claim.sweep_id && c.index == claim.index &&
-                                        c.attempt == claim.attempt;
-                               }),
+                               [&](const in_hand& h) { return h.stop == stop; }),
                 claims_.end());
   return recorded;
 }
 
-std::optional<json> sweep_workers::result_of(const store::sweep_claim& claim) {
+std::optional<json> sweep_workers::result_of(const store::sweep_claim& claim,
+                                             const std::atomic<bool>& stop) {
   const std::optional<json> doc = db_.get("sweeps", claim.sweep_id);
   if (!doc) return json::object();  // removed: nothing will be recorded
   json parameters = json::object();
@@ -155,7 +179,7 @@ std::optional<json> sweep_workers::result_of(const store::sweep_claim& claim) {
     if (doc->value("status", std::string()) == "cancelled") {
       return sweep_run_failure(claim.index, parameters, "cancelled", "the sweep was cancelled");
     }
-    const compute_budget budget(bounds_, nullptr, &stopping_);
+    const compute_budget budget(bounds_, nullptr, &stop);
     const auto begin = clock::now();
     return budget.run([&] {
       simulation_setup setup = simulation_from_request(run.body, db_, bounds_, budget.interrupt());
@@ -175,6 +199,10 @@ std::optional<json> sweep_workers::result_of(const store::sweep_claim& claim) {
     });
   } catch (const std::exception& e) {
     if (stopping_) return std::nullopt;
+    if (stop) {
+      return sweep_run_failure(claim.index, parameters, "cancelled",
+                               "the sweep was cancelled while this run computed");
+    }
     return sweep_run_failure(claim.index, parameters, "failed", e.what());
   }
 }

@@ -1,6 +1,7 @@
 // POST /api/v1/sweeps end to end on SQLite: every run is the simulation
 // POST /api/v1/simulations computes for the same body, results page and
-// export as CSV, a sweep is cancelled and deleted, a bad run is refused
+// export as CSV, a sweep is cancelled and deleted, cancelling stops the run
+// being computed, a bad run is refused
 // before anything is queued or recorded as failed, and two servers sharing
 // a database record each run once, with the aggregate one server gives.
 #include <gtest/gtest.h>
@@ -188,6 +189,41 @@ TEST(SweepsApi, ASweepIsCancelledThenDeleted) {
   EXPECT_EQ(s.call("DELETE", location).status, 204);
   EXPECT_EQ(s.call("GET", location).status, 404);
   EXPECT_EQ(s.call("GET", location + "/runs").status, 404);
+}
+
+// A run that computes for minutes (40 agents with avoidance in the given
+// pairing's stiff loop, 10⁵ s): cancelling its sweep stops it.
+TEST(SweepsApi, CancellingASweepStopsTheRunItIsComputing) {
+  server s(":memory:");
+  json slow = {{"transform", {{"kind", "jacobi"}, {"n", 40}}},
+               {"pairing", "given"},
+               {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", 40}, {"side", 1.0}}}}},
+               {"avoidance", {{"detection_radius", 1.0}, {"avoidance_radius", 0.4}}},
+               {"initial", {{"random", {{"radius", 10.0}}}}},
+               {"duration", 100000},
+               {"sample_interval", 100}};
+  const api::response started =
+      s.call("POST", "/api/v1/sweeps", {{"simulation", slow}, {"count", 2}, {"seed", 3}});
+  ASSERT_EQ(started.status, 202) << started.body;
+  const std::string location = header(started, "Location");
+  const auto counts = [&] { return body_of(s.call("GET", location)).at("counts"); };
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (counts().at("running") == 0 && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_EQ(counts().at("running"), 1);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // well into the run
+  ASSERT_EQ(s.call("DELETE", location).status, 200);
+  while (counts().at("running") != 0 && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const json done = body_of(s.call("GET", location));
+  EXPECT_EQ(done.at("counts"), json({{"queued", 0}, {"running", 0}, {"done", 1}, {"cancelled", 1}}))
+      << done.dump();
+  const json runs = body_of(s.call("GET", location + "/runs"));
+  ASSERT_EQ(runs.at("items").size(), 1U) << runs.dump();
+  EXPECT_EQ(runs.at("items")[0].at("status"), "cancelled") << runs.dump();
+  EXPECT_EQ(runs.at("items")[0].at("detail"), "the sweep was cancelled while this run computed");
 }
 
 TEST(SweepsApi, ABadFirstOrLastRunIsRefusedAndAnotherRecordedAsFailed) {

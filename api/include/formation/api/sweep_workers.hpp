@@ -9,9 +9,12 @@
 // not taken from a server that still computes it. On an engine that
 // announces queued sweeps (PostgreSQL's NOTIFY), a listener wakes the
 // workers when any server queues one; else they look every idle period.
+// A watcher stops, within an idle period, the runs in hand whose sweep was
+// cancelled (on any server): they are recorded as cancelled.
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -46,10 +49,18 @@ class sweep_workers {
   std::optional<bool> compute(const store::sweep_claim& claim);
 
  private:
+  // A claim being computed, and what stops its computation: set when the
+  // server stops, and by watch() when its sweep is cancelled or gone.
+  struct in_hand {
+    store::sweep_claim claim;
+    std::shared_ptr<std::atomic<bool>> stop;
+  };
+
   void serve();
   void listen();  // wakes the workers when another server queues a sweep
+  void watch();   // every idle period: stops the runs of cancelled sweeps
   // The run's result, nullopt when the server stopped during the run.
-  std::optional<json> result_of(const store::sweep_claim& claim);
+  std::optional<json> result_of(const store::sweep_claim& claim, const std::atomic<bool>& stop);
 
   store& db_;
   const limits bounds_;
@@ -59,7 +70,7 @@ class sweep_workers {
   std::mutex mutex_;
   std::condition_variable wake_;
   std::uint64_t wakes_ = 0;  // wake() calls, so that a waiting worker sees one it missed
-  std::vector<store::sweep_claim> claims_;
+  std::vector<in_hand> claims_;
   std::vector<std::thread> threads_;  // last: started once the members above exist
 };
 
