@@ -1,11 +1,282 @@
 #include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <limits>
 
 #include "eigen_kernels.hpp"
 
+// The eigenvalues of a real matrix are those of Eigen's EigenSolver, bit for
+// bit (tests/core/eigen_kernels_test.cpp), found with less work: Eigen's
+// Hessenberg reduction, then Eigen's RealSchur iteration (the same shifts,
+// deflation tests and Householder reflectors) with two changes.
+// * The reflectors are applied by plain loops with the rounding of Eigen's
+//   generic applyHouseholderOnTheLeft/Right, which for 3-element reflectors
+//   cost more in their set-up than in their arithmetic.
+// * Applied from the left, a reflector updates the columns up to the active
+//   window's last (iu) only. The columns to the right couple the window to
+//   blocks already split off below it, which no later step reads: iu only
+//   decreases. Applied from the right, a reflector still updates every row
+//   above the window. Eigen does not zero the subdiagonal entry that
+//   separates the window from the rows above, and a later deflation test
+//   can find it no longer small and widen the window upwards.
+// At n = 100 this takes half the time of EigenSolver (docs/performance.md).
+
 namespace formation::core::detail {
+namespace {
+
+using Eigen::Index;
+
+// H = I − τ v vᵀ with v = (1, e₀, e₁) (or (1, e₀)), applied to rows r … r+2
+// of columns c0 … c1 from the left, or to columns c … c+2 of rows r0 … r1
+// from the right.
+void reflect_rows(rmatrix& t, Index r, Index c0, Index c1, double e0, double e1, double tau) {
+  const double te0 = tau * e0;
+  const double te1 = tau * e1;
+  for (Index j = c0; j <= c1; ++j) {
+    double* x = &t(r, j);
+    const double s = (e0 * x[1] + e1 * x[2]) + x[0];
+    x[0] = x[0] - tau * s;
+    x[1] = x[1] - te0 * s;
+    x[2] = x[2] - te1 * s;
+  }
+}
+
+void reflect_rows(rmatrix& t, Index r, Index c0, Index c1, double e0, double tau) {
+  const double te0 = tau * e0;
+  for (Index j = c0; j <= c1; ++j) {
+    double* x = &t(r, j);
+    const double s = e0 * x[1] + x[0];
+    x[0] = x[0] - tau * s;
+    x[1] = x[1] - te0 * s;
+  }
+}
+
+void reflect_columns(rmatrix& t, Index r0, Index r1, Index c, double e0, double e1, double tau) {
+  double* a = &t(0, c);
+  double* b = &t(0, c + 1);
+  double* d = &t(0, c + 2);
+  for (Index i = r0; i <= r1; ++i) {
+    const double ts = tau * ((b[i] * e0 + d[i] * e1) + a[i]);
+    a[i] = a[i] - ts;
+    b[i] = b[i] - ts * e0;
+    d[i] = d[i] - ts * e1;
+  }
+}
+
+void reflect_columns(rmatrix& t, Index r0, Index r1, Index c, double e0, double tau) {
+  double* a = &t(0, c);
+  double* b = &t(0, c + 1);
+  for (Index i = r0; i <= r1; ++i) {
+    const double ts = tau * (b[i] * e0 + a[i]);
+    a[i] = a[i] - ts;
+    b[i] = b[i] - ts * e0;
+  }
+}
+
+// RealSchur::computeFromHessenberg without U, step for step; t is the
+// Hessenberg matrix on entry and holds the quasi-triangular form's diagonal
+// blocks on success.
+class schur_eigenvalues {
+ public:
+  explicit schur_eigenvalues(rmatrix& t) : t_(t), size_(t.cols()) {}
+
+  bool run() {
+    const Index max_iterations = 40 * size_;  // RealSchur's m_maxIterationsPerRow
+    double norm = 0.0;
+    for (Index j = 0; j < size_; ++j) {
+      norm += t_.col(j).segment(0, std::min(size_, j + 2)).cwiseAbs().sum();
+    }
+    if (norm == 0.0) return true;
+    const double eps = std::numeric_limits<double>::epsilon();
+    const double zero = std::max(norm * eps * eps, std::numeric_limits<double>::min());
+    Index iu = size_ - 1;
+    Index iter = 0;
+    Index total = 0;
+    double exshift = 0.0;
+    while (iu >= 0) {
+      const Index il = small_subdiagonal(iu, zero);
+      if (il == iu) {  // one root
+        t_(iu, iu) = t_(iu, iu) + exshift;
+        if (iu > 0) t_(iu, iu - 1) = 0.0;
+        iu -= 1;
+        iter = 0;
+      } else if (il == iu - 1) {  // two roots
+        split_two_rows(iu, exshift);
+        iu -= 2;
+        iter = 0;
+      } else {
+        Eigen::Vector3d shift;
+        compute_shift(iu, iter, exshift, shift);
+        ++iter;
+        if (++total > max_iterations) return false;
+        Eigen::Vector3d first = Eigen::Vector3d::Zero();
+        const Index im = francis_start(il, iu, shift, first);
+        francis_step(il, im, iu, first);
+      }
+    }
+    return true;
+  }
+
+ private:
+  Index small_subdiagonal(Index iu, double zero) const {
+    Index res = iu;
+    while (res > 0) {
+      double s = std::abs(t_(res - 1, res - 1)) + std::abs(t_(res, res));
+      s = std::max(s * std::numeric_limits<double>::epsilon(), zero);
+      if (std::abs(t_(res, res - 1)) <= s) break;
+      --res;
+    }
+    return res;
+  }
+
+  // Rows and columns iu−1, iu split off; a real pair is rotated to
+  // triangular form. Only the 2 × 2 block is rotated: the rest of its rows
+  // and columns couple it to blocks whose eigenvalues it does not change.
+  void split_two_rows(Index iu, double exshift) {
+    const double p = 0.5 * (t_(iu - 1, iu - 1) - t_(iu, iu));
+    const double q = p * p + t_(iu, iu - 1) * t_(iu - 1, iu);
+    t_(iu, iu) += exshift;
+    t_(iu - 1, iu - 1) += exshift;
+    if (q >= 0.0) {
+      const double z = std::sqrt(std::abs(q));
+      Eigen::JacobiRotation<double> rot;
+      rot.makeGivens(p >= 0.0 ? p + z : p - z, t_(iu, iu - 1));
+      auto columns = t_.block(0, iu - 1, size_, 2);
+      columns.applyOnTheLeft(iu - 1, iu, rot.adjoint());
+      auto rows = t_.block(iu - 1, 0, 2, size_);
+      rows.applyOnTheRight(iu - 1, iu, rot);
+      t_(iu, iu - 1) = 0.0;
+    }
+    if (iu > 1) t_(iu - 1, iu - 2) = 0.0;
+  }
+
+  void compute_shift(Index iu, Index iter, double& exshift, Eigen::Vector3d& info) {
+    info(0) = t_(iu, iu);
+    info(1) = t_(iu - 1, iu - 1);
+    info(2) = t_(iu, iu - 1) * t_(iu - 1, iu);
+    if (iter == 10) {  // Wilkinson's exceptional shift
+      exshift += info(0);
+      for (Index i = 0; i <= iu; ++i) t_(i, i) -= info(0);
+      const double s = std::abs(t_(iu, iu - 1)) + std::abs(t_(iu - 1, iu - 2));
+      info(0) = 0.75 * s;
+      info(1) = 0.75 * s;
+      info(2) = -0.4375 * s * s;
+    }
+    if (iter == 30) {  // MATLAB's ad hoc shift
+      double s = (info(1) - info(0)) / 2.0;
+      s = s * s + info(2);
+      if (s > 0.0) {
+        s = std::sqrt(s);
+        if (info(1) < info(0)) s = -s;
+        s = s + (info(1) - info(0)) / 2.0;
+        s = info(0) - info(2) / s;
+        exshift += s;
+        for (Index i = 0; i <= iu; ++i) t_(i, i) -= s;
+        info.setConstant(0.964);
+      }
+    }
+  }
+
+  // RealSchur::initFrancisQRStep: where the step starts, and its first
+  // Householder vector.
+  Index francis_start(Index il, Index iu, const Eigen::Vector3d& info, Eigen::Vector3d& v) const {
+    Index im = iu - 2;
+    for (; im >= il; --im) {
+      const double tmm = t_(im, im);
+      const double r = info(0) - tmm;
+      const double s = info(1) - tmm;
+      v(0) = (r * s - info(2)) / t_(im + 1, im) + t_(im, im + 1);
+      v(1) = t_(im + 1, im + 1) - tmm - r - s;
+      v(2) = t_(im + 2, im + 1);
+      if (im == il) break;
+      const double lhs = t_(im, im - 1) * (std::abs(v(1)) + std::abs(v(2)));
+      const double rhs =
+          v(0) * (std::abs(t_(im - 1, im - 1)) + std::abs(tmm) + std::abs(t_(im + 1, im + 1)));
+      if (std::abs(lhs) < std::numeric_limits<double>::epsilon() * rhs) break;
+    }
+    return im;
+  }
+
+  // RealSchur::performFrancisQRStep on rows il … iu and columns im … iu.
+  void francis_step(Index il, Index im, Index iu, const Eigen::Vector3d& first) {
+    for (Index k = im; k <= iu - 2; ++k) {
+      const Eigen::Vector3d v = k == im ? first : Eigen::Vector3d(t_.block<3, 1>(k, k - 1));
+      double tau = 0.0;
+      double beta = 0.0;
+      Eigen::Vector2d ess;
+      v.makeHouseholder(ess, tau, beta);
+      if (beta == 0.0) continue;
+      if (k == im && k > il) {
+        t_(k, k - 1) = -t_(k, k - 1);
+      } else if (k != im) {
+        t_(k, k - 1) = beta;
+      }
+      reflect_rows(t_, k, k, iu, ess(0), ess(1), tau);
+      reflect_columns(t_, 0, std::min(iu, k + 3), k, ess(0), ess(1), tau);
+    }
+    const Eigen::Vector2d v = t_.block<2, 1>(iu - 1, iu - 2);
+    double tau = 0.0;
+    double beta = 0.0;
+    Eigen::Matrix<double, 1, 1> ess;
+    v.makeHouseholder(ess, tau, beta);
+    if (beta != 0.0) {
+      t_(iu - 1, iu - 2) = beta;
+      reflect_rows(t_, iu - 1, iu - 1, iu, ess(0), tau);
+      reflect_columns(t_, 0, iu, iu - 1, ess(0), tau);
+    }
+    for (Index i = im + 2; i <= iu; ++i) {
+      t_(i, i - 2) = 0.0;
+      if (i > im + 2) t_(i, i - 3) = 0.0;
+    }
+  }
+
+  rmatrix& t_;
+  const Index size_;
+};
+
+// EigenSolver::compute's reading of the quasi-triangular form, whose
+// entries are to be multiplied by `scale`.
+cvector block_eigenvalues(const rmatrix& t, double scale) {
+  const Index n = t.rows();
+  cvector out(n);
+  Index i = 0;
+  while (i < n) {
+    if (i == n - 1 || t(i + 1, i) * scale == 0.0) {
+      out(i) = t(i, i) * scale;
+      ++i;
+      continue;
+    }
+    const double a = t(i, i) * scale;
+    const double d = t(i + 1, i + 1) * scale;
+    const double p = 0.5 * (a - d);
+    double t0 = t(i + 1, i) * scale;
+    double t1 = t(i, i + 1) * scale;
+    const double largest = std::max(std::abs(p), std::max(std::abs(t0), std::abs(t1)));
+    t0 /= largest;
+    t1 /= largest;
+    const double p0 = p / largest;
+    const double z = largest * std::sqrt(std::abs(p0 * p0 + t0 * t1));
+    out(i) = complex(d + p, z);
+    out(i + 1) = complex(d + p, -z);
+    i += 2;
+  }
+  return out;
+}
+
+}  // namespace
 
 cvector kernels<double>::eigenvalues(const matrix& m) {
-  return Eigen::EigenSolver<matrix>(m, /*computeEigenvectors=*/false).eigenvalues();
+  const Index n = m.rows();
+  if (n == 0) return cvector(0);
+  // RealSchur::compute: a matrix below the smallest normal number is zero;
+  // the rest is scaled to entries of at most 1.
+  const double scale = m.cwiseAbs().maxCoeff();
+  if (scale < std::numeric_limits<double>::min()) return cvector::Zero(n);
+  rmatrix t = Eigen::HessenbergDecomposition<rmatrix>(m / scale).matrixH();
+  if (!schur_eigenvalues(t).run()) {
+    return cvector::Constant(n, std::numeric_limits<double>::quiet_NaN());
+  }
+  return block_eigenvalues(t, scale);
 }
 
 void kernels<double>::eigen_decomposition(const matrix& m, cvector& values, cmatrix& x) {

@@ -1,6 +1,6 @@
-// The complex eigen-solvers of core/src/eigen_kernels_complex.cpp: equal bit
-// for bit to Eigen's ComplexEigenSolver, which they take apart, and right on
-// spectra known by construction.
+// The eigen-solvers of core/src/eigen_kernels_{complex,real}.cpp: equal bit
+// for bit to Eigen's ComplexEigenSolver and EigenSolver, whose steps they
+// repeat with less work, and right on spectra known by construction.
 #include "eigen_kernels.hpp"
 
 #include <gtest/gtest.h>
@@ -10,6 +10,7 @@
 #include <cmath>
 #include <random>
 
+#include "formation/core/transform.hpp"
 #include "support/matrix_near.hpp"
 #include "support/spectrum_match.hpp"
 #include "support/test_support.hpp"
@@ -19,6 +20,7 @@ namespace {
 namespace fc = formation::core;
 namespace fd = formation::core::detail;
 using complex_kernels = fd::kernels<fc::complex>;
+using real_kernels = fd::kernels<double>;
 using formation::test::random_cmatrix;
 
 // Random matrices of sizes 1 … 48 of three kinds: uniform entries, a
@@ -103,6 +105,91 @@ TEST(ComplexKernels, SpectrumOfAUnitarySimilarityIsTheDiagonal) {
                        1e-12 * static_cast<double>(n));
     EXPECT_MATRIX_NEAR(fc::cvector(x.colwise().norm().transpose().cast<fc::complex>()),
                        fc::cvector::Ones(n), 1e-14);
+  }
+}
+
+// Real matrices of sizes 1 … 80: normal entries, rows scaled over 16
+// decades, symmetric products, upper Hessenberg ones; then matrices on which
+// the QR iteration needs its exceptional shifts (cyclic permutations), a
+// Jordan block, zero, and D A for the paper's Jacobi chain with a random D.
+std::vector<fc::rmatrix> real_sample_matrices() {
+  std::mt19937_64 rng(20261226);
+  std::normal_distribution<double> normal;
+  std::uniform_real_distribution<double> decades(-8.0, 8.0);
+  std::vector<fc::rmatrix> out;
+  for (int trial = 0; trial < 240; ++trial) {
+    const Eigen::Index n = 1 + trial % 80;
+    fc::rmatrix m(n, n);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      for (Eigen::Index i = 0; i < n; ++i) m(i, j) = normal(rng);
+    }
+    if (trial % 4 == 1) {
+      for (Eigen::Index i = 0; i < n; ++i) m.row(i) *= std::pow(10.0, decades(rng));
+    }
+    if (trial % 4 == 2) m = fc::rmatrix(m * m.transpose());
+    if (trial % 4 == 3)
+      m.triangularView<Eigen::StrictlyLower>().setZero(), m.diagonal(-1).setOnes();
+    out.push_back(std::move(m));
+  }
+  for (Eigen::Index n = 2; n <= 24; ++n) {
+    fc::rmatrix cyclic = fc::rmatrix::Zero(n, n);
+    for (Eigen::Index i = 0; i < n; ++i) cyclic((i + 1) % n, i) = 1.0;
+    out.push_back(cyclic);
+    fc::rmatrix jordan = fc::rmatrix::Identity(n, n);
+    jordan.diagonal(1).setOnes();
+    out.push_back(jordan);
+  }
+  out.push_back(fc::rmatrix::Zero(7, 7));
+  for (const int n : {12, 40, 100}) {
+    const fc::rmatrix a = fc::transform::jacobi(n).inverse().real();
+    fc::rvector d(n);
+    for (Eigen::Index i = 0; i < n; ++i) d(i) = std::pow(10.0, decades(rng) / 4.0);
+    out.push_back(fc::rmatrix(d.asDiagonal() * a));
+  }
+  return out;
+}
+
+TEST(RealKernels, EigenvaluesEqualEigenSolversBitForBit) {
+  for (const fc::rmatrix& m : real_sample_matrices()) {
+    const fc::cvector expected =
+        Eigen::EigenSolver<fc::rmatrix>(m, /*computeEigenvectors=*/false).eigenvalues();
+    const fc::cvector values = real_kernels::eigenvalues(m);
+    EXPECT_TRUE(bitwise_equal(values, expected)) << "n = " << m.rows() << "\nkernel:\n"
+                                                 << values.transpose() << "\nEigen:\n"
+                                                 << expected.transpose();
+  }
+}
+
+// Q B Qᵀ with B block diagonal (real eigenvalues and 2 × 2 rotations-and-
+// scalings for complex pairs) and a random orthogonal Q.
+TEST(RealKernels, SpectrumOfAnOrthogonalSimilarityIsTheBlocks) {
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> normal;
+  for (const Eigen::Index pairs : {1, 5, 20}) {
+    const Eigen::Index n = 3 * pairs;
+    fc::rmatrix b = fc::rmatrix::Zero(n, n);
+    fc::cvector lambda(n);
+    for (Eigen::Index p = 0; p < pairs; ++p) {
+      const double re = 1.0 + static_cast<double>(p);
+      const double im = 0.5 + 0.1 * static_cast<double>(p);
+      const Eigen::Index i = 3 * p;
+      b(i, i) = re;
+      b(i, i + 1) = im;
+      b(i + 1, i) = -im;
+      b(i + 1, i + 1) = re;
+      b(i + 2, i + 2) = -re;
+      lambda(i) = fc::complex(re, im);
+      lambda(i + 1) = fc::complex(re, -im);
+      lambda(i + 2) = -re;
+    }
+    fc::rmatrix g(n, n);
+    for (Eigen::Index j = 0; j < n; ++j) {
+      for (Eigen::Index i = 0; i < n; ++i) g(i, j) = normal(rng);
+    }
+    const fc::rmatrix q = Eigen::HouseholderQR<fc::rmatrix>(g).householderQ();
+    EXPECT_PRED_FORMAT3(formation::test::spectra_near_format,
+                        real_kernels::eigenvalues(fc::rmatrix(q * b * q.transpose())), lambda,
+                        1e-10);
   }
 }
 
