@@ -48,6 +48,10 @@ struct kernels<complex> {
 }
 [[nodiscard]] inline cmatrix product(const cmatrix& x, const cmatrix& b) { return x * b; }
 
+// The complex Schur form m = u t uᴴ (t upper triangular), equal bit for bit
+// to Eigen::ComplexSchur's; false when its QR iteration did not converge.
+bool complex_schur_form(const cmatrix& m, cmatrix& t, cmatrix& u);
+
 // Rows are the left eigenvectors scaled so that y_i x_i = 1: X⁻¹. Not finite
 // when x is singular (a defective spectrum).
 [[nodiscard]] cmatrix left_eigenvectors(const cmatrix& x);

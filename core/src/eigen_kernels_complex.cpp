@@ -170,6 +170,19 @@ void kernels<complex>::eigen_decomposition(const matrix& m, cvector& values, cma
   sort_by_modulus(values, &x);
 }
 
+bool complex_schur_form(const cmatrix& m, cmatrix& t, cmatrix& u) {
+  if (m.rows() <= 1) {  // ComplexSchur::compute's 1 × 1 case
+    t = m;
+    u = cmatrix::Identity(m.rows(), m.rows());
+    return true;
+  }
+  Eigen::ComplexSchur<cmatrix> schur(m.rows());
+  const bool converged = complex_schur(m, true, schur);
+  t = schur.matrixT();
+  u = schur.matrixU();
+  return converged;
+}
+
 cmatrix left_eigenvectors(const cmatrix& x) { return Eigen::PartialPivLU<cmatrix>(x).inverse(); }
 
 }  // namespace formation::core::detail

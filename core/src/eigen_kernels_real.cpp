@@ -281,6 +281,11 @@ cvector kernels<double>::eigenvalues(const matrix& m) {
 
 void kernels<double>::eigen_decomposition(const matrix& m, cvector& values, cmatrix& x) {
   const Eigen::EigenSolver<matrix> solver(m, /*computeEigenvectors=*/true);
+  if (solver.info() != Eigen::Success) {
+    values = cvector::Constant(m.rows(), std::numeric_limits<double>::quiet_NaN());
+    x = cmatrix::Constant(m.rows(), m.rows(), std::numeric_limits<double>::quiet_NaN());
+    return;
+  }
   values = solver.eigenvalues();
   x = solver.eigenvectors();
 }

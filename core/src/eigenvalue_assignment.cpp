@@ -1,6 +1,5 @@
 #include "formation/core/eigenvalue_assignment.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <Eigen/QR>
 #include <algorithm>
@@ -13,6 +12,7 @@
 #include <sstream>
 #include <vector>
 
+#include "eigen_kernels.hpp"
 #include "formation/core/error.hpp"
 
 namespace formation::core {
@@ -106,23 +106,25 @@ struct eigen_state {
   cmatrix vectors;  // X, DA x_i = λ_i x_i
 };
 
-// Eigen-decomposition of DA: real Schur (EigenSolver) for real d and A, so
+// Eigen-decomposition of DA: real Schur form for real d and A, so
 // that the computed spectrum is exactly conjugate-closed; complex otherwise.
 // Without `vectors` only the eigenvalues (about half the cost at n = 40).
 eigen_state decompose(const cmatrix& a, const cvector& d, bool real, bool vectors = true) {
   eigen_state s;
   if (real) {
     const rmatrix m = d.real().asDiagonal() * a.real();
-    Eigen::EigenSolver<rmatrix> solver(m, vectors);
-    if (solver.info() != Eigen::Success) return s;
-    s.values = solver.eigenvalues();
-    if (vectors) s.vectors = solver.eigenvectors();
+    if (vectors) {
+      detail::kernels<double>::eigen_decomposition(m, s.values, s.vectors);
+    } else {
+      s.values = detail::kernels<double>::eigenvalues(m);
+    }
   } else {
     const cmatrix m = d.asDiagonal() * a;
-    Eigen::ComplexEigenSolver<cmatrix> solver(m, vectors);
-    if (solver.info() != Eigen::Success) return s;
-    s.values = solver.eigenvalues();
-    if (vectors) s.vectors = solver.eigenvectors();
+    if (vectors) {
+      detail::kernels<complex>::eigen_decomposition(m, s.values, s.vectors);
+    } else {
+      s.values = detail::kernels<complex>::eigenvalues(m);
+    }
   }
   s.ok = s.values.allFinite() && s.vectors.allFinite();
   return s;
@@ -489,7 +491,7 @@ cvector random_start(const search_problem& pb, std::mt19937_64& rng, int k) {
   const auto real_targets = (pb.targets.imag().array().abs() <= pb.accept).count();
   for (int attempt = 0; attempt < 40; ++attempt) {
     const rmatrix m = d.real().asDiagonal() * pb.a.real();
-    const cvector values = Eigen::EigenSolver<rmatrix>(m, false).eigenvalues();
+    const cvector values = detail::kernels<double>::eigenvalues(m);
     if ((values.imag().array() == 0.0).count() == real_targets) break;
     d = random_candidate(pb, rng, k);
   }

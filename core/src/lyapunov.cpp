@@ -1,18 +1,19 @@
 #include "formation/core/lyapunov.hpp"
 
 #include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <limits>
+
+#include "eigen_kernels.hpp"
 
 namespace formation::core {
 
 lyapunov_certificate certify_right_half_plane(const cmatrix& m) {
   const Eigen::Index n = m.rows();
   lyapunov_certificate out;
-  const Eigen::ComplexSchur<cmatrix> schur(m);
-  const cmatrix& t = schur.matrixT();  // M = U T Uᴴ, T upper triangular
-  const cmatrix& u = schur.matrixU();
+  cmatrix t;  // M = U T Uᴴ, T upper triangular
+  cmatrix u;
+  if (!detail::complex_schur_form(m, t, u)) return out;
   // Tᴴ X + X T = Uᴴ (2I) U = 2I, entry by entry in row-major order:
   // X_ij (conj(T_ii) + T_jj) = C_ij − Σ_{k<i} conj(T_ki) X_kj − Σ_{k<j} X_ik T_kj.
   cmatrix x = cmatrix::Zero(n, n);

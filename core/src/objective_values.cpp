@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "eigen_kernels.hpp"
 #include "objectives_detail.hpp"
 #include "quality_detail.hpp"
 
@@ -95,10 +96,8 @@ cmatrix paired_gain(const cmatrix& a, const cvector& d, const std::vector<int>& 
 }
 
 gain_schur schur_of_gain(const cmatrix& k) {
-  const Eigen::ComplexSchur<cmatrix> schur(k);
   gain_schur s;
-  s.t = schur.matrixT();
-  s.u = schur.matrixU();
+  (void)detail::complex_schur_form(k, s.t, s.u);
   s.decay_rate = s.t.diagonal().real().minCoeff();
   return s;
 }

@@ -7,6 +7,7 @@
 #include <limits>
 #include <utility>
 
+#include "eigen_kernels.hpp"
 #include "formation/core/lyapunov.hpp"
 #include "quality_detail.hpp"
 
@@ -49,9 +50,7 @@ cmatrix exponential(const cmatrix& a) { return pade_exponential(a); }
 loop_schur schur_of(cmatrix f) {
   loop_schur s;
   s.real = is_real(f);
-  const Eigen::ComplexSchur<cmatrix> schur(f);
-  s.t = schur.matrixT();
-  s.u = schur.matrixU();
+  (void)detail::complex_schur_form(f, s.t, s.u);
   s.f = std::move(f);
   return s;
 }

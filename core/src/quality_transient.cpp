@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "eigen_kernels.hpp"
 #include "formation/core/error.hpp"
 #include "quality_detail.hpp"
 
@@ -382,9 +383,8 @@ std::vector<double> imaginary_axis_points(const loop_schur& s, double gamma) {
   const Eigen::Index n = s.f.rows();
   cmatrix h(2 * n, 2 * n);
   h << s.f, gamma * cmatrix::Identity(n, n), -gamma * cmatrix::Identity(n, n), -s.f.adjoint();
-  const cvector lambda = s.real
-                             ? cvector(Eigen::EigenSolver<rmatrix>(h.real(), false).eigenvalues())
-                             : cvector(Eigen::ComplexEigenSolver<cmatrix>(h, false).eigenvalues());
+  const cvector lambda = s.real ? detail::kernels<double>::eigenvalues(h.real())
+                                : detail::kernels<complex>::eigenvalues(h);
   const double tolerance = 1e-8 * h.norm();
   std::vector<double> omegas;
   for (const complex& l : lambda) {

@@ -68,6 +68,17 @@ TEST(ComplexKernels, EigenDecompositionEqualsComplexEigenSolversBitForBit) {
   }
 }
 
+TEST(ComplexKernels, SchurFormEqualsComplexSchursBitForBit) {
+  for (const fc::cmatrix& m : sample_matrices()) {
+    const Eigen::ComplexSchur<fc::cmatrix> schur(m);
+    fc::cmatrix t;
+    fc::cmatrix u;
+    EXPECT_TRUE(fd::complex_schur_form(m, t, u));
+    EXPECT_TRUE(bitwise_equal(t, schur.matrixT())) << "n = " << m.rows();
+    EXPECT_TRUE(bitwise_equal(u, schur.matrixU())) << "n = " << m.rows();
+  }
+}
+
 // A repeated eigenvalue takes Eigen's branch that divides by ε‖T‖ instead
 // of zero; an upper triangular matrix is already in Schur form.
 TEST(ComplexKernels, RepeatedEigenvaluesOfATriangularMatrixMatchEigen) {
