@@ -138,8 +138,10 @@ std::vector<fc::rmatrix> real_sample_matrices() {
       for (Eigen::Index i = 0; i < n; ++i) m.row(i) *= std::pow(10.0, decades(rng));
     }
     if (trial % 4 == 2) m = fc::rmatrix(m * m.transpose());
-    if (trial % 4 == 3)
-      m.triangularView<Eigen::StrictlyLower>().setZero(), m.diagonal(-1).setOnes();
+    if (trial % 4 == 3) {  // upper Hessenberg
+      m.triangularView<Eigen::StrictlyLower>().setZero();
+      m.diagonal(-1).setOnes();
+    }
     out.push_back(std::move(m));
   }
   for (Eigen::Index n = 2; n <= 24; ++n) {
