@@ -1,5 +1,6 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -26,50 +27,38 @@ namespace {
 
 using Eigen::Index;
 
-// H = I − τ v vᵀ with v = (1, e₀, e₁) (or (1, e₀)), applied to rows r … r+2
-// of columns c0 … c1 from the left, or to columns c … c+2 of rows r0 … r1
-// from the right.
-void reflect_rows(rmatrix& t, Index r, Index c0, Index c1, double e0, double e1, double tau) {
-  const double te0 = tau * e0;
-  const double te1 = tau * e1;
+// H = I − τ v vᵀ with v = (1, e) of length N (3 in a Francis step, 2 at its
+// end), applied to rows r … r+N−1 of columns c0 … c1 from the left, or to
+// columns c … c+N−1 of rows r0 … r1 from the right.
+template <std::size_t N>
+using essential_part = Eigen::Matrix<double, static_cast<int>(N) - 1, 1>;
+
+template <std::size_t N>
+void reflect_rows(rmatrix& t, Index r, Index c0, Index c1, const essential_part<N>& e, double tau) {
+  const essential_part<N> te = tau * e;
   for (Index j = c0; j <= c1; ++j) {
     double* x = &t(r, j);
-    const double s = (e0 * x[1] + e1 * x[2]) + x[0];
+    double sum = e(0) * x[1];
+    for (Index k = 1; k + 1 < static_cast<Index>(N); ++k) sum += e(k) * x[k + 1];
+    const double s = sum + x[0];
     x[0] = x[0] - tau * s;
-    x[1] = x[1] - te0 * s;
-    x[2] = x[2] - te1 * s;
+    for (Index k = 0; k + 1 < static_cast<Index>(N); ++k) x[k + 1] = x[k + 1] - te(k) * s;
   }
 }
 
-void reflect_rows(rmatrix& t, Index r, Index c0, Index c1, double e0, double tau) {
-  const double te0 = tau * e0;
-  for (Index j = c0; j <= c1; ++j) {
-    double* x = &t(r, j);
-    const double s = e0 * x[1] + x[0];
-    x[0] = x[0] - tau * s;
-    x[1] = x[1] - te0 * s;
-  }
-}
-
-void reflect_columns(rmatrix& t, Index r0, Index r1, Index c, double e0, double e1, double tau) {
-  double* a = &t(0, c);
-  double* b = &t(0, c + 1);
-  double* d = &t(0, c + 2);
+template <std::size_t N>
+void reflect_columns(rmatrix& t, Index r0, Index r1, Index c, const essential_part<N>& e,
+                     double tau) {
+  std::array<double*, N> col{};
+  for (std::size_t k = 0; k < N; ++k) col[k] = &t(0, c + static_cast<Index>(k));
   for (Index i = r0; i <= r1; ++i) {
-    const double ts = tau * ((b[i] * e0 + d[i] * e1) + a[i]);
-    a[i] = a[i] - ts;
-    b[i] = b[i] - ts * e0;
-    d[i] = d[i] - ts * e1;
-  }
-}
-
-void reflect_columns(rmatrix& t, Index r0, Index r1, Index c, double e0, double tau) {
-  double* a = &t(0, c);
-  double* b = &t(0, c + 1);
-  for (Index i = r0; i <= r1; ++i) {
-    const double ts = tau * (b[i] * e0 + a[i]);
-    a[i] = a[i] - ts;
-    b[i] = b[i] - ts * e0;
+    double sum = col[1][i] * e(0);
+    for (std::size_t k = 1; k + 1 < N; ++k) sum += col[k + 1][i] * e(static_cast<Index>(k));
+    const double ts = tau * (sum + col[0][i]);
+    col[0][i] = col[0][i] - ts;
+    for (std::size_t k = 0; k + 1 < N; ++k) {
+      col[k + 1][i] = col[k + 1][i] - ts * e(static_cast<Index>(k));
+    }
   }
 }
 
@@ -211,8 +200,8 @@ class schur_eigenvalues {
       } else if (k != im) {
         t_(k, k - 1) = beta;
       }
-      reflect_rows(t_, k, k, iu, ess(0), ess(1), tau);
-      reflect_columns(t_, 0, std::min(iu, k + 3), k, ess(0), ess(1), tau);
+      reflect_rows<3>(t_, k, k, iu, ess, tau);
+      reflect_columns<3>(t_, 0, std::min(iu, k + 3), k, ess, tau);
     }
     const Eigen::Vector2d v = t_.block<2, 1>(iu - 1, iu - 2);
     double tau = 0.0;
@@ -221,8 +210,8 @@ class schur_eigenvalues {
     v.makeHouseholder(ess, tau, beta);
     if (beta != 0.0) {
       t_(iu - 1, iu - 2) = beta;
-      reflect_rows(t_, iu - 1, iu - 1, iu, ess(0), tau);
-      reflect_columns(t_, 0, iu, iu - 1, ess(0), tau);
+      reflect_rows<2>(t_, iu - 1, iu - 1, iu, ess, tau);
+      reflect_columns<2>(t_, 0, iu, iu - 1, ess, tau);
     }
     for (Index i = im + 2; i <= iu; ++i) {
       t_(i, i - 2) = 0.0;
