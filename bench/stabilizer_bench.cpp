@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <exception>
+#include <optional>
 #include <random>
 #include <string>
 #include <variant>
@@ -242,17 +243,27 @@ void BM_double_jacobi_6(benchmark::State& state) {
 }
 BENCHMARK(BM_double_jacobi_6)->Unit(benchmark::kMillisecond);
 
+// The stabilizer a benchmark starts from, found outside its timed loop;
+// nullopt, with the benchmark marked skipped, when there is none.
+std::optional<fc::single_stabilizer> starting_stabilizer(benchmark::State& state,
+                                                         const fc::transform& t,
+                                                         const fc::stabilizer_options& options) {
+  auto result = fc::stabilize_single(t, options);
+  auto* found = std::get_if<fc::single_stabilizer>(&result);
+  if (found == nullptr) {
+    state.SkipWithError("no stabilizer found");
+    return std::nullopt;
+  }
+  return std::move(*found);
+}
+
 // The quality report (quality.hpp) of the stabilizer of `t`; the
 // stabilizer is found outside the timed loop. Counters: the guaranteed
 // transient peak and the stability radius.
 void run_quality(benchmark::State& state, const fc::transform& t,
                  const fc::stabilizer_options& options = {}) {
-  const auto result = fc::stabilize_single(t, options);
-  const auto* found = std::get_if<fc::single_stabilizer>(&result);
-  if (found == nullptr) {
-    state.SkipWithError("no stabilizer found");
-    return;
-  }
+  const auto found = starting_stabilizer(state, t, options);
+  if (!found) return;
   fc::quality_report report;
   for (auto _ : state) {
     report = fc::assess_single(t.inverse(), found->d);
@@ -331,12 +342,8 @@ BENCHMARK(BM_transient_curve_jacobi)->Arg(20)->Arg(100)->Unit(benchmark::kMillis
 // ≥ 1.5 on Jacobi n = 12, 20 and the paper's Φ), and the descent from the
 // chain start (J_chain; chain_chosen = 1 when it gave the result).
 void run_lq(benchmark::State& state, const fc::transform& t) {
-  const auto result = fc::stabilize_single(t);
-  const auto* found = std::get_if<fc::single_stabilizer>(&result);
-  if (found == nullptr) {
-    state.SkipWithError("no stabilizer found");
-    return;
-  }
+  const auto found = starting_stabilizer(state, t, {});
+  if (!found) return;
   fc::optimised_gain g;
   for (auto _ : state) {
     g = fc::minimise_lq(t.inverse(), found->d);
@@ -356,6 +363,32 @@ void BM_lq_objective_jacobi(benchmark::State& state) {
   guarded(state, [&] { run_lq(state, fc::transform::jacobi(n)); });
 }
 BENCHMARK(BM_lq_objective_jacobi)->Arg(12)->Arg(20)->Arg(40)->Unit(benchmark::kMillisecond);
+
+// The "transient" objective (the sampled peak's descent) on Jacobi n = 20,
+// 40 and 60 with the matched pairing (the API's default), from its margin
+// construction: the descent alone is timed. Counters: e^Φ before and after.
+void BM_transient_objective_jacobi(benchmark::State& state) {
+  const auto n = static_cast<int>(state.range(0));
+  guarded(state, [&] {
+    const fc::transform t = fc::transform::jacobi(n);
+    fc::stabilizer_options options;
+    options.pairing = fc::pairing_choice::matched;
+    options.polish = false;
+    const auto found = starting_stabilizer(state, t, options);
+    if (!found) return;
+    fc::optimised_gain g;
+    for (auto _ : state) {
+      g = fc::minimise_transient(t.inverse(), found->d, found->pairing);
+      const double objective = g.objective;  // const: see BM_double_jacobi_6
+      benchmark::DoNotOptimize(objective);
+    }
+    state.counters["n"] = static_cast<double>(n);
+    state.counters["peak_start"] = std::exp(g.objective_start);
+    state.counters["peak"] = std::exp(g.objective);
+    state.counters["iterations"] = g.iterations;
+  });
+}
+BENCHMARK(BM_transient_objective_jacobi)->Arg(20)->Arg(40)->Arg(60)->Unit(benchmark::kMillisecond);
 
 void BM_lq_objective_paper_hexagon(benchmark::State& state) {
   guarded(state, [&] { run_lq(state, fc::transform::paper_hexagon()); });

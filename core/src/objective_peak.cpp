@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 
+#include "formation/core/spectrum.hpp"
 #include "objectives_detail.hpp"
 #include "quality_detail.hpp"
 
@@ -12,111 +13,137 @@ namespace {
 constexpr double infinity = std::numeric_limits<double>::infinity();
 constexpr int schatten_half = 4;   // m: ‖E‖₂ ≤ (tr (EᴴE)^m)^{1/2m} ≤ n^{1/2m}‖E‖₂
 constexpr double softness = 16.0;  // p of the soft maximum over the samples
-
-// (EᴴE)^{m−1}
-cmatrix gram_power(const cmatrix& gram, int power) {
-  cmatrix out = cmatrix::Identity(gram.rows(), gram.cols());
-  for (int k = 0; k < power; ++k) out = (out * gram).eval();
-  return out;
-}
+// Samples per doubling of τ: sample i + per_octave is the square of sample i.
+constexpr int per_octave = 5;
 
 }  // namespace
 
 // With K̂ = K/s, s = Re tr K / n (s > 0 for a stable K, so K̂ is unchanged by
-// K → cK), E_i = e^{−K̂τ_i} on the geometric grid of the window, N_i = tr (E_iᴴE_i)^m,
-// ℓ_i = log N_i / 2m ≥ log ‖E_i‖₂:
+// K → cK), E_i = e^{−K̂τ_i} on the grid τ_i = lo·2^{i/5} of the window,
+// N_i = tr (E_iᴴE_i)^m, ℓ_i = log N_i / 2m ≥ log ‖E_i‖₂:
 //   Φ = (1/p) log Σ_i e^{p ℓ_i}   (≥ max_i ℓ_i, within log N / p of it).
-// Slope: dℓ_i = Re tr(G_i dE_i)/N_i with G_i = (E_iᴴE_i)^{m−1}E_iᴴ, and
-// tr(G dE) = −tr(X dK̂) for X = ∫₀^τ e^{−K̂σ} G e^{−K̂(τ−σ)} dσ, the upper-right
-// block of exp([[−K̂τ, Gτ], [0, −K̂τ]]) (Van Loan). Then
-// dΦ = Re tr(B̂ dK̂), B̂ = −Σ_i ω_i X_i / N_i (ω the soft-max weights), and
+// τ_{i+5} = 2τ_i, so E_{i+5} = E_i²: five exponentials and one product per
+// further sample.
+// Slope: dℓ_i = Re tr(G_i dE_i)/N_i with G_i = (E_iᴴE_i)^{m−1}E_iᴴ. Along a
+// chain i, i + 5, i + 10, … the squaring dE_{i+5} = dE_i E_i + E_i dE_i turns
+// tr(W dE_{i+5}) into tr((E_i W + W E_i) dE_i), so the weights ω_j G_j / N_j
+// of a whole chain (ω the soft-max weights) gather into one W at its first
+// sample, and tr(W dE) = −tr(X dK̂) for X = ∫₀^τ e^{−K̂σ} W e^{−K̂(τ−σ)} dσ,
+// the upper-right block of exp([[−K̂τ, Wτ], [0, −K̂τ]]) (Van Loan). Then
+// dΦ = Re tr(B̂ dK̂), B̂ = −Σ_chains X, and
 // dK̂ = dK/s − K̂ Re tr(dK)/(n s) gives dΦ = Re tr((B̂/s − γ I) dK),
 // γ = Re tr(B̂ K̂)/(n s).
 peak_window window_of(const cmatrix& a, const cvector& d, const std::vector<int>& pairing) {
   const cmatrix k = paired_gain(a, d, pairing);
-  const gain_schur schur = schur_of_gain(k);
+  const cvector lambda = eigenvalues(k);
   const double s = k.trace().real() / static_cast<double>(a.rows());
   peak_window w;
   // An unstable d has no time scales: the default window, on which its
   // measure is +∞ all the same (sampled_peak_value).
-  if (!(s > 0.0) || !(schur.decay_rate > 0.0)) return w;
-  const double fast = schur.t.diagonal().cwiseAbs().maxCoeff() / s;
-  const double slow = schur.decay_rate / s;
+  if (!(s > 0.0) || !(lambda.real().minCoeff() > 0.0)) return w;
+  const double fast = lambda.cwiseAbs().maxCoeff() / s;
+  const double slow = lambda.real().minCoeff() / s;
   w.lo = 1e-2 / fast;
   w.hi = 1e2 / slow;
-  w.samples = 2 + static_cast<int>(std::ceil(16.0 * std::log10(w.hi / w.lo)));
+  // From lo to the first τ_i ≥ hi.
+  w.samples = 1 + static_cast<int>(std::ceil(per_octave * std::log2(w.hi / w.lo)));
   return w;
 }
 
-loop_value sampled_peak_value(const cmatrix& a, const cvector& d, const std::vector<int>& pairing,
-                              const peak_window& window, bool with_slope) {
-  const cmatrix k = paired_gain(a, d, pairing);
-  const gain_schur schur = schur_of_gain(k);
-  const double n = static_cast<double>(a.rows());
-  const double s = k.trace().real() / n;
-  if (!(schur.decay_rate > 0.0) || !(s > 0.0))
-    return {infinity, cvector(), schur.decay_rate, cvector()};
-  // Outside the window's reach (time scales of K̂ within a decade of its ends)
-  // the samples would miss the dynamics: not in the domain.
-  const double fast = schur.t.diagonal().cwiseAbs().maxCoeff() / s;
-  const double slow = schur.decay_rate / s;
-  if (!(fast * window.lo <= 0.1 && slow * window.hi >= 10.0)) {
-    return {infinity, cvector(), schur.decay_rate, cvector()};
-  }
-  const int samples = window.samples;
-  const cmatrix k_hat = k / s;
+namespace {
+
+// The samples, Φ and its slope for K̂ = K/s held as M: rmatrix when K is
+// real (its exponentials are then real, at a quarter of the complex work),
+// cmatrix otherwise. `decay_rate` is min Re λ(K), for the result.
+template <class M>
+loop_value sampled_peak_of(const M& k_hat, double s, const cmatrix& a,
+                           const std::vector<int>& pairing, const peak_window& window,
+                           bool with_slope, double decay_rate) {
+  const auto samples = static_cast<std::size_t>(std::max(1, window.samples));
   const Eigen::Index size = a.rows();
-  std::vector<double> ell(static_cast<std::size_t>(samples));
-  std::vector<cmatrix> g(with_slope ? static_cast<std::size_t>(samples) : 0);
-  std::vector<double> norms(static_cast<std::size_t>(samples));
-  std::vector<double> tau(static_cast<std::size_t>(samples));
-  int used = samples;
-  for (int i = 0; i < samples; ++i) {
-    const auto ui = static_cast<std::size_t>(i);
-    tau[ui] = window.lo * std::pow(window.hi / window.lo, static_cast<double>(i) / (samples - 1));
-    const cmatrix e = exponential(cmatrix(-k_hat * tau[ui]));
-    const cmatrix gram = e.adjoint() * e;
-    const cmatrix partial = gram_power(gram, schatten_half - 1);
-    norms[ui] = (partial * gram).trace().real();
-    if (!std::isfinite(norms[ui])) return {infinity, cvector(), schur.decay_rate, cvector()};
-    ell[ui] = norms[ui] > 0.0 ? std::log(norms[ui]) / (2.0 * schatten_half) : -infinity;
-    if (with_slope) g[ui] = partial * e.adjoint();
+  const double n = static_cast<double>(size);
+  std::vector<double> ell, norms, tau;
+  std::vector<M> e, g;  // E_i, and G_i with the slope
+  for (std::size_t i = 0; i < samples; ++i) {
+    tau.push_back(window.lo * std::exp2(static_cast<double>(i) / per_octave));
+    e.push_back(i < per_octave ? exponential(M(-k_hat * tau[i]))
+                               : M(e[i - per_octave] * e[i - per_octave]));
+    const M gram = e[i].adjoint() * e[i];
+    const M square = gram * gram;
+    const M partial = square * gram;  // (EᴴE)^{m−1}, m = 4
+    // tr(P·G) = Σ P_ij G_ji without forming the product.
+    norms.push_back(std::real(partial.cwiseProduct(gram.transpose()).sum()));
+    if (!std::isfinite(norms[i])) return {infinity, cvector(), decay_rate, cvector()};
+    ell.push_back(norms[i] > 0.0 ? std::log(norms[i]) / (2.0 * schatten_half) : -infinity);
+    if (with_slope) g.push_back(partial * e[i].adjoint());
     // ‖E(τ + σ)‖ ≤ ‖E(τ)‖·‖E(σ)‖ ≤ e^{ℓ_i}·max_σ ‖E(σ)‖: once e^{ℓ_i} < e^{−30}
     // no later sample carries weight in the soft maximum.
-    if (ell[ui] < -30.0) {
-      used = i + 1;
-      break;
-    }
+    if (ell[i] < -30.0) break;
   }
-  ell.resize(static_cast<std::size_t>(used));
+  const std::size_t used = ell.size();
   double top = -infinity;
   for (const double l : ell) top = std::max(top, l);
   double sum = 0.0;
   for (const double l : ell) sum += std::exp(softness * (l - top));
   const double value = top + std::log(sum) / softness;
-  loop_value out{value, cvector(), schur.decay_rate, cvector()};
+  loop_value out{value, cvector(), decay_rate, cvector()};
   if (!with_slope) return out;
-  cmatrix b_hat = cmatrix::Zero(size, size);
-  cmatrix block = cmatrix::Zero(2 * size, 2 * size);
-  for (int i = 0; i < used; ++i) {
-    const auto ui = static_cast<std::size_t>(i);
-    const double weight = std::exp(softness * (ell[ui] - top)) / sum;
-    if (weight < 1e-14) continue;
-    block.topLeftCorner(size, size) = -k_hat * tau[ui];
-    block.bottomRightCorner(size, size) = -k_hat * tau[ui];
-    block.topRightCorner(size, size) = g[ui] * tau[ui];
-    b_hat -= (weight / norms[ui]) * exponential(block).topRightCorner(size, size);
+  M b_hat = M::Zero(size, size);
+  M block = M::Zero(2 * size, 2 * size);
+  for (std::size_t first = 0; first < std::min<std::size_t>(per_octave, used); ++first) {
+    // W of the chain first, first + 5, …, gathered from its last sample down.
+    std::size_t last = first;
+    while (last + per_octave < used) last += per_octave;
+    M w = M::Zero(size, size);
+    bool weighed = false;
+    for (std::size_t i = last;; i -= per_octave) {
+      if (weighed) w = (e[i] * w + w * e[i]).eval();  // from sample i + 5 to i
+      const double weight = std::exp(softness * (ell[i] - top)) / sum;
+      if (weight >= 1e-14) {
+        w += (weight / norms[i]) * g[i];
+        weighed = true;
+      }
+      if (i == first) break;
+    }
+    if (!weighed) continue;
+    block.topLeftCorner(size, size) = -k_hat * tau[first];
+    block.bottomRightCorner(size, size) = -k_hat * tau[first];
+    block.topRightCorner(size, size) = w * tau[first];
+    b_hat -= exponential(block).topRightCorner(size, size);
   }
-  const double gamma = (b_hat * k_hat).trace().real() / (n * s);
-  cmatrix b = b_hat / s;
+  const double gamma = std::real((b_hat * k_hat).trace()) / (n * s);
+  M b = b_hat / s;
   b.diagonal().array() -= gamma;
   // 2 Re tr(B' dK) with B' = B/2; slope_j = (B' A)_{σ(j), j}.
   out.slope.resize(size);
   for (Eigen::Index j = 0; j < size; ++j) {
     const Eigen::Index row = pairing.empty() ? j : pairing[static_cast<std::size_t>(j)];
-    out.slope(j) = 0.5 * b.row(row).transpose().cwiseProduct(a.col(j)).sum();
+    out.slope(j) =
+        0.5 * b.row(row).transpose().template cast<complex>().cwiseProduct(a.col(j)).sum();
   }
   return out;
+}
+
+}  // namespace
+
+loop_value sampled_peak_value(const cmatrix& a, const cvector& d, const std::vector<int>& pairing,
+                              const peak_window& window, bool with_slope) {
+  const cmatrix k = paired_gain(a, d, pairing);
+  const cvector lambda = eigenvalues(k);
+  const double decay_rate = lambda.real().minCoeff();
+  const double s = k.trace().real() / static_cast<double>(a.rows());
+  if (!(decay_rate > 0.0) || !(s > 0.0)) return {infinity, cvector(), decay_rate, cvector()};
+  // Outside the window's reach (time scales of K̂ within a decade of its ends)
+  // the samples would miss the dynamics: not in the domain.
+  const double fast = lambda.cwiseAbs().maxCoeff() / s;
+  const double slow = decay_rate / s;
+  if (!(fast * window.lo <= 0.1 && slow * window.hi >= 10.0)) {
+    return {infinity, cvector(), decay_rate, cvector()};
+  }
+  if (is_real(k)) {
+    return sampled_peak_of(rmatrix(k.real() / s), s, a, pairing, window, with_slope, decay_rate);
+  }
+  return sampled_peak_of(cmatrix(k / s), s, a, pairing, window, with_slope, decay_rate);
 }
 
 }  // namespace formation::core::detail

@@ -53,7 +53,8 @@ struct loop_value {
                                          bool with_slope);
 
 // The times τ of the sampled peak, in units of 1/s (objective_peak.cpp):
-// from 10⁻²/max|λ(K̂)| to 10²/min Re λ(K̂) of the K it is made for, 16 per decade.
+// τ_i = lo·2^{i/5}, i < samples, from lo = 10⁻²/max|λ(K̂)| to the first τ_i ≥ hi =
+// 10²/min Re λ(K̂) of the K it is made for.
 struct peak_window {
   double lo = 1e-3;
   double hi = 1e3;

@@ -285,6 +285,41 @@ TEST(ObjectivesTransient, SlopeMatchesCentralDifferences) {
   }
 }
 
+// Φ of objectives.hpp restated with Eigen's matrix exponential at every
+// sample: τ_i = lo·2^{i/5} from lo = 10⁻²/max|λ(K̂)| to the first τ_i ≥ hi =
+// 10²/min Re λ(K̂), stopping after the first ℓ_i < −30.
+double sampled_peak_by_definition(const MatrixXcd& k) {
+  const double s = k.trace().real() / static_cast<double>(k.rows());
+  const MatrixXcd k_hat = k / s;
+  const VectorXcd lambda = reference_eigenvalues(k_hat);
+  const double lo = 1e-2 / lambda.cwiseAbs().maxCoeff();
+  const double hi = 1e2 / lambda.real().minCoeff();
+  std::vector<double> ell;
+  for (int i = 0;; ++i) {
+    const double tau = lo * std::pow(2.0, i / 5.0);
+    const MatrixXcd e = MatrixXcd(-k_hat * tau).exp();
+    const MatrixXcd gram = e.adjoint() * e;
+    ell.push_back(std::log((gram * gram * gram * gram).trace().real()) / 8.0);
+    if (ell.back() < -30.0 || tau >= hi) break;
+  }
+  double top = -inf;
+  for (const double l : ell) top = std::max(top, l);
+  double sum = 0.0;
+  for (const double l : ell) sum += std::exp(16.0 * (l - top));
+  return top + std::log(sum) / 16.0;
+}
+
+TEST(ObjectivesTransient, SampledPeakMatchesItsDefinition) {
+  std::vector<small_loop> loops = small_loops();
+  const transform jacobi = transform::jacobi(12);
+  loops.push_back({"jacobi(12)", jacobi.inverse(), stabilizing_d(jacobi), {}});
+  for (const auto& l : loops) {
+    const double expected = sampled_peak_by_definition(gain_matrix(l.a, l.d, l.pairing));
+    EXPECT_NEAR(sampled_peak(l.a, l.d, l.pairing), expected, 1e-9 * std::max(1.0, expected))
+        << l.name;
+  }
+}
+
 TEST(ObjectivesTransient, SampledPeakSlopeMatchesCentralDifferences) {
   for (const auto& l : small_loops()) {
     const VectorXcd grid = l.d;

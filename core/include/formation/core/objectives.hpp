@@ -77,7 +77,8 @@ struct optimised_gain {
 // Φ(d) ≈ log max_t ‖e^{−Kt}‖₂, smooth and scale-free: with K̂ = K/s,
 // s = Re tr K / n, the soft maximum (1/16)·log Σ_i e^{16 ℓ_i} of
 // ℓ_i = log (tr (E_iᴴE_i)⁴)/8 ≥ log ‖E_i‖₂, E_i = e^{−K̂τ_i}, over a geometric
-// grid of N times τ_i, 16 per decade, from 10⁻²/max|λ(K̂)| to 10²/min Re λ(K̂)
+// grid of N times τ_i = lo·2^{i/5} (five per doubling, 16.6 per decade) from
+// lo = 10⁻²/max|λ(K̂)| to the first τ_i ≥ 10²/min Re λ(K̂)
 // (minimise_transient keeps the grid of d₀ and treats d whose time scales
 // come within a decade of its ends as outside the domain). e^{Φ}
 // overestimates the sampled peak by at most a factor n^{1/8}·N^{1/16}.
@@ -151,8 +152,10 @@ struct scaling {
 // scales the result (f is unchanged) so that decay_rate(K) equals the rate
 // when one is given, and the start's decay_rate(K₀) otherwise. Same
 // preconditions as minimise_lq, and transient_power finite and ≥ 1
-// (effort_weight is not used). Cost: sampled_peak takes 121 n×n and up to
-// 121 2n×2n matrix exponentials per evaluation.
+// (effort_weight is not used). Cost of one evaluation of sampled_peak:
+// five n×n matrix exponentials and about five products per sample, and
+// with its slope two more products per sample and five 2n×2n exponentials;
+// in real arithmetic when K is.
 [[nodiscard]] optimised_gain minimise_transient(const cmatrix& inverse, const cvector& d0,
                                                 const std::vector<int>& pairing = {},
                                                 const objective_options& options = {});
