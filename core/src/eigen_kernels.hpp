@@ -48,9 +48,17 @@ struct kernels<complex> {
 }
 [[nodiscard]] inline cmatrix product(const cmatrix& x, const cmatrix& b) { return x * b; }
 
-// The complex Schur form m = u t uᴴ (t upper triangular), equal bit for bit
-// to Eigen::ComplexSchur's; false when its QR iteration did not converge.
+// The complex Schur form m = u t uᴴ (t upper triangular); false when its QR
+// iteration did not converge. For an m with an imaginary part it equals
+// Eigen::ComplexSchur's bit for bit; a real m takes real_schur_form below,
+// about four times faster.
 bool complex_schur_form(const cmatrix& m, cmatrix& t, cmatrix& u);
+
+// The complex Schur form of a real m: Eigen::RealSchur's quasi-triangular
+// form, each 2 × 2 block of a conjugate pair split by a complex rotation
+// (the real-to-complex Schur conversion). t and u are NaN when the QR
+// iteration did not converge.
+bool real_schur_form(const rmatrix& m, cmatrix& t, cmatrix& u);
 
 // Rows are the left eigenvectors scaled so that y_i x_i = 1: X⁻¹. Not finite
 // when x is singular (a defective spectrum).

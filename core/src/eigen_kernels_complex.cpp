@@ -176,6 +176,7 @@ bool complex_schur_form(const cmatrix& m, cmatrix& t, cmatrix& u) {
     u = cmatrix::Identity(m.rows(), m.rows());
     return true;
   }
+  if (is_real(m)) return real_schur_form(m.real(), t, u);
   Eigen::ComplexSchur<cmatrix> schur(m.rows());
   const bool converged = complex_schur(m, true, schur);
   t = schur.matrixT();

@@ -279,4 +279,52 @@ void kernels<double>::eigen_decomposition(const matrix& m, cvector& values, cmat
   x = solver.eigenvectors();
 }
 
+bool real_schur_form(const rmatrix& m, cmatrix& t, cmatrix& u) {
+  const Eigen::RealSchur<rmatrix> schur(m, /*computeU=*/true);
+  const Eigen::Index n = m.rows();
+  if (schur.info() != Eigen::Success) {
+    t = cmatrix::Constant(n, n, std::numeric_limits<double>::quiet_NaN());
+    u = t;
+    return false;
+  }
+  t = schur.matrixT().cast<complex>();
+  u = schur.matrixU().cast<complex>();
+  // A 2 × 2 block [a b; c d] (c ≠ 0) holds a conjugate pair. Its eigenvector
+  // for λ = (a + d)/2 + √(((a − d)/2)² + bc) is v = (λ − d, c)/r; with
+  // Q = [v, w], w = (−conj v₂, conj v₁), Qᴴ [a b; c d] Q is upper triangular.
+  for (Index k = n - 1; k >= 1; --k) {
+    const double c = schur.matrixT()(k, k - 1);
+    if (c == 0.0) continue;
+    const double a = schur.matrixT()(k - 1, k - 1);
+    const double b = schur.matrixT()(k - 1, k);
+    const double d = schur.matrixT()(k, k);
+    const double half = 0.5 * (a - d);
+    const complex shift = half + std::sqrt(complex(half * half + b * c));  // λ − d
+    const double r = std::hypot(std::abs(shift), c);
+    const complex v1 = shift / r;
+    const double v2 = c / r;
+    for (Index j = k - 1; j < n; ++j) {  // rows k − 1, k from the left by Qᴴ
+      const complex x = t(k - 1, j);
+      const complex y = t(k, j);
+      t(k - 1, j) = std::conj(v1) * x + v2 * y;
+      t(k, j) = -v2 * x + v1 * y;
+    }
+    for (Index i = 0; i <= k; ++i) {  // columns k − 1, k from the right by Q
+      const complex x = t(i, k - 1);
+      const complex y = t(i, k);
+      t(i, k - 1) = x * v1 + y * v2;
+      t(i, k) = -x * v2 + y * std::conj(v1);
+    }
+    for (Index i = 0; i < n; ++i) {
+      const complex x = u(i, k - 1);
+      const complex y = u(i, k);
+      u(i, k - 1) = x * v1 + y * v2;
+      u(i, k) = -x * v2 + y * std::conj(v1);
+    }
+    t(k, k - 1) = 0.0;
+    --k;  // blocks do not overlap
+  }
+  return true;
+}
+
 }  // namespace formation::core::detail

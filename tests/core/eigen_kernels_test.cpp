@@ -175,6 +175,27 @@ TEST(RealKernels, EigenvaluesEqualEigenSolversBitForBit) {
 
 // Q B Qᵀ with B block diagonal (real eigenvalues and 2 × 2 rotations-and-
 // scalings for complex pairs) and a random orthogonal Q.
+// A real matrix's complex Schur form: u unitary, t upper triangular,
+// u t uᴴ = m, and the diagonal of t the eigenvalues EigenSolver finds.
+TEST(RealKernels, ComplexSchurFormOfARealMatrixIsUnitaryAndTriangular) {
+  for (const fc::rmatrix& m : real_sample_matrices()) {
+    const Eigen::Index n = m.rows();
+    fc::cmatrix t;
+    fc::cmatrix u;
+    ASSERT_TRUE(fd::complex_schur_form(m.cast<fc::complex>(), t, u)) << "n = " << n;
+    const double size = std::max(1.0, m.norm());
+    const double tol = 1e-13 * static_cast<double>(n) * size;
+    EXPECT_EQ(t.triangularView<Eigen::StrictlyLower>().toDenseMatrix().norm(), 0.0) << n;
+    EXPECT_MATRIX_NEAR(u.adjoint() * u, fc::cmatrix::Identity(n, n),
+                       1e-13 * static_cast<double>(n));
+    EXPECT_MATRIX_NEAR(u * t * u.adjoint(), m.cast<fc::complex>(), tol);
+    const fc::cvector expected =
+        Eigen::EigenSolver<fc::rmatrix>(m, /*computeEigenvectors=*/false).eigenvalues();
+    EXPECT_PRED_FORMAT3(formation::test::spectra_near_format, fc::cvector(t.diagonal()), expected,
+                        1e-12 * size);
+  }
+}
+
 TEST(RealKernels, SpectrumOfAnOrthogonalSimilarityIsTheBlocks) {
   std::mt19937_64 rng(11);
   std::normal_distribution<double> normal;
