@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "formation/core/stabilizer.hpp"
+#include "formation/core/stabilizer_design.hpp"
 
 namespace formation::api {
 namespace {
@@ -106,6 +107,21 @@ constexpr double curve_point_per_n3 = 0.5e-9;  // one product and a norm bracket
 // 8 × 8 eigenproblems, which dominate below n ≈ 25.
 constexpr double curve_point_fixed = 4e-6;
 
+// The design objectives, per n³ (docs/security.md): two BFGS descents of at
+// most 200 steps, each step an O(n³) Schur form and Lyapunov solves, and
+// with a rate many more trials per step; the sampled peak's descent; Newton
+// on the eigenvalues from up to eight starts, for a real d and then a
+// complex one.
+constexpr double lq_per_n3 = 5e-6;
+constexpr double lq_with_rate_per_n3 = 20e-6;
+constexpr double transient_per_n3 = 25e-6;
+constexpr double transient_complex_factor = 4.0;
+constexpr double assign_per_n3 = 300e-6;
+// The quality report: its march over t, rate bisection and level sets, for a
+// D whose loop is near normal (a far from normal one takes up to 4× longer:
+// the march is longer; the deadline stops it).
+constexpr double report_per_n3 = 0.1e-6;
+
 double cube(int n) { return std::pow(static_cast<double>(n), 3.0); }
 double fourth(int n) { return std::pow(static_cast<double>(n), 4.0); }
 
@@ -135,6 +151,27 @@ double transient_curve(int n, bool double_integrator, bool real, int points) {
   // The exponential is about twenty products; 2n×2n is 8× the n³.
   return (curve_point_per_n3 * cube(n) + curve_point_fixed) * (points + 20.0) *
          (real ? 1.0 : complex_factor) * (double_integrator ? 8.0 : 1.0);
+}
+
+double design_objective(int n, bool real, core::design_objective objective, bool with_rate) {
+  const double complex_work = real ? 1.0 : complex_factor;
+  switch (objective) {
+    case core::design_objective::margin:
+      return 0.0;
+    case core::design_objective::lq:
+      return (with_rate ? lq_with_rate_per_n3 : lq_per_n3) * cube(n) * complex_work;
+    case core::design_objective::transient:
+      return transient_per_n3 * cube(n) * (real ? 1.0 : transient_complex_factor);
+    case core::design_objective::assign:
+      return assign_per_n3 * cube(n) * complex_work;
+  }
+  return 0.0;
+}
+
+double quality_report(int n, bool double_integrator, bool real) {
+  // The double integrator's 2n×2n loop is complex: 8× the n³, 3× complex.
+  return report_per_n3 * cube(n) *
+         (double_integrator ? 8.0 * complex_factor : (real ? 1.0 : complex_factor));
 }
 
 double analysis(int n, int nonzero_pivots) {

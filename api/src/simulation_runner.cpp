@@ -8,6 +8,7 @@
 #include "formation/api/trajectory_store.hpp"
 #include "formation/core/error.hpp"
 #include "formation/core/stabilizer.hpp"
+#include "formation/core/stabilizer_design.hpp"
 
 namespace formation::api {
 namespace {
@@ -168,6 +169,16 @@ void simulation_runner::admit(const json& body, const compute_budget& budget) co
     first_try = cost::stabilizer_first_try(*n, true) + cost::level_candidate(*n, true) +
                 cost::verification(*n, false) +
                 (*n <= core::level_search_up_to ? cost::greedy_search(*n, true) : 0.0);
+  }
+  // An lq or a transient objective's descent comes after the construction (a
+  // simulation's own stabilizer has no quality report). An unknown name is
+  // refused later, when the body is read.
+  const std::string objective = text_or_empty(body, "objective");
+  if (objective == "lq" || objective == "transient") {
+    first_try += cost::design_objective(
+        *n, true,
+        objective == "lq" ? core::design_objective::lq : core::design_objective::transient,
+        body.contains("rate"));
   }
   budget.admit(first_try + (second_order ? cost::verification(*n, true) : 0.0),
                "computing this simulation's stabilizer at n = " + std::to_string(*n) +

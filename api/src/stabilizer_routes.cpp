@@ -3,6 +3,7 @@
 #include "formation/api/compute_budget.hpp"
 #include "formation/api/transform_json.hpp"
 #include "formation/core/double_integrator.hpp"
+#include "formation/core/linalg.hpp"
 #include "formation/core/pairing.hpp"
 #include "formation/core/quality.hpp"
 #include "formation/core/spectrum.hpp"
@@ -173,35 +174,42 @@ core::design_options design_options_of(const json& body, int n, bool second_orde
   return options;
 }
 
-// Admits the stabilizer's first attempt and its check from the cost model,
-// and arms its search with the budget: the greedy search is admitted (or
-// refused) when the search comes to it.
-core::stabilizer_options budgeted(core::stabilizer_options options, const compute_budget& budget,
-                                  const core::transform& t, bool second_order) {
+// Admits the stabilizer's first attempt from the cost model, with what
+// follows it whatever D is found (the design objective, the quality report,
+// a double integrator's 2n×2n check), and arms the construction with the
+// budget: the level D and the greedy search are admitted (or refused), with
+// the same tail, when the construction comes to them.
+core::design_options budgeted(core::design_options design, const compute_budget& budget,
+                              const core::transform& t, bool second_order) {
+  core::stabilizer_options& options = design.construction;
   const int n = t.size();
   const bool real = t.is_real() && options.requested_field != core::field::complex_numbers;
-  // The first try's figure includes its verification; a double integrator's
-  // 2n×2n one comes on top.
-  budget.admit(
-      cost::stabilizer_first_try(n, real) + (second_order ? cost::verification(n, true) : 0.0),
-      "a stabilizer at n = " + std::to_string(n));
+  const double tail = cost::design_objective(n, real, design.objective, options.rate.has_value()) +
+                      cost::quality_report(n, second_order, real) +
+                      (second_order ? cost::verification(n, true) : 0.0);
+  const std::string after = " with the " + std::string(core::to_string(design.objective)) +
+                            " objective and its quality report";
+  // The first try's figure includes its verification.
+  budget.admit(cost::stabilizer_first_try(n, real) + tail,
+               "a stabilizer at n = " + std::to_string(n) + after);
   options.stop = budget.interrupt();
-  options.before_levels = [&budget](int agents, bool real_search) {
-    budget.admit(cost::level_candidate(agents, real_search),
+  options.before_levels = [&budget, tail, after](int agents, bool real_search) {
+    budget.admit(cost::level_candidate(agents, real_search) + tail,
                  "the level stabilizer at n = " + std::to_string(agents) +
-                     " (the unit-step D did not stabilize)");
+                     " (the unit-step D did not stabilize)" + after);
   };
-  options.search_after_levels = [&budget](int agents, bool real_search) {
-    return budget.affordable(cost::greedy_search(agents, real_search));
+  options.search_after_levels = [&budget, tail](int agents, bool real_search) {
+    return budget.affordable(cost::greedy_search(agents, real_search) + tail);
   };
-  options.before_search = [&budget](int agents, bool real_search) {
-    budget.admit(cost::greedy_search(agents, real_search),
+  options.before_search = [&budget, tail, after](int agents, bool real_search) {
+    budget.admit(cost::greedy_search(agents, real_search) + tail,
                  "the greedy stabilizer search at n = " + std::to_string(agents) +
                      (agents > core::unit_step_first_above
                           ? " (neither the unit-step nor the level D stabilized)"
-                          : ""));
+                          : "") +
+                     after);
   };
-  return options;
+  return design;
 }
 
 response create_stabilizer(store& db, const limits& bounds, const request& req) {
@@ -215,7 +223,7 @@ response create_stabilizer(store& db, const limits& bounds, const request& req) 
     throw invalid_field("/gamma", "gamma needs \"dynamics\": \"double\"");
   }
   core::design_options options = design_options_of(body, t.transform.size(), second_order);
-  options.construction = budgeted(options.construction, budget, t.transform, second_order);
+  options = budgeted(std::move(options), budget, t.transform, second_order);
   json doc = {{"transform", t.spec}};
   if (!t.id.empty()) doc["transform_id"] = t.id;
   budget.run([&] { describe_stabilizer(body, t.transform, options, second_order, doc); });
@@ -247,9 +255,12 @@ response verify(store& db, const limits& bounds, const request& req) {
     throw invalid_field(body.contains("gamma") ? "/gamma" : "/d2",
                         "gamma and d2 need \"dynamics\": \"double\"");
   }
-  budget.admit(cost::verification(t.transform.size(), second_order),
-               "the verification at n = " + std::to_string(t.transform.size()));
   const int n = t.transform.size();
+  const bool real = t.transform.is_real() && core::is_real(d);
+  budget.admit(
+      cost::verification(n, second_order) +
+          (report ? cost::quality_report(n, second_order, real) : 0.0),
+      "the verification at n = " + std::to_string(n) + (report ? " with its quality report" : ""));
   if (!second_order) {
     json out = budget.run([&] {
       json v = single_json(core::verify_single(inverse, d, pairing, budget.interrupt()));

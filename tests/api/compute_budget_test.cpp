@@ -132,15 +132,78 @@ TEST(ComputeBudget, ThePapersChainOrderTakesTheLevelDAtItsOwnCost) {
     ASSERT_EQ(ordering.size(), 100U);
     for (int k = 0; k < 50; ++k) EXPECT_EQ(ordering[static_cast<std::size_t>(k)], 2 * k);
   }
-  // n = 300 on a machine declared 80 times slower: the first try (95 s)
-  // fits in 100 s, the level D (108 s) does not fit at all.
-  client c(with(100.0, 1.0 / 80.0));
+  // n = 300 on a machine declared 80 times slower: the first try with the
+  // quality report after it (95 + 216 s) fits in 315 s, the level D with the
+  // report (108 + 216 s) does not.
+  client c(with(315.0, 1.0 / 80.0));
   const api::response r = c.post("/api/v1/stabilizers", paper_order(300));
   ASSERT_EQ(r.status, 422) << r.body;
   EXPECT_EQ(slug_of(r), "too-costly");
   EXPECT_NE(body_of(r).at("detail").get<std::string>().find("level stabilizer at n = 300"),
             std::string::npos)
       << r.body;
+}
+
+// The design objective and the quality report are priced with the first
+// try: on a machine declared 100 times slower, n = 20 with the margin
+// objective (2.2 s by the model) and lq (6.2 s) fit in 10 s; lq with a rate
+// (18 s), transient (22 s) and assign (242 s) do not, and are refused
+// before anything runs. So is a simulation's own stabilizer with lq and a
+// rate.
+TEST(ComputeBudget, TheDesignObjectiveIsPricedBeforeItRuns) {
+  client c(with(10.0, 0.01));
+  const json margin = {{"transform", {{"kind", "jacobi"}, {"n", 20}}}};
+  EXPECT_EQ(c.post("/api/v1/stabilizers", margin).status, 201);
+  json lq = margin;
+  lq["objective"] = "lq";
+  EXPECT_EQ(c.post("/api/v1/stabilizers", lq).status, 201);
+  json costly = lq;
+  costly["rate"] = 1.0;
+  json transient = margin;
+  transient["objective"] = "transient";
+  json assign = margin;
+  assign["objective"] = "assign";
+  json spectrum = json::array();
+  for (int k = 1; k <= 20; ++k) spectrum.push_back(k);
+  assign["spectrum"] = spectrum;
+  for (const auto& [body, name] :
+       {std::pair{costly, "lq"}, std::pair{transient, "transient"}, std::pair{assign, "assign"}}) {
+    const auto start = clock_type::now();
+    const api::response r = c.post("/api/v1/stabilizers", body);
+    EXPECT_LT(seconds_since(start), 1.0) << name;
+    ASSERT_EQ(r.status, 422) << name << ": " << r.body;
+    EXPECT_EQ(slug_of(r), "too-costly") << name;
+    EXPECT_NE(
+        body_of(r).at("detail").get<std::string>().find(std::string("the ") + name + " objective"),
+        std::string::npos)
+        << r.body;
+  }
+  const json run = {
+      {"transform", margin["transform"]},
+      {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", 20}, {"side", 1.5}}}}},
+      {"duration", 0.2},
+      {"sample_interval", 0.1},
+      {"objective", "lq"},
+      {"rate", 1.0}};
+  const api::response refused = c.post("/api/v1/simulations", run);
+  ASSERT_EQ(refused.status, 422) << refused.body;
+  EXPECT_EQ(slug_of(refused), "too-costly");
+}
+
+// The verification's quality report is priced when it is asked for: on a
+// machine declared 10,000 times slower, n = 20 verifies in 2 s by the model
+// and its report would add 8 s, over the 5 s allowed.
+TEST(ComputeBudget, AVerificationsReportIsPricedWhenAskedFor) {
+  client c(with(5.0, 1e-4));
+  const json transform = {{"kind", "jacobi"}, {"n", 20}};
+  json body = {{"transform", transform}, {"d", json::array()}};
+  for (int k = 0; k < 20; ++k) body["d"].push_back(1.0);
+  EXPECT_NE(c.post("/api/v1/stabilizers/verify", body).status, 422);
+  body["report"] = true;
+  const api::response r = c.post("/api/v1/stabilizers/verify", body);
+  ASSERT_EQ(r.status, 422) << r.body;
+  EXPECT_EQ(slug_of(r), "too-costly");
+  EXPECT_NE(body_of(r).at("detail").get<std::string>().find("quality report"), std::string::npos);
 }
 
 // Admission fooled (a machine declared a million times faster): the

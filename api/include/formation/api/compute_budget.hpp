@@ -14,6 +14,10 @@
 #include "formation/api/problem.hpp"
 #include "formation/core/interrupt.hpp"
 
+namespace formation::core {
+enum class design_objective;  // stabilizer_design.hpp
+}  // namespace formation::core
+
 namespace formation::api {
 
 class compute_budget {
@@ -93,6 +97,15 @@ namespace cost {
 // A transient curve of `points` grid points: one matrix exponential and a
 // product per point, of n×n (single) or 2n×2n (double integrator).
 [[nodiscard]] double transient_curve(int n, bool double_integrator, bool real, int points);
+// What a design objective adds after the construction (core::design_single):
+// the lq descents (slower with a rate, whose kink shortens their steps), the
+// transient descent, or the assign objective's Newton starts; 0 for margin.
+[[nodiscard]] double design_objective(int n, bool real, core::design_objective objective,
+                                      bool with_rate);
+// The quality report of a stabilizer: Lyapunov solves, the guaranteed
+// transient peak's march, the stability radius and the margins, of n×n
+// (single) or 2n×2n (double integrator).
+[[nodiscard]] double quality_report(int n, bool double_integrator, bool real);
 // core::analyze: two eliminations, the spectrum and the condition number,
 // plus one LU per leading block past the first `nonzero_pivots` (O(n⁴)).
 [[nodiscard]] double analysis(int n, int nonzero_pivots);
