@@ -23,18 +23,28 @@ struct line_step {
 };
 
 // Backtracking from α = 1 along p (gᵀp < 0): the first feasible trial with
-// f(x + αp) ≤ f(x) + 1e-4·α·gᵀp and f(x + αp) < f(x).
+// f(x + αp) ≤ f(x) + 1e-4·α·gᵀp and f(x + αp) < f(x). With defer_gradient
+// only the first trial, the one most often taken, comes with its gradient; a
+// later one is evaluated again with it once it is taken (the same x, so the
+// same value), since most of them are not.
 std::optional<line_step> line_search(const objective_function& f, const rvector& x,
-                                     const evaluation& at, const rvector& p) {
+                                     const evaluation& at, const rvector& p, bool defer_gradient) {
   const double slope = at.gradient.dot(p);
   double alpha = 1.0;
   for (int k = 0; k < max_halvings; ++k, alpha *= 0.5) {
     rvector trial = x + alpha * p;
-    evaluation e = f(trial);
-    if (std::isfinite(e.value) && e.value < at.value &&
-        e.value <= at.value + armijo * alpha * slope) {
-      return line_step{std::move(trial), std::move(e)};
+    const bool deferred = defer_gradient && k > 0;
+    evaluation e = f(trial, !deferred);
+    if (!(std::isfinite(e.value) && e.value < at.value &&
+          e.value <= at.value + armijo * alpha * slope)) {
+      continue;
     }
+    if (deferred) {
+      trial = x + alpha * p;
+      e = f(trial, true);
+      if (!std::isfinite(e.value)) continue;  // its gradient could not be had
+    }
+    return line_step{std::move(trial), std::move(e)};
   }
   return std::nullopt;
 }
@@ -58,7 +68,7 @@ void update_inverse_hessian(rmatrix& h, bool& scaled, const rvector& s, const rv
 }  // namespace
 
 descent_result minimise_bfgs(const objective_function& f, rvector x0, evaluation start,
-                             int max_iterations, const interrupt& stop) {
+                             int max_iterations, const interrupt& stop, bool defer_gradient) {
   const Eigen::Index m = x0.size();
   descent_result out{std::move(x0), start.value, 0, "iteration cap"};
   evaluation at = std::move(start);
@@ -80,7 +90,7 @@ descent_result minimise_bfgs(const objective_function& f, rvector x0, evaluation
     if (!(at.gradient.dot(p) < 0.0)) p = -at.gradient;
     const double length = p.lpNorm<Eigen::Infinity>();
     if (length > max_step) p *= max_step / length;
-    auto step = line_search(f, out.x, at, p);
+    auto step = line_search(f, out.x, at, p, defer_gradient);
     if (!step && scaled) {
       // The quasi-Newton direction failed: restart from steepest descent.
       h = rmatrix::Identity(m, m);
@@ -88,7 +98,7 @@ descent_result minimise_bfgs(const objective_function& f, rvector x0, evaluation
       p = -at.gradient;
       const double g_length = p.lpNorm<Eigen::Infinity>();
       if (g_length > max_step) p *= max_step / g_length;
-      step = line_search(f, out.x, at, p);
+      step = line_search(f, out.x, at, p, defer_gradient);
     }
     if (!step) {
       out.stopped_because = "no decrease along the descent direction";

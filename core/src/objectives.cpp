@@ -218,19 +218,20 @@ std::optional<lq_descent> descend_lq(const cmatrix& inverse, const cvector& star
   const std::optional<double> rate = options.rate;
   // Evaluates J at x; with a rate, first scales d up by rate/decay_rate(K)
   // when K is too slow (J need not decrease: the line search decides).
-  const detail::objective_function f = [&](rvector& x) -> detail::evaluation {
+  const detail::objective_function f = [&](rvector& x, bool with_gradient) -> detail::evaluation {
     cvector d = parameters.gain(x);
-    detail::loop_value v = detail::lq_value(inverse, d, pairing, r, true);
+    detail::loop_value v = detail::lq_value(inverse, d, pairing, r, with_gradient);
     bool scaled = false;
     // Rounding in the eigenvalues of the scaled K may leave it a hair below
     // the rate: scale again (a few times at most).
     for (int k = 0; k < 3 && rate && std::isfinite(v.value) && v.decay_rate < *rate; ++k) {
       gain_parameters::scale(x, n, *rate / v.decay_rate * (1.0 + rate_margin));
       d = parameters.gain(x);
-      v = detail::lq_value(inverse, d, pairing, r, true);
+      v = detail::lq_value(inverse, d, pairing, r, with_gradient);
       scaled = true;
     }
     if (!std::isfinite(v.value) || (rate && v.decay_rate < *rate)) return {infinity, rvector()};
+    if (!with_gradient) return {v.value, rvector()};
     rvector gradient = parameters.gradient(d, v.slope);
     if (scaled && v.decay_slope.size() == n) {
       // On the rate the descent sees g(x) = J(x + s(x)·1), s = log(rate/decay_rate):
@@ -243,11 +244,12 @@ std::optional<lq_descent> descend_lq(const cmatrix& inverse, const cvector& star
   const scaling best = best_scaling(inverse, start, pairing, r, rate);
   rvector x = parameters.of(start);
   gain_parameters::scale(x, n, best.c);
-  detail::evaluation at = f(x);
+  detail::evaluation at = f(x, true);
   if (!std::isfinite(at.value)) return std::nullopt;
   const double scaled_value = at.value;
-  detail::descent_result descent =
-      detail::minimise_bfgs(f, std::move(x), std::move(at), options.max_iterations, options.stop);
+  // The gradient's two Lyapunov solves and products cost about as much as J.
+  detail::descent_result descent = detail::minimise_bfgs(
+      f, std::move(x), std::move(at), options.max_iterations, options.stop, true);
   return lq_descent{parameters.gain(descent.x), scaled_value, std::move(descent)};
 }
 
@@ -315,17 +317,20 @@ optimised_gain minimise_transient(const cmatrix& inverse, const cvector& d0,
   const detail::loop_value start = measure(d0, false);
   if (!std::isfinite(start.value)) not_stabilizing();
   const gain_parameters parameters(d0, needs_phases(inverse, d0));
-  const detail::objective_function f = [&](rvector& x) -> detail::evaluation {
+  const detail::objective_function f = [&](rvector& x, bool with_gradient) -> detail::evaluation {
     const cvector d = parameters.gain(x);
-    const detail::loop_value v = measure(d, true);  // unchanged by the scale of d
+    const detail::loop_value v = measure(d, with_gradient);  // unchanged by the scale of d
     if (!std::isfinite(v.value)) return {infinity, rvector()};
+    if (!with_gradient) return {v.value, rvector()};
     return {v.value, parameters.gradient(d, v.slope)};
   };
   rvector x = parameters.of(d0);
-  detail::evaluation at = f(x);
+  detail::evaluation at = f(x, true);
   if (!std::isfinite(at.value)) not_stabilizing();
-  const detail::descent_result descent =
-      detail::minimise_bfgs(f, std::move(x), std::move(at), options.max_iterations, options.stop);
+  // The value's exponentials are most of an evaluation: every trial takes
+  // its gradient along.
+  const detail::descent_result descent = detail::minimise_bfgs(
+      f, std::move(x), std::move(at), options.max_iterations, options.stop, false);
   // The measure is scale-free: scale to the rate, or back to the start's decay rate.
   cvector d = parameters.gain(descent.x);
   const double decay = detail::schur_of_gain(detail::paired_gain(inverse, d, pairing)).decay_rate;

@@ -71,10 +71,11 @@ struct peak_window {
 // A point of the descent: value = +∞ marks an infeasible trial.
 struct evaluation {
   double value = 0.0;
-  rvector gradient;
+  rvector gradient;  // empty when not asked for
 };
-// Evaluates at x; may move x onto the feasible set (the rate's scaling).
-using objective_function = std::function<evaluation(rvector& x)>;
+// Evaluates at x, with the gradient when asked (the value is the same
+// either way); may move x onto the feasible set (the rate's scaling).
+using objective_function = std::function<evaluation(rvector& x, bool with_gradient)>;
 
 struct descent_result {
   rvector x;
@@ -85,11 +86,15 @@ struct descent_result {
 
 // BFGS on the inverse Hessian with a backtracking (Armijo) line search: a
 // trial that is infeasible or does not decrease f by 1e-4·α·gᵀp halves α.
+// With `defer_gradient`, trials after the first are evaluated without the
+// gradient, which the one accepted then gets by a second evaluation: worth
+// it where the gradient costs as much as the value (lq), not where the value
+// is most of the work (the sampled peak).
 // Steps are capped at 1 in the max-norm (a factor e on every |d_j|). Stops
 // when ‖g‖∞ ≤ 1e-8·max(1, |f|), when the relative decrease stays below 1e-12
 // for two steps, when no step decreases f, or after max_iterations.
 [[nodiscard]] descent_result minimise_bfgs(const objective_function& f, rvector x0,
                                            evaluation start, int max_iterations,
-                                           const interrupt& stop);
+                                           const interrupt& stop, bool defer_gradient);
 
 }  // namespace formation::core::detail

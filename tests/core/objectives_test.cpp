@@ -625,4 +625,42 @@ TEST(Objectives, InterruptStopsTheDescent) {
   EXPECT_THROW((void)minimise_transient(t.inverse(), d, {}, options), interrupted);
 }
 
+// The descent with the gradient deferred to the accepted trial takes the
+// same steps to the same point as with a gradient at every trial, on the
+// Rosenbrock function in 4 variables (its curved valley makes the line
+// search halve), and asks for fewer gradients.
+TEST(ObjectivesDescent, DeferringTheGradientLeavesTheStepsUnchanged) {
+  auto run = [](bool defer, int& gradients) {
+    gradients = 0;
+    const formation::core::detail::objective_function f = [&](rvector& x, bool with_gradient) {
+      double value = 0.0;
+      rvector g = rvector::Zero(x.size());
+      for (Eigen::Index i = 0; i + 1 < x.size(); ++i) {
+        const double a = x(i + 1) - x(i) * x(i);
+        const double b = 1.0 - x(i);
+        value += 100.0 * a * a + b * b;
+        g(i) += -400.0 * x(i) * a - 2.0 * b;
+        g(i + 1) += 200.0 * a;
+      }
+      if (!with_gradient) return formation::core::detail::evaluation{value, rvector()};
+      ++gradients;
+      return formation::core::detail::evaluation{value, g};
+    };
+    rvector x0(4);
+    x0 << -1.2, 1.0, -1.2, 1.0;
+    rvector x = x0;
+    formation::core::detail::evaluation start = f(x, true);
+    return formation::core::detail::minimise_bfgs(f, x0, start, 200, interrupt(), defer);
+  };
+  int every = 0;
+  int deferred = 0;
+  const auto a = run(false, every);
+  const auto b = run(true, deferred);
+  EXPECT_EQ(a.iterations, b.iterations);
+  EXPECT_EQ(a.value, b.value);
+  EXPECT_TRUE((a.x.array() == b.x.array()).all()) << a.x.transpose() << "\n" << b.x.transpose();
+  EXPECT_LT(a.value, 1e-10) << a.stopped_because;
+  EXPECT_LT(deferred, every);
+}
+
 }  // namespace
