@@ -68,6 +68,8 @@ loop_value sampled_peak_of(const M& k_hat, double s, const cmatrix& a,
     tau.push_back(window.lo * std::exp2(static_cast<double>(i) / per_octave));
     e.push_back(i < per_octave ? exponential(M(-k_hat * tau[i]))
                                : M(e[i - per_octave] * e[i - per_octave]));
+    // Without the slope only the last five are needed.
+    if (!with_slope && i >= per_octave) e[i - per_octave].resize(0, 0);
     const M gram = e[i].adjoint() * e[i];
     const M square = gram * gram;
     const M partial = square * gram;  // (EᴴE)^{m−1}, m = 4
