@@ -9,6 +9,7 @@
 #include "formation/core/error.hpp"
 #include "formation/core/stabilizer.hpp"
 #include "formation/core/stabilizer_design.hpp"
+#include "stabilizer_json.hpp"
 
 namespace formation::api {
 namespace {
@@ -173,12 +174,9 @@ void simulation_runner::admit(const json& body, const compute_budget& budget) co
   // An lq or a transient objective's descent comes after the construction (a
   // simulation's own stabilizer has no quality report). An unknown name is
   // refused later, when the body is read.
-  const std::string objective = text_or_empty(body, "objective");
-  if (objective == "lq" || objective == "transient") {
-    first_try += cost::design_objective(
-        *n, true,
-        objective == "lq" ? core::design_objective::lq : core::design_objective::transient,
-        body.contains("rate"));
+  const auto objective = detail::objective_named(text_or_empty(body, "objective"));
+  if (objective == core::design_objective::lq || objective == core::design_objective::transient) {
+    first_try += cost::design_objective(*n, true, *objective, body.contains("rate"));
   }
   budget.admit(first_try + (second_order ? cost::verification(*n, true) : 0.0),
                "computing this simulation's stabilizer at n = " + std::to_string(*n) +

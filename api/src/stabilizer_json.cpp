@@ -80,20 +80,22 @@ double effort_weight_of(const json& body) {
   return r;
 }
 
+std::optional<core::design_objective> objective_named(const std::string& name) {
+  for (const auto objective : {core::design_objective::margin, core::design_objective::lq,
+                               core::design_objective::transient, core::design_objective::assign}) {
+    if (name == core::to_string(objective)) return objective;
+  }
+  return std::nullopt;
+}
+
 void read_objective(const json& body, core::design_options& options) {
   const auto name = field<std::optional<std::string>>(body, "objective").value_or("margin");
-  if (name == "margin") {
-    options.objective = core::design_objective::margin;
-  } else if (name == "lq") {
-    options.objective = core::design_objective::lq;
-  } else if (name == "transient") {
-    options.objective = core::design_objective::transient;
-  } else if (name == "assign") {
-    options.objective = core::design_objective::assign;
-  } else {
+  const std::optional<core::design_objective> objective = objective_named(name);
+  if (!objective) {
     throw invalid_field("/objective",
                         "objective must be \"margin\", \"lq\", \"transient\" or \"assign\"");
   }
+  options.objective = *objective;
   if (options.objective != core::design_objective::margin && body.contains("polish")) {
     throw invalid_field("/polish", "polish belongs to the margin objective");
   }

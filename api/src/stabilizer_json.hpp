@@ -2,6 +2,8 @@
 // Internal: the JSON of stabilizer requests and results shared by the
 // stabilizer and simulation routes — the pairing, the objective and the
 // quality report (docs/stabilizers.md).
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "formation/api/json_codec.hpp"
@@ -25,6 +27,9 @@ void read_pairing_choice(const json& body, int n, core::stabilizer_options& opti
 // body["effort_weight"] (> 0, default 1) into the design options; polish
 // beside an objective other than margin is a 422.
 void read_objective(const json& body, core::design_options& options);
+
+// The objective of that name ("margin", "lq", "transient", "assign"), if any.
+[[nodiscard]] std::optional<core::design_objective> objective_named(const std::string& name);
 
 // r of the LQ cost: body["effort_weight"], finite and > 0, default 1.
 [[nodiscard]] double effort_weight_of(const json& body);

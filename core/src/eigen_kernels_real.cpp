@@ -309,18 +309,17 @@ bool real_schur_form(const rmatrix& m, cmatrix& t, cmatrix& u) {
       t(k - 1, j) = std::conj(v1) * x + v2 * y;
       t(k, j) = -v2 * x + v1 * y;
     }
-    for (Index i = 0; i <= k; ++i) {  // columns k − 1, k from the right by Q
-      const complex x = t(i, k - 1);
-      const complex y = t(i, k);
-      t(i, k - 1) = x * v1 + y * v2;
-      t(i, k) = -x * v2 + y * std::conj(v1);
-    }
-    for (Index i = 0; i < n; ++i) {
-      const complex x = u(i, k - 1);
-      const complex y = u(i, k);
-      u(i, k - 1) = x * v1 + y * v2;
-      u(i, k) = -x * v2 + y * std::conj(v1);
-    }
+    // Columns k − 1, k of rows 0 … last − 1 from the right by Q.
+    const auto rotate_columns = [&](cmatrix& z, Index last) {
+      for (Index i = 0; i < last; ++i) {
+        const complex x = z(i, k - 1);
+        const complex y = z(i, k);
+        z(i, k - 1) = x * v1 + y * v2;
+        z(i, k) = -x * v2 + y * std::conj(v1);
+      }
+    };
+    rotate_columns(t, k + 1);
+    rotate_columns(u, n);
     t(k, k - 1) = 0.0;
     --k;  // blocks do not overlap
   }

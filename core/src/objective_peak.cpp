@@ -16,6 +16,23 @@ constexpr double softness = 16.0;  // p of the soft maximum over the samples
 // Samples per doubling of τ: sample i + per_octave is the square of sample i.
 constexpr int per_octave = 5;
 
+// The time scales of K̂ = K/s, s = Re tr K / n, from the eigenvalues of K.
+struct gain_scales {
+  double s = 0.0;
+  double decay_rate = 0.0;  // min Re λ(K)
+  double fast = 0.0;        // max |λ(K̂)|
+  double slow = 0.0;        // min Re λ(K̂)
+};
+gain_scales scales_of(const cmatrix& k) {
+  const cvector lambda = eigenvalues(k);
+  gain_scales out;
+  out.s = k.trace().real() / static_cast<double>(k.rows());
+  out.decay_rate = lambda.real().minCoeff();
+  out.fast = lambda.cwiseAbs().maxCoeff() / out.s;
+  out.slow = out.decay_rate / out.s;
+  return out;
+}
+
 }  // namespace
 
 // With K̂ = K/s, s = Re tr K / n (s > 0 for a stable K, so K̂ is unchanged by
@@ -34,17 +51,13 @@ constexpr int per_octave = 5;
 // dK̂ = dK/s − K̂ Re tr(dK)/(n s) gives dΦ = Re tr((B̂/s − γ I) dK),
 // γ = Re tr(B̂ K̂)/(n s).
 peak_window window_of(const cmatrix& a, const cvector& d, const std::vector<int>& pairing) {
-  const cmatrix k = paired_gain(a, d, pairing);
-  const cvector lambda = eigenvalues(k);
-  const double s = k.trace().real() / static_cast<double>(a.rows());
+  const gain_scales g = scales_of(paired_gain(a, d, pairing));
   peak_window w;
   // An unstable d has no time scales: the default window, on which its
   // measure is +∞ all the same (sampled_peak_value).
-  if (!(s > 0.0) || !(lambda.real().minCoeff() > 0.0)) return w;
-  const double fast = lambda.cwiseAbs().maxCoeff() / s;
-  const double slow = lambda.real().minCoeff() / s;
-  w.lo = 1e-2 / fast;
-  w.hi = 1e2 / slow;
+  if (!(g.s > 0.0) || !(g.decay_rate > 0.0)) return w;
+  w.lo = 1e-2 / g.fast;
+  w.hi = 1e2 / g.slow;
   // From lo to the first τ_i ≥ hi.
   w.samples = 1 + static_cast<int>(std::ceil(per_octave * std::log2(w.hi / w.lo)));
   return w;
@@ -131,21 +144,17 @@ loop_value sampled_peak_of(const M& k_hat, double s, const cmatrix& a,
 loop_value sampled_peak_value(const cmatrix& a, const cvector& d, const std::vector<int>& pairing,
                               const peak_window& window, bool with_slope) {
   const cmatrix k = paired_gain(a, d, pairing);
-  const cvector lambda = eigenvalues(k);
-  const double decay_rate = lambda.real().minCoeff();
-  const double s = k.trace().real() / static_cast<double>(a.rows());
-  if (!(decay_rate > 0.0) || !(s > 0.0)) return {infinity, cvector(), decay_rate, cvector()};
+  const gain_scales g = scales_of(k);
+  loop_value outside{infinity, cvector(), g.decay_rate, cvector()};
+  if (!(g.decay_rate > 0.0) || !(g.s > 0.0)) return outside;
   // Outside the window's reach (time scales of K̂ within a decade of its ends)
   // the samples would miss the dynamics: not in the domain.
-  const double fast = lambda.cwiseAbs().maxCoeff() / s;
-  const double slow = decay_rate / s;
-  if (!(fast * window.lo <= 0.1 && slow * window.hi >= 10.0)) {
-    return {infinity, cvector(), decay_rate, cvector()};
-  }
+  if (!(g.fast * window.lo <= 0.1 && g.slow * window.hi >= 10.0)) return outside;
   if (is_real(k)) {
-    return sampled_peak_of(rmatrix(k.real() / s), s, a, pairing, window, with_slope, decay_rate);
+    return sampled_peak_of(rmatrix(k.real() / g.s), g.s, a, pairing, window, with_slope,
+                           g.decay_rate);
   }
-  return sampled_peak_of(cmatrix(k / s), s, a, pairing, window, with_slope, decay_rate);
+  return sampled_peak_of(cmatrix(k / g.s), g.s, a, pairing, window, with_slope, g.decay_rate);
 }
 
 }  // namespace formation::core::detail
