@@ -18,6 +18,7 @@ add_library(formation_core
   src/pairing.cpp
   src/verification.cpp
   src/eigen_kernels_real.cpp
+  src/eigen_back_substitution.cpp
   src/eigen_kernels_complex.cpp
   src/arrowhead.cpp
   src/greedy_builder_real.cpp

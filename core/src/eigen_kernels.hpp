@@ -60,6 +60,10 @@ bool complex_schur_form(const cmatrix& m, cmatrix& t, cmatrix& u);
 // iteration did not converge.
 bool real_schur_form(const rmatrix& m, cmatrix& t, cmatrix& u);
 
+// EigenSolver's unit eigenvectors of m = u t uᵀ, with t quasi-triangular
+// (RealSchur's form) and `values` its eigenvalues as EigenSolver reads them.
+[[nodiscard]] cmatrix eigenvectors_of_real_schur_form(rmatrix t, rmatrix u, const cvector& values);
+
 // Rows are the left eigenvectors scaled so that y_i x_i = 1: X⁻¹. Not finite
 // when x is singular (a defective spectrum).
 [[nodiscard]] cmatrix left_eigenvectors(const cmatrix& x);

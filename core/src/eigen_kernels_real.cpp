@@ -13,14 +13,18 @@
 // * The reflectors are applied by plain loops with the rounding of Eigen's
 //   generic applyHouseholderOnTheLeft/Right, which for 3-element reflectors
 //   cost more in their set-up than in their arithmetic.
-// * Applied from the left, a reflector updates the columns up to the active
-//   window's last (iu) only. The columns to the right couple the window to
-//   blocks already split off below it, which no later step reads: iu only
-//   decreases. Applied from the right, a reflector still updates every row
-//   above the window. Eigen does not zero the subdiagonal entry that
-//   separates the window from the rows above, and a later deflation test
-//   can find it no longer small and widen the window upwards.
-// At n = 100 this takes half the time of EigenSolver (docs/performance.md).
+// * Without Schur vectors, a reflector applied from the left updates the
+//   columns up to the active window's last (iu) only. The columns to the
+//   right couple the window to blocks already split off below it, which no
+//   later step reads: iu only decreases. Applied from the right, a reflector
+//   still updates every row above the window. Eigen does not zero the
+//   subdiagonal entry that separates the window from the rows above, and a
+//   later deflation test can find it no longer small and widen the window
+//   upwards.
+// With Schur vectors (the Schur form, the eigenvectors) every column is
+// updated as in Eigen, and so are the vectors; the eigenvectors are then
+// EigenSolver's back substitution, step for step. At n = 100 the
+// eigenvalues take half the time of EigenSolver's (docs/performance.md).
 
 namespace formation::core::detail {
 namespace {
@@ -62,12 +66,13 @@ void reflect_columns(rmatrix& t, Index r0, Index r1, Index c, const essential_pa
   }
 }
 
-// RealSchur::computeFromHessenberg without U, step for step; t is the
-// Hessenberg matrix on entry and holds the quasi-triangular form's diagonal
-// blocks on success.
-class schur_eigenvalues {
+// RealSchur::computeFromHessenberg, step for step; t is the Hessenberg
+// matrix on entry. Without u (eigenvalues only) t holds the quasi-triangular
+// form's diagonal blocks on success; with u (Hessenberg's Q on entry) t is
+// the whole quasi-triangular form and u its Schur vectors.
+class schur_iteration {
  public:
-  explicit schur_eigenvalues(rmatrix& t) : t_(t), size_(t.cols()) {}
+  schur_iteration(rmatrix& t, rmatrix* u) : t_(t), u_(u), size_(t.cols()) {}
 
   bool run() {
     const Index max_iterations = 40 * size_;  // RealSchur's m_maxIterationsPerRow
@@ -119,8 +124,9 @@ class schur_eigenvalues {
   }
 
   // Rows and columns iu−1, iu split off; a real pair is rotated to
-  // triangular form. Only the 2 × 2 block is rotated: the rest of its rows
-  // and columns couple it to blocks whose eigenvalues it does not change.
+  // triangular form. Without u only the 2 × 2 block is rotated: the rest of
+  // its rows and columns couple it to blocks whose eigenvalues it does not
+  // change.
   void split_two_rows(Index iu, double exshift) {
     const double p = 0.5 * (t_(iu - 1, iu - 1) - t_(iu, iu));
     const double q = p * p + t_(iu, iu - 1) * t_(iu - 1, iu);
@@ -130,10 +136,16 @@ class schur_eigenvalues {
       const double z = std::sqrt(std::abs(q));
       Eigen::JacobiRotation<double> rot;
       rot.makeGivens(p >= 0.0 ? p + z : p - z, t_(iu, iu - 1));
-      auto columns = t_.block(0, iu - 1, size_, 2);
-      columns.applyOnTheLeft(iu - 1, iu, rot.adjoint());
-      auto rows = t_.block(iu - 1, 0, 2, size_);
-      rows.applyOnTheRight(iu - 1, iu, rot);
+      if (u_ != nullptr) {
+        t_.rightCols(size_ - iu + 1).applyOnTheLeft(iu - 1, iu, rot.adjoint());
+        t_.topRows(iu + 1).applyOnTheRight(iu - 1, iu, rot);
+        u_->applyOnTheRight(iu - 1, iu, rot);
+      } else {
+        auto columns = t_.block(0, iu - 1, size_, 2);
+        columns.applyOnTheLeft(iu - 1, iu, rot.adjoint());
+        auto rows = t_.block(iu - 1, 0, 2, size_);
+        rows.applyOnTheRight(iu - 1, iu, rot);
+      }
       t_(iu, iu - 1) = 0.0;
     }
     if (iu > 1) t_(iu - 1, iu - 2) = 0.0;
@@ -200,8 +212,9 @@ class schur_eigenvalues {
       } else if (k != im) {
         t_(k, k - 1) = beta;
       }
-      reflect_rows<3>(t_, k, k, iu, ess, tau);
+      reflect_rows<3>(t_, k, k, last_column(iu), ess, tau);
       reflect_columns<3>(t_, 0, std::min(iu, k + 3), k, ess, tau);
+      if (u_ != nullptr) reflect_columns<3>(*u_, 0, size_ - 1, k, ess, tau);
     }
     const Eigen::Vector2d v = t_.block<2, 1>(iu - 1, iu - 2);
     double tau = 0.0;
@@ -210,8 +223,9 @@ class schur_eigenvalues {
     v.makeHouseholder(ess, tau, beta);
     if (beta != 0.0) {
       t_(iu - 1, iu - 2) = beta;
-      reflect_rows<2>(t_, iu - 1, iu - 1, iu, ess, tau);
+      reflect_rows<2>(t_, iu - 1, iu - 1, last_column(iu), ess, tau);
       reflect_columns<2>(t_, 0, iu, iu - 1, ess, tau);
+      if (u_ != nullptr) reflect_columns<2>(*u_, 0, size_ - 1, iu - 1, ess, tau);
     }
     for (Index i = im + 2; i <= iu; ++i) {
       t_(i, i - 2) = 0.0;
@@ -219,7 +233,11 @@ class schur_eigenvalues {
     }
   }
 
+  // The last column a reflector from the left updates (see the top of the file).
+  Index last_column(Index iu) const { return u_ != nullptr ? size_ - 1 : iu; }
+
   rmatrix& t_;
+  rmatrix* u_;
   const Index size_;
 };
 
@@ -252,6 +270,23 @@ cvector block_eigenvalues(const rmatrix& t, double scale) {
   return out;
 }
 
+// RealSchur::compute with U; false when its iteration did not converge.
+bool real_schur(const rmatrix& m, rmatrix& t, rmatrix& u) {
+  const Index n = m.rows();
+  const double scale = n == 0 ? 0.0 : m.cwiseAbs().maxCoeff();
+  if (scale < std::numeric_limits<double>::min()) {
+    t = rmatrix::Zero(n, n);
+    u = rmatrix::Identity(n, n);
+    return true;
+  }
+  const Eigen::HessenbergDecomposition<rmatrix> hessenberg(m / scale);
+  t = hessenberg.matrixH();
+  u = hessenberg.matrixQ();
+  if (!schur_iteration(t, &u).run()) return false;
+  t *= scale;
+  return true;
+}
+
 }  // namespace
 
 cvector kernels<double>::eigenvalues(const matrix& m) {
@@ -262,42 +297,45 @@ cvector kernels<double>::eigenvalues(const matrix& m) {
   const double scale = m.cwiseAbs().maxCoeff();
   if (scale < std::numeric_limits<double>::min()) return cvector::Zero(n);
   rmatrix t = Eigen::HessenbergDecomposition<rmatrix>(m / scale).matrixH();
-  if (!schur_eigenvalues(t).run()) {
+  if (!schur_iteration(t, nullptr).run()) {
     return cvector::Constant(n, std::numeric_limits<double>::quiet_NaN());
   }
   return block_eigenvalues(t, scale);
 }
 
 void kernels<double>::eigen_decomposition(const matrix& m, cvector& values, cmatrix& x) {
-  const Eigen::EigenSolver<matrix> solver(m, /*computeEigenvectors=*/true);
-  if (solver.info() != Eigen::Success) {
+  rmatrix t;
+  rmatrix u;
+  const bool converged = real_schur(m, t, u);
+  if (converged) values = block_eigenvalues(t, 1.0);
+  if (!converged || !values.allFinite()) {
     values = cvector::Constant(m.rows(), std::numeric_limits<double>::quiet_NaN());
     x = cmatrix::Constant(m.rows(), m.rows(), std::numeric_limits<double>::quiet_NaN());
     return;
   }
-  values = solver.eigenvalues();
-  x = solver.eigenvectors();
+  x = eigenvectors_of_real_schur_form(std::move(t), std::move(u), values);
 }
 
 bool real_schur_form(const rmatrix& m, cmatrix& t, cmatrix& u) {
-  const Eigen::RealSchur<rmatrix> schur(m, /*computeU=*/true);
   const Eigen::Index n = m.rows();
-  if (schur.info() != Eigen::Success) {
+  rmatrix real_t;
+  rmatrix real_u;
+  if (!real_schur(m, real_t, real_u)) {
     t = cmatrix::Constant(n, n, std::numeric_limits<double>::quiet_NaN());
     u = t;
     return false;
   }
-  t = schur.matrixT().cast<complex>();
-  u = schur.matrixU().cast<complex>();
+  t = real_t.cast<complex>();
+  u = real_u.cast<complex>();
   // A 2 × 2 block [a b; c d] (c ≠ 0) holds a conjugate pair. Its eigenvector
   // for λ = (a + d)/2 + √(((a − d)/2)² + bc) is v = (λ − d, c)/r; with
   // Q = [v, w], w = (−conj v₂, conj v₁), Qᴴ [a b; c d] Q is upper triangular.
   for (Index k = n - 1; k >= 1; --k) {
-    const double c = schur.matrixT()(k, k - 1);
+    const double c = real_t(k, k - 1);
     if (c == 0.0) continue;
-    const double a = schur.matrixT()(k - 1, k - 1);
-    const double b = schur.matrixT()(k - 1, k);
-    const double d = schur.matrixT()(k, k);
+    const double a = real_t(k - 1, k - 1);
+    const double b = real_t(k - 1, k);
+    const double d = real_t(k, k);
     const double half = 0.5 * (a - d);
     const complex shift = half + std::sqrt(complex(half * half + b * c));  // λ − d
     const double r = std::hypot(std::abs(shift), c);

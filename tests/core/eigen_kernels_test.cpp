@@ -173,6 +173,38 @@ TEST(RealKernels, EigenvaluesEqualEigenSolversBitForBit) {
   }
 }
 
+TEST(RealKernels, EigenDecompositionEqualsEigenSolversBitForBit) {
+  for (const fc::rmatrix& m : real_sample_matrices()) {
+    const Eigen::EigenSolver<fc::rmatrix> solver(m, /*computeEigenvectors=*/true);
+    fc::cvector values;
+    fc::cmatrix vectors;
+    real_kernels::eigen_decomposition(m, values, vectors);
+    EXPECT_TRUE(bitwise_equal(values, solver.eigenvalues())) << "n = " << m.rows();
+    EXPECT_TRUE(bitwise_equal(vectors, solver.eigenvectors())) << "n = " << m.rows();
+  }
+}
+
+// The real Schur form behind complex_schur_form's real path is RealSchur's:
+// the diagonal blocks' rotations aside, t and u carry its bits, so a real
+// pair's 1 × 1 blocks and every u column outside a 2 × 2 block are equal.
+TEST(RealKernels, RealSchurFormEqualsRealSchursBitForBit) {
+  for (const fc::rmatrix& m : real_sample_matrices()) {
+    const Eigen::Index n = m.rows();
+    const Eigen::RealSchur<fc::rmatrix> schur(m, /*computeU=*/true);
+    fc::cmatrix t;
+    fc::cmatrix u;
+    ASSERT_TRUE(fd::real_schur_form(m, t, u)) << "n = " << n;
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const bool in_pair = (k + 1 < n && schur.matrixT()(k + 1, k) != 0.0) ||
+                           (k > 0 && schur.matrixT()(k, k - 1) != 0.0);
+      if (in_pair) continue;
+      EXPECT_TRUE(bitwise_equal(u.col(k), schur.matrixU().col(k).cast<fc::complex>()))
+          << "n = " << n << ", column " << k;
+      EXPECT_EQ(t(k, k), fc::complex(schur.matrixT()(k, k))) << "n = " << n << ", row " << k;
+    }
+  }
+}
+
 // Q B Qᵀ with B block diagonal (real eigenvalues and 2 × 2 rotations-and-
 // scalings for complex pairs) and a random orthogonal Q.
 // A real matrix's complex Schur form: u unitary, t upper triangular,
