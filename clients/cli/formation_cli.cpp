@@ -22,12 +22,15 @@
 #include <variant>
 #include <vector>
 
+#include "design_report.hpp"
 #include "formation/core/double_integrator.hpp"
 #include "formation/core/error.hpp"
 #include "formation/core/linalg.hpp"
+#include "formation/core/pairing.hpp"
 #include "formation/core/potential.hpp"
 #include "formation/core/spectrum.hpp"
 #include "formation/core/stabilizer.hpp"
+#include "formation/core/stabilizer_design.hpp"
 #include "formation/core/transform.hpp"
 #include "formation/core/transform_analysis.hpp"
 #include "formation/core/verification.hpp"
@@ -57,6 +60,11 @@ struct cli_options {
   std::string verify;
   bool last_agent_first = false;
   bool no_polish = false;
+  std::string pairing = "given";
+  std::string objective = "margin";
+  std::string spectrum;
+  double effort_weight = 1.0;
+  bool no_report = false;
   formation::cli::simulate_request simulation;
   std::string avoidance;
 
@@ -69,6 +77,8 @@ struct cli_options {
   bool has_verify = false;
   bool has_simulate = false;
   bool has_avoidance = false;
+  bool has_spectrum = false;
+  bool has_effort_weight = false;
 };
 
 struct cli_definition {
@@ -80,6 +90,8 @@ struct cli_definition {
   CLI::Option* verify = nullptr;
   CLI::Option* simulate = nullptr;
   CLI::Option* avoidance = nullptr;
+  CLI::Option* spectrum = nullptr;
+  CLI::Option* effort_weight = nullptr;
 };
 
 void define_simulation_options(CLI::App& app, cli_options& o, cli_definition& def) {
@@ -113,6 +125,29 @@ void define_simulation_options(CLI::App& app, cli_options& o, cli_definition& de
       ->check(CLI::IsMember({"random", "line", "antipodes"}))
       ->group("Simulation");
   app.add_option("--seed", r.seed, "seed of the random start (default 1)")->group("Simulation");
+}
+
+void define_design_options(CLI::App& app, cli_options& o, cli_definition& def) {
+  app.add_option("--pairing", o.pairing,
+                 "which agent drives each transformed coordinate: given (k by agent k, the "
+                 "paper's law; default), matched (a maximum-product matching of |Φ⁻¹|) or "
+                 "s0,s1,... (coordinate k by agent s_k)")
+      ->group("Design");
+  app.add_option("--objective", o.objective,
+                 "margin (the eigenvalue ratio; default), lq (the LQ cost), transient (the "
+                 "transient peak) or assign (the eigenvalues of --spectrum)")
+      ->check(CLI::IsMember({"margin", "lq", "transient", "assign"}))
+      ->group("Design");
+  def.spectrum = app.add_option("--spectrum", o.spectrum,
+                                "with --objective assign: the n eigenvalues wanted, Re > 0")
+                     ->type_name("L1,L2,...")
+                     ->group("Design");
+  def.effort_weight =
+      app.add_option("--effort-weight", o.effort_weight,
+                     "r of the LQ cost ∫‖e‖² + r‖u‖² dt (objective and report; default 1)")
+          ->type_name("r")
+          ->group("Design");
+  app.add_flag("--no-report", o.no_report, "skip the quality report of the D")->group("Design");
 }
 
 cli_definition define_options(CLI::App& app, cli_options& o) {
@@ -150,6 +185,7 @@ cli_definition define_options(CLI::App& app, cli_options& o) {
   auto* chain = app.add_flag("--last-agent-first", o.last_agent_first,
                              "Jacobi chain order n−1, 0, 1, …, n−2 (each Jacobi coordinate "
                              "driven by the agent it introduces; see README)");
+  define_design_options(app, o, def);
   define_simulation_options(app, o, def);
 
   chain->excludes(paper)->excludes(def.matrix);
@@ -181,6 +217,8 @@ void record_presence(const cli_definition& def, cli_options& o) {
   o.has_verify = def.verify->count() > 0;
   o.has_simulate = def.simulate->count() > 0;
   o.has_avoidance = def.avoidance->count() > 0;
+  o.has_spectrum = def.spectrum->count() > 0;
+  o.has_effort_weight = def.effort_weight->count() > 0;
 }
 
 // ---------------------------------------------------------------------------
@@ -340,11 +378,16 @@ void check_positive(double value, const char* field) {
   }
 }
 
-fc::stabilizer_options make_single_options(const cli_options& o) {
-  fc::stabilizer_options options;
-  options.requested_field = parse_field(o.field);
-  if (o.has_rate) options.rate = o.rate;
-  options.polish = !o.no_polish;
+fc::design_options make_design_options(const cli_options& o, const fc::transform& t) {
+  fc::design_options options;
+  options.construction.requested_field = parse_field(o.field);
+  if (o.has_rate) options.construction.rate = o.rate;
+  options.construction.polish = !o.no_polish;
+  formation::cli::read_pairing(o.pairing, t.size(), options.construction);
+  options.objective = formation::cli::parse_objective(o.objective);
+  options.effort_weight = o.effort_weight;
+  if (o.has_spectrum) options.spectrum = parse_complex_list(o.spectrum, "spectrum");
+  options.assess = !o.no_report;
   return options;
 }
 
@@ -362,6 +405,17 @@ void check_combinations(const cli_options& o) {
   }
   if (o.has_gamma && !std::isfinite(o.gamma)) {
     throw fc::precondition_error("gamma", "must be finite");
+  }
+  if (o.has_effort_weight) check_positive(o.effort_weight, "effort_weight");
+  if (o.has_spectrum != (o.objective == "assign")) {
+    throw fc::precondition_error(o.has_spectrum ? "spectrum" : "objective",
+                                 "--objective assign and --spectrum go together");
+  }
+  if (o.has_verify && o.objective != "margin") {
+    throw fc::precondition_error("objective", "an objective designs D: not with --verify");
+  }
+  if (is_double(o) && o.objective != "margin") {
+    throw fc::precondition_error("objective", "a double integrator's D1 is designed for margin");
   }
 }
 
@@ -506,19 +560,21 @@ void print_certificate(std::ostream& out, const fc::lyapunov_certificate& c) {
 }
 
 void print_single_verification(std::ostream& out, const fc::single_verification& v) {
-  print_eigenvalues(out, "eigenvalues of DΦ⁻¹", v.eigenvalues);
+  print_eigenvalues(out, "eigenvalues of DPΦ⁻¹", v.eigenvalues);
   out << "  min Re λ: " << format_real(v.min_real_part) << '\n';
   out << "  eigenvalue ratio ρ = min Re λ / max |λ|: " << format_real(v.eigenvalue_ratio) << '\n';
   if (v.stable) print_certificate(out, v.certificate);
 }
 
-void print_single_stabilizer(std::ostream& out, const fc::single_stabilizer& s) {
-  out << "\nstabilizer (single integrator: ż_e = −Φ⁻¹D z_e)\n";
+void print_single_stabilizer(std::ostream& out, const fc::designed_single& design) {
+  const fc::single_stabilizer& s = design.stabilizer;
+  out << "\nstabilizer (single integrator: ż_e = −Φ⁻¹DP z_e)\n";
   out << "  field: " << (s.real ? "real" : "complex") << '\n';
   print_diagonal(out, "D = diag(d)", s.d);
+  formation::cli::print_pairing(out, s.pairing);
   out << "  ordering: " << format_indices(s.ordering) << '\n';
+  formation::cli::print_design(out, design);
   print_single_verification(out, s.verified);
-  out << "stable: " << yes_no(s.verified.stable) << '\n';
 }
 
 void print_double_verification(std::ostream& out, const fc::double_verification& v) {
@@ -530,16 +586,27 @@ void print_double_verification(std::ostream& out, const fc::double_verification&
 }
 
 void print_double_stabilizer(std::ostream& out, const fc::double_stabilizer& s) {
-  out << "\nstabilizer (double integrator: z̈_e = −Φ⁻¹D₁ z_e − Φ⁻¹D₂ ż_e, D₂ = γD₁)\n";
+  out << "\nstabilizer (double integrator: z̈_e = −Φ⁻¹D₁P z_e − Φ⁻¹D₂P ż_e, D₂ = γD₁)\n";
   out << "  field: " << (s.d1.real ? "real" : "complex") << '\n';
   print_diagonal(out, "D₁ = diag(d)", s.d1.d);
+  formation::cli::print_pairing(out, s.d1.pairing);
   out << "  ordering: " << format_indices(s.d1.ordering) << '\n';
   out << "  eigenvalue ratio ρ of D₁Φ⁻¹: " << format_real(s.d1.verified.eigenvalue_ratio) << '\n';
   out << "  gamma: " << format_real(s.gamma) << '\n';
   out << "  gamma_min: " << format_real(s.gamma_min) << '\n';
   print_diagonal(out, "D₂ = γD₁", s.d2);
   print_double_verification(out, s.verified);
-  out << "stable: " << yes_no(s.verified.stable) << '\n';
+}
+
+// The quality report unless --no-report, then the verdict.
+void print_report_and_verdict(std::ostream& out, const cli_options& o,
+                              const fc::quality_report& quality, bool stable) {
+  if (!o.no_report) {
+    const std::string loop = is_double(o) ? "the 2n × 2n loop" : "ė = −K e, K = Φ⁻¹DP";
+    formation::cli::print_quality(
+        out, "quality report (" + loop + ", r = " + format_real(o.effort_weight) + ")", quality);
+  }
+  out << "stable: " << yes_no(stable) << '\n';
 }
 
 // ---------------------------------------------------------------------------
@@ -549,33 +616,35 @@ void print_double_stabilizer(std::ostream& out, const fc::double_stabilizer& s) 
 struct found_gains {
   fc::cvector d;
   std::optional<fc::cvector> d2;
+  std::vector<int> pairing;  // σ; empty for the identity
 };
 
 int stabilize(std::ostream& out, const fc::transform& t, const cli_options& o,
-              std::optional<found_gains>& found) {
-  const auto single_options = make_single_options(o);
+              const fc::design_options& options, std::optional<found_gains>& found) {
   if (!is_double(o)) {
-    const auto result = fc::stabilize_single(t, single_options);
+    const auto result = fc::design_single(t, options);
     if (const auto* failure = std::get_if<fc::no_stabilizer>(&result)) {
       print_no_stabilizer(out, *failure);
       return exit_unstable;
     }
-    const auto& s = std::get<fc::single_stabilizer>(result);
-    print_single_stabilizer(out, s);
-    if (s.verified.stable) found = found_gains{s.d, std::nullopt};
+    const auto& design = std::get<fc::designed_single>(result);
+    const fc::single_stabilizer& s = design.stabilizer;
+    print_single_stabilizer(out, design);
+    print_report_and_verdict(out, o, design.quality, s.verified.stable);
+    if (s.verified.stable) found = found_gains{s.d, std::nullopt, s.pairing};
     return s.verified.stable ? exit_stable : exit_unstable;
   }
-  fc::double_options options;
-  options.single = single_options;
-  if (o.has_gamma) options.gamma = o.gamma;
-  const auto result = fc::stabilize_double(t, options);
+  const auto result =
+      fc::design_double(t, options, o.has_gamma ? std::optional<double>(o.gamma) : std::nullopt);
   if (const auto* failure = std::get_if<fc::no_stabilizer>(&result)) {
     print_no_stabilizer(out, *failure);
     return exit_unstable;
   }
-  const auto& s = std::get<fc::double_stabilizer>(result);
+  const auto& design = std::get<fc::designed_double>(result);
+  const fc::double_stabilizer& s = design.stabilizer;
   print_double_stabilizer(out, s);
-  if (s.verified.stable) found = found_gains{s.d1.d, s.d2};
+  print_report_and_verdict(out, o, design.quality, s.verified.stable);
+  if (s.verified.stable) found = found_gains{s.d1.d, s.d2, s.d1.pairing};
   return s.verified.stable ? exit_stable : exit_unstable;
 }
 
@@ -590,22 +659,29 @@ fc::cvector parse_verify(const cli_options& o, const fc::transform& t) {
   return d;
 }
 
-int verify(std::ostream& out, const fc::transform& t, const fc::cvector& d, const cli_options& o,
+// The caller's D with the pairing σ (empty for the identity).
+int verify(std::ostream& out, const fc::transform& t, const fc::cvector& d,
+           const std::vector<int>& pairing, const cli_options& o,
            std::optional<found_gains>& found) {
   const fc::cmatrix& inverse = t.inverse();
+  const fc::quality_options report{o.effort_weight, {}};
   if (!is_double(o)) {
     out << "\nverification of the given D (single integrator)\n";
     print_diagonal(out, "D = diag(d)", d);
-    const auto v = fc::verify_single(inverse, d);
+    formation::cli::print_pairing(out, pairing.empty() ? fc::identity_pairing(t.size()) : pairing);
+    const auto v = fc::verify_single(inverse, d, pairing);
     print_single_verification(out, v);
-    out << "stable: " << yes_no(v.stable) << '\n';
-    if (v.stable) found = found_gains{d, std::nullopt};
+    print_report_and_verdict(
+        out, o,
+        o.no_report ? fc::quality_report{} : fc::assess_paired_single(inverse, d, pairing, report),
+        v.stable);
+    if (v.stable) found = found_gains{d, std::nullopt, pairing};
     return v.stable ? exit_stable : exit_unstable;
   }
   out << "\nverification of the given D₁ (double integrator, D₂ = γD₁)\n";
   print_diagonal(out, "D₁ = diag(d)", d);
-  const fc::cmatrix m = d.asDiagonal() * inverse;
-  const fc::cvector sigma = fc::eigenvalues(m);
+  formation::cli::print_pairing(out, pairing.empty() ? fc::identity_pairing(t.size()) : pairing);
+  const fc::cvector sigma = fc::eigenvalues(fc::paired_gain(inverse, d, pairing));
   const double bound = fc::gamma_min(sigma);
   if (!o.has_gamma && !std::isfinite(bound)) {
     print_eigenvalues(out, "eigenvalues σ of D₁Φ⁻¹", sigma);
@@ -615,13 +691,16 @@ int verify(std::ostream& out, const fc::transform& t, const fc::cvector& d, cons
   }
   const double gamma = o.has_gamma ? o.gamma : fc::default_gamma(sigma);
   const fc::cvector d2 = gamma * d;
-  const auto v = fc::verify_double(inverse, d, d2);
+  const auto v = fc::verify_double(inverse, d, d2, pairing);
   out << "  gamma" << (o.has_gamma ? "" : " (default)") << ": " << format_real(gamma) << '\n';
   out << "  gamma_min: " << format_real(bound) << '\n';
   print_diagonal(out, "D₂ = γD₁", d2);
   print_double_verification(out, v);
-  out << "stable: " << yes_no(v.stable) << '\n';
-  if (v.stable) found = found_gains{d, d2};
+  print_report_and_verdict(out, o,
+                           o.no_report ? fc::quality_report{}
+                                       : fc::assess_paired_double(inverse, d, d2, pairing, report),
+                           v.stable);
+  if (v.stable) found = found_gains{d, d2, pairing};
   return v.stable ? exit_stable : exit_unstable;
 }
 
@@ -631,6 +710,9 @@ int run(const cli_options& o) {
   const fc::transform t = make_transform(o);
   const std::optional<fc::cvector> d =
       o.has_verify ? std::optional<fc::cvector>(parse_verify(o, t)) : std::nullopt;
+  const fc::design_options design = d ? fc::design_options{} : make_design_options(o, t);
+  const std::vector<int> pairing =
+      d ? formation::cli::pairing_for_verification(o.pairing, t.size()) : std::vector<int>{};
   formation::cli::simulate_request simulation = o.simulation;
   if (o.has_avoidance) {
     const std::vector<double> radii = parse_real_list(o.avoidance, "avoidance");
@@ -648,9 +730,9 @@ int run(const cli_options& o) {
   print_transform(out, t);
   print_analysis(out, fc::analyze(t));
   std::optional<found_gains> found;
-  const int code = d ? verify(out, t, *d, o, found) : stabilize(out, t, o, found);
+  const int code = d ? verify(out, t, *d, pairing, o, found) : stabilize(out, t, o, design, found);
   if (!o.has_simulate || !found) return code;
-  return formation::cli::run_simulation(out, t, found->d, found->d2, simulation);
+  return formation::cli::run_simulation(out, t, found->d, found->d2, found->pairing, simulation);
 }
 
 int cli_main(int argc, char** argv) {

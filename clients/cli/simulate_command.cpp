@@ -67,7 +67,8 @@ void print_summary(std::ostream& out, const fc::simulation_summary& s, std::size
 }  // namespace
 
 int run_simulation(std::ostream& out, const fc::transform& phi, const fc::cvector& d,
-                   const std::optional<fc::cvector>& d2, const simulate_request& request) {
+                   const std::optional<fc::cvector>& d2, const std::vector<int>& pairing,
+                   const simulate_request& request) {
   if (request.domain != "z" && request.domain != "xi") {
     throw fc::precondition_error("domain", "domain must be z or xi");
   }
@@ -81,7 +82,7 @@ int run_simulation(std::ostream& out, const fc::transform& phi, const fc::cvecto
     }
   }
   const fc::desired_formation goal = make_formation(request, n);
-  const fc::formation_dynamics dynamics(phi, d, goal, radii, d2);
+  const fc::formation_dynamics dynamics(phi, d, goal, radii, d2, pairing);
   fc::simulation_options options;
   options.duration = request.duration;
   options.sample_interval = request.sample_interval;

@@ -6,6 +6,7 @@
 #include <ostream>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "formation/core/linalg.hpp"
 #include "formation/core/transform.hpp"
@@ -25,8 +26,10 @@ struct simulate_request {
 };
 
 // Exit code 0: the run completed without a collision; 1 otherwise.
-// Bad requests throw formation::core::precondition_error.
+// Bad requests throw formation::core::precondition_error. `pairing` is σ
+// (coordinate k driven by agent σ[k]; empty for the identity).
 int run_simulation(std::ostream& out, const core::transform& phi, const core::cvector& d,
-                   const std::optional<core::cvector>& d2, const simulate_request& request);
+                   const std::optional<core::cvector>& d2, const std::vector<int>& pairing,
+                   const simulate_request& request);
 
 }  // namespace formation::cli

@@ -180,9 +180,9 @@ stabilization<designed_double> design_double(const transform& t, const design_op
                                              std::optional<double> gamma) {
   require_effort_weight(options.effort_weight);
   if (options.objective != design_objective::margin) {
-    throw precondition_error("objective",
-                             "the lq and transient objectives are defined for single "
-                             "integrators; a double integrator's D1 uses margin");
+    throw precondition_error("objective", "the " + std::string(to_string(options.objective)) +
+                                              " objective is defined for single integrators; "
+                                              "a double integrator's D1 uses margin");
   }
   double_options second;
   second.single = options.construction;

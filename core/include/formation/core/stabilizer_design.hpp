@@ -61,7 +61,7 @@ struct designed_double {
                                                            const design_options& options);
 
 // D₁ by the margin construction and γ as stabilize_double chooses it; the
-// lq and transient objectives are defined for single integrators only
+// other objectives are defined for single integrators only
 // (precondition_error("objective") otherwise).
 [[nodiscard]] stabilization<designed_double> design_double(const transform& t,
                                                            const design_options& options,
