@@ -2,24 +2,17 @@
 
 #include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <string_view>
 #include <system_error>
 
 #include "formation/core/error.hpp"
 #include "formation/core/pairing.hpp"
+#include "number_format.hpp"
 
 namespace formation::cli {
 namespace {
 
 namespace fc = formation::core;
-
-std::string format_real(double x) {
-  if (x == 0.0) x = 0.0;  // no "-0"
-  char buffer[48];
-  std::snprintf(buffer, sizeof buffer, "%.6g", x);
-  return buffer;
-}
 
 // "s0,s1,…" as integers; precondition_error("pairing/k") for an entry that
 // is not one. Whether it is a permutation is the core's check.

@@ -34,6 +34,7 @@
 #include "formation/core/transform.hpp"
 #include "formation/core/transform_analysis.hpp"
 #include "formation/core/verification.hpp"
+#include "number_format.hpp"
 #include "simulate_command.hpp"
 
 namespace {
@@ -422,12 +423,7 @@ void check_combinations(const cli_options& o) {
 // ---------------------------------------------------------------------------
 // Formatting
 
-std::string format_real(double x) {
-  if (x == 0.0) x = 0.0;  // no "-0"
-  char buffer[48];
-  std::snprintf(buffer, sizeof buffer, "%.6g", x);
-  return buffer;
-}
+using formation::cli::format_real;
 
 std::string format_complex(fc::complex z) {
   const double re = z.real() == 0.0 ? 0.0 : z.real();

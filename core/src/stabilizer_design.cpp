@@ -192,8 +192,10 @@ stabilization<designed_double> design_double(const transform& t, const design_op
   designed_double out;
   out.stabilizer = std::move(std::get<double_stabilizer>(built));
   const double_stabilizer& s = out.stabilizer;
-  out.quality = assess_paired_double(t.inverse(), s.d1.d, s.d2, s.d1.pairing,
-                                     {options.effort_weight, options.construction.stop});
+  if (options.assess) {
+    out.quality = assess_paired_double(t.inverse(), s.d1.d, s.d2, s.d1.pairing,
+                                       {options.effort_weight, options.construction.stop});
+  }
   return out;
 }
 

@@ -105,4 +105,16 @@ TEST(StabilizerDesign, DoubleIntegratorsTakeTheMarginObjectiveOnly) {
   EXPECT_THROW((void)design_double(t, options, std::nullopt), precondition_error);
 }
 
+// Without `assess` the report is left default-constructed (lq_cost 0), for
+// single and double integrators alike; with it J is positive.
+TEST(StabilizerDesign, TheReportIsComputedOnlyWhenAsked) {
+  const transform t = transform::jacobi(4);
+  design_options options;
+  EXPECT_GT(expect_found(design_single(t, options)).quality.lq_cost, 0.0);
+  EXPECT_GT(expect_found(design_double(t, options, std::nullopt)).quality.lq_cost, 0.0);
+  options.assess = false;
+  EXPECT_EQ(expect_found(design_single(t, options)).quality.lq_cost, 0.0);
+  EXPECT_EQ(expect_found(design_double(t, options, std::nullopt)).quality.lq_cost, 0.0);
+}
+
 }  // namespace

@@ -54,7 +54,7 @@ struct designed_single {
 
 struct designed_double {
   double_stabilizer stabilizer;  // D₁ (with σ), γ, D₂ = γD₁, the 2n×2n verification
-  quality_report quality;        // of the 2n×2n loop
+  quality_report quality;        // of the 2n×2n loop (when design_options::assess)
 };
 
 [[nodiscard]] stabilization<designed_single> design_single(const transform& t,
