@@ -82,9 +82,9 @@ fc::design_objective parse_objective(const std::string& name) {
                                "'" + name + "' is not margin, lq, transient or assign");
 }
 
-void print_pairing(std::ostream& out, const std::vector<int>& sigma) {
+void print_pairing(std::ostream& out, const std::vector<int>& sigma, int n) {
   out << "  pairing σ (coordinate k driven by agent σ[k]):";
-  for (const int agent : sigma) out << ' ' << agent;
+  for (const int agent : sigma.empty() ? fc::identity_pairing(n) : sigma) out << ' ' << agent;
   out << (fc::is_identity(sigma) ? "  (given)\n" : "\n");
 }
 

@@ -25,8 +25,8 @@ void read_pairing(const std::string& text, int n, core::stabilizer_options& opti
 // --objective: margin, lq, transient or assign.
 [[nodiscard]] core::design_objective parse_objective(const std::string& name);
 
-// σ as a line of the stabilizer's section.
-void print_pairing(std::ostream& out, const std::vector<int>& sigma);
+// σ of n agents as a line of the stabilizer's section; empty is the identity.
+void print_pairing(std::ostream& out, const std::vector<int>& sigma, int n);
 
 // How the objective shaped D: the descent of lq and transient, the
 // residual and conditioning of assign; nothing for margin.

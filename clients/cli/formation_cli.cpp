@@ -567,7 +567,7 @@ void print_single_stabilizer(std::ostream& out, const fc::designed_single& desig
   out << "\nstabilizer (single integrator: ż_e = −Φ⁻¹DP z_e)\n";
   out << "  field: " << (s.real ? "real" : "complex") << '\n';
   print_diagonal(out, "D = diag(d)", s.d);
-  formation::cli::print_pairing(out, s.pairing);
+  formation::cli::print_pairing(out, s.pairing, static_cast<int>(s.d.size()));
   out << "  ordering: " << format_indices(s.ordering) << '\n';
   formation::cli::print_design(out, design);
   print_single_verification(out, s.verified);
@@ -585,7 +585,7 @@ void print_double_stabilizer(std::ostream& out, const fc::double_stabilizer& s) 
   out << "\nstabilizer (double integrator: z̈_e = −Φ⁻¹D₁P z_e − Φ⁻¹D₂P ż_e, D₂ = γD₁)\n";
   out << "  field: " << (s.d1.real ? "real" : "complex") << '\n';
   print_diagonal(out, "D₁ = diag(d)", s.d1.d);
-  formation::cli::print_pairing(out, s.d1.pairing);
+  formation::cli::print_pairing(out, s.d1.pairing, static_cast<int>(s.d1.d.size()));
   out << "  ordering: " << format_indices(s.d1.ordering) << '\n';
   out << "  eigenvalue ratio ρ of D₁Φ⁻¹: " << format_real(s.d1.verified.eigenvalue_ratio) << '\n';
   out << "  gamma: " << format_real(s.gamma) << '\n';
@@ -664,7 +664,7 @@ int verify(std::ostream& out, const fc::transform& t, const fc::cvector& d,
   if (!is_double(o)) {
     out << "\nverification of the given D (single integrator)\n";
     print_diagonal(out, "D = diag(d)", d);
-    formation::cli::print_pairing(out, pairing.empty() ? fc::identity_pairing(t.size()) : pairing);
+    formation::cli::print_pairing(out, pairing, t.size());
     const auto v = fc::verify_single(inverse, d, pairing);
     print_single_verification(out, v);
     print_report_and_verdict(
@@ -676,7 +676,7 @@ int verify(std::ostream& out, const fc::transform& t, const fc::cvector& d,
   }
   out << "\nverification of the given D₁ (double integrator, D₂ = γD₁)\n";
   print_diagonal(out, "D₁ = diag(d)", d);
-  formation::cli::print_pairing(out, pairing.empty() ? fc::identity_pairing(t.size()) : pairing);
+  formation::cli::print_pairing(out, pairing, t.size());
   const fc::cvector sigma = fc::eigenvalues(fc::paired_gain(inverse, d, pairing));
   const double bound = fc::gamma_min(sigma);
   if (!o.has_gamma && !std::isfinite(bound)) {
