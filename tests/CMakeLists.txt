@@ -25,6 +25,7 @@ add_executable(formation_core_tests
   core/arrowhead_test.cpp
   core/level_candidate_test.cpp
   core/eigen_kernels_test.cpp
+  core/spectrum_test.cpp
   support/test_support.cpp)
 # core/src: the tests of internal headers (arrowhead.hpp, eigen_kernels.hpp, greedy_builder.hpp,
 # level_candidate.hpp).

@@ -99,8 +99,6 @@ std::vector<level> triangular_levels(const cmatrix& a, const interrupt& stop) {
 std::optional<level_d> level_candidate(const cmatrix& a, const interrupt& stop) {
   const std::vector<level> levels = triangular_levels(a, stop);
   if (levels.empty()) return std::nullopt;
-  const bool real = is_real(a);
-  const rmatrix a_real = real ? rmatrix(a.real()) : rmatrix();
   // Level ℓ (from 0) gets d_i = c^ℓ / pivot_i.
   auto diagonal = [&](double c) {
     cvector d(a.rows());
@@ -119,8 +117,9 @@ std::optional<level_d> level_candidate(const cmatrix& a, const interrupt& stop) 
   auto trial = [&](double log_c) {
     stop.check("the level stabilizer");
     const cvector d = diagonal(std::pow(10.0, log_c));
-    const cvector lambda = real ? eigenvalues(rmatrix(d.real().asDiagonal() * a_real))
-                                : eigenvalues(cmatrix(d.asDiagonal() * a));
+    // The levels' d spans decades: the scaled solve keeps the slow level's
+    // eigenvalues (docs/stabilizers.md §9).
+    const cvector lambda = eigenvalues_of_scaled_rows(d, a);
     if (!(lambda.real().minCoeff() > stability_threshold(lambda))) {
       return -std::numeric_limits<double>::infinity();
     }

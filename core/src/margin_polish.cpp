@@ -39,9 +39,12 @@ rvector min_norm_combination(const rmatrix& g) {
 //   ∇ log Re λ_i − ∇ log |λ_j|
 // over the eigenvalues i near the minimum real part and j near the maximum
 // modulus (gradient sampling with an active set). The eigenvalue gradients
-// come from first-order perturbation: ∂λ_i/∂u_j = d_j (y_i)_j (A x_i)_j with
-// y_i x_i = 1, and ∂λ_i/∂φ_j = i ∂λ_i/∂u_j. A step is kept only when ρ
-// recomputed from scratch improves.
+// come from first-order perturbation: ∂λ_i/∂u_j = λ_i (y_i)_j (x_i)_j with
+// x_i, y_i the right and left eigenvectors of the scaled matrix
+// B = S⁻¹ D A S (S = |D|^½, docs/stabilizers.md §9; ∂B/∂u_j = e_j e_jᵀ B),
+// y_i x_i = 1, and ∂λ_i/∂φ_j = i ∂λ_i/∂u_j. Every solve is of B, whose
+// eigenvalues are those of D A with the accuracy of the scaled form. A step
+// is kept only when ρ recomputed from scratch improves.
 template <class Scalar>
 cvector polish(const cmatrix& inverse_in, const cvector& d_in, const polish_options& options) {
   using k = kernels<Scalar>;
@@ -51,7 +54,11 @@ cvector polish(const cmatrix& inverse_in, const cvector& d_in, const polish_opti
   cvector d = d_in;
   auto scaled = [&](const cvector& dd) {
     options.stop.check("the margin polish");
-    return typename k::matrix(k::from(dd).asDiagonal() * a);
+    const typename k::vector dk = k::from(dd);
+    const rvector root =
+        dk.cwiseAbs().unaryExpr([](double v) { return v > 0.0 ? std::sqrt(v) : 1.0; });
+    const typename k::vector signed_root = dk.cwiseQuotient(root.template cast<Scalar>());
+    return typename k::matrix(signed_root.asDiagonal() * a * root.asDiagonal());
   };
   auto margin_of = [&](const cvector& dd) { return eigenvalue_ratio(k::eigenvalues(scaled(dd))); };
   // λ and X of the current d. The first trial of each step is decomposed
@@ -76,8 +83,7 @@ cvector polish(const cmatrix& inverse_in, const cvector& d_in, const polish_opti
     decomposed = true;
     const cmatrix y = left_eigenvectors(x);
     if (!y.allFinite()) break;  // defective spectrum: no reliable gradient
-    const cmatrix g = (d.asDiagonal() * y.transpose())
-                          .cwiseProduct(a.template cast<complex>() * x);  // g(j, i) = ∂λ_i/∂u_j
+    const cmatrix g = y.transpose().cwiseProduct(x) * lambda.asDiagonal();  // g(j, i) = ∂λ_i/∂u_j
     const double low = lambda.real().minCoeff();
     const double high = lambda.cwiseAbs().maxCoeff();
     if (!(low > 0.0)) break;

@@ -155,7 +155,10 @@ quality_report assess_single(const cmatrix& inverse, const cvector& d,
   out.lq_optimum = static_cast<double>(n) * std::sqrt(r);  // scalar LQR: P = √r per axis
   options.stop.check("the quality report");
   const detail::loop_schur s = detail::schur_of(-k);
-  const cvector lambda = -s.t.diagonal();  // eig(K)
+  // eig(K) from the scaled solve (spectrum.hpp): the Schur form of K
+  // itself, which the loop's figures need, reads the slow eigenvalues of a
+  // D spanning decades less accurately (docs/stabilizers.md §9).
+  const cvector lambda = eigenvalues_of_scaled_columns(inverse, d);
   out.decay_rate = lambda.real().minCoeff();
   if (!(out.decay_rate > stability_threshold(lambda))) {
     mark_unstable(out);
@@ -203,7 +206,7 @@ quality_report assess_double(const cmatrix& inverse, const cvector& d1, const cv
     return out;
   }
   options.stop.check("the quality report");
-  const cvector sigma = eigenvalues(cmatrix(inverse * d1.asDiagonal()));
+  const cvector sigma = eigenvalues_of_scaled_columns(inverse, d1);
   out.delay_margin = double_delay_margin(sigma, *gamma);
   out.sampling_limit = double_sampling_limit(sigma, *gamma);
   if (!std::isfinite(*out.sampling_limit)) {

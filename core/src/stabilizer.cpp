@@ -193,8 +193,7 @@ std::optional<std::pair<cvector, std::vector<int>>> search_past_levels(
   auto searched = greedy_search(inverse, options, real_inverse, reason);
   if (!searched) return std::nullopt;
   options.stop.check("the stabilizer search");
-  const double ratio =
-      eigenvalue_ratio(eigenvalues(cmatrix(searched->first.asDiagonal() * inverse)));
+  const double ratio = eigenvalue_ratio(eigenvalues_of_scaled_rows(searched->first, inverse));
   if (!(ratio > levels.ratio)) return std::nullopt;
   return searched;
 }
@@ -237,7 +236,7 @@ stabilization<single_stabilizer> construct(const cmatrix& inverse,
     options.stop.check("the stabilizer's final check");
     if (options.rate) {
       if (!min_real_part) {
-        min_real_part = eigenvalues(cmatrix(d.asDiagonal() * inverse)).real().minCoeff();
+        min_real_part = eigenvalues_of_scaled_rows(d, inverse).real().minCoeff();
       }
       d *= *options.rate / *min_real_part;
     }

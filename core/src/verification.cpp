@@ -37,32 +37,32 @@ std::optional<double> proportionality(const cvector& d1, const cvector& d2) {
 
 namespace {
 
-// The single-integrator verdict from the two similar matrices D·PA and
-// −K_z = −A·D·P (eig(XY) = eig(YX)): computing both spectra separately
-// cross-checks them; the certificate is of D·PA.
-single_verification verify_single_loop(const cmatrix& dpa, const cmatrix& minus_gain,
-                                       const interrupt& stop) {
+// The single-integrator verdict for D and PA (A itself without a pairing).
+// eig(K_z) = eig(A·D·P) = eig(PA·D), P·(A·D·P)·P⁻¹ being PA·D: the loop's
+// eigenvalues come from a second solve, of PA·D, beside that of D·PA. Both
+// are solved in the scaled form of spectrum.hpp; the certificate is of D·PA.
+single_verification verify_single_loop(const cvector& d, const cmatrix& pa, const interrupt& stop) {
   single_verification out;
   stop.check("the stabilizer verification");
-  spectrum_summary s = summarize(eigenvalues(dpa));
+  spectrum_summary s = summarize(eigenvalues_of_scaled_rows(d, pa));
   out.eigenvalues = std::move(s.eigenvalues);
   out.min_real_part = s.min_real_part;
   out.eigenvalue_ratio = s.eigenvalue_ratio;
   out.stable = out.min_real_part > stability_threshold(out.eigenvalues);
   stop.check("the stabilizer verification");
-  out.closed_loop_eigenvalues = eigenvalues(minus_gain);
+  out.closed_loop_eigenvalues = -eigenvalues_of_scaled_columns(pa, d);
   stop.check("the stabilizer verification");
-  if (out.stable) out.certificate = certify_right_half_plane(dpa);
+  if (out.stable) out.certificate = certify_right_half_plane(d.asDiagonal() * pa);
   return out;
 }
 
 // The double-integrator verdict from σ's matrix D₁·PA and the 2n×2n loop.
-double_verification verify_double_loop(const cmatrix& d1pa, const cmatrix& closed_loop,
+double_verification verify_double_loop(const cmatrix& pa, const cmatrix& closed_loop,
                                        const cvector& d1, const cvector& d2,
                                        const interrupt& stop) {
   double_verification out;
   stop.check("the stabilizer verification");
-  out.eigenvalues = eigenvalues(d1pa);
+  out.eigenvalues = eigenvalues_of_scaled_rows(d1, pa);
   out.min_real_part = out.eigenvalues.real().minCoeff();
   stop.check("the stabilizer verification");
   out.closed_loop_eigenvalues = eigenvalues(closed_loop);
@@ -82,15 +82,14 @@ double_verification verify_double_loop(const cmatrix& d1pa, const cmatrix& close
 
 single_verification verify_single(const cmatrix& inverse, const cvector& d, const interrupt& stop) {
   require_diagonal(inverse, d, "d");
-  return verify_single_loop(d.asDiagonal() * inverse, -(inverse * d.asDiagonal()), stop);
+  return verify_single_loop(d, inverse, stop);
 }
 
 double_verification verify_double(const cmatrix& inverse, const cvector& d1, const cvector& d2,
                                   const interrupt& stop) {
   require_diagonal(inverse, d1, "d1");
   require_diagonal(inverse, d2, "d2");
-  return verify_double_loop(d1.asDiagonal() * inverse,
-                            double_integrator_closed_loop(inverse, d1, d2), d1, d2, stop);
+  return verify_double_loop(inverse, double_integrator_closed_loop(inverse, d1, d2), d1, d2, stop);
 }
 
 single_verification verify_single(const cmatrix& inverse, const cvector& d,
@@ -98,8 +97,7 @@ single_verification verify_single(const cmatrix& inverse, const cvector& d,
   if (pairing.empty()) return verify_single(inverse, d, stop);
   require_diagonal(inverse, d, "d");
   require_pairing(pairing, static_cast<int>(inverse.rows()), "pairing");
-  return verify_single_loop(d.asDiagonal() * permuted_rows(inverse, pairing),
-                            -paired_gain(inverse, d, pairing), stop);
+  return verify_single_loop(d, permuted_rows(inverse, pairing), stop);
 }
 
 double_verification verify_double(const cmatrix& inverse, const cvector& d1, const cvector& d2,
@@ -108,7 +106,7 @@ double_verification verify_double(const cmatrix& inverse, const cvector& d1, con
   require_diagonal(inverse, d1, "d1");
   require_diagonal(inverse, d2, "d2");
   require_pairing(pairing, static_cast<int>(inverse.rows()), "pairing");
-  return verify_double_loop(d1.asDiagonal() * permuted_rows(inverse, pairing),
+  return verify_double_loop(permuted_rows(inverse, pairing),
                             double_integrator_closed_loop(inverse, d1, d2, pairing), d1, d2, stop);
 }
 

@@ -262,6 +262,28 @@ TEST(StabilizeSingle, RequestedRateScalesDWithoutChangingTheMargin) {
                      1e-9 * plain.d.cwiseAbs().maxCoeff() * ratio);
 }
 
+// The polish of docs/stabilizers.md §2 raises ρ well past the search's D
+// (measured: 0.117 → 0.143 at n = 12, 0.087 → 0.118 at 20, 0.076 → 0.127
+// at 30), read by the test's own eigen-solver; a wrong-signed or missing
+// gradient leaves it where the search stopped.
+TEST(StabilizeSingle, ThePolishRaisesTheRatioOfJacobiChains) {
+  for (const int n : {12, 20, 30}) {
+    SCOPED_TRACE("n = " + std::to_string(n));
+    const transform t = transform::jacobi(n);
+    stabilizer_options unpolished;
+    unpolished.polish = false;
+    const single_stabilizer before = expect_found(stabilize_single(t, unpolished));
+    const single_stabilizer after = expect_found(stabilize_single(t));
+    ASSERT_EQ(before.d.size(), n);
+    ASSERT_EQ(after.d.size(), n);
+    const independent_check start = check(t.inverse(), before.d);
+    const independent_check end = check(t.inverse(), after.d);
+    EXPECT_TRUE(end.stable);
+    EXPECT_GT(end.eigenvalue_ratio, 1.15 * start.eigenvalue_ratio);
+    EXPECT_NEAR(after.verified.eigenvalue_ratio, end.eigenvalue_ratio, 1e-6 * end.eigenvalue_ratio);
+  }
+}
+
 TEST(StabilizeSingle, ComplexFieldOnRequestAndForComplexTransforms) {
   const transform real_t = transform::jacobi(7);
   stabilizer_options options;

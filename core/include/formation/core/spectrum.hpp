@@ -10,6 +10,15 @@ namespace formation::core {
 [[nodiscard]] cvector eigenvalues(const cmatrix& m);
 [[nodiscard]] cvector eigenvalues(const rmatrix& m);
 
+// Eigenvalues of diag(d)·A and of A·diag(d), solved as those of the similar
+// matrices diag(d/√|d|)·A·diag(√|d|) and diag(√|d|)·A·diag(d/√|d|)
+// (docs/stabilizers.md §9). When d spans decades, the rows of diag(d)·A
+// do too, and a backward-stable solve then carries an error of ε‖diag(d)·A‖
+// into the eigenvalues the small rows decide; the similar matrix is scaled
+// as √|d_i d_j| |a_ij| and keeps them (a zero d_i counts as 1 in the roots).
+[[nodiscard]] cvector eigenvalues_of_scaled_rows(const cvector& d, const cmatrix& a);
+[[nodiscard]] cvector eigenvalues_of_scaled_columns(const cmatrix& a, const cvector& d);
+
 struct spectrum_summary {
   cvector eigenvalues;
   double min_real_part = 0.0;     // min Re λ: the convergence rate

@@ -14,7 +14,7 @@ struct single_verification {
   cvector eigenvalues;              // eig(D Φ⁻¹) = eig(K_ξ)
   double min_real_part = 0.0;       // min Re λ: the convergence rate
   double eigenvalue_ratio = 0.0;    // ρ = min Re λ / max |λ|
-  cvector closed_loop_eigenvalues;  // eig(−Φ⁻¹ D) = eig(−K_z), computed separately
+  cvector closed_loop_eigenvalues;  // eig(−Φ⁻¹ D) = eig(−K_z), from a solve of its own
   // Stability proved without eigenvalues: P ≻ 0 with (DΦ⁻¹)ᴴP + P DΦ⁻¹ ≈ 2I.
   lyapunov_certificate certificate;
 };
