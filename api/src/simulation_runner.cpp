@@ -67,29 +67,55 @@ void explain_step_limit(const core::simulation_summary& s, long agent_step_cap, 
                   " integrator steps; the result is partial";
 }
 
-// n of the transform a simulation request names, when it can be read
-// without building it.
-std::optional<int> declared_agents(const json& body, store& db) {
-  const json* spec = nullptr;
-  std::optional<json> stored;
+// The transform a simulation request names, as far as it can be read
+// without building it: n, and whether its arithmetic is real (no entry of
+// its matrix or weights has an imaginary part).
+struct declared_transform {
+  std::optional<int> n;
+  bool real = true;
+};
+
+// Entries are numbers or [re, im] (json_codec.hpp).
+bool imaginary(const json& entry) {
+  return entry.is_array() && entry.size() == 2 && entry[1].is_number() &&
+         entry[1].get<double>() != 0.0;
+}
+bool any_imaginary(const json& entries) {
+  return entries.is_array() && std::any_of(entries.begin(), entries.end(), imaginary);
+}
+bool any_imaginary_in_rows(const json& rows) {
+  return rows.is_array() &&
+         std::any_of(rows.begin(), rows.end(), [](const json& row) { return any_imaginary(row); });
+}
+
+declared_transform declared_transform_of(const json& body, store& db) {
+  declared_transform out;
   if (body.contains("transform_id") && body["transform_id"].is_string()) {
-    stored = db.get("transforms", body["transform_id"].get<std::string>());
-    if (stored && stored->contains("n") && (*stored)["n"].is_number_integer()) {
-      return (*stored)["n"].get<int>();
+    const std::optional<json> stored =
+        db.get("transforms", body["transform_id"].get<std::string>());
+    if (!stored) return out;
+    if (stored->contains("n") && (*stored)["n"].is_number_integer()) {
+      out.n = (*stored)["n"].get<int>();
     }
-    return std::nullopt;
+    // The stored matrix has the weights applied.
+    if (const auto m = stored->find("matrix"); m != stored->end()) {
+      out.real = !any_imaginary_in_rows(*m);
+    }
+    return out;
   }
-  if (body.contains("transform") && body["transform"].is_object()) spec = &body["transform"];
-  if (!spec) return std::nullopt;
-  const std::string kind = text_or_empty(*spec, "kind");
-  if (kind == "paper_hexagon") return 6;
-  if (kind == "jacobi" && spec->contains("n") && (*spec)["n"].is_number_integer()) {
-    return (*spec)["n"].get<int>();
+  if (!body.contains("transform") || !body["transform"].is_object()) return out;
+  const json& spec = body["transform"];
+  if (const auto w = spec.find("weights"); w != spec.end()) out.real = !any_imaginary(*w);
+  const std::string kind = text_or_empty(spec, "kind");
+  if (kind == "paper_hexagon") out.n = 6;
+  if (kind == "jacobi" && spec.contains("n") && spec["n"].is_number_integer()) {
+    out.n = spec["n"].get<int>();
   }
-  if (kind == "matrix" && spec->contains("matrix") && (*spec)["matrix"].is_array()) {
-    return static_cast<int>((*spec)["matrix"].size());
+  if (kind == "matrix" && spec.contains("matrix") && spec["matrix"].is_array()) {
+    out.n = static_cast<int>(spec["matrix"].size());
+    out.real = out.real && !any_imaginary_in_rows(spec["matrix"]);
   }
-  return std::nullopt;
+  return out;
 }
 
 // The stabilizer an inline Jacobi chain gets without the greedy search
@@ -150,7 +176,9 @@ void check_sample_agents(double duration, double sample_interval, long n, const 
 
 void simulation_runner::admit(const json& body, const compute_budget& budget) const {
   if (!body.is_object()) return;
-  const std::optional<int> n = declared_agents(body, db_);
+  const declared_transform declared = declared_transform_of(body, db_);
+  const std::optional<int> n = declared.n;
+  const bool real = declared.real;
   if (!n || *n < 1 || *n > bounds_.max_agents) return;
   const json duration = body.value("duration", json(10.0));
   const json interval = body.value("sample_interval", json(0.1));
@@ -164,22 +192,23 @@ void simulation_runner::admit(const json& body, const compute_budget& budget) co
   // The level D at its worst: after a failed unit-step D, and for the
   // matched pairing a check of its candidate on the way; up to
   // core::level_search_up_to the greedy search runs after it too.
-  double first_try = cost::greedy_search(*n, true);
-  if (direct == direct_stabilizer::unit_step) first_try = cost::stabilizer_first_try(*n, true);
+  double first_try = cost::greedy_search(*n, real);
+  if (direct == direct_stabilizer::unit_step) first_try = cost::stabilizer_first_try(*n, real);
   if (direct == direct_stabilizer::levels) {
-    first_try = cost::stabilizer_first_try(*n, true) + cost::level_candidate(*n, true) +
+    first_try = cost::stabilizer_first_try(*n, real) + cost::level_candidate(*n, real) +
                 cost::verification(*n, false) +
-                (*n <= core::level_search_up_to ? cost::greedy_search(*n, true) : 0.0);
+                (*n <= core::level_search_up_to ? cost::greedy_search(*n, real) : 0.0);
   }
   // An lq or a transient objective's descent comes after the construction (a
   // simulation's own stabilizer has no quality report). An unknown name is
   // refused later, when the body is read.
   const auto objective = detail::objective_named(text_or_empty(body, "objective"));
   if (objective == core::design_objective::lq || objective == core::design_objective::transient) {
-    first_try += cost::design_objective(*n, true, *objective, body.contains("rate"));
+    first_try += cost::design_objective(*n, real, *objective, body.contains("rate"));
   }
   budget.admit(first_try + (second_order ? cost::verification(*n, true) : 0.0),
                "computing this simulation's stabilizer at n = " + std::to_string(*n) +
+                   (real ? "" : " in complex arithmetic") +
                    (direct != direct_stabilizer::none
                         ? std::string(" (the unit-step or the level D)")
                         : " (at worst the greedy search; compute it with POST "

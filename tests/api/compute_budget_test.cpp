@@ -11,6 +11,7 @@
 #include <chrono>
 #include <future>
 #include <memory>
+#include <random>
 #include <thread>
 
 #include "api/api_test_support.hpp"
@@ -204,6 +205,71 @@ TEST(ComputeBudget, AVerificationsReportIsPricedWhenAskedFor) {
   ASSERT_EQ(r.status, 422) << r.body;
   EXPECT_EQ(slug_of(r), "too-costly");
   EXPECT_NE(body_of(r).at("detail").get<std::string>().find("quality report"), std::string::npos);
+}
+
+// A complex transform's search runs in complex arithmetic, priced at three
+// times the real one (docs/security.md, "Compute budgets"). On a machine
+// declared 100× slower, n = 10's worst case is 0.13 s real and 0.39 s
+// complex: a budget of 0.25 s admits the real matrix and refuses the same
+// matrix with imaginary parts, inline or stored, and a Jacobi chain with
+// complex weights.
+TEST(ComputeBudget, ASimulationsComplexTransformIsPricedAsComplex) {
+  client c(with(0.25, 0.01));
+  const int n = 10;
+  std::mt19937_64 rng(1234);
+  std::uniform_real_distribution<double> entry(-1.0, 1.0);
+  json real_rows = json::array();
+  json complex_rows = json::array();
+  for (int i = 0; i < n; ++i) {
+    json real_row = json::array();
+    json complex_row = json::array();
+    for (int j = 0; j < n; ++j) {
+      const double re = entry(rng) + (i == j ? 4.0 : 0.0);
+      real_row.push_back(re);
+      complex_row.push_back(json::array({re, entry(rng)}));
+    }
+    real_rows.push_back(real_row);
+    complex_rows.push_back(complex_row);
+  }
+  json run = {{"transform", {{"kind", "matrix"}, {"matrix", real_rows}}},
+              {"formation", {{"shape", {{"kind", "regular_polygon"}, {"n", n}, {"side", 1.5}}}}},
+              {"duration", 0.2},
+              {"sample_interval", 0.1}};
+  const api::response admitted = c.post("/api/v1/simulations", run);
+  EXPECT_EQ(admitted.status, 201) << admitted.body;
+
+  auto expect_refused_as_complex = [&](const json& body) {
+    const api::response refused = c.post("/api/v1/simulations", body);
+    ASSERT_EQ(refused.status, 422) << refused.body;
+    EXPECT_EQ(slug_of(refused), "too-costly");
+    EXPECT_NE(body_of(refused).at("detail").get<std::string>().find("in complex arithmetic"),
+              std::string::npos)
+        << refused.body;
+  };
+  run["transform"]["matrix"] = complex_rows;
+  expect_refused_as_complex(run);
+
+  const api::response stored =
+      c.post("/api/v1/transforms", {{"kind", "matrix"}, {"matrix", complex_rows}});
+  ASSERT_EQ(stored.status, 201) << stored.body;
+  json by_id = run;
+  by_id.erase("transform");
+  by_id["transform_id"] = body_of(stored).at("id");
+  expect_refused_as_complex(by_id);
+  const api::response stored_real =
+      c.post("/api/v1/transforms", {{"kind", "matrix"}, {"matrix", real_rows}});
+  ASSERT_EQ(stored_real.status, 201) << stored_real.body;
+  by_id["transform_id"] = body_of(stored_real).at("id");
+  EXPECT_EQ(c.post("/api/v1/simulations", by_id).status, 201);
+
+  json weights = json::array();
+  for (int i = 0; i < n; ++i) weights.push_back(json::array({1.0, i == 3 ? 0.5 : 0.0}));
+  json weighted = run;
+  weighted["transform"] = {{"kind", "jacobi"}, {"n", n}, {"weights", weights}, {"order", {}}};
+  json order = json::array();
+  for (int i = n - 1; i >= 0; --i) order.push_back(i);
+  weighted["transform"]["order"] = order;  // reversed: the greedy search's worst case
+  expect_refused_as_complex(weighted);
 }
 
 // Admission fooled (a machine declared a million times faster): the
