@@ -68,8 +68,10 @@ void explain_step_limit(const core::simulation_summary& s, long agent_step_cap, 
 }
 
 // The transform a simulation request names, as far as it can be read
-// without building it: n, and whether its arithmetic is real (no entry of
-// its matrix or weights has an imaginary part).
+// without building it: n, and whether its stabilizer's arithmetic is real.
+// Weights do not count: the stabilizer of a weighted transform is found on
+// its base (core::stabilize_single), whose matrix is real unless an entry
+// of a "matrix" kind has an imaginary part.
 struct declared_transform {
   std::optional<int> n;
   bool real = true;
@@ -80,40 +82,36 @@ bool imaginary(const json& entry) {
   return entry.is_array() && entry.size() == 2 && entry[1].is_number() &&
          entry[1].get<double>() != 0.0;
 }
-bool any_imaginary(const json& entries) {
-  return entries.is_array() && std::any_of(entries.begin(), entries.end(), imaginary);
-}
 bool any_imaginary_in_rows(const json& rows) {
-  return rows.is_array() &&
-         std::any_of(rows.begin(), rows.end(), [](const json& row) { return any_imaginary(row); });
+  return rows.is_array() && std::any_of(rows.begin(), rows.end(), [](const json& row) {
+           return row.is_array() && std::any_of(row.begin(), row.end(), imaginary);
+         });
 }
 
 declared_transform declared_transform_of(const json& body, store& db) {
   declared_transform out;
+  std::optional<json> stored;
+  const json* spec = nullptr;
   if (body.contains("transform_id") && body["transform_id"].is_string()) {
-    const std::optional<json> stored =
-        db.get("transforms", body["transform_id"].get<std::string>());
+    stored = db.get("transforms", body["transform_id"].get<std::string>());
     if (!stored) return out;
     if (stored->contains("n") && (*stored)["n"].is_number_integer()) {
       out.n = (*stored)["n"].get<int>();
     }
-    // The stored matrix has the weights applied.
-    if (const auto m = stored->find("matrix"); m != stored->end()) {
-      out.real = !any_imaginary_in_rows(*m);
-    }
-    return out;
+    if (stored->contains("spec") && (*stored)["spec"].is_object()) spec = &(*stored)["spec"];
+  } else if (body.contains("transform") && body["transform"].is_object()) {
+    spec = &body["transform"];
   }
-  if (!body.contains("transform") || !body["transform"].is_object()) return out;
-  const json& spec = body["transform"];
-  if (const auto w = spec.find("weights"); w != spec.end()) out.real = !any_imaginary(*w);
-  const std::string kind = text_or_empty(spec, "kind");
-  if (kind == "paper_hexagon") out.n = 6;
-  if (kind == "jacobi" && spec.contains("n") && spec["n"].is_number_integer()) {
-    out.n = spec["n"].get<int>();
+  if (!spec) return out;
+  const std::string kind = text_or_empty(*spec, "kind");
+  const bool inline_spec = !stored;
+  if (inline_spec && kind == "paper_hexagon") out.n = 6;
+  if (inline_spec && kind == "jacobi" && spec->contains("n") && (*spec)["n"].is_number_integer()) {
+    out.n = (*spec)["n"].get<int>();
   }
-  if (kind == "matrix" && spec.contains("matrix") && spec["matrix"].is_array()) {
-    out.n = static_cast<int>(spec["matrix"].size());
-    out.real = out.real && !any_imaginary_in_rows(spec["matrix"]);
+  if (kind == "matrix" && spec->contains("matrix") && (*spec)["matrix"].is_array()) {
+    if (inline_spec) out.n = static_cast<int>((*spec)["matrix"].size());
+    out.real = !any_imaginary_in_rows((*spec)["matrix"]);
   }
   return out;
 }

@@ -211,8 +211,8 @@ TEST(ComputeBudget, AVerificationsReportIsPricedWhenAskedFor) {
 // times the real one (docs/security.md, "Compute budgets"). On a machine
 // declared 100× slower, n = 10's worst case is 0.13 s real and 0.39 s
 // complex: a budget of 0.25 s admits the real matrix and refuses the same
-// matrix with imaginary parts, inline or stored, and a Jacobi chain with
-// complex weights.
+// matrix with imaginary parts, inline or stored; complex weights on the
+// real matrix are priced as real.
 TEST(ComputeBudget, ASimulationsComplexTransformIsPricedAsComplex) {
   client c(with(0.25, 0.01));
   const int n = 10;
@@ -262,14 +262,14 @@ TEST(ComputeBudget, ASimulationsComplexTransformIsPricedAsComplex) {
   by_id["transform_id"] = body_of(stored_real).at("id");
   EXPECT_EQ(c.post("/api/v1/simulations", by_id).status, 201);
 
+  // Complex weights on the real matrix: the stabilizer is found on the
+  // real base (core::stabilize_single), and priced so.
   json weights = json::array();
   for (int i = 0; i < n; ++i) weights.push_back(json::array({1.0, i == 3 ? 0.5 : 0.0}));
   json weighted = run;
-  weighted["transform"] = {{"kind", "jacobi"}, {"n", n}, {"weights", weights}, {"order", {}}};
-  json order = json::array();
-  for (int i = n - 1; i >= 0; --i) order.push_back(i);
-  weighted["transform"]["order"] = order;  // reversed: the greedy search's worst case
-  expect_refused_as_complex(weighted);
+  weighted["transform"] = {{"kind", "matrix"}, {"matrix", real_rows}, {"weights", weights}};
+  const api::response admitted_weighted = c.post("/api/v1/simulations", weighted);
+  EXPECT_EQ(admitted_weighted.status, 201) << admitted_weighted.body;
 }
 
 // Admission fooled (a machine declared a million times faster): the
