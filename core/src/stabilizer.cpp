@@ -298,6 +298,22 @@ stabilization<single_stabilizer> stabilize_single(const cmatrix& inverse,
   throw precondition_error("pairing", "unknown pairing choice");
 }
 
+namespace {
+
+// A real matrix but for imaginary parts at the level of rounding.
+bool real_up_to_rounding(const cmatrix& m) {
+  return m.imag().cwiseAbs().maxCoeff() <= 1e-12 * m.cwiseAbs().maxCoeff();
+}
+
+}  // namespace
+
+bool searches_in_real_arithmetic(const transform& t, const stabilizer_options& options) {
+  if (options.requested_field == field::complex_numbers) return false;
+  if (t.is_real()) return true;
+  return t.weights() && options.requested_field == field::automatic &&
+         real_up_to_rounding(t.inverse() * t.weights()->asDiagonal());
+}
+
 stabilization<single_stabilizer> stabilize_single(const transform& t,
                                                   const stabilizer_options& options) {
   // Φ = W T with a real T: DΦ⁻¹ = D T⁻¹W⁻¹ is similar to (W⁻¹D) T⁻¹ (docs/mathematics.md §1),
@@ -310,8 +326,7 @@ stabilization<single_stabilizer> stabilize_single(const transform& t,
   if (t.weights() && options.requested_field == field::automatic) {
     const cvector& w = *t.weights();
     const cmatrix unweighted_inverse = t.inverse() * w.asDiagonal();  // T⁻¹
-    const double scale = unweighted_inverse.cwiseAbs().maxCoeff();
-    if (unweighted_inverse.imag().cwiseAbs().maxCoeff() <= 1e-12 * scale) {
+    if (real_up_to_rounding(unweighted_inverse)) {
       auto real_result =
           stabilize_single(cmatrix(unweighted_inverse.real().cast<complex>()), options);
       if (auto* found = std::get_if<single_stabilizer>(&real_result)) {

@@ -272,6 +272,30 @@ TEST(ComputeBudget, ASimulationsComplexTransformIsPricedAsComplex) {
   EXPECT_EQ(admitted_weighted.status, 201) << admitted_weighted.body;
 }
 
+// POST /stabilizers prices a weighted transform's search on its base: on
+// the machine of the test above, the reversed chain at n = 10 (the greedy
+// search, 0.13 s real, 0.39 s complex) with complex weights is admitted;
+// the same Φ given as a complex matrix has no real base and is refused.
+TEST(ComputeBudget, AWeightedTransformsStabilizerIsPricedOnItsBase) {
+  client c(with(0.25, 0.01));
+  const int n = 10;
+  json weighted = reversed_chain(n);
+  json weights = json::array();
+  for (int i = 0; i < n; ++i) weights.push_back(json::array({1.0 + 0.1 * i, 0.5}));
+  weighted["weights"] = weights;
+  const api::response found =
+      c.post("/api/v1/stabilizers", {{"transform", weighted}, {"pairing", "given"}});
+  EXPECT_EQ(found.status, 201) << found.body;
+
+  const api::response stored = c.post("/api/v1/transforms", weighted);
+  ASSERT_EQ(stored.status, 201) << stored.body;
+  const json phi = {{"kind", "matrix"}, {"matrix", body_of(stored).at("matrix")}};
+  const api::response refused =
+      c.post("/api/v1/stabilizers", {{"transform", phi}, {"pairing", "given"}});
+  ASSERT_EQ(refused.status, 422) << refused.body;
+  EXPECT_EQ(slug_of(refused), "too-costly");
+}
+
 // Admission fooled (a machine declared a million times faster): the
 // deadline stops the search.
 TEST(ComputeBudget, TheDeadlineStopsASynchronousStabilizer) {

@@ -416,7 +416,24 @@ TEST(StabilizeSingle, WeightedTransformsReuseTheRealStabilizerOfTheirBase) {
     EXPECT_TRUE(check(base.inverse(), cvector(d_base.real().cast<complex>())).stable);
     EXPECT_TRUE(check(weighted.inverse(), s.d).stable) << "n = " << n;
     EXPECT_TRUE(s.verified.certificate.certified) << "n = " << n;
+    EXPECT_TRUE(searches_in_real_arithmetic(weighted));
   }
+}
+
+// What a cost model reads: real arithmetic for a real Φ and for a weighted
+// real base, complex for a complex Φ or when the complex field is asked for.
+TEST(StabilizeSingle, TheArithmeticOfTheSearchIsKnownBeforeItRuns) {
+  std::mt19937_64 rng(31);
+  const transform chain = transform::jacobi(6);
+  EXPECT_TRUE(searches_in_real_arithmetic(chain));
+  EXPECT_TRUE(
+      searches_in_real_arithmetic(chain.with_weights(formation::test::random_cvector(rng, 6))));
+  stabilizer_options complex_field;
+  complex_field.requested_field = field::complex_numbers;
+  EXPECT_FALSE(searches_in_real_arithmetic(chain, complex_field));
+  const transform dense = transform::from_matrix(gaussian(rng, 6, true));
+  EXPECT_FALSE(searches_in_real_arithmetic(dense));
+  EXPECT_FALSE(searches_in_real_arithmetic(dense.with_weights(cvector::Ones(6))));
 }
 
 }  // namespace

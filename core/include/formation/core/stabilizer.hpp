@@ -108,6 +108,13 @@ inline constexpr int level_search_up_to = 128;
 [[nodiscard]] stabilization<single_stabilizer> stabilize_single(
     const transform& t, const stabilizer_options& options = {});
 
+// True when stabilize_single(t, options) works in real arithmetic: a real
+// Φ, or a weighted one whose base is real (its stabilizer is the base's,
+// re-weighted), unless the complex field is requested. A caller's cost
+// model prices the work by it.
+[[nodiscard]] bool searches_in_real_arithmetic(const transform& t,
+                                               const stabilizer_options& options = {});
+
 // The figure by which the matched pairing picks among candidates (smaller
 // is better): ‖P‖_F · min Re λ for the Lyapunov P of K_z = Φ⁻¹DP
 // (K_zᴴP + PK_z = 2I), i.e. ‖P‖_F after scaling K_z to min Re λ = 1. It
