@@ -183,10 +183,7 @@ core::design_options budgeted(core::design_options design, const compute_budget&
                               const core::transform& t, bool second_order) {
   core::stabilizer_options& options = design.construction;
   const int n = t.size();
-  // A double integrator's stabilizer is found on Φ itself, weights and all.
-  const bool real = second_order
-                        ? t.is_real() && options.requested_field != core::field::complex_numbers
-                        : core::searches_in_real_arithmetic(t, options);
+  const bool real = core::searches_in_real_arithmetic(t, options);
   const double tail = cost::design_objective(n, real, design.objective, options.rate.has_value()) +
                       cost::quality_report(n, second_order, real) +
                       (second_order ? cost::verification(n, true) : 0.0);

@@ -50,12 +50,19 @@ double default_gamma(const cvector& sigma) {
   return 2.0 * std::max(gamma_min(sigma), 1.0 / std::sqrt(slowest));
 }
 
-stabilization<double_stabilizer> stabilize_double(const cmatrix& inverse,
-                                                  const double_options& options) {
+namespace {
+
+void require_gamma(const double_options& options) {
   if (options.gamma && !(std::isfinite(*options.gamma))) {
     throw precondition_error("gamma", "gamma must be finite");
   }
-  auto single = stabilize_single(inverse, options.single);
+}
+
+// D₂ = γD₁ from the single-integrator D₁ found for `inverse`, with D₁
+// scaled when the caller's γ is too small, and the final 2n×2n check.
+stabilization<double_stabilizer> with_velocity_gain(const cmatrix& inverse,
+                                                    stabilization<single_stabilizer> single,
+                                                    const double_options& options) {
   if (auto* failure = std::get_if<no_stabilizer>(&single)) return *failure;
   auto& d1 = std::get<single_stabilizer>(single);
 
@@ -89,9 +96,20 @@ stabilization<double_stabilizer> stabilize_double(const cmatrix& inverse,
   return out;
 }
 
+}  // namespace
+
+stabilization<double_stabilizer> stabilize_double(const cmatrix& inverse,
+                                                  const double_options& options) {
+  require_gamma(options);
+  return with_velocity_gain(inverse, stabilize_single(inverse, options.single), options);
+}
+
+// D₁ from stabilize_single(t): for a weighted Φ = W·T with a real T it is
+// W·D_T, and then Φ⁻¹D₁ = T⁻¹D_T and Φ⁻¹D₂ = T⁻¹(γD_T): the very loop of T.
 stabilization<double_stabilizer> stabilize_double(const transform& t,
                                                   const double_options& options) {
-  return stabilize_double(t.inverse(), options);
+  require_gamma(options);
+  return with_velocity_gain(t.inverse(), stabilize_single(t, options.single), options);
 }
 
 }  // namespace formation::core

@@ -511,6 +511,27 @@ TEST(StabilizeDouble, AGammaBelowTheBoundScalesAPairedD1) {
   expect_independently_stable(t.inverse(), *scaled);
 }
 
+// Φ = W·T with a real chain T and complex weights: D₁ is the real D of T
+// re-weighted (the single integrator's rule), D₂ = γD₁, and the loop is
+// checked on Φ by the test's own eigen-solver.
+TEST(StabilizeDouble, AWeightedTransformUsesTheRealStabilizerOfItsBase) {
+  std::mt19937_64 rng(47);
+  for (const int n : {4, 8, 12}) {
+    SCOPED_TRACE("n = " + std::to_string(n));
+    const transform base = transform::jacobi(n);
+    const cvector w = random_cvector(rng, n);
+    const transform weighted = base.with_weights(w);
+    const auto result = stabilize_double(weighted);
+    const auto* found = std::get_if<double_stabilizer>(&result);
+    ASSERT_NE(found, nullptr) << std::get<no_stabilizer>(result).reason;
+    const cvector d_base = found->d1.d.cwiseQuotient(w);
+    EXPECT_LE(d_base.imag().cwiseAbs().maxCoeff(), 1e-12 * d_base.cwiseAbs().maxCoeff());
+    EXPECT_MATRIX_NEAR(found->d2, cvector(found->gamma * found->d1.d),
+                       1e-12 * found->d2.cwiseAbs().maxCoeff());
+    expect_independently_stable(weighted.inverse(), *found);
+  }
+}
+
 TEST(StabilizeDouble, PropagatesAProvedImpossibility) {
   // [[0,1],[1,0]] has a zero diagonal: trace(D₁A) = 0, no D₁ exists.
   Eigen::MatrixXcd a(2, 2);

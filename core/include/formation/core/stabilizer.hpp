@@ -108,7 +108,8 @@ inline constexpr int level_search_up_to = 128;
 [[nodiscard]] stabilization<single_stabilizer> stabilize_single(
     const transform& t, const stabilizer_options& options = {});
 
-// True when stabilize_single(t, options) works in real arithmetic: a real
+// True when stabilize_single(t, options) (and so stabilize_double(t, …),
+// whose D₁ it is) works in real arithmetic: a real
 // Φ, or a weighted one whose base is real (its stabilizer is the base's,
 // re-weighted), unless the complex field is requested. A caller's cost
 // model prices the work by it.
