@@ -4,6 +4,8 @@
 // real Schur form, several times faster than the complex path. The solvers
 // are instantiated once, in eigen_kernels_{real,complex}.cpp: Eigen's
 // eigenvalue templates are the heaviest part of the build.
+#include <cmath>
+
 #include "formation/core/linalg.hpp"
 
 namespace formation::core::detail {
@@ -31,6 +33,16 @@ struct kernels<complex> {
   static matrix from(const cmatrix& m) { return m; }
   static vector from(const cvector& v) { return v; }
 };
+
+// The similarity S⁻¹·diag(d)·A·S with S = diag(√|d_i|), 1 where d_i
+// vanishes (docs/stabilizers.md §9): `root` is S's diagonal and
+// `signed_root` that of diag(d)·S⁻¹, so that the scaled matrix is
+// diag(signed_root)·A·diag(root) and, for A·diag(d), diag(root)·A·diag(signed_root).
+template <class Vector>
+void split_scaling(const Vector& d, rvector& root, Vector& signed_root) {
+  root = d.cwiseAbs().unaryExpr([](double v) { return v > 0.0 ? std::sqrt(v) : 1.0; });
+  signed_root = d.cwiseQuotient(root.template cast<typename Vector::Scalar>());
+}
 
 // Products of a complex and a real matrix as two real products, and of two
 // complex matrices.

@@ -54,10 +54,9 @@ cvector polish(const cmatrix& inverse_in, const cvector& d_in, const polish_opti
   cvector d = d_in;
   auto scaled = [&](const cvector& dd) {
     options.stop.check("the margin polish");
-    const typename k::vector dk = k::from(dd);
-    const rvector root =
-        dk.cwiseAbs().unaryExpr([](double v) { return v > 0.0 ? std::sqrt(v) : 1.0; });
-    const typename k::vector signed_root = dk.cwiseQuotient(root.template cast<Scalar>());
+    rvector root;
+    typename k::vector signed_root;
+    split_scaling(k::from(dd), root, signed_root);
     return typename k::matrix(signed_root.asDiagonal() * a * root.asDiagonal());
   };
   auto margin_of = [&](const cvector& dd) { return eigenvalue_ratio(k::eigenvalues(scaled(dd))); };

@@ -15,33 +15,17 @@ cvector eigenvalues(const cmatrix& m) {
   return detail::kernels<complex>::eigenvalues(m);
 }
 
-namespace {
-
-// S = diag(√|d_i|), 1 where d_i vanishes, and diag(d)·S⁻¹: the two halves
-// of the similarity S⁻¹·diag(d)·A·S.
-void split_scaling(const cvector& d, cvector& root, cvector& signed_root) {
-  root.resize(d.size());
-  signed_root.resize(d.size());
-  for (Eigen::Index i = 0; i < d.size(); ++i) {
-    const double size = std::abs(d(i));
-    root(i) = size > 0.0 ? std::sqrt(size) : 1.0;
-    signed_root(i) = d(i) / root(i);
-  }
-}
-
-}  // namespace
-
 cvector eigenvalues_of_scaled_rows(const cvector& d, const cmatrix& a) {
-  cvector root;
+  rvector root;
   cvector signed_root;
-  split_scaling(d, root, signed_root);
+  detail::split_scaling(d, root, signed_root);
   return eigenvalues(cmatrix(signed_root.asDiagonal() * a * root.asDiagonal()));
 }
 
 cvector eigenvalues_of_scaled_columns(const cmatrix& a, const cvector& d) {
-  cvector root;
+  rvector root;
   cvector signed_root;
-  split_scaling(d, root, signed_root);
+  detail::split_scaling(d, root, signed_root);
   return eigenvalues(cmatrix(root.asDiagonal() * a * signed_root.asDiagonal()));
 }
 
