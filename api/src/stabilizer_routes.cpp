@@ -288,11 +288,12 @@ response verify(store& db, const limits& bounds, const request& req) {
       }
       g = *gamma;
     } else {
-      const core::cvector sigma = core::eigenvalues(core::cmatrix(d.asDiagonal() * inverse));
+      const core::cvector sigma = core::paired_eigenvalues(inverse, d, pairing);
       if (!std::isfinite(core::gamma_min(sigma))) {
-        throw invalid_field("/d",
-                            "some eigenvalue of D1·inverse(Phi) has Re <= 0: no gamma "
-                            "stabilizes this D1; give gamma or d2 to check one anyway");
+        throw invalid_field(
+            "/d",
+            "some eigenvalue of D1·P·inverse(Phi) (P the pairing) has Re <= 0: no gamma "
+            "stabilizes this D1; give gamma or d2 to check one anyway");
       }
       g = core::default_gamma(sigma);
     }

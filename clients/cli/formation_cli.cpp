@@ -677,7 +677,7 @@ int verify(std::ostream& out, const fc::transform& t, const fc::cvector& d,
   out << "\nverification of the given D₁ (double integrator, D₂ = γD₁)\n";
   print_diagonal(out, "D₁ = diag(d)", d);
   formation::cli::print_pairing(out, pairing, t.size());
-  const fc::cvector sigma = fc::eigenvalues(fc::paired_gain(inverse, d, pairing));
+  const fc::cvector sigma = fc::paired_eigenvalues(inverse, d, pairing);
   const double bound = fc::gamma_min(sigma);
   if (!o.has_gamma && !std::isfinite(bound)) {
     print_eigenvalues(out, "eigenvalues σ of D₁Φ⁻¹", sigma);

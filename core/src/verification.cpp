@@ -80,6 +80,14 @@ double_verification verify_double_loop(const cmatrix& pa, const cmatrix& closed_
 
 }  // namespace
 
+cvector paired_eigenvalues(const cmatrix& inverse, const cvector& d,
+                           const std::vector<int>& pairing) {
+  require_diagonal(inverse, d, "d");
+  if (pairing.empty()) return eigenvalues_of_scaled_rows(d, inverse);
+  require_pairing(pairing, static_cast<int>(inverse.rows()), "pairing");
+  return eigenvalues_of_scaled_rows(d, permuted_rows(inverse, pairing));
+}
+
 single_verification verify_single(const cmatrix& inverse, const cvector& d, const interrupt& stop) {
   require_diagonal(inverse, d, "d");
   return verify_single_loop(d, inverse, stop);

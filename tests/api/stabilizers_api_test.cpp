@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "api/api_test_support.hpp"
+#include "formation/core/transform.hpp"
 #include "support/lyapunov_reference.hpp"
 #include "support/test_support.hpp"
 
@@ -136,6 +137,25 @@ TEST(StabilizersApi, VerifyChecksTheCallersD) {
   ASSERT_EQ(twice.status, 200) << twice.body;
   EXPECT_TRUE(body_of(twice).at("stable").get<bool>());
   EXPECT_EQ(body_of(twice).at("closed_loop_eigenvalues").size(), 12u);
+  // Without γ the default is taken from σ = eig(D₁·PA), with the caller's
+  // pairing: the matched D of this chain is unstable with the given one.
+  const api::response paired = c.post("/api/v1/stabilizers/verify", {{"transform_id", t.at("id")},
+                                                                     {"d", s.at("d")},
+                                                                     {"pairing", s.at("pairing")},
+                                                                     {"dynamics", "double"}});
+  ASSERT_EQ(paired.status, 200) << paired.body;
+  const json p = body_of(paired);
+  EXPECT_TRUE(p.at("stable").get<bool>());
+  const std::vector<int> sigma_of = s.at("pairing").get<std::vector<int>>();
+  const Eigen::MatrixXcd inverse = formation::core::transform::jacobi(6).inverse();
+  Eigen::MatrixXcd pa(6, 6);
+  for (int k = 0; k < 6; ++k) pa.row(k) = inverse.row(sigma_of[static_cast<std::size_t>(k)]);
+  const Eigen::VectorXcd d = s.at("d").get<formation::core::cvector>();
+  const Eigen::VectorXcd sigma = reference_eigenvalues(d.asDiagonal() * pa);
+  const double gamma_min = p.at("gamma_min").get<double>();
+  EXPECT_NEAR(p.at("gamma").get<double>(),
+              2.0 * std::max(gamma_min, 1.0 / std::sqrt(sigma.cwiseAbs().minCoeff())),
+              1e-9 * p.at("gamma").get<double>());
   const api::response wrong_size =
       c.post("/api/v1/stabilizers/verify", {{"transform_id", t.at("id")}, {"d", {1, 2}}});
   EXPECT_EQ(wrong_size.status, 422);

@@ -29,6 +29,12 @@ struct single_verification {
                                                 const std::vector<int>& pairing,
                                                 const interrupt& stop = {});
 
+// eig(D·PA) with A = Φ⁻¹ and P the permutation of the pairing σ (empty for
+// the identity): the spectrum verify_single reports and a double
+// integrator's σ, from the scaled solve of spectrum.hpp.
+[[nodiscard]] cvector paired_eigenvalues(const cmatrix& inverse, const cvector& d,
+                                         const std::vector<int>& pairing);
+
 struct double_verification {
   bool stable = false;              // every closed-loop eigenvalue has Re < 0
   cvector eigenvalues;              // σ = eig(D₁Φ⁻¹)
