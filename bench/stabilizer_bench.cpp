@@ -160,7 +160,7 @@ BENCHMARK(BM_single_jacobi_natural)->Arg(100)->Arg(200)->Unit(benchmark::kMillis
 void BM_single_jacobi_levels(benchmark::State& state) {
   const auto n = static_cast<int>(state.range(0));
   fc::stabilizer_options options;
-  options.search_after_levels = [](int, bool) { return false; };
+  options.search_after_levels = [](int, bool, fc::search_kind) { return false; };
   guarded(state, [&] { run_single(state, fc::transform::jacobi(n), options); });
 }
 BENCHMARK(BM_single_jacobi_levels)->Arg(100)->Arg(200)->Unit(benchmark::kMillisecond);
@@ -302,7 +302,7 @@ BENCHMARK(BM_quality_report_jacobi_natural_100)->Unit(benchmark::kMillisecond);
 
 void BM_quality_report_jacobi_levels_100(benchmark::State& state) {
   fc::stabilizer_options options;
-  options.search_after_levels = [](int, bool) { return false; };
+  options.search_after_levels = [](int, bool, fc::search_kind) { return false; };
   guarded(state, [&] { run_quality(state, fc::transform::jacobi(100), options); });
 }
 BENCHMARK(BM_quality_report_jacobi_levels_100)->Unit(benchmark::kMillisecond);

@@ -23,6 +23,7 @@ add_library(formation_core
   src/arrowhead.cpp
   src/greedy_builder_real.cpp
   src/greedy_builder_complex.cpp
+  src/component_search.cpp
   src/unit_step_candidate.cpp
   src/level_candidate.cpp
   src/chain_start.cpp

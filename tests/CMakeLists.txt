@@ -24,11 +24,12 @@ add_executable(formation_core_tests
   core/eigenvalue_assignment_test.cpp
   core/arrowhead_test.cpp
   core/level_candidate_test.cpp
+  core/component_search_test.cpp
   core/eigen_kernels_test.cpp
   core/spectrum_test.cpp
   support/test_support.cpp)
 # core/src: the tests of internal headers (arrowhead.hpp, eigen_kernels.hpp, greedy_builder.hpp,
-# level_candidate.hpp).
+# level_candidate.hpp, component_search.hpp).
 target_include_directories(formation_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
                            ${PROJECT_SOURCE_DIR}/core/src)
 target_link_libraries(formation_core_tests

@@ -98,6 +98,10 @@ namespace {
 constexpr double unit_step_per_n3 = 44e-9;  // pivots, 4 eigen-solves, verification
 constexpr double levels_per_n3 = 50e-9;     // Schur complements, about 12 eigen-solves
 constexpr double greedy_per_n4 = 1.3e-7;    // the search and its polish
+// The component search at its work budget (four draws of core's
+// component_work_per_n3 n³ of trial eigen-solves, about 1.5 ns each) and
+// its polish.
+constexpr double components_per_n3 = 0.25e-6;
 constexpr double verify_per_n3 = 25e-9;     // 2 eigen-solves and a certificate
 constexpr double analysis_per_n3 = 20e-9;   // eliminations, spectrum, two SVDs, the matching
 constexpr double block_lu_per_n4 = 2.0e-9;  // complex: Σ_k LU of the k×k block, per n⁴/4
@@ -131,6 +135,10 @@ double greedy_search(int n, bool real) {
   return greedy_per_n4 * fourth(n) * (real ? 1.0 : complex_factor);
 }
 
+double component_search(int n, bool real) {
+  return components_per_n3 * cube(n) * (real ? 1.0 : complex_factor);
+}
+
 double level_candidate(int n, bool real) {
   return levels_per_n3 * cube(n) * (real ? 1.0 : complex_factor);
 }
@@ -139,7 +147,11 @@ double stabilizer_first_try(int n, bool real) {
   if (n > core::unit_step_first_above) {
     return unit_step_per_n3 * cube(n) * (real ? 1.0 : complex_factor);
   }
-  return greedy_search(n, real);
+  return greedy_search(n, real) + component_search(n, real);
+}
+
+double search(int n, bool real, core::search_kind kind) {
+  return kind == core::search_kind::components ? component_search(n, real) : greedy_search(n, real);
 }
 
 double verification(int n, bool double_integrator) {

@@ -189,12 +189,15 @@ void simulation_runner::admit(const json& body, const compute_budget& budget) co
       *n > core::unit_step_first_above ? direct_stabilizer_of(body, *n) : direct_stabilizer::none;
   // The level D at its worst: after a failed unit-step D, and for the
   // matched pairing a check of its candidate on the way; up to
-  // core::level_search_up_to the greedy search runs after it too.
-  double first_try = cost::greedy_search(*n, real);
+  // core::component_search_up_to the component search runs after it, and
+  // up to core::level_search_up_to the greedy search when that one finds
+  // nothing.
+  double first_try = cost::greedy_search(*n, real) + cost::component_search(*n, real);
   if (direct == direct_stabilizer::unit_step) first_try = cost::stabilizer_first_try(*n, real);
   if (direct == direct_stabilizer::levels) {
     first_try = cost::stabilizer_first_try(*n, real) + cost::level_candidate(*n, real) +
                 cost::verification(*n, false) +
+                (*n <= core::component_search_up_to ? cost::component_search(*n, real) : 0.0) +
                 (*n <= core::level_search_up_to ? cost::greedy_search(*n, real) : 0.0);
   }
   // An lq or a transient objective's descent comes after the construction (a

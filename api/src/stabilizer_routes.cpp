@@ -198,14 +198,20 @@ core::design_options budgeted(core::design_options design, const compute_budget&
                  "the level stabilizer at n = " + std::to_string(agents) +
                      " (the unit-step D did not stabilize)" + after);
   };
-  options.search_after_levels = [&budget, tail](int agents, bool real_search) {
-    return budget.affordable(cost::greedy_search(agents, real_search) + tail);
+  options.search_after_levels = [&budget, tail](int agents, bool real_search,
+                                                core::search_kind kind) {
+    return budget.affordable(cost::search(agents, real_search, kind) + tail);
   };
-  options.before_search = [&budget, tail, after](int agents, bool real_search) {
-    budget.admit(cost::greedy_search(agents, real_search) + tail,
-                 "the greedy stabilizer search at n = " + std::to_string(agents) +
+  options.before_search = [&budget, tail, after](int agents, bool real_search,
+                                                 core::search_kind kind) {
+    const bool greedy = kind == core::search_kind::greedy;
+    budget.admit(cost::search(agents, real_search, kind) + tail,
+                 std::string(greedy ? "the greedy" : "the component") +
+                     " stabilizer search at n = " + std::to_string(agents) +
                      (agents > core::unit_step_first_above
-                          ? " (neither the unit-step nor the level D stabilized)"
+                          ? greedy ? " (neither the unit-step, the level D nor the component "
+                                     "search stabilized)"
+                                   : " (neither the unit-step nor the level D stabilized)"
                           : "") +
                      after);
   };

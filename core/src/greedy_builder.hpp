@@ -8,7 +8,6 @@
 #include <limits>
 #include <numeric>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -18,6 +17,7 @@
 #include "formation/core/interrupt.hpp"
 #include "formation/core/spectrum.hpp"
 #include "formation/core/transform_analysis.hpp"
+#include "search_backtracking.hpp"
 
 namespace formation::core::detail {
 
@@ -66,13 +66,8 @@ class greedy_builder {
     state_.schur = a_;
   }
 
-  // Runs the construction from the index `first`; false (with reason) if stuck.
-  // A step whose margin collapses (falls under a fifth of the previous one)
-  // usually means an earlier choice left a hard index behind: the builder
-  // then steps back, bans that choice and tries the next best, within a
-  // budget of min(n, 32) backtracks over the last few steps: past a few,
-  // further backtracks at the last steps of a large n each cost a round of
-  // O(n³) trials and rarely find a better step.
+  // Runs the construction from the index `first`; false (with reason) if
+  // stuck. A step whose ρ collapses steps back (search_backtracking.hpp).
   bool run(int first, std::string& reason) {
     const auto pos = static_cast<Eigen::Index>(
         std::find(state_.remaining.begin(), state_.remaining.end(), first) -
@@ -96,26 +91,10 @@ class greedy_builder {
       const extension best = state_.ratio > 0.0 ? best_extension() : extension{};
       const bool stuck = best.position < 0 || !(best.ratio > 0.0);
       const bool collapsed = best.ratio < collapse_ratio * state_.ratio;
-      if ((stuck || collapsed) && !history.empty() && backtracks_left > 0) {
-        const int undone = history.back().chosen.size() < state_.chosen.size()
-                               ? state_.chosen[history.back().chosen.size()]
-                               : -1;
-        state_ = std::move(history.back());
-        history.pop_back();
-        state_.banned.push_back(undone);
-        --backtracks_left;
-        continue;
-      }
-      if (stuck) {
-        std::ostringstream msg;
-        msg << "no remaining index extends the stable " << state_.chosen.size() << "x"
-            << state_.chosen.size() << " block (every Schur pivot vanishes or no step size"
-            << " keeps the spectrum in the right half plane)";
-        reason = msg.str();
-        return false;
-      }
-      history.push_back(state_);
-      if (history.size() > max_history) history.pop_front();
+      const step_verdict verdict =
+          judge_step(state_, history, backtracks_left, stuck, collapsed, reason);
+      if (verdict == step_verdict::stuck) return false;
+      if (verdict == step_verdict::stepped_back) continue;
       append(best.position, Scalar(best.t) / state_.schur(best.position, best.position),
              best.ratio);
       if (best.roots.size() > 0) update_spectrum(best, history.back());
@@ -154,10 +133,6 @@ class greedy_builder {
   }
 
  private:
-  static constexpr double collapse_ratio = 0.2;
-  static constexpr std::size_t max_history = 8;
-  static constexpr int max_backtracks = 32;
-
   struct builder_state {
     std::vector<int> chosen;     // S, in order
     std::vector<int> remaining;  // the other indices, in the order of schur's rows

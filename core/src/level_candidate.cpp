@@ -6,19 +6,10 @@
 #include <numeric>
 
 #include "formation/core/spectrum.hpp"
-#include "formation/core/transform_analysis.hpp"
+#include "sparsity_pattern.hpp"
 
 namespace formation::core::detail {
 namespace {
-
-using pattern = Eigen::Array<bool, Eigen::Dynamic, Eigen::Dynamic>;
-
-// The entries that count as nonzero: above the rounding that a Schur
-// complement carries (zero_pivot_tolerance of its largest entry).
-pattern nonzero_pattern(const cmatrix& m) {
-  const double tol = zero_pivot_tolerance(m.cwiseAbs().maxCoeff(), static_cast<int>(m.rows()));
-  return m.cwiseAbs().array() > tol;
-}
 
 // True when the graph with an edge i → j for every nonzero m_ij has a cycle
 // through `candidate` and the positions in `chosen` (depth-first search

@@ -6,6 +6,7 @@
 #include <numeric>
 #include <sstream>
 
+#include "component_search.hpp"
 #include "formation/core/error.hpp"
 #include "formation/core/pairing.hpp"
 #include "formation/core/spectrum.hpp"
@@ -167,35 +168,129 @@ std::optional<direct_d> direct_candidate(const cmatrix& inverse, const stabilize
   return std::nullopt;
 }
 
+using ordered_d = std::pair<cvector, std::vector<int>>;
+
 // The greedy search of greedy_builder.hpp, in real arithmetic for a real A.
-std::optional<std::pair<cvector, std::vector<int>>> greedy_search(const cmatrix& inverse,
-                                                                  const stabilizer_options& options,
-                                                                  bool real_inverse,
-                                                                  std::string& reason) {
+std::optional<ordered_d> greedy_search(const cmatrix& inverse, const stabilizer_options& options,
+                                       bool real_inverse, std::string& reason) {
   return real_inverse
              ? detail::build<double>(inverse, options.screened_candidates, options.stop, reason)
              : detail::build<complex>(inverse, options.screened_candidates, options.stop, reason);
 }
 
-// Up to level_search_up_to agents the greedy search also runs after a level
-// D, unless `search_after_levels` says no, and its D replaces the level D
-// when its ρ is larger (docs/stabilizers.md §8: the level D's ρ trails the
-// search's there, by a fifth at n = 100).
-std::optional<std::pair<cvector, std::vector<int>>> search_past_levels(
-    const cmatrix& inverse, const stabilizer_options& options, bool real_inverse,
-    const direct_d& levels) {
-  const int n = static_cast<int>(inverse.rows());
-  if (levels.unit_step_min_real_part || n > level_search_up_to) return std::nullopt;
-  if (options.search_after_levels && !options.search_after_levels(n, real_inverse)) {
+// The component search of component_search.hpp, when A has structural
+// zeros and n ≤ component_search_up_to; nullopt otherwise.
+std::optional<ordered_d> component_search(const cmatrix& inverse, bool real_inverse,
+                                          const interrupt& stop) {
+  if (inverse.rows() > component_search_up_to || !detail::has_structural_zeros(inverse)) {
     return std::nullopt;
   }
   std::string reason;
-  auto searched = greedy_search(inverse, options, real_inverse, reason);
+  auto found = real_inverse ? detail::component_search<double>(inverse, stop, reason)
+                            : detail::component_search<complex>(inverse, stop, reason);
+  if (!found) return std::nullopt;
+  return ordered_d{std::move(found->d), std::move(found->ordering)};
+}
+
+double ratio_of(const ordered_d& found, const cmatrix& inverse) {
+  return eigenvalue_ratio(eigenvalues_of_scaled_rows(found.first, inverse));
+}
+
+// After a level D, the component search and else, up to level_search_up_to,
+// the greedy search, unless `search_after_levels` says no; a search's D
+// replaces the level D when its ρ is larger (docs/stabilizers.md §8, §10:
+// the level D's ρ trails both searches').
+std::optional<ordered_d> search_past_levels(const cmatrix& inverse,
+                                            const stabilizer_options& options, bool real_inverse,
+                                            const direct_d& levels) {
+  const int n = static_cast<int>(inverse.rows());
+  if (levels.unit_step_min_real_part) return std::nullopt;
+  auto allowed = [&](search_kind kind) {
+    return !options.search_after_levels || options.search_after_levels(n, real_inverse, kind);
+  };
+  std::optional<ordered_d> searched;
+  if (n <= component_search_up_to && detail::has_structural_zeros(inverse) &&
+      allowed(search_kind::components)) {
+    searched = component_search(inverse, real_inverse, options.stop);
+  }
+  if (!searched && n <= level_search_up_to && allowed(search_kind::greedy)) {
+    std::string reason;
+    searched = greedy_search(inverse, options, real_inverse, reason);
+  }
   if (!searched) return std::nullopt;
   options.stop.check("the stabilizer search");
-  const double ratio = eigenvalue_ratio(eigenvalues_of_scaled_rows(searched->first, inverse));
-  if (!(ratio > levels.ratio)) return std::nullopt;
+  if (!(ratio_of(*searched, inverse) > levels.ratio)) return std::nullopt;
   return searched;
+}
+
+// With no direct D: up to unit_step_first_above the greedy search and the
+// component search both run and both results are candidates (the greedy
+// search's ρ is mostly the larger below n ≈ 20, the component search's
+// above); past it the component search is tried first and the greedy
+// search only when it finds nothing (docs/stabilizers.md §10).
+std::vector<ordered_d> search(const cmatrix& inverse, const stabilizer_options& options,
+                              bool real_inverse, std::string& reason) {
+  const int n = static_cast<int>(inverse.rows());
+  auto announce = [&](search_kind kind) {
+    if (options.before_search) options.before_search(n, real_inverse, kind);
+  };
+  std::vector<ordered_d> found;
+  if (n <= unit_step_first_above) {
+    announce(search_kind::greedy);
+    if (auto greedy = greedy_search(inverse, options, real_inverse, reason)) {
+      found.push_back(std::move(*greedy));
+    }
+  }
+  if (n <= component_search_up_to && detail::has_structural_zeros(inverse)) {
+    announce(search_kind::components);
+    if (auto components = component_search(inverse, real_inverse, options.stop)) {
+      found.push_back(std::move(*components));
+    }
+  }
+  if (found.empty() && n > unit_step_first_above) {
+    announce(search_kind::greedy);
+    if (auto greedy = greedy_search(inverse, options, real_inverse, reason)) {
+      found.push_back(std::move(*greedy));
+    }
+  }
+  return found;
+}
+
+// The polish (margin_polish.hpp) of every candidate D; the one whose
+// polished ρ is largest, as its position among the candidates and its
+// polished D.
+std::pair<std::size_t, cvector> polish_best(const cmatrix& inverse,
+                                            const std::vector<ordered_d>& candidates,
+                                            const stabilizer_options& options, bool complex_d) {
+  // Each polish iteration costs an eigen-decomposition, O(n³): fewer of
+  // them for large n keeps the polish a fraction of the construction.
+  const double n = static_cast<double>(inverse.rows());
+  const int iterations = n <= 40 ? 20 : std::max(8, static_cast<int>(20.0 * 1600.0 / (n * n)));
+  // Past unit_step_first_above a polish that gains nothing in two
+  // iterations rarely gains later: each further one costs O(n³) solves.
+  const int failures = n > unit_step_first_above ? 2 : std::numeric_limits<int>::max();
+  std::pair<std::size_t, cvector> best{0, cvector()};
+  double best_ratio = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    cvector d = detail::polish_margin(inverse, candidates[i].first,
+                                      {complex_d, iterations, options.stop, failures});
+    options.stop.check("the margin polish");
+    const double ratio = eigenvalue_ratio(eigenvalues_of_scaled_rows(d, inverse));
+    if (ratio > best_ratio || i == 0) {
+      best_ratio = ratio;
+      best = {i, std::move(d)};
+    }
+  }
+  return best;
+}
+
+// The candidate with the largest ρ, unpolished.
+std::size_t largest_ratio(const cmatrix& inverse, const std::vector<ordered_d>& candidates) {
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < candidates.size(); ++i) {
+    if (ratio_of(candidates[i], inverse) > ratio_of(candidates[best], inverse)) best = i;
+  }
+  return best;
 }
 
 // The construction of docs/mathematics.md §3 on `inverse` as given (the identity pairing).
@@ -212,22 +307,30 @@ stabilization<single_stabilizer> construct(const cmatrix& inverse,
   const bool complex_d = options.requested_field == field::complex_numbers || !real_inverse;
 
   std::optional<direct_d> direct = direct_candidate(inverse, options, real_inverse);
-  std::optional<std::pair<cvector, std::vector<int>>> built;
-  if (direct) built = search_past_levels(inverse, options, real_inverse, *direct);
-  const bool taken_direct = direct && !built;
+  std::vector<ordered_d> candidates;
+  if (direct) {
+    if (auto searched = search_past_levels(inverse, options, real_inverse, *direct)) {
+      candidates.push_back(std::move(*searched));
+    }
+  }
+  const bool taken_direct = direct && candidates.empty();
   std::optional<double> unit_step_min_real_part;
   if (taken_direct) {
-    built.emplace(std::move(direct->d), std::move(direct->ordering));
+    candidates.emplace_back(std::move(direct->d), std::move(direct->ordering));
     unit_step_min_real_part = direct->unit_step_min_real_part;
   }
   std::string reason;
-  if (!built) {
-    if (options.before_search)
-      options.before_search(static_cast<int>(inverse.rows()), real_inverse);
-    built = greedy_search(inverse, options, real_inverse, reason);
-  }
-  if (!built)
+  if (candidates.empty()) candidates = search(inverse, options, real_inverse, reason);
+  if (candidates.empty())
     return no_stabilizer{failure_kind::not_found, reason + tiny_diagonal_finding(inverse)};
+  // The unpolished D is verified only when the polished one cannot be
+  // taken without comparing it: unstable, or without a certificate.
+  std::optional<std::pair<std::size_t, cvector>> polished_d;
+  if (options.polish && !taken_direct) {
+    polished_d = polish_best(inverse, candidates, options, complex_d);
+  }
+  const ordered_d& built =
+      candidates[polished_d ? polished_d->first : largest_ratio(inverse, candidates)];
 
   // The verified result for a diagonal: scaled to the requested rate, then
   // checked from scratch (eigenvalues and a Lyapunov certificate). The
@@ -244,30 +347,18 @@ stabilization<single_stabilizer> construct(const cmatrix& inverse,
     out.verified = verify_single(inverse, d, options.stop);
     out.real = is_real(d);
     out.d = std::move(d);
-    out.ordering = built->second;
+    out.ordering = built.second;
     return out;
   };
-  // The unpolished D is verified only when the polished one cannot be
-  // taken without comparing it: unstable, or without a certificate.
   std::optional<single_stabilizer> polished;
-  if (options.polish && !taken_direct) {
-    // Each polish iteration costs an eigen-decomposition, O(n³): fewer of
-    // them for large n keeps the polish a fraction of the construction.
-    const double n = static_cast<double>(inverse.rows());
-    const int iterations = n <= 40 ? 20 : std::max(8, static_cast<int>(20.0 * 1600.0 / (n * n)));
-    // Past unit_step_first_above a polish that gains nothing in two
-    // iterations rarely gains later: each further one costs O(n³) solves.
-    const int failures = n > unit_step_first_above ? 2 : std::numeric_limits<int>::max();
-    polished = finish(detail::polish_margin(inverse, built->first,
-                                            {complex_d, iterations, options.stop, failures}));
-  }
+  if (polished_d) polished = finish(std::move(polished_d->second));
   // The polish drives eigenvalues together; keep its result unless that
   // cost the Lyapunov certificate the unpolished D had.
   single_stabilizer out;
   if (polished && polished->verified.stable && polished->verified.certificate.certified) {
     out = std::move(*polished);
   } else {
-    out = finish(built->first, unit_step_min_real_part);
+    out = finish(built.first, unit_step_min_real_part);
     if (polished && polished->verified.stable && !out.verified.certificate.certified) {
       out = std::move(*polished);
     }

@@ -121,17 +121,29 @@ TEST(ComputeBudget, TheGreedySearchIsRefusedWhenTheUnitStepAndLevelDFail) {
 // build takes.
 TEST(ComputeBudget, ThePapersChainOrderTakesTheLevelDAtItsOwnCost) {
   {
-    // n = 100 on a machine declared 4 times slower: the level D (0.2 s by
-    // the model) fits in 40 s, the search after it (52 s) does not, so the
+    // n = 100 on a machine declared 40 times slower: the level D with the
+    // quality report (2 + 4 s by the model) fits in 12 s, the component
+    // search after it (10 + 4 s) does not, nor the greedy search, so the
     // level D is the answer: its ordering is level by level, the even
-    // indices first. The test takes about 0.7 s of a release build, and a
+    // indices first. The test takes about 0.1 s of a release build, and a
     // sanitizer build under load has needed over ten times that.
-    client c(with(40.0, 0.25));
+    client c(with(12.0, 1.0 / 40.0));
     const api::response r = c.post("/api/v1/stabilizers", paper_order(100));
     ASSERT_EQ(r.status, 201) << r.body;
     const json ordering = body_of(r).at("ordering");
     ASSERT_EQ(ordering.size(), 100U);
     for (int k = 0; k < 50; ++k) EXPECT_EQ(ordering[static_cast<std::size_t>(k)], 2 * k);
+  }
+  {
+    // Declared 4 times slower with 40 s, the component search (1 + 0.4 s)
+    // fits and its D replaces the level D: not level by level, and a ρ
+    // above the 0.0517 of the greedy search that ran there before.
+    client c(with(40.0, 0.25));
+    const api::response r = c.post("/api/v1/stabilizers", paper_order(100));
+    ASSERT_EQ(r.status, 201) << r.body;
+    const json body = body_of(r);
+    EXPECT_NE(body.at("ordering").at(0), 0) << body.at("ordering").dump();
+    EXPECT_GT(body.at("eigenvalue_ratio").get<double>(), 0.0517);
   }
   // n = 300 on a machine declared 80 times slower: the first try with the
   // quality report after it (95 + 216 s) fits in 315 s, the level D with the

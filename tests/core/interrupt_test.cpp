@@ -132,7 +132,7 @@ TEST(Interrupt, EveryCheckOfAStabilizerRunCanStopIt) {
 TEST(Interrupt, TheGreedySearchIsAnnouncedBeforeItStarts) {
   stabilizer_options options;
   int announced_n = 0;
-  options.before_search = [&](int n, bool real) {
+  options.before_search = [&](int n, bool real, search_kind) {
     announced_n = n;
     EXPECT_TRUE(real);
     throw std::runtime_error("refused");

@@ -389,14 +389,17 @@ struct bar_case {
 };
 
 std::vector<bar_case> bar_cases() {
+  // The paper's Φ: its margin D is the component search's (ρ 0.61, where the
+  // greedy search's is 0.082), whose best scaling is already within 1.25 of
+  // the descent's J (94.6 against 76.75); from the greedy search's D
+  // (137.3) the descent reaches the same 76.75, 1.79 below it.
   return {{"jacobi(12)", transform::jacobi(12), 1.5},
           {"jacobi(20)", transform::jacobi(20), 1.5},
-          {"paper_hexagon", transform::paper_hexagon(), 1.5}};
+          {"paper_hexagon", transform::paper_hexagon(), 1.2}};
 }
 
 // The descent must beat the best scaling of its start by 1.5 (measured:
-// 3.3 on jacobi(12), 2.07 on jacobi(20), 1.79 on the paper's Φ, all from the
-// chain start).
+// 2.6 on jacobi(12), 2.58 on jacobi(20)) and by 1.2 on the paper's Φ (1.23).
 TEST(ObjectivesLq, OptimisedCostIsClearlyBelowTheBestScaledStart) {
   for (const auto& c : bar_cases()) {
     const MatrixXcd& a = c.t.inverse();

@@ -473,8 +473,8 @@ TEST(StabilizeSingle, ThePapersJacobiChainAboveTheUnitStepThresholdGetsTheLevelD
     SCOPED_TRACE("n = " + std::to_string(n));
     const transform t = transform::jacobi(n);
     stabilizer_options options;
-    options.before_search = [](int, bool) { FAIL() << "the greedy search was reached"; };
-    options.search_after_levels = [](int, bool) { return false; };
+    options.before_search = [](int, bool, search_kind) { FAIL() << "a search was reached"; };
+    options.search_after_levels = [](int, bool, search_kind) { return false; };
     bool levels_announced = false;
     options.before_levels = [&](int agents, bool real) { levels_announced = agents == n && real; };
     const single_stabilizer s = expect_found(stabilize_single(t, options));
@@ -502,31 +502,42 @@ TEST(StabilizeSingle, ThePapersJacobiChainAboveTheUnitStepThresholdGetsTheLevelD
   }
 }
 
-// Up to level_search_up_to the greedy search runs after the level D as well
-// (asked first) and the larger ρ wins; past it, it is not asked.
+// After a level D the component search is asked first (a Jacobi chain's
+// Φ⁻¹ has structural zeros) and, when it finds a D, the greedy search is
+// not asked; vetoed, the greedy search is asked in its place up to
+// level_search_up_to. A search's D is kept only when its ρ is larger.
 TEST(StabilizeSingle, TheSearchAfterALevelDKeepsTheLargerRatio) {
   for (const int n : {unit_step_first_above + 4, level_search_up_to + 1}) {
     SCOPED_TRACE("n = " + std::to_string(n));
     const transform t = transform::jacobi(n);
     stabilizer_options levels_only;
     levels_only.polish = false;
-    levels_only.search_after_levels = [](int, bool) { return false; };
+    levels_only.search_after_levels = [](int, bool, search_kind) { return false; };
     const single_stabilizer level_d = expect_found(stabilize_single(t, levels_only));
-    stabilizer_options both = levels_only;
-    int asked = 0;
-    both.search_after_levels = [&](int agents, bool real) {
-      ++asked;
-      EXPECT_EQ(agents, n);
-      EXPECT_TRUE(real);
-      return true;
-    };
-    const single_stabilizer best = expect_found(stabilize_single(t, both));
-    if (level_d.d.size() == 0 || best.d.size() == 0) continue;
-    EXPECT_EQ(asked, n <= level_search_up_to ? 1 : 0);
-    const double level_ratio = check(t.inverse(), level_d.d).eigenvalue_ratio;
-    const independent_check c = check(t.inverse(), best.d);
-    EXPECT_TRUE(c.stable);
-    EXPECT_GE(c.eigenvalue_ratio, level_ratio * (1.0 - 1e-6));
+    for (const bool components_allowed : {true, false}) {
+      SCOPED_TRACE(components_allowed ? "components allowed" : "components vetoed");
+      stabilizer_options both = levels_only;
+      std::vector<search_kind> asked;
+      both.search_after_levels = [&](int agents, bool real, search_kind kind) {
+        asked.push_back(kind);
+        EXPECT_EQ(agents, n);
+        EXPECT_TRUE(real);
+        return components_allowed || kind == search_kind::greedy;
+      };
+      const single_stabilizer best = expect_found(stabilize_single(t, both));
+      if (level_d.d.size() == 0 || best.d.size() == 0) continue;
+      std::vector<search_kind> expected{search_kind::components};
+      if (!components_allowed && n <= level_search_up_to) expected.push_back(search_kind::greedy);
+      EXPECT_EQ(asked, expected);
+      const double level_ratio = check(t.inverse(), level_d.d).eigenvalue_ratio;
+      const independent_check c = check(t.inverse(), best.d);
+      EXPECT_TRUE(c.stable);
+      EXPECT_GE(c.eigenvalue_ratio, level_ratio * (1.0 - 1e-6));
+      // A D the component search found beats the level D by far here.
+      if (components_allowed) {
+        EXPECT_GT(c.eigenvalue_ratio, 1.2 * level_ratio);
+      }
+    }
   }
 }
 

@@ -13,6 +13,7 @@
 #include "formation/api/limits.hpp"
 #include "formation/api/problem.hpp"
 #include "formation/core/interrupt.hpp"
+#include "formation/core/stabilizer.hpp"
 
 namespace formation::core {
 enum class design_objective;  // stabilizer_design.hpp
@@ -84,13 +85,19 @@ class compute_budget {
 namespace cost {
 
 // The stabilizer's first attempt: the unit-step D above
-// core::unit_step_first_above agents (O(n³)), the greedy search below.
+// core::unit_step_first_above agents (O(n³)), the greedy and the component
+// search below.
 [[nodiscard]] double stabilizer_first_try(int n, bool real);
 // The level D, O(n³): what a failed unit-step D leads to first.
 [[nodiscard]] double level_candidate(int n, bool real);
 // The greedy search with its polish, O(n⁴): what a failed unit-step and
 // level D lead to.
 [[nodiscard]] double greedy_search(int n, bool real);
+// The component search with its polish, O(n³) by its work budget: for an A
+// with structural zeros, up to core::component_search_up_to agents.
+[[nodiscard]] double component_search(int n, bool real);
+// The one of the two searches that `kind` names.
+[[nodiscard]] double search(int n, bool real, core::search_kind kind);
 // A stabilizer's check from scratch: eigenvalues twice and a Lyapunov
 // certificate, of n×n (single) or 2n×2n (double integrator).
 [[nodiscard]] double verification(int n, bool double_integrator);

@@ -36,6 +36,11 @@ inline constexpr int matched_pairing_ties = 8;
 // swaps stop at n = 24.
 inline constexpr int swap_search_up_to = 24;
 
+// The searches over orderings of the construction (docs/stabilizers.md
+// §10): the component search, for an A with structural zeros, O(n³) by its
+// work budget; the greedy search, O(n⁴).
+enum class search_kind { components, greedy };
+
 struct stabilizer_options {
   field requested_field = field::automatic;
   pairing_choice pairing = pairing_choice::given;
@@ -54,20 +59,21 @@ struct stabilizer_options {
   // Asked between eigen-solves of the search, the polish and the final
   // check; when it fires the call throws core::interrupted.
   interrupt stop;
-  // Called with n and whether the arithmetic is real just before the
-  // O(n⁴) greedy search starts (at once up to unit_step_first_above agents,
-  // after a failed unit-step and level D above): a caller with a work budget
-  // refuses the search there by throwing. (After a level D that was found,
-  // search_after_levels is asked instead.)
-  std::function<void(int n, bool real)> before_search;
+  // Called with n, whether the arithmetic is real and which search, just
+  // before a search over orderings starts (at once up to
+  // unit_step_first_above agents, after a failed unit-step and level D
+  // above): a caller with a work budget refuses the search there by
+  // throwing. (After a level D that was found, search_after_levels is asked
+  // instead.)
+  std::function<void(int n, bool real, search_kind kind)> before_search;
   // Called with n and whether the arithmetic is real just before the level
   // D (O(n³), above unit_step_first_above after a failed unit-step D) is
   // tried: a caller with a work budget admits it there.
   std::function<void(int n, bool real)> before_levels;
-  // Asked with n and whether the arithmetic is real when a level D was found
-  // at n ≤ level_search_up_to: whether the greedy search may also run (it
-  // replaces the level D when its ρ is larger). Unset: it runs.
-  std::function<bool(int n, bool real)> search_after_levels;
+  // Asked with n, whether the arithmetic is real and which search when a
+  // level D was found: whether that search may also run (its D replaces the
+  // level D when its ρ is larger). Unset: it runs.
+  std::function<bool(int n, bool real, search_kind kind)> search_after_levels;
 };
 
 struct single_stabilizer {
@@ -94,12 +100,18 @@ using stabilization = std::variant<T, no_stabilizer>;
 
 // Above this n, the unit-step D (docs/mathematics.md §3 with every step but the last of
 // size 1: D = diag(s̄_k/|s_k|, …, c·s̄_n/|s_n|²)) is tried first, in O(n³),
-// then the level D (§3, "Levels"), also O(n³); the greedy search, O(n⁴),
-// runs only when both fail.
+// then the level D (§3, "Levels"), also O(n³); the searches over
+// orderings run only when both fail, or after a level D.
 inline constexpr int unit_step_first_above = 64;
 // Up to this n the greedy search also runs after a level D was found, for a
-// larger ρ (docs/stabilizers.md §8); past it the level D is taken as it is.
+// larger ρ (docs/stabilizers.md §8), unless the component search found a
+// D; past it the level D is taken as it is.
 inline constexpr int level_search_up_to = 128;
+// Up to this n the component search runs, when A has structural zeros
+// (docs/stabilizers.md §10): beside the greedy search up to
+// unit_step_first_above, after a level D or in place of the greedy search
+// above.
+inline constexpr int component_search_up_to = 256;
 
 // `inverse` is A = Φ⁻¹ (square, finite; checked). A singular A or a zero
 // diagonal is a proved impossibility, not an exception.
